@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(quadnav VERSION 0.1.0 LANGUAGES CXX)
+
+# quadnav: indoor navigation and control of a small quadrotor (Wierema 2008).
+# One CMake target per module; a module links only the modules of its row in
+# docs/architecture.md. Warnings are errors, set per target (cmake/QuadnavModule.cmake).
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(QUADNAV_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(QUADNAV_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(QUADNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+include(cmake/QuadnavModule.cmake)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+
+# Modules, in dependency order.
+foreach(module io math onboard telemetry vehicle control sensors estimation calibration sim)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/quadnav/${module}/CMakeLists.txt)
+    add_subdirectory(src/quadnav/${module})
+  endif()
+endforeach()
+# Everything, for the command-line program and the benchmarks.
+add_library(quadnav_all INTERFACE)
+foreach(module io math onboard telemetry vehicle control sensors estimation calibration sim)
+  if(TARGET quadnav_${module})
+    target_link_libraries(quadnav_all INTERFACE quadnav_${module})
+  endif()
+endforeach()
+add_subdirectory(apps/quadnav)
+
+if(QUADNAV_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(QUADNAV_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
