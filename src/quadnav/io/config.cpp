@@ -1,0 +1,220 @@
+#include "quadnav/io/config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "quadnav/io/error.hpp"
+
+namespace quadnav::io {
+namespace {
+
+std::string describe_range(const Range& r) {
+  std::ostringstream s;
+  s << (r.min_exclusive ? "(" : "[") << r.min << ", " << r.max << (r.max_exclusive ? ")" : "]");
+  return s.str();
+}
+
+bool in_range(double v, const Range& r) {
+  if (r.min_exclusive ? !(v > r.min) : !(v >= r.min)) return false;
+  if (r.max_exclusive ? !(v < r.max) : !(v <= r.max)) return false;
+  return true;
+}
+
+}  // namespace
+
+ConfigNode ConfigNode::load_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "", "cannot open the file");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  return load_string(buf.str(), path);
+}
+
+ConfigNode ConfigNode::load_string(const std::string& text, const std::string& source_name) {
+  auto state = std::make_shared<State>();
+  state->file = source_name;
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(source_name, e.mark.is_null() ? 0 : static_cast<std::size_t>(e.mark.line) + 1, "",
+                     "YAML syntax error: " + e.msg);
+  }
+  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  if (!root.IsMap()) throw InputError(source_name, 1, "", "the top level must be a map of keys");
+  return ConfigNode(root, "", state);
+}
+
+bool ConfigNode::has(const std::string& key) const {
+  return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull();
+}
+
+std::size_t ConfigNode::line_of(const YAML::Node& n) const {
+  if (!n.IsDefined()) return 0;
+  const YAML::Mark m = n.Mark();
+  return m.is_null() ? 0 : static_cast<std::size_t>(m.line) + 1;
+}
+
+std::size_t ConfigNode::line() const { return line_of(node_); }
+
+std::string ConfigNode::key_path(const std::string& key) const {
+  return path_.empty() ? key : path_ + "." + key;
+}
+
+void ConfigNode::fail(const std::string& key, const std::string& what) const {
+  std::size_t line = this->line();
+  if (!key.empty() && node_.IsMap() && node_[key].IsDefined()) line = line_of(node_[key]);
+  throw InputError(state_->file, line, key.empty() ? path_ : key_path(key), what);
+}
+
+YAML::Node ConfigNode::lookup(const std::string& key) const {
+  if (!node_.IsMap()) fail("", "expected a map of keys");
+  state_->used.insert(key_path(key));
+  YAML::Node n = node_[key];
+  return n;
+}
+
+void ConfigNode::mark_used(const std::string& key) const { state_->used.insert(key_path(key)); }
+
+ConfigNode ConfigNode::child(const std::string& key) const {
+  YAML::Node n = lookup(key);
+  if (!n.IsDefined() || n.IsNull()) fail("", "missing required key '" + key + "'");
+  if (!n.IsMap() && !n.IsSequence()) fail(key, "expected a map or a list");
+  return ConfigNode(n, key_path(key), state_);
+}
+
+std::optional<ConfigNode> ConfigNode::optional_child(const std::string& key) const {
+  YAML::Node n = lookup(key);
+  if (!n.IsDefined() || n.IsNull()) return std::nullopt;
+  if (!n.IsMap() && !n.IsSequence()) fail(key, "expected a map or a list");
+  return ConfigNode(n, key_path(key), state_);
+}
+
+std::vector<ConfigNode> ConfigNode::elements() const {
+  if (!node_.IsSequence()) fail("", "expected a list");
+  std::vector<ConfigNode> out;
+  out.reserve(node_.size());
+  for (std::size_t i = 0; i < node_.size(); ++i) {
+    out.push_back(ConfigNode(node_[i], path_ + "[" + std::to_string(i) + "]", state_));
+  }
+  return out;
+}
+
+double ConfigNode::parse_double(const YAML::Node& n, const std::string& key, Range range) const {
+  const std::size_t line = line_of(n);
+  const std::string where = key.empty() ? path_ : key_path(key);
+  if (!n.IsScalar()) throw InputError(state_->file, line, where, "expected a number");
+  double v = 0.0;
+  try {
+    v = n.as<double>();
+  } catch (const YAML::Exception&) {
+    throw InputError(state_->file, line, where, "expected a number, got '" + n.Scalar() + "'");
+  }
+  if (!std::isfinite(v)) throw InputError(state_->file, line, where, "must be finite, got '" + n.Scalar() + "'");
+  if (!in_range(v, range)) {
+    throw InputError(state_->file, line, where, "value " + n.Scalar() + " outside " + describe_range(range));
+  }
+  return v;
+}
+
+void ConfigNode::read_double(const std::string& key, double& target, Range range) const {
+  YAML::Node n = lookup(key);
+  if (!n.IsDefined() || n.IsNull()) return;
+  target = parse_double(n, key, range);
+}
+
+double ConfigNode::require_double(const std::string& key, Range range) const {
+  YAML::Node n = lookup(key);
+  if (!n.IsDefined() || n.IsNull()) fail("", "missing required key '" + key + "'");
+  return parse_double(n, key, range);
+}
+
+double ConfigNode::as_double(Range range) const { return parse_double(node_, "", range); }
+
+void ConfigNode::read_bool(const std::string& key, bool& target) const {
+  YAML::Node n = lookup(key);
+  if (!n.IsDefined() || n.IsNull()) return;
+  bool v = false;
+  if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) {
+    throw InputError(state_->file, line_of(n), key_path(key), "expected true or false");
+  }
+  target = v;
+}
+
+void ConfigNode::read_int(const std::string& key, std::int64_t& target, std::int64_t min, std::int64_t max) const {
+  YAML::Node n = lookup(key);
+  if (!n.IsDefined() || n.IsNull()) return;
+  std::int64_t v = 0;
+  if (!n.IsScalar() || !YAML::convert<std::int64_t>::decode(n, v)) {
+    throw InputError(state_->file, line_of(n), key_path(key), "expected an integer, got '" + n.Scalar() + "'");
+  }
+  if (v < min || v > max) {
+    throw InputError(state_->file, line_of(n), key_path(key),
+                     "value " + n.Scalar() + " outside [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+  }
+  target = v;
+}
+
+void ConfigNode::read_uint64(const std::string& key, std::uint64_t& target) const {
+  YAML::Node n = lookup(key);
+  if (!n.IsDefined() || n.IsNull()) return;
+  std::uint64_t v = 0;
+  const std::string& s = n.IsScalar() ? n.Scalar() : std::string();
+  if (!n.IsScalar() || s.empty() || s[0] == '-' || !YAML::convert<std::uint64_t>::decode(n, v)) {
+    throw InputError(state_->file, line_of(n), key_path(key), "expected a non-negative integer, got '" + s + "'");
+  }
+  target = v;
+}
+
+void ConfigNode::read_string(const std::string& key, std::string& target) const {
+  YAML::Node n = lookup(key);
+  if (!n.IsDefined() || n.IsNull()) return;
+  if (!n.IsScalar()) throw InputError(state_->file, line_of(n), key_path(key), "expected a string");
+  target = n.Scalar();
+}
+
+void ConfigNode::read_choice(const std::string& key, std::string& target,
+                             const std::vector<std::string>& allowed) const {
+  std::string v = target;
+  read_string(key, v);
+  for (const auto& a : allowed) {
+    if (a == v) {
+      target = v;
+      return;
+    }
+  }
+  std::string list;
+  for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+  throw InputError(state_->file, line_of(node_[key]), key_path(key), "'" + v + "' is not one of: " + list);
+}
+
+void ConfigNode::read_vector(const std::string& key, double* target, std::size_t n, Range range) const {
+  YAML::Node node = lookup(key);
+  if (!node.IsDefined() || node.IsNull()) return;
+  if (!node.IsSequence() || node.size() != n) {
+    throw InputError(state_->file, line_of(node), key_path(key), "expected a list of " + std::to_string(n) + " numbers");
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    target[i] = parse_double(node[i], key + "[" + std::to_string(i) + "]", range);
+  }
+}
+
+void ConfigNode::check_unknown(const YAML::Node& n, const std::string& path) const {
+  if (n.IsMap()) {
+    for (const auto& kv : n) {
+      const std::string key = kv.first.Scalar();
+      const std::string full = path.empty() ? key : path + "." + key;
+      if (state_->used.count(full) == 0) {
+        throw InputError(state_->file, line_of(kv.first), full, "unknown key");
+      }
+      check_unknown(kv.second, full);
+    }
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) check_unknown(n[i], path + "[" + std::to_string(i) + "]");
+  }
+}
+
+void ConfigNode::check_unknown_keys() const { check_unknown(node_, path_); }
+
+}  // namespace quadnav::io

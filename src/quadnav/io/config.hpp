@@ -1,0 +1,103 @@
+#pragma once
+// YAML configuration with errors that name the file, the key and the line (design: "Unknown
+// keys, missing keys, wrong types, non-finite or out-of-range values are errors").
+//
+// A ConfigNode is a view of one YAML node plus its dotted key path. Every key a reader asks
+// for is marked as used; check_unknown_keys() on the root then reports the first key nobody
+// asked for, so a typo in a config file is an error rather than a silently ignored setting.
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+namespace quadnav::io {
+
+/// Closed interval a value must lie in; open ends via the exclusive flags.
+struct Range {
+  double min{-std::numeric_limits<double>::infinity()};
+  double max{std::numeric_limits<double>::infinity()};
+  bool min_exclusive{false};
+  bool max_exclusive{false};
+
+  static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false}; }
+  static Range non_negative() { return {0.0, std::numeric_limits<double>::infinity(), false, false}; }
+  static Range between(double lo, double hi) { return {lo, hi, false, false}; }
+};
+
+class ConfigNode {
+ public:
+  /// Parses a YAML file; a syntax error becomes an InputError with the file and line.
+  static ConfigNode load_file(const std::string& path);
+  /// Parses YAML text; `source_name` stands in for the file name in messages.
+  static ConfigNode load_string(const std::string& text, const std::string& source_name);
+
+  bool is_map() const { return node_.IsMap(); }
+  bool is_sequence() const { return node_.IsSequence(); }
+  bool is_null() const { return !node_ || node_.IsNull(); }
+  bool has(const std::string& key) const;
+
+  /// 1-based line of this node in its file (0 if unknown).
+  std::size_t line() const;
+  const std::string& file() const { return state_->file; }
+  /// Dotted path of this node, e.g. "vehicle.mass_kg" or "waypoints[2].t_s".
+  const std::string& path() const { return path_; }
+
+  /// A required map or sequence child.
+  ConfigNode child(const std::string& key) const;
+  std::optional<ConfigNode> optional_child(const std::string& key) const;
+  /// Elements of a sequence node.
+  std::vector<ConfigNode> elements() const;
+  std::size_t size() const { return node_.size(); }
+
+  // Scalars. read_*(key, target): if the key is present, parse and range-check it into target;
+  // if absent, leave target (its default) alone. require_*(key): the key must be present.
+  void read_double(const std::string& key, double& target, Range range = {}) const;
+  double require_double(const std::string& key, Range range = {}) const;
+  void read_bool(const std::string& key, bool& target) const;
+  void read_int(const std::string& key, std::int64_t& target, std::int64_t min = std::numeric_limits<std::int64_t>::min(),
+                std::int64_t max = std::numeric_limits<std::int64_t>::max()) const;
+  void read_uint64(const std::string& key, std::uint64_t& target) const;
+  void read_string(const std::string& key, std::string& target) const;
+  /// One of `allowed`; the message lists them.
+  void read_choice(const std::string& key, std::string& target, const std::vector<std::string>& allowed) const;
+  /// A fixed-length list of numbers, e.g. a 3-vector.
+  void read_vector(const std::string& key, double* target, std::size_t n, Range range = {}) const;
+
+  /// This node as a number (for sequence elements).
+  double as_double(Range range = {}) const;
+
+  /// Marks the key used without reading it (e.g. a documented but ignored key).
+  void mark_used(const std::string& key) const;
+  /// Throws an InputError naming the first key under this node that no reader asked for.
+  void check_unknown_keys() const;
+
+  /// Throws an InputError about `key` of this node (for checks that span several keys).
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const;
+
+ private:
+  struct State {
+    std::string file;
+    std::set<std::string> used;
+  };
+  ConfigNode(YAML::Node node, std::string path, std::shared_ptr<State> state)
+      : node_(std::move(node)), path_(std::move(path)), state_(std::move(state)) {}
+
+  std::string key_path(const std::string& key) const;
+  YAML::Node lookup(const std::string& key) const;  // marks used; null node if absent
+  std::size_t line_of(const YAML::Node& n) const;
+  double parse_double(const YAML::Node& n, const std::string& key, Range range) const;
+  void check_unknown(const YAML::Node& n, const std::string& path) const;
+
+  YAML::Node node_;
+  std::string path_;
+  std::shared_ptr<State> state_;
+};
+
+}  // namespace quadnav::io

@@ -1,0 +1,29 @@
+#include "quadnav/io/error.hpp"
+
+#include <sstream>
+
+namespace quadnav::io {
+namespace {
+
+std::string compose(const std::string& file, std::size_t line, const std::string& key,
+                    const std::string& what) {
+  std::ostringstream s;  // (not operator+: GCC 12 warns falsely about it, PR 105329)
+  if (!file.empty()) {
+    s << file;
+    if (line > 0) s << ':' << line;
+    s << ": ";
+  }
+  if (!key.empty()) s << '\'' << key << "': ";
+  s << what;
+  return s.str();
+}
+
+}  // namespace
+
+InputError::InputError(std::string file, std::size_t line, std::string key, const std::string& what)
+    : std::runtime_error(compose(file, line, key, what)),
+      file_(std::move(file)),
+      line_(line),
+      key_(std::move(key)) {}
+
+}  // namespace quadnav::io

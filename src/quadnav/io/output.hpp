@@ -1,0 +1,88 @@
+#pragma once
+// Output files that never look whole before they are: each is written under a temporary name
+// in the same directory and renamed into place by commit(). A file that is destroyed without
+// commit() removes its temporary. Every live temporary is registered so that a signal handler
+// can remove them all (remove_all_temporaries()).
+
+#include <cstdio>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace quadnav::io {
+
+class AtomicFile {
+ public:
+  /// Opens `path`'s temporary for writing; throws InputError if it cannot.
+  explicit AtomicFile(std::string path);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+
+  void write(std::string_view text);
+  /// Flushes, closes and renames the temporary to the final path. Throws on I/O failure.
+  void commit();
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  std::string temp_path_;
+  std::FILE* file_{nullptr};
+  bool committed_{false};
+};
+
+/// Removes every temporary of an uncommitted AtomicFile (async-signal-tolerant: unlink only).
+void remove_all_temporaries();
+
+/// Shortest text that reads back to the same double ("" for NaN, i.e. an empty CSV cell).
+std::string format_double(double v);
+
+/// A CSV table written row by row: header first, then rows of optional cells.
+class CsvWriter {
+ public:
+  CsvWriter(std::string path, std::vector<std::string> columns);
+  const std::vector<std::string>& columns() const { return columns_; }
+  /// One row; std::nullopt or NaN gives an empty cell. Size must equal the column count.
+  void row(const std::vector<std::optional<double>>& cells);
+  void row(const double* cells, std::size_t n);
+  void commit() { file_.commit(); }
+
+ private:
+  AtomicFile file_;
+  std::vector<std::string> columns_;
+  std::string line_;
+};
+
+/// A small JSON object writer (keys in insertion order), for summary.json files.
+class JsonObject {
+ public:
+  JsonObject& add(const std::string& key, double value);
+  JsonObject& add(const std::string& key, long long value);
+  JsonObject& add(const std::string& key, unsigned long long value);
+  JsonObject& add(const std::string& key, int value) { return add(key, static_cast<long long>(value)); }
+  JsonObject& add(const std::string& key, bool value);
+  JsonObject& add(const std::string& key, const std::string& value);
+  JsonObject& add(const std::string& key, const char* value) { return add(key, std::string(value)); }
+  JsonObject& add(const std::string& key, const JsonObject& value);
+  JsonObject& add(const std::string& key, const std::vector<double>& values);
+  JsonObject& add_raw(const std::string& key, const std::string& json);
+  std::string str(int indent = 0) const;
+  bool empty() const { return items_.empty(); }
+
+ private:
+  struct Item {
+    std::string key;
+    std::string raw;   // the value's JSON text, unless child >= 0
+    int child{-1};     // index into children_ for a nested object
+  };
+  std::vector<Item> items_;
+  std::vector<JsonObject> children_;
+};
+
+std::string json_escape(const std::string& s);
+
+/// Writes `text` to `path` atomically.
+void write_text_file(const std::string& path, const std::string& text);
+
+}  // namespace quadnav::io
