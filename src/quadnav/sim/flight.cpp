@@ -1,0 +1,138 @@
+#include "quadnav/sim/flight.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "quadnav/io/output.hpp"
+#include "quadnav/math/rotation.hpp"
+#include "quadnav/sim/simulator.hpp"
+
+namespace quadnav::sim {
+
+const std::vector<std::string>& truth_csv_columns() {
+  static const std::vector<std::string> cols = {
+      "t_s",     "x_m",     "y_m",     "z_m",     "u_m_s",   "v_m_s",    "w_m_s",   "phi_rad",
+      "theta_rad", "psi_rad", "p_rad_s", "q_rad_s", "r_rad_s", "qw",     "qx",      "qy",
+      "qz",      "vn_m_s",  "ve_m_s",  "vd_m_s",  "gyro_bias_x_rad_s", "gyro_bias_y_rad_s",
+      "gyro_bias_z_rad_s", "acc_bias_x_m_s2", "acc_bias_y_m_s2", "acc_bias_z_m_s2",
+      "omega_1_rad_s", "omega_2_rad_s", "omega_3_rad_s", "omega_4_rad_s"};
+  return cols;
+}
+
+const std::vector<std::string>& commands_csv_columns() {
+  static const std::vector<std::string> cols = {
+      "t_s",          "U1_N",         "U2_N",         "U3_N",         "U4_N_m",
+      "omega_cmd_1_rad_s", "omega_cmd_2_rad_s", "omega_cmd_3_rad_s", "omega_cmd_4_rad_s",
+      "omega_1_rad_s", "omega_2_rad_s", "omega_3_rad_s", "omega_4_rad_s",
+      "u_motor_1_V",  "u_motor_2_V",  "u_motor_3_V",  "u_motor_4_V",
+      "saturated_1",  "saturated_2",  "saturated_3",  "saturated_4",
+      "x_d_m",        "y_d_m",        "z_d_m",        "psi_d_rad",    "phi_d_rad",   "theta_d_rad"};
+  return cols;
+}
+
+FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  Simulator sim(scenario);
+  const bool write = !out_dir.empty();
+
+  std::unique_ptr<io::CsvWriter> truth_csv, commands_csv, sensors_csv;
+  std::vector<std::string> sensor_cols;
+  if (write) {
+    truth_csv = std::make_unique<io::CsvWriter>(out_dir + "/truth.csv", truth_csv_columns());
+    commands_csv = std::make_unique<io::CsvWriter>(out_dir + "/commands.csv", commands_csv_columns());
+    for (const auto& c : sensors::sensors_csv_columns(scenario.sensors)) sensor_cols.emplace_back(c);
+    sensors_csv = std::make_unique<io::CsvWriter>(out_dir + "/sensors.csv", sensor_cols);
+  }
+
+  FlightSummary sum;
+  double sq_err = 0.0;
+  std::vector<double> row;
+  std::vector<std::optional<double>> cells;
+  SimObservers obs;
+  obs.truth = [&](std::uint64_t time_us, const vehicle::VehicleState& x, const sensors::SensorSample& sample) {
+    const double t = static_cast<double>(time_us) * 1e-6;
+    const control::Reference ref = sim.trajectory().sample(t);
+    const double e = (x.position_ned_m - ref.position_ned_m).norm();
+    sq_err += e * e;
+    sum.tracking_max_m = std::max(sum.tracking_max_m, e);
+    ++sum.truth_rows;
+    if (!truth_csv) return;
+    const Eigen::Vector3d eul = vehicle::euler_rad(x);
+    const Eigen::Vector3d v_ned = x.q_ned_body * x.velocity_body_m_s;
+    row = {t,
+           x.position_ned_m(0), x.position_ned_m(1), x.position_ned_m(2),
+           x.velocity_body_m_s(0), x.velocity_body_m_s(1), x.velocity_body_m_s(2),
+           eul(0), eul(1), eul(2),
+           x.rate_body_rad_s(0), x.rate_body_rad_s(1), x.rate_body_rad_s(2),
+           x.q_ned_body.w(), x.q_ned_body.x(), x.q_ned_body.y(), x.q_ned_body.z(),
+           v_ned(0), v_ned(1), v_ned(2),
+           sample.gyro_bias_rad_s(0), sample.gyro_bias_rad_s(1), sample.gyro_bias_rad_s(2),
+           sample.acc_bias_m_s2(0), sample.acc_bias_m_s2(1), sample.acc_bias_m_s2(2),
+           x.rotor_speed_rad_s(0), x.rotor_speed_rad_s(1), x.rotor_speed_rad_s(2), x.rotor_speed_rad_s(3)};
+    truth_csv->row(row.data(), row.size());
+  };
+  if (write) {
+    obs.command = [&](const CommandRecord& r) {
+      const auto& o = r.output;
+      row = {static_cast<double>(r.time_us) * 1e-6,
+             o.U(0), o.U(1), o.U(2), o.U(3),
+             o.rotor_speed_cmd_rad_s(0), o.rotor_speed_cmd_rad_s(1), o.rotor_speed_cmd_rad_s(2), o.rotor_speed_cmd_rad_s(3),
+             r.rotor_speed_rad_s(0), r.rotor_speed_rad_s(1), r.rotor_speed_rad_s(2), r.rotor_speed_rad_s(3),
+             r.motor_voltage_V(0), r.motor_voltage_V(1), r.motor_voltage_V(2), r.motor_voltage_V(3),
+             o.saturated[0] ? 1.0 : 0.0, o.saturated[1] ? 1.0 : 0.0, o.saturated[2] ? 1.0 : 0.0, o.saturated[3] ? 1.0 : 0.0,
+             r.reference.position_ned_m(0), r.reference.position_ned_m(1), r.reference.position_ned_m(2),
+             r.reference.psi_rad, o.phi_d, o.theta_d};
+      commands_csv->row(row.data(), row.size());
+    };
+    obs.sensors = [&](const sensors::SensorSample& s) {
+      cells.clear();
+      for (const auto& c : sensors::sensors_csv_row(s, scenario.sensors)) cells.push_back(c.value);
+      sensors_csv->row(cells);
+      ++sum.sensor_rows;
+    };
+  }
+  sim.run(obs);
+
+  sum.duration_s = static_cast<double>(sim.time_us()) * 1e-6;
+  sum.controller_ticks = sim.controller_ticks();
+  sum.saturated_ticks = sim.saturated_ticks();
+  sum.tracking_rms_m = sum.truth_rows ? std::sqrt(sq_err / static_cast<double>(sum.truth_rows)) : 0.0;
+  const control::Waypoint& last = scenario.waypoints.back();
+  sum.final_error_m = (sim.truth().position_ned_m - last.position_ned_m).norm();
+  sum.final_yaw_error_rad = math::wrap_pi(vehicle::euler_rad(sim.truth())(2) - last.psi_rad);
+
+  if (write) {
+    truth_csv->commit();
+    commands_csv->commit();
+    sensors_csv->commit();
+  }
+  sum.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  sum.real_time_factor = sum.wall_time_s > 0 ? sum.duration_s / sum.wall_time_s : 0.0;
+  if (write) {
+    io::JsonObject j;
+    j.add("scenario", scenario.name).add("source", scenario.source);
+    j.add("seed", static_cast<unsigned long long>(scenario.seed));
+    j.add("model", scenario.vehicle.fidelity == vehicle::ModelFidelity::kComplete ? "complete" : "simplified");
+    j.add("duration_s", sum.duration_s);
+    io::JsonObject tracking;
+    tracking.add("rms_m", sum.tracking_rms_m).add("max_m", sum.tracking_max_m);
+    tracking.add("final_error_m", sum.final_error_m).add("final_yaw_error_rad", sum.final_yaw_error_rad);
+    j.add("tracking", tracking);
+    io::JsonObject counts;
+    counts.add("truth_rows", static_cast<unsigned long long>(sum.truth_rows));
+    counts.add("sensor_rows", static_cast<unsigned long long>(sum.sensor_rows));
+    counts.add("controller_ticks", static_cast<unsigned long long>(sum.controller_ticks));
+    counts.add("saturated_ticks", static_cast<unsigned long long>(sum.saturated_ticks));
+    j.add("counts", counts);
+    io::JsonObject perf;
+    perf.add("wall_time_s", sum.wall_time_s).add("real_time_factor", sum.real_time_factor);
+    j.add("performance", perf);
+    io::write_text_file(out_dir + "/summary.json", j.str() + "\n");
+  }
+  return sum;
+}
+
+}  // namespace quadnav::sim

@@ -1,0 +1,36 @@
+#pragma once
+// One simulated flight from a scenario to the files of the design: truth.csv, commands.csv,
+// sensors.csv and summary.json in an output directory.
+
+#include <cstdint>
+#include <string>
+
+#include "quadnav/sim/scenario.hpp"
+
+namespace quadnav::sim {
+
+struct FlightSummary {
+  double duration_s{0.0};
+  std::uint64_t truth_rows{0};
+  std::uint64_t sensor_rows{0};
+  std::uint64_t controller_ticks{0};
+  std::uint64_t saturated_ticks{0};
+  // Position tracking against the trajectory's reference, at the log times [m].
+  double tracking_rms_m{0.0};
+  double tracking_max_m{0.0};
+  // Distance from the final position to the last waypoint, and yaw error there.
+  double final_error_m{0.0};
+  double final_yaw_error_rad{0.0};
+  double wall_time_s{0.0};
+  double real_time_factor{0.0};  // simulated seconds per wall second (including file output)
+};
+
+/// Flies the scenario. With an empty out_dir nothing is written (the summary is still computed).
+/// Files are written atomically: none appears until it is complete.
+FlightSummary fly(const Scenario& scenario, const std::string& out_dir);
+
+/// Column names of truth.csv and commands.csv (design "Files").
+const std::vector<std::string>& truth_csv_columns();
+const std::vector<std::string>& commands_csv_columns();
+
+}  // namespace quadnav::sim

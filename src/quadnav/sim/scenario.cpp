@@ -1,0 +1,322 @@
+#include "quadnav/sim/scenario.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "quadnav/io/config.hpp"
+#include "quadnav/io/error.hpp"
+
+namespace quadnav::sim {
+namespace {
+
+using io::ConfigNode;
+using io::Range;
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+void read_vec3(const ConfigNode& node, const std::string& key, Eigen::Vector3d& v, Range r = {}, double scale = 1.0) {
+  double tmp[3] = {v(0) / scale, v(1) / scale, v(2) / scale};
+  node.read_vector(key, tmp, 3, r);
+  v = Eigen::Vector3d(tmp[0], tmp[1], tmp[2]) * scale;
+}
+
+void read_angle_deg(const ConfigNode& node, const std::string& key, double& target_rad, Range r = {}) {
+  double deg = target_rad / kDeg;
+  node.read_double(key, deg, r);
+  target_rad = deg * kDeg;
+}
+
+void read_vehicle(const ConfigNode& n, vehicle::VehicleParams& p) {
+  std::string model = p.fidelity == vehicle::ModelFidelity::kComplete ? "complete" : "simplified";
+  n.read_choice("model", model, {"complete", "simplified"});
+  p.fidelity = model == "complete" ? vehicle::ModelFidelity::kComplete : vehicle::ModelFidelity::kSimplified;
+  std::string inflow = p.inflow == vehicle::InflowModel::kNominalThrust ? "nominal_thrust" : "hover_weight";
+  n.read_choice("inflow", inflow, {"nominal_thrust", "hover_weight"});
+  p.inflow = inflow == "nominal_thrust" ? vehicle::InflowModel::kNominalThrust : vehicle::InflowModel::kHoverWeight;
+  n.read_bool("ground_effect", p.ground_effect);
+
+  const Range pos = Range::positive();
+  const Range nonneg = Range::non_negative();
+  const std::pair<const char*, std::pair<double*, Range>> fields[] = {
+      {"gravity_m_s2", {&p.gravity_m_s2, nonneg}},
+      {"air_density_kg_m3", {&p.air_density_kg_m3, nonneg}},
+      {"air_viscosity_Pa_s", {&p.air_viscosity_Pa_s, nonneg}},
+      {"arm_length_m", {&p.arm_length_m, pos}},
+      {"mass_kg", {&p.mass_kg, pos}},
+      {"rotor_height_m", {&p.rotor_height_m, {}}},
+      {"volume_m3", {&p.volume_m3, nonneg}},
+      {"inertia_xx_kg_m2", {&p.inertia_xx_kg_m2, pos}},
+      {"inertia_yy_kg_m2", {&p.inertia_yy_kg_m2, pos}},
+      {"inertia_zz_kg_m2", {&p.inertia_zz_kg_m2, pos}},
+      {"thrust_factor_N_s2", {&p.thrust_factor_N_s2, pos}},
+      {"drag_factor_N_m_s2", {&p.drag_factor_N_m_s2, pos}},
+      {"gear_ratio", {&p.gear_ratio, pos}},
+      {"rotor_inertia_kg_m2", {&p.rotor_inertia_kg_m2, nonneg}},
+      {"rotor_radius_m", {&p.rotor_radius_m, pos}},
+      {"blade_chord_m", {&p.blade_chord_m, pos}},
+      {"blade_pitch_rad", {&p.blade_pitch_rad, {}}},
+      {"blade_twist_rad", {&p.blade_twist_rad, {}}},
+      {"lift_slope_per_rad", {&p.lift_slope_per_rad, pos}},
+      {"blade_drag_coefficient", {&p.blade_drag_coefficient, nonneg}},
+      {"hub_area_m2", {&p.hub_area_m2, nonneg}},
+      {"speed_slope_a_omega", {&p.speed_slope_a_omega, {}}},
+      {"speed_shift_b_omega", {&p.speed_shift_b_omega, {}}},
+      {"drag_coefficient_x", {&p.drag_coefficient_x, nonneg}},
+      {"drag_coefficient_y", {&p.drag_coefficient_y, nonneg}},
+      {"drag_coefficient_z", {&p.drag_coefficient_z, nonneg}},
+      {"drag_area_x_m2", {&p.drag_area_x_m2, nonneg}},
+      {"drag_area_y_m2", {&p.drag_area_y_m2, nonneg}},
+      {"drag_area_z_m2", {&p.drag_area_z_m2, nonneg}},
+      {"motor_torque_constant_N_m_A", {&p.motor_torque_constant_N_m_A, pos}},
+      {"motor_resistance_ohm", {&p.motor_resistance_ohm, pos}},
+      {"motor_inertia_kg_m2", {&p.motor_inertia_kg_m2, nonneg}},
+      {"motor_efficiency", {&p.motor_efficiency, {0.0, 1.0, true, false}}},
+      {"motor_voltage_max_V", {&p.motor_voltage_max_V, pos}},
+      {"ground_effect_min_height_ratio", {&p.ground_effect_min_height_ratio, pos}},
+      {"rotor_fade_speed_rad_s", {&p.rotor_fade_speed_rad_s, nonneg}},
+  };
+  for (const auto& [key, target] : fields) n.read_double(key, *target.first, target.second);
+  std::int64_t blades = p.blade_count;
+  n.read_int("blade_count", blades, 1, 16);
+  p.blade_count = static_cast<int>(blades);
+}
+
+void read_pid(const ConfigNode& parent, const std::string& key, control::PidParams& pid) {
+  const auto n = parent.optional_child(key);
+  if (!n) return;
+  n->read_double("kp", pid.kp);
+  n->read_double("ki", pid.ki);
+  n->read_double("kd", pid.kd);
+  n->read_double("integral_limit", pid.integral_limit, Range::non_negative());
+}
+
+void read_controller(const ConfigNode& n, control::ControllerParams& c) {
+  read_pid(n, "roll", c.roll);
+  read_pid(n, "pitch", c.pitch);
+  read_pid(n, "yaw", c.yaw);
+  read_pid(n, "x", c.x);
+  read_pid(n, "y", c.y);
+  read_pid(n, "z", c.z);
+  read_angle_deg(n, "tilt_limit_deg", c.tilt_limit_rad, {0.0, 89.0, true, false});
+  n.read_double("min_cos_tilt", c.min_cos_tilt, {0.0, 1.0, true, false});
+  n.read_double("rotor_speed_min_rad_s", c.mixer.rotor_speed_min_rad_s, Range::non_negative());
+  n.read_double("rotor_speed_max_rad_s", c.mixer.rotor_speed_max_rad_s, Range::positive());
+  // The position loops' output limits are the tilt limit (per axis).
+  c.x.output_min = c.y.output_min = -c.tilt_limit_rad;
+  c.x.output_max = c.y.output_max = c.tilt_limit_rad;
+}
+
+void read_channel(const ConfigNode& n, sensors::IrChannel& ch) {
+  n.read_double("rate_hz", ch.rate_hz, Range::positive());
+  n.read_double("min_range_m", ch.min_range_m, Range::non_negative());
+  n.read_double("max_range_m", ch.max_range_m, Range::positive());
+  n.read_double("noise_sigma_m", ch.noise_sigma_m, Range::non_negative());
+  n.read_uint64("phase_us", ch.phase_us);
+}
+
+void read_sensor_type(const ConfigNode& n, const std::string& key, sensors::IrChannel& ch) {
+  std::string type;
+  n.read_choice(key, type, {"", "GP2Y0A02YK", "GP2Y0A700K0F"});
+  if (type == "GP2Y0A02YK") ch = sensors::kGp2y0a02yk;
+  if (type == "GP2Y0A700K0F") ch = sensors::kGp2y0a700k0f;
+}
+
+void read_sensors(const ConfigNode& n, sensors::SensorConfig& s) {
+  if (const auto g = n.optional_child("gyro")) {
+    g->read_bool("enabled", s.gyro.enabled);
+    g->read_double("rate_hz", s.gyro.rate_hz, Range::positive());
+    g->read_uint64("phase_us", s.gyro.phase_us);
+    read_vec3(*g, "initial_bias_rad_s", s.gyro.initial_bias_rad_s);
+    read_vec3(*g, "noise_sigma_rad_s", s.gyro.noise_sigma_rad_s, Range::non_negative());
+    read_vec3(*g, "bias_walk_sigma", s.gyro.bias_walk_sigma, Range::non_negative());
+  }
+  if (const auto a = n.optional_child("accelerometer")) {
+    a->read_bool("enabled", s.accel.enabled);
+    a->read_double("rate_hz", s.accel.rate_hz, Range::positive());
+    a->read_uint64("phase_us", s.accel.phase_us);
+    read_vec3(*a, "initial_bias_m_s2", s.accel.initial_bias_m_s2);
+    read_vec3(*a, "noise_sigma_m_s2", s.accel.noise_sigma_m_s2, Range::non_negative());
+    read_vec3(*a, "bias_walk_sigma", s.accel.bias_walk_sigma, Range::non_negative());
+  }
+  if (const auto m = n.optional_child("magnetometer")) {
+    m->read_bool("enabled", s.mag.enabled);
+    m->read_double("rate_hz", s.mag.rate_hz, Range::positive());
+    m->read_uint64("phase_us", s.mag.phase_us);
+    read_angle_deg(*m, "inclination_deg", s.mag.inclination_rad, Range::between(-90.0, 90.0));
+    read_angle_deg(*m, "declination_deg", s.mag.declination_rad, Range::between(-180.0, 180.0));
+    read_vec3(*m, "noise_sigma", s.mag.noise_sigma, Range::non_negative());
+    m->read_bool("normalise", s.mag.normalise);
+  }
+  if (const auto ir = n.optional_child("ir")) {
+    for (int i = 0; i < math::kIrSensorCount; ++i) {
+      const auto sensor = static_cast<math::IrSensor>(i);
+      const auto c = ir->optional_child(std::string(math::ir_sensor_name(sensor)));
+      if (!c) continue;
+      sensors::IrConfig& cfg = s.ir[static_cast<std::size_t>(i)];
+      c->read_bool("enabled", cfg.enabled);
+      read_sensor_type(*c, "type", cfg.channel);
+      read_channel(*c, cfg.channel);
+      c->read_bool("fused_pair", cfg.fused_pair);
+      if (const auto near = c->optional_child("near")) {
+        read_sensor_type(*near, "type", cfg.near_channel);
+        read_channel(*near, cfg.near_channel);
+      }
+      c->read_double("switch_distance_m", cfg.switch_distance_m, Range::positive());
+      read_vec3(*c, "offset_body_m", cfg.offset_body_m);
+    }
+  }
+}
+
+void read_initial(const ConfigNode& n, InitialState& init) {
+  read_vec3(n, "position_ned_m", init.position_ned_m);
+  read_vec3(n, "velocity_body_m_s", init.velocity_body_m_s);
+  read_vec3(n, "euler_deg", init.euler_rad, Range::between(-180.0, 180.0), kDeg);
+  read_vec3(n, "rate_body_rad_s", init.rate_body_rad_s);
+  if (n.has("rotor_speed_rad_s")) {
+    double w[4];
+    n.read_vector("rotor_speed_rad_s", w, 4, Range::non_negative());
+    init.rotor_speed_rad_s = Eigen::Vector4d(w[0], w[1], w[2], w[3]);
+  } else {
+    n.mark_used("rotor_speed_rad_s");
+  }
+  if (std::abs(init.euler_rad(1)) >= 89.0 * kDeg) n.fail("euler_deg", "pitch must be inside (-89, 89) deg");
+}
+
+std::vector<control::Waypoint> read_waypoints(const ConfigNode& traj, const math::Room& room) {
+  const ConfigNode list = traj.child("waypoints");
+  if (!list.is_sequence()) list.fail("", "expected a list of waypoints");
+  std::vector<control::Waypoint> wps;
+  double last_t = -1.0;
+  for (const ConfigNode& el : list.elements()) {
+    if (!el.is_map()) el.fail("", "expected a map {t_s, x_m, y_m, z_m, psi_deg}");
+    control::Waypoint w;
+    w.t_s = el.require_double("t_s", Range::non_negative());
+    w.position_ned_m = {el.require_double("x_m"), el.require_double("y_m"), el.require_double("z_m")};
+    double psi_deg = 0.0;
+    el.read_double("psi_deg", psi_deg, Range::between(-360.0, 360.0));
+    w.psi_rad = psi_deg * kDeg;
+    if (!wps.empty() && !(w.t_s > last_t)) el.fail("t_s", "waypoint times must increase strictly");
+    if (!math::contains(room, w.position_ned_m)) {
+      el.fail("", "waypoint (" + std::to_string(w.position_ned_m(0)) + ", " + std::to_string(w.position_ned_m(1)) +
+                      ", " + std::to_string(w.position_ned_m(2)) + ") m is outside the room [0, " +
+                      std::to_string(room.x_room_m) + "] x [0, " + std::to_string(room.y_room_m) + "] x [-" +
+                      std::to_string(room.z_room_m) + ", 0] m");
+    }
+    last_t = w.t_s;
+    wps.push_back(w);
+  }
+  if (wps.empty()) list.fail("", "at least one waypoint is needed");
+  return wps;
+}
+
+Scenario parse(const ConfigNode& root, const std::string& source) {
+  Scenario s = default_scenario();
+  s.source = source;
+  root.read_string("name", s.name);
+  s.duration_s = root.require_double("duration_s", Range::positive());
+  root.read_uint64("seed", s.seed);
+  if (const auto r = root.optional_child("rates")) {
+    r->read_double("physics_hz", s.rates.physics_hz, {1.0, 1e6, false, false});
+    r->read_double("controller_hz", s.rates.controller_hz, {0.1, 1e6, false, false});
+    r->read_double("log_hz", s.rates.log_hz, {0.1, 1e6, false, false});
+  }
+  if (const auto r = root.optional_child("room")) {
+    r->read_double("x_room_m", s.room.x_room_m, Range::positive());
+    r->read_double("y_room_m", s.room.y_room_m, Range::positive());
+    r->read_double("z_room_m", s.room.z_room_m, Range::positive());
+    read_angle_deg(*r, "psi_room_deg", s.room.psi_room_rad, Range::between(-360.0, 360.0));
+  }
+  if (const auto v = root.optional_child("vehicle")) read_vehicle(*v, s.vehicle);
+  if (const auto c = root.optional_child("controller")) read_controller(*c, s.controller);
+  if (const auto i = root.optional_child("initial")) read_initial(*i, s.initial);
+  if (const auto sn = root.optional_child("sensors")) read_sensors(*sn, s.sensors);
+  s.sensors.room = s.room;
+  {
+    const ConfigNode traj = root.child("trajectory");
+    std::string mode = "interpolated";
+    traj.read_choice("mode", mode, {"interpolated", "discrete", "minimum_jerk"});
+    s.trajectory_mode = mode == "interpolated" ? control::TrajectoryMode::kInterpolated
+                        : mode == "discrete"   ? control::TrajectoryMode::kDiscrete
+                                               : control::TrajectoryMode::kMinimumJerk;
+    s.waypoints = read_waypoints(traj, s.room);
+  }
+  if (const auto d = root.optional_child("disturbances")) {
+    s.disturbances.clear();
+    for (const ConfigNode& el : d->elements()) {
+      Disturbance dist;
+      dist.start_s = el.require_double("start_s", Range::non_negative());
+      dist.duration_s = el.require_double("duration_s", Range::positive());
+      read_vec3(el, "force_body_N", dist.force_body_N);
+      read_vec3(el, "torque_body_Nm", dist.torque_body_Nm);
+      s.disturbances.push_back(dist);
+    }
+  }
+  root.check_unknown_keys();
+  if (!math::contains(s.room, s.initial.position_ned_m)) {
+    const auto i = root.optional_child("initial");
+    if (i) i->fail("position_ned_m", "the initial position is outside the room");
+    root.fail("initial", "the default initial position is outside this room");
+  }
+  try {
+    validate(s);
+  } catch (const std::invalid_argument& e) {
+    throw io::InputError(source, 0, "", e.what());
+  }
+  return s;
+}
+
+}  // namespace
+
+std::uint64_t tick_time_us(double rate_hz, std::uint64_t k) {
+  return static_cast<std::uint64_t>(std::floor(static_cast<double>(k) * 1e6 / rate_hz));
+}
+
+Scenario default_scenario() {
+  Scenario s;
+  s.initial.position_ned_m = {1.5, 1.5, -0.3};
+  // t_s, x, y, z (NED: z = -height), psi
+  const double kWaypoints[][5] = {
+      {0.0, 1.5, 1.5, -0.3, 0.0},    // on the spot, 0.3 m above the floor
+      {6.0, 1.5, 1.5, -1.5, 0.0},    // take-off to 1.5 m
+      {16.0, 2.6, 1.5, -1.5, 0.0},   // along x
+      {26.0, 2.6, 2.6, -2.0, 20.0},  // along y, climbing to 2 m, yawing 20 deg
+      {36.0, 1.5, 2.6, -2.0, 20.0},  // back along x
+      {46.0, 1.5, 1.5, -1.5, 0.0},   // back along y to the start, descending, yaw back
+      {56.0, 1.5, 1.5, -0.3, 0.0},   // land back to 0.3 m
+  };
+  s.waypoints.clear();
+  for (const auto& w : kWaypoints) {
+    s.waypoints.push_back({w[0], Eigen::Vector3d(w[1], w[2], w[3]), w[4] * kDeg});
+  }
+  s.duration_s = 60.0;
+  return s;
+}
+
+void validate(const Scenario& s) {
+  s.vehicle.validate();
+  control::validate(s.controller);
+  sensors::validate(s.sensors);
+  if (!(s.duration_s > 0.0) || !std::isfinite(s.duration_s)) throw std::invalid_argument("duration_s must be > 0");
+  if (!(s.rates.physics_hz > 0.0) || !(s.rates.controller_hz > 0.0) || !(s.rates.log_hz > 0.0)) {
+    throw std::invalid_argument("rates must be > 0");
+  }
+  if (s.rates.controller_hz > s.rates.physics_hz) {
+    throw std::invalid_argument("rates.controller_hz must not exceed rates.physics_hz");
+  }
+  if (s.waypoints.empty()) throw std::invalid_argument("at least one waypoint is needed");
+  for (const auto& w : s.waypoints) {
+    if (!math::contains(s.room, w.position_ned_m)) throw std::invalid_argument("a waypoint is outside the room");
+  }
+  control::Trajectory check(s.waypoints, s.trajectory_mode);  // throws on bad times/values
+  (void)check;
+}
+
+Scenario load_scenario(const std::string& path) { return parse(ConfigNode::load_file(path), path); }
+
+Scenario load_scenario_string(const std::string& yaml, const std::string& source_name) {
+  return parse(ConfigNode::load_string(yaml, source_name), source_name);
+}
+
+}  // namespace quadnav::sim

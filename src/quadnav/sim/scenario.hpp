@@ -1,0 +1,77 @@
+#pragma once
+// A scenario: everything one simulated flight needs, from a YAML file (configs/scenario.yaml is
+// the commented template with every key) or the built-in default flight.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "quadnav/control/controller.hpp"
+#include "quadnav/control/trajectory.hpp"
+#include "quadnav/math/room.hpp"
+#include "quadnav/sensors/suite.hpp"
+#include "quadnav/vehicle/params.hpp"
+
+namespace quadnav::sim {
+
+struct InitialState {
+  Eigen::Vector3d position_ned_m{1.5, 1.5, -0.3};
+  Eigen::Vector3d velocity_body_m_s{0.0, 0.0, 0.0};
+  Eigen::Vector3d euler_rad{0.0, 0.0, 0.0};  // phi theta psi
+  Eigen::Vector3d rate_body_rad_s{0.0, 0.0, 0.0};
+  // Rotor speeds at t = 0; NaN entries mean "hover speed Omega_H" (App. A-1).
+  Eigen::Vector4d rotor_speed_rad_s{Eigen::Vector4d::Constant(std::numeric_limits<double>::quiet_NaN())};
+};
+
+/// A torque (and force) pulse on the body, e.g. a hit on a motor hub.
+struct Disturbance {
+  double start_s{0.0};
+  double duration_s{0.0};
+  Eigen::Vector3d force_body_N{0.0, 0.0, 0.0};
+  Eigen::Vector3d torque_body_Nm{0.0, 0.0, 0.0};
+};
+
+struct Rates {
+  double physics_hz{1000.0};    // fixed RK4 step (3-9: the thesis's Simulink ran at 100 Hz; we use 1 kHz)
+  double controller_hz{100.0};  // App. A-1 sampling period 0.01 s
+  double log_hz{100.0};         // truth.csv / commands.csv rows
+};
+
+struct Scenario {
+  std::string name{"default-flight"};
+  std::string source{"built-in"};  // file it came from
+  double duration_s{60.0};
+  std::uint64_t seed{1};
+  Rates rates{};
+  math::Room room{};
+  vehicle::VehicleParams vehicle{};
+  control::ControllerParams controller{};
+  InitialState initial{};
+  control::TrajectoryMode trajectory_mode{control::TrajectoryMode::kInterpolated};
+  std::vector<control::Waypoint> waypoints{};
+  std::vector<Disturbance> disturbances{};
+  sensors::SensorConfig sensors{};
+};
+
+/// The thesis flight of figures 4-8/4-9 as we reconstruct it (the figures are missing from the
+/// text): take-off from 0.3 m to 1.5 m, a closed tour through the 4 x 4 x 4 m room on timed
+/// waypoints interpolated in time (4-3-5), with a height change and a 20 deg yaw leg, and a
+/// descent back to the start. 60 s.
+Scenario default_scenario();
+
+/// Loads a scenario file over the defaults of default_scenario() (every key optional except
+/// duration_s and the waypoints). Throws io::InputError naming file, key and line for unknown,
+/// missing, mistyped, non-finite or out-of-range values, waypoints outside the room, etc.
+Scenario load_scenario(const std::string& path);
+Scenario load_scenario_string(const std::string& yaml, const std::string& source_name);
+
+/// Checks the cross-field rules (rates, waypoints inside the room, initial state inside the room)
+/// and the parameter structs' own validate(); throws std::invalid_argument.
+void validate(const Scenario& scenario);
+
+/// Period in whole microseconds of the k-th tick of a rate: t_k = floor(k 1e6 / f).
+std::uint64_t tick_time_us(double rate_hz, std::uint64_t k);
+
+}  // namespace quadnav::sim

@@ -1,0 +1,143 @@
+#include "quadnav/sim/simulator.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "quadnav/math/rotation.hpp"
+#include "quadnav/vehicle/motor.hpp"
+
+namespace quadnav::sim {
+namespace {
+
+control::ControllerParams controller_params_for(const Scenario& s) {
+  control::ControllerParams c = s.controller;
+  // The controller knows the vehicle only through these numbers (docs/architecture.md).
+  c.mass_kg = s.vehicle.mass_kg;
+  c.gravity_m_s2 = s.vehicle.gravity_m_s2;
+  c.mixer.thrust_factor_N_s2 = s.vehicle.thrust_factor_N_s2;
+  c.mixer.drag_factor_N_m_s2 = s.vehicle.drag_factor_N_m_s2;
+  // Never command more than the motors can hold at u_max.
+  c.mixer.rotor_speed_max_rad_s = std::min(c.mixer.rotor_speed_max_rad_s, vehicle::max_rotor_speed_rad_s(s.vehicle));
+  return c;
+}
+
+vehicle::VehicleState initial_truth(const Scenario& s) {
+  vehicle::VehicleState x;
+  x.position_ned_m = s.initial.position_ned_m;
+  x.velocity_body_m_s = s.initial.velocity_body_m_s;
+  x.q_ned_body = math::quat_from_euler(s.initial.euler_rad);
+  x.rate_body_rad_s = s.initial.rate_body_rad_s;
+  const double hover = s.vehicle.hover_rotor_speed_rad_s();
+  for (int i = 0; i < 4; ++i) {
+    const double w = s.initial.rotor_speed_rad_s(i);
+    x.rotor_speed_rad_s(i) = std::isnan(w) ? hover : w;
+  }
+  return x;
+}
+
+}  // namespace
+
+control::NavState nav_state_from_truth(const vehicle::VehicleState& truth) {
+  control::NavState n;
+  n.position_ned_m = truth.position_ned_m;
+  n.velocity_ned_m_s = truth.q_ned_body * truth.velocity_body_m_s;  // (3-4)
+  n.euler_rad = vehicle::euler_rad(truth);
+  n.rate_body_rad_s = truth.rate_body_rad_s;
+  return n;
+}
+
+Simulator::Simulator(const Scenario& scenario, std::unique_ptr<StateSource> source)
+    : scenario_(scenario),
+      trajectory_((validate(scenario), scenario.waypoints), scenario.trajectory_mode),
+      controller_(controller_params_for(scenario)),
+      sensors_(scenario.sensors, scenario.seed),
+      source_(source ? std::move(source) : std::make_unique<TruthSource>()) {
+  truth_ = initial_truth(scenario_);
+  for (int i = 0; i < 4; ++i) {
+    voltage_V_(i) = vehicle::clamp_motor_voltage(
+        scenario_.vehicle, vehicle::motor_voltage_for_rotor_speed(scenario_.vehicle, truth_.rotor_speed_rad_s(i)));
+  }
+  end_time_us_ = static_cast<std::uint64_t>(std::llround(scenario_.duration_s * 1e6));
+}
+
+vehicle::ExternalWrench Simulator::disturbance_at(std::uint64_t time_us) const {
+  vehicle::ExternalWrench w;
+  const double t = static_cast<double>(time_us) * 1e-6;
+  for (const auto& d : scenario_.disturbances) {
+    if (t >= d.start_s && t < d.start_s + d.duration_s) {
+      w.force_body_N += d.force_body_N;
+      w.torque_body_Nm += d.torque_body_Nm;
+    }
+  }
+  return w;
+}
+
+Eigen::Vector3d Simulator::specific_force_body_m_s2() const {
+  const auto d = vehicle::vehicle_derivative(scenario_.vehicle, truth_, voltage_V_, disturbance_at(time_us_));
+  // (5-4): f = V_dot + w x V - R^T g
+  const Eigen::Vector3d g_body =
+      truth_.q_ned_body.conjugate() * Eigen::Vector3d(0.0, 0.0, scenario_.vehicle.gravity_m_s2);
+  return d.velocity_dot_body_m_s2 + truth_.rate_body_rad_s.cross(truth_.velocity_body_m_s) - g_body;
+}
+
+void Simulator::step(const SimObservers& observers) {
+  // Sensors due now see the state at this instant.
+  if (time_us_ >= sensors_.next_sample_time_us()) {
+    sensors::SensorTruth st;
+    st.position_ned_m = truth_.position_ned_m;
+    st.velocity_body_m_s = truth_.velocity_body_m_s;
+    st.q_ned_body = truth_.q_ned_body;
+    st.rate_body_rad_s = truth_.rate_body_rad_s;
+    st.specific_force_body_m_s2 = specific_force_body_m_s2();
+    sensors_.sample(time_us_, st, sample_);
+    if (observers.sensors && sample_.any()) observers.sensors(sample_);
+  } else {
+    sample_ = sensors::SensorSample{};
+    sample_.time_us = time_us_;
+    sample_.gyro_bias_rad_s = sensors_.gyro_bias_rad_s();
+    sample_.acc_bias_m_s2 = sensors_.acc_bias_m_s2();
+  }
+  source_->observe(time_us_, truth_, sample_);
+
+  if (time_us_ >= next_controller_us_) {
+    const double dt_ctrl_s = 1.0 / scenario_.rates.controller_hz;
+    const double t_s = static_cast<double>(time_us_) * 1e-6;
+    CommandRecord rec;
+    rec.time_us = time_us_;
+    rec.reference = trajectory_.sample(t_s);
+    rec.output = controller_.update(source_->nav_state(time_us_), rec.reference, dt_ctrl_s);
+    // Rotor speed commands -> voltages through the exact steady state of (3-38) (3-41, 3-44).
+    for (int i = 0; i < 4; ++i) {
+      voltage_V_(i) = vehicle::clamp_motor_voltage(
+          scenario_.vehicle, vehicle::motor_voltage_for_rotor_speed(scenario_.vehicle, rec.output.rotor_speed_cmd_rad_s(i)));
+    }
+    rec.motor_voltage_V = voltage_V_;
+    rec.rotor_speed_rad_s = truth_.rotor_speed_rad_s;
+    ++controller_ticks_;
+    if (rec.output.saturated[0] || rec.output.saturated[1] || rec.output.saturated[2] || rec.output.saturated[3]) {
+      ++saturated_ticks_;
+    }
+    if (observers.command) observers.command(rec);
+    ++controller_tick_index_;
+    next_controller_us_ = tick_time_us(scenario_.rates.controller_hz, controller_tick_index_);
+  }
+
+  if (time_us_ >= next_log_us_) {
+    if (observers.truth) observers.truth(time_us_, truth_, sample_);
+    ++log_tick_index_;
+    next_log_us_ = tick_time_us(scenario_.rates.log_hz, log_tick_index_);
+  }
+
+  ++physics_tick_;
+  const std::uint64_t next_us = tick_time_us(scenario_.rates.physics_hz, physics_tick_);
+  const double dt_s = static_cast<double>(next_us - time_us_) * 1e-6;
+  truth_ = vehicle::step_rk4(scenario_.vehicle, truth_, voltage_V_, dt_s, disturbance_at(time_us_));
+  time_us_ = next_us;
+}
+
+void Simulator::run(const SimObservers& observers) {
+  while (time_us_ < end_time_us_) step(observers);
+  if (observers.truth && time_us_ >= next_log_us_) observers.truth(time_us_, truth_, sample_);
+}
+
+}  // namespace quadnav::sim

@@ -1,0 +1,113 @@
+#pragma once
+// The fixed-rate closed loop (design "Data flow"): trajectory -> controller -> mixer -> motor
+// voltages -> vehicle (RK4), with sensors sampled on their own schedules. Integer-microsecond
+// time throughout; the controller reads its state from a StateSource (the truth by default),
+// so an estimator can be put in the loop without touching it.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "quadnav/control/controller.hpp"
+#include "quadnav/control/nav_state.hpp"
+#include "quadnav/control/trajectory.hpp"
+#include "quadnav/sensors/suite.hpp"
+#include "quadnav/sim/scenario.hpp"
+#include "quadnav/vehicle/dynamics.hpp"
+
+namespace quadnav::sim {
+
+/// The true state as the controller would like to see it.
+control::NavState nav_state_from_truth(const vehicle::VehicleState& truth);
+
+/// Where the controller's state comes from.
+class StateSource {
+ public:
+  virtual ~StateSource() = default;
+  /// Called at every physics step with the sensors that sampled at that step (possibly none),
+  /// before the controller (if it ticks at this step) asks for nav_state().
+  virtual void observe(std::uint64_t time_us, const vehicle::VehicleState& truth,
+                       const sensors::SensorSample& sample) = 0;
+  virtual control::NavState nav_state(std::uint64_t time_us) const = 0;
+};
+
+/// The truth, unchanged (the thesis flew its controller on the true state).
+class TruthSource final : public StateSource {
+ public:
+  void observe(std::uint64_t, const vehicle::VehicleState& truth, const sensors::SensorSample&) override {
+    state_ = nav_state_from_truth(truth);
+  }
+  control::NavState nav_state(std::uint64_t) const override { return state_; }
+
+ private:
+  control::NavState state_{};
+};
+
+/// What the loop did at one controller tick.
+struct CommandRecord {
+  std::uint64_t time_us{0};
+  control::ControllerOutput output{};
+  control::Reference reference{};
+  Eigen::Vector4d motor_voltage_V{0, 0, 0, 0};
+  Eigen::Vector4d rotor_speed_rad_s{0, 0, 0, 0};  // actual, at the tick
+};
+
+/// Observers the loop calls; each is optional. Sensor samples are reported only when some sensor
+/// sampled.
+struct SimObservers {
+  std::function<void(std::uint64_t time_us, const vehicle::VehicleState&, const sensors::SensorSample&)> truth;
+  std::function<void(const CommandRecord&)> command;
+  std::function<void(const sensors::SensorSample&)> sensors;
+};
+
+class Simulator {
+ public:
+  /// Validates the scenario (std::invalid_argument). `source` may be null: the truth is used.
+  explicit Simulator(const Scenario& scenario, std::unique_ptr<StateSource> source = nullptr);
+
+  /// Advances one physics step (and the controller and sensors when they are due).
+  void step(const SimObservers& observers = {});
+  /// Runs until the scenario's duration, then reports the final state to `observers.truth`.
+  void run(const SimObservers& observers = {});
+
+  [[nodiscard]] std::uint64_t time_us() const { return time_us_; }
+  [[nodiscard]] std::uint64_t end_time_us() const { return end_time_us_; }
+  [[nodiscard]] const vehicle::VehicleState& truth() const { return truth_; }
+  [[nodiscard]] const Scenario& scenario() const { return scenario_; }
+  [[nodiscard]] const control::Trajectory& trajectory() const { return trajectory_; }
+  [[nodiscard]] const StateSource& source() const { return *source_; }
+  [[nodiscard]] std::uint64_t controller_ticks() const { return controller_ticks_; }
+  [[nodiscard]] std::uint64_t saturated_ticks() const { return saturated_ticks_; }
+  /// Truth logging schedule (log_hz): true when the truth is due at the current time.
+  [[nodiscard]] bool log_due() const { return time_us_ >= next_log_us_; }
+  /// Specific force (5-4) at the current state with the current voltages.
+  [[nodiscard]] Eigen::Vector3d specific_force_body_m_s2() const;
+
+ private:
+  vehicle::ExternalWrench disturbance_at(std::uint64_t time_us) const;
+
+  Scenario scenario_;
+  control::Trajectory trajectory_;
+  control::CascadedController controller_;
+  sensors::SensorSuite sensors_;
+  std::unique_ptr<StateSource> source_;
+  vehicle::VehicleState truth_{};
+  Eigen::Vector4d voltage_V_{0, 0, 0, 0};
+  sensors::SensorSample sample_{};
+
+  std::uint64_t time_us_{0};
+  std::uint64_t end_time_us_{0};
+  std::uint64_t physics_tick_{0};
+  std::uint64_t controller_tick_index_{0};
+  std::uint64_t next_controller_us_{0};
+  std::uint64_t log_tick_index_{0};
+  std::uint64_t next_log_us_{0};
+  std::uint64_t controller_ticks_{0};
+  std::uint64_t saturated_ticks_{0};
+};
+
+}  // namespace quadnav::sim
