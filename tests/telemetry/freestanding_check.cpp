@@ -1,0 +1,28 @@
+// Compiled by the TelemetryFreestanding.* ctest cases (not part of telemetry_test): the encoder
+// header on its own, as the onboard/ firmware would use it, under C++14 with no C++ library.
+
+#include "quadnav/telemetry/downlink_encoder.hpp"
+
+namespace {
+using quadnav::telemetry::DataFormat;
+using quadnav::telemetry::EncodeStatus;
+
+static_assert(quadnav::telemetry::kPackBytes == 60, "20 frames of 3 bytes");
+static_assert(quadnav::telemetry::address_format(3) == DataFormat::kSigned16, "MicroMag is s16");
+static_assert(quadnav::telemetry::value_from_word(DataFormat::kSigned16, 0xFFFFu) == -1, "sign extension");
+static_assert(quadnav::telemetry::frame_word(0xCF, 0x7F, 0x7F) == 0xFFFFu, "16 data bits");
+}  // namespace
+
+// What a firmware downlink step does: one pair of frames into a UART buffer.
+extern "C" uint8_t quadnav_downlink_pair(const int32_t* values, uint8_t first_slot, uint8_t* out) {
+  const uint8_t a = quadnav::telemetry::kDownlinkOrder[first_slot];
+  const uint8_t b = quadnav::telemetry::kDownlinkOrder[first_slot + 1];
+  if (quadnav::telemetry::encode_frame(a, values[a], out) != EncodeStatus::kOk) return 0;
+  if (quadnav::telemetry::encode_frame(b, values[b], out + 3) != EncodeStatus::kOk) return 0;
+  return 6;
+}
+
+extern "C" uint8_t quadnav_downlink_pack(const int32_t* values, uint8_t* out) {
+  uint8_t bad = 0xFF;
+  return quadnav::telemetry::encode_pack(values, out, &bad) == EncodeStatus::kOk ? 0xFF : bad;
+}
