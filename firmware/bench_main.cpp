@@ -1,0 +1,267 @@
+// The onboard benchmark of scripts/avr-bench. One source, built twice:
+// - for the ATmega2560 (avr-g++ -Os, run in simavr): every call is timed with Timer1 at clk/1
+//   and the cycle counts are printed with the outputs over UART0;
+// - for the host (g++): the same outputs, no cycles.
+// scripts/avr-bench checks that both print the same "O" lines bit for bit.
+//
+// Input: the recorded sequence of bench_input.inc (real IMU motion in ADC counts), then
+// kStressRecords generated records (xorshift32: full-range and rail values, the other yaw
+// and control modes with the optional outer loops in the second half), so that the comparison
+// covers the saturation paths and every branch.
+//
+// Per record: "O <index> <outputs in hex>" and, on the AVR, "C <index> <configuration>
+// <cycles, decimal>" with the cycles of: one filter step (roll), tilt-compensated yaw,
+// small-angle yaw, one controller step with mixing, and the whole 381-Hz slot (both filters,
+// yaw, controller, mixing). Configuration 0 is the thesis's, 1 has every option on.
+#include <stdint.h>
+
+#include "quadnav/onboard/flight_slot.hpp"
+#include "quadnav/onboard/rom.hpp"
+
+#include "bench_input.inc"
+
+#if defined(__AVR__)
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <avr/sleep.h>
+#else
+#include <stdio.h>
+#endif
+
+namespace {
+
+using namespace quadnav::onboard;
+
+constexpr uint16_t kStressRecords = 1000;
+
+#if defined(__AVR__)
+void platform_init() {
+  UCSR0A = static_cast<uint8_t>(1u << U2X0);  // 2 Mbaud at 16 MHz: keeps simulated time short
+  UBRR0 = 0;
+  UCSR0B = static_cast<uint8_t>(1u << TXEN0);
+  UCSR0C = static_cast<uint8_t>(3u << UCSZ00);
+  TCCR1A = 0;
+  TCCR1B = static_cast<uint8_t>(1u << CS10);  // Timer1 at clk/1: one count per CPU cycle
+}
+void out_char(char c) {
+  while ((UCSR0A & (1u << UDRE0)) == 0) {
+  }
+  UDR0 = static_cast<uint8_t>(c);
+}
+inline uint16_t cycles_now() { return TCNT1; }
+[[noreturn]] void platform_halt() {
+  while ((UCSR0A & (1u << TXC0)) == 0) {  // let the last byte leave
+  }
+  cli();
+  sleep_enable();
+  for (;;) sleep_cpu();  // simavr ends the run: sleeping with interrupts off
+}
+#else
+void platform_init() {}
+void out_char(char c) { putchar(c); }
+inline uint16_t cycles_now() { return 0; }
+void platform_halt() { fflush(stdout); }
+#endif
+
+void out_hex(uint32_t v, uint8_t digits) {
+  static const char kHex[] = "0123456789abcdef";
+  out_char(' ');
+  for (int8_t i = static_cast<int8_t>(digits - 1); i >= 0; --i) {
+    out_char(kHex[(v >> (4 * i)) & 0xFu]);
+  }
+}
+void out_i32(int32_t v) { out_hex(static_cast<uint32_t>(v), 8); }
+void out_i16(int16_t v) { out_hex(static_cast<uint16_t>(v), 4); }
+void out_u16(uint16_t v) { out_hex(v, 4); }
+[[gnu::unused]] void out_dec(uint16_t v) {  // cycles: AVR only
+  char digits[5];
+  uint8_t n = 0;
+  do {
+    digits[n++] = static_cast<char>('0' + v % 10u);
+    v = static_cast<uint16_t>(v / 10u);
+  } while (v != 0);
+  out_char(' ');
+  while (n != 0) out_char(digits[--n]);
+}
+
+uint32_t g_rng = 2463534242u;
+uint32_t next_random() {  // xorshift32
+  g_rng ^= g_rng << 13;
+  g_rng ^= g_rng >> 17;
+  g_rng ^= g_rng << 5;
+  return g_rng;
+}
+uint16_t random_below(uint16_t n) { return static_cast<uint16_t>(next_random() % n); }
+int16_t random_i16() { return static_cast<int16_t>(static_cast<uint16_t>(next_random())); }
+
+// A stress record: mode 0 uniform over the ADC and int16 ranges, 1 rails, 2 small values.
+// The optional outer loops are fed only in the "all options" half.
+void stress_input(uint16_t i, bool options, SlotInput& in) {
+  const uint8_t mode = static_cast<uint8_t>(i % 3);
+  auto adc = [mode]() -> uint16_t {
+    if (mode == 1) return (next_random() & 1u) ? uint16_t{1023} : uint16_t{0};
+    if (mode == 2) return static_cast<uint16_t>(508 + random_below(9));
+    return random_below(1024);
+  };
+  auto mag = [mode]() -> int16_t {
+    if (mode == 1) return (next_random() & 1u) ? int16_t{32767} : int16_t{-32768};
+    if (mode == 2) return static_cast<int16_t>(static_cast<int16_t>(random_below(7)) - 3);
+    return random_i16();
+  };
+  in.gyro_x = adc();
+  in.gyro_y = adc();
+  in.gyro_z = adc();
+  in.acc_x = adc();
+  in.acc_y = adc();
+  in.mag_x = mag();
+  in.mag_y = mag();
+  in.mag_z = mag();
+  in.command.rc.throttle_ticks = mode == 1 ? ((next_random() & 1u) ? uint16_t{65535} : uint16_t{0})
+                                   : static_cast<uint16_t>(next_random());
+  in.command.rc.roll_ticks = static_cast<uint16_t>(next_random());
+  in.command.rc.pitch_ticks = static_cast<uint16_t>(next_random());
+  in.command.rc.yaw_ticks = static_cast<uint16_t>(next_random());
+  in.command.yaw_setpoint_bam = random_i16();
+  in.command.outer.height_valid = options;
+  in.command.outer.position_valid = options;
+  in.command.outer.z_mm = random_i16();
+  in.command.outer.z_setpoint_mm = random_i16();
+  in.command.outer.z_rate_mm_s = random_i16();
+  in.command.outer.x_mm = random_i16();
+  in.command.outer.x_setpoint_mm = random_i16();
+  in.command.outer.x_rate_mm_s = random_i16();
+  in.command.outer.y_mm = random_i16();
+  in.command.outer.y_setpoint_mm = random_i16();
+  in.command.outer.y_rate_mm_s = random_i16();
+}
+
+void recorded_input(uint16_t i, SlotInput& in) {
+  const uint16_t* r = kBenchInput + static_cast<uint32_t>(i) * kRecordWords;
+  in.gyro_x = rom_read_u16(r + 0);
+  in.gyro_y = rom_read_u16(r + 1);
+  in.gyro_z = rom_read_u16(r + 2);
+  in.acc_x = rom_read_u16(r + 3);
+  in.acc_y = rom_read_u16(r + 4);
+  in.mag_x = static_cast<int16_t>(rom_read_u16(r + 6));
+  in.mag_y = static_cast<int16_t>(rom_read_u16(r + 7));
+  in.mag_z = static_cast<int16_t>(rom_read_u16(r + 8));
+  in.command.rc.throttle_ticks = rom_read_u16(r + 9);
+  in.command.rc.roll_ticks = rom_read_u16(r + 10);
+  in.command.rc.pitch_ticks = rom_read_u16(r + 11);
+  in.command.rc.yaw_ticks = rom_read_u16(r + 12);
+}
+
+FlightParams g_params;
+FlightParams g_stress_params;
+FlightState g_state;
+
+}  // namespace
+
+int main() {
+  platform_init();
+  g_stress_params.yaw_mode = YawMode::small_angle;
+  g_stress_params.control.mode = ControlMode::rate_only;
+  g_stress_params.control.gains.height_q8 = 900;
+  g_stress_params.control.gains.climb_rate_q8 = -700;
+  g_stress_params.control.gains.position_x_q8 = 32767;
+  g_stress_params.control.gains.velocity_x_q8 = -32768;
+  g_stress_params.control.gains.position_y_q8 = -20000;
+  g_stress_params.control.gains.velocity_y_q8 = 12345;
+  g_stress_params.control.pwm_min = 10;
+  g_stress_params.control.pwm_max = 1000;
+
+  // Cost of the two timer reads around a call, subtracted from every measurement.
+  const uint16_t read_a = cycles_now();
+  const uint16_t read_b = cycles_now();
+  const uint16_t overhead = static_cast<uint16_t>(read_b - read_a);
+  SlotOutput out;
+#if defined(__AVR__)
+  // Sizes of the caller-owned structs on the target, bytes.
+  out_char('S');
+  out_dec(sizeof(FlightParams));
+  out_dec(sizeof(FlightState));
+  out_dec(sizeof(SlotInput));
+  out_dec(sizeof(SlotOutput));
+  out_char('\n');
+#endif
+  const uint16_t total = static_cast<uint16_t>(kRecordCount + kStressRecords);
+  for (uint16_t i = 0; i < total; ++i) {
+    SlotInput in;
+    const bool stress = i >= kRecordCount;
+    // Configuration 0: as flown (Table 8-3, rate + angle, tilt-compensated yaw, no outer
+    // loops). Configuration 1, the second half of the stress records: every option on.
+    const bool options = stress && i >= kRecordCount + kStressRecords / 2;
+    if (stress) {
+      stress_input(static_cast<uint16_t>(i - kRecordCount), options, in);
+    } else {
+      recorded_input(i, in);
+    }
+    const FlightParams& prm = options ? g_stress_params : g_params;
+
+    // The parts, each on copies so the state advances once, in the slot below.
+    const int16_t p = counts_minus_zero(in.gyro_x, prm.zero.gyro_x);
+    const int16_t ay = counts_minus_zero(in.acc_y, prm.zero.acc_y);
+    AttitudeAxisState roll_copy = g_state.roll;
+    uint16_t t0 = cycles_now();
+    attitude_axis_step(prm.roll, roll_copy, p, ay);
+    const uint16_t c_filter = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+
+    const int16_t roll_bam = attitude_units_to_bam(prm.roll, attitude_angle_units(g_state.roll));
+    const int16_t pitch_bam =
+        attitude_units_to_bam(prm.pitch, attitude_angle_units(g_state.pitch));
+    t0 = cycles_now();
+    const int16_t yaw_tilt = yaw_tilt_compensated_bam(in.mag_x, in.mag_y, in.mag_z, roll_bam,
+                                                      pitch_bam);
+    const uint16_t c_yaw = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+    t0 = cycles_now();
+    const int16_t yaw_small = yaw_small_angle_bam(in.mag_x, in.mag_y);
+    const uint16_t c_yaw_small = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+
+    ControllerOutput ctrl_out;
+    t0 = cycles_now();
+    controller_step(prm.control, in.command, out.estimate, ctrl_out);
+    const uint16_t c_ctrl = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+
+    t0 = cycles_now();
+    flight_slot_step(prm, g_state, in, out);
+    const uint16_t c_slot = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+
+    out_char('O');
+    out_u16(i);
+    for (uint8_t m = 0; m < 4; ++m) out_u16(out.control.motor_pwm[m]);
+    out_i32(g_state.roll.angle_q8);
+    out_i32(g_state.pitch.angle_q8);
+    out_i32(g_state.roll.bias_q24);
+    out_i32(g_state.pitch.bias_q24);
+    out_i16(out.estimate.yaw_bam);
+    out_i16(out.control.u_throttle);
+    out_i16(out.control.u_roll);
+    out_i16(out.control.u_pitch);
+    out_i16(out.control.u_yaw);
+    out_i32(roll_copy.angle_q8);
+    out_i32(roll_copy.bias_q24);
+    out_i16(yaw_tilt);
+    out_i16(yaw_small);
+    for (uint8_t m = 0; m < 4; ++m) out_u16(ctrl_out.motor_pwm[m]);
+    out_char('\n');
+#if defined(__AVR__)
+    out_char('C');
+    out_u16(i);
+    out_dec(options ? 1u : 0u);
+    out_dec(c_filter);
+    out_dec(c_yaw);
+    out_dec(c_yaw_small);
+    out_dec(c_ctrl);
+    out_dec(c_slot);
+    out_char('\n');
+#else
+    (void)c_filter;
+    (void)c_yaw;
+    (void)c_yaw_small;
+    (void)c_ctrl;
+    (void)c_slot;
+#endif
+  }
+  platform_halt();
+  return 0;
+}

@@ -1,0 +1,78 @@
+// The onboard sources stay freestanding: no floating point, heap, exceptions, RTTI or C++
+// library headers (the AVR toolchain has none), checked on the source text itself. The
+// host-only helpers (host_*.hpp) are exempt.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <cctype>
+#include <string>
+
+namespace {
+
+std::string strip_comments(const std::string& s) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.compare(i, 2, "//") == 0) {
+      while (i < s.size() && s[i] != '\n') ++i;
+      out += '\n';
+    } else if (s.compare(i, 2, "/*") == 0) {
+      i = s.find("*/", i + 2);
+      if (i == std::string::npos) break;
+      ++i;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
+// Identifiers of the code (letters, digits, underscores), comments already removed.
+std::set<std::string> identifiers(const std::string& code) {
+  std::set<std::string> out;
+  std::string cur;
+  for (const char c : code) {
+    if (std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_') {
+      cur += c;
+    } else if (!cur.empty()) {
+      out.insert(cur);
+      cur.clear();
+    }
+  }
+  if (!cur.empty()) out.insert(cur);
+  return out;
+}
+
+TEST(OnboardLint, SourcesAreFreestandingIntegerCode) {
+  const std::filesystem::path dir =
+      std::filesystem::path(QUADNAV_SOURCE_DIR) / "src/quadnav/onboard";
+  const std::set<std::string> forbidden = {
+      "float", "double", "new", "delete", "malloc", "calloc", "realloc", "free", "throw",
+      "try", "catch", "typeid", "dynamic_cast", "std"};
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    const std::string ext = entry.path().extension().string();
+    if ((ext != ".hpp" && ext != ".cpp") || name.rfind("host_", 0) == 0) continue;
+    std::ifstream f(entry.path());
+    std::stringstream ss;
+    ss << f.rdbuf();
+    const std::string code = strip_comments(ss.str());
+    for (const std::string& id : identifiers(code)) {
+      EXPECT_EQ(forbidden.count(id), 0u) << name << " uses '" << id << "'";
+    }
+    std::istringstream lines(code);
+    for (std::string line; std::getline(lines, line);) {
+      const auto pos = line.find("#include <");
+      if (pos == std::string::npos) continue;
+      const std::string h = line.substr(pos + 10, line.find('>', pos) - pos - 10);
+      EXPECT_TRUE(h == "stdint.h" || h == "avr/pgmspace.h") << name << " includes <" << h << ">";
+    }
+    ++files;
+  }
+  EXPECT_GE(files, 10);
+}
+
+}  // namespace
