@@ -1,5 +1,7 @@
 #include "quadnav/io/config.hpp"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "quadnav/io/error.hpp"
@@ -86,6 +88,21 @@ TEST(Config, ChoiceListsAllowedValues) {
   std::string m = "complete";
   const auto e = expect_input_error([&] { root.read_choice("m", m, {"complete", "simplified"}); });
   EXPECT_NE(std::string(e.what()).find("complete, simplified"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace quadnav::io
+
+namespace quadnav::io {
+namespace {
+
+TEST(Config, InfinityOnlyWhereTheRangeAllowsIt) {
+  const auto root = ConfigNode::load_string("a: .inf\nb: -.inf\n", "i.yaml");
+  double a = 0, b = 0;
+  EXPECT_THROW(root.read_double("a", a), InputError);
+  root.read_double("a", a, Range::non_negative_or_inf());
+  EXPECT_TRUE(std::isinf(a));
+  EXPECT_THROW(root.read_double("b", b, Range::non_negative_or_inf()), InputError);
 }
 
 }  // namespace

@@ -111,7 +111,7 @@ double ConfigNode::parse_double(const YAML::Node& n, const std::string& key, Ran
   } catch (const YAML::Exception&) {
     throw InputError(state_->file, line, where, "expected a number, got '" + n.Scalar() + "'");
   }
-  if (!std::isfinite(v)) throw InputError(state_->file, line, where, "must be finite, got '" + n.Scalar() + "'");
+  if (std::isnan(v) || (std::isinf(v) && !range.allow_infinity)) throw InputError(state_->file, line, where, "must be finite, got '" + n.Scalar() + "'");
   if (!in_range(v, range)) {
     throw InputError(state_->file, line, where, "value " + n.Scalar() + " outside " + describe_range(range));
   }

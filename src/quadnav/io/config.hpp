@@ -25,10 +25,15 @@ struct Range {
   double max{std::numeric_limits<double>::infinity()};
   bool min_exclusive{false};
   bool max_exclusive{false};
+  bool allow_infinity{false};  // accept .inf / -.inf (if inside the interval); NaN never
 
-  static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false}; }
-  static Range non_negative() { return {0.0, std::numeric_limits<double>::infinity(), false, false}; }
-  static Range between(double lo, double hi) { return {lo, hi, false, false}; }
+  static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false, false}; }
+  static Range non_negative() { return {0.0, std::numeric_limits<double>::infinity(), false, false, false}; }
+  static Range between(double lo, double hi) { return {lo, hi, false, false, false}; }
+  /// [0, +inf], +inf included (e.g. "no limit").
+  static Range non_negative_or_inf() {
+    return {0.0, std::numeric_limits<double>::infinity(), false, false, true};
+  }
 };
 
 class ConfigNode {

@@ -89,7 +89,8 @@ void read_pid(const ConfigNode& parent, const std::string& key, control::PidPara
   n->read_double("kp", pid.kp);
   n->read_double("ki", pid.ki);
   n->read_double("kd", pid.kd);
-  n->read_double("integral_limit", pid.integral_limit, Range::non_negative());
+  n->read_double("integral_limit", pid.integral_limit, Range::non_negative_or_inf());
+  n->read_double("integral_band", pid.integral_band, Range::non_negative_or_inf());
 }
 
 void read_controller(const ConfigNode& n, control::ControllerParams& c) {
@@ -229,7 +230,10 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
     read_angle_deg(*r, "psi_room_deg", s.room.psi_room_rad, Range::between(-360.0, 360.0));
   }
   if (const auto v = root.optional_child("vehicle")) read_vehicle(*v, s.vehicle);
-  if (const auto c = root.optional_child("controller")) read_controller(*c, s.controller);
+  if (const auto c = root.optional_child("controller")) {
+    read_controller(*c, s.controller);
+    c->read_bool("use_model_hover_factors", s.controller_uses_model_hover_factors);
+  }
   if (const auto i = root.optional_child("initial")) read_initial(*i, s.initial);
   if (const auto sn = root.optional_child("sensors")) read_sensors(*sn, s.sensors);
   s.sensors.room = s.room;

@@ -48,6 +48,10 @@ struct Scenario {
   math::Room room{};
   vehicle::VehicleParams vehicle{};
   control::ControllerParams controller{};
+  // The controller's thrust and drag factors b, d (3-35, 3-36) are the hover factors of the model
+  // being flown (for the complete model T_BET(Omega_H)/Omega_H^2, 1.5 % above App. A-1's b), as a
+  // thrust-stand identification would give; false: App. A-1's printed b and d.
+  bool controller_uses_model_hover_factors{true};
   InitialState initial{};
   control::TrajectoryMode trajectory_mode{control::TrajectoryMode::kInterpolated};
   std::vector<control::Waypoint> waypoints{};

@@ -5,6 +5,7 @@
 
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/vehicle/motor.hpp"
+#include "quadnav/vehicle/rotor.hpp"
 
 namespace quadnav::sim {
 namespace {
@@ -16,6 +17,13 @@ control::ControllerParams controller_params_for(const Scenario& s) {
   c.gravity_m_s2 = s.vehicle.gravity_m_s2;
   c.mixer.thrust_factor_N_s2 = s.vehicle.thrust_factor_N_s2;
   c.mixer.drag_factor_N_m_s2 = s.vehicle.drag_factor_N_m_s2;
+  if (s.controller_uses_model_hover_factors && s.vehicle.fidelity == vehicle::ModelFidelity::kComplete) {
+    // b and d as a hover test of this model would measure them: (3-35), (3-36) at Omega_H.
+    const double w = s.vehicle.hover_rotor_speed_rad_s();
+    const vehicle::RotorLoads hover = vehicle::rotor_loads(s.vehicle, w, Eigen::Vector3d::Zero());
+    c.mixer.thrust_factor_N_s2 = hover.thrust_N / (w * w);
+    c.mixer.drag_factor_N_m_s2 = hover.drag_torque_N_m / (w * w);
+  }
   // Never command more than the motors can hold at u_max.
   c.mixer.rotor_speed_max_rad_s = std::min(c.mixer.rotor_speed_max_rad_s, vehicle::max_rotor_speed_rad_s(s.vehicle));
   return c;
