@@ -39,12 +39,12 @@ class StateSource {
 class TruthSource final : public StateSource {
  public:
   void observe(std::uint64_t, const vehicle::VehicleState& truth, const sensors::SensorSample&) override {
-    state_ = nav_state_from_truth(truth);
+    truth_ = truth;  // converted only when the controller asks (it ticks 10x less often)
   }
-  control::NavState nav_state(std::uint64_t) const override { return state_; }
+  control::NavState nav_state(std::uint64_t) const override { return nav_state_from_truth(truth_); }
 
  private:
-  control::NavState state_{};
+  vehicle::VehicleState truth_{};
 };
 
 /// What the loop did at one controller tick.

@@ -1,0 +1,121 @@
+// `quadnav simulate` from the outside: exit codes, messages, files (issue 2, items 6 and 7).
+
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "cli_helpers.hpp"
+#include "quadnav/io/csv.hpp"
+
+namespace quadnav::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* kMinimal =
+    "duration_s: 2.0\n"
+    "trajectory:\n"
+    "  waypoints:\n"
+    "    - {t_s: 0.0, x_m: 2.0, y_m: 2.0, z_m: -1.0}\n";
+
+TEST(SimulateCli, DefaultFlightWritesAllFilesWithTheirSchema) {
+  const fs::path dir = fresh_dir("default");
+  const CliResult r = run_quadnav("simulate --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("tracking error"), std::string::npos);
+  for (const char* f : {"truth.csv", "commands.csv", "sensors.csv", "summary.json"}) {
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+  }
+  const auto truth = io::read_csv((dir / "out" / "truth.csv").string());
+  EXPECT_EQ(truth.rows.size(), 6001u);
+  EXPECT_TRUE(truth.skipped.empty());
+  for (const char* col : {"t_s", "x_m", "y_m", "z_m", "u_m_s", "v_m_s", "w_m_s", "phi_rad", "theta_rad",
+                          "psi_rad", "p_rad_s", "q_rad_s", "r_rad_s", "gyro_bias_x_rad_s", "acc_bias_z_m_s2"}) {
+    EXPECT_TRUE(truth.column(col).has_value()) << col;
+  }
+  const auto cmds = io::read_csv((dir / "out" / "commands.csv").string());
+  for (const char* col : {"U1_N", "U2_N", "U3_N", "U4_N_m", "omega_1_rad_s", "u_motor_4_V"}) {
+    EXPECT_TRUE(cmds.column(col).has_value()) << col;
+  }
+  // No temporary left behind.
+  for (const auto& e : fs::directory_iterator(dir / "out")) {
+    EXPECT_EQ(e.path().string().find(".part-"), std::string::npos) << e.path();
+  }
+}
+
+TEST(SimulateCli, ScenarioFileIsFlown) {
+  const fs::path dir = fresh_dir("file");
+  write_file(dir / "s.yaml", kMinimal);
+  const CliResult r = run_quadnav("simulate " + (dir / "s.yaml").string() + " --out " + (dir / "o").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(io::read_csv((dir / "o" / "truth.csv").string()).rows.size(), 201u);
+}
+
+struct BadCase {
+  const char* name;
+  std::string yaml;
+  std::string key;   // must appear in the message
+  int line;          // must appear as file:line (0: no line check)
+};
+
+class BadScenario : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadScenario, ExitsWithCode2NamingFileKeyAndLineAndWritesNothing) {
+  const BadCase& c = GetParam();
+  const fs::path dir = fresh_dir(std::string("bad_") + c.name);
+  const fs::path file = dir / "scenario.yaml";
+  write_file(file, c.yaml);
+  const fs::path out = dir / "out";
+  const CliResult r = run_quadnav("simulate " + file.string() + " --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(file.string()), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(c.key), std::string::npos) << r.output;
+  if (c.line > 0) {
+    EXPECT_NE(r.output.find(file.string() + ":" + std::to_string(c.line)), std::string::npos) << r.output;
+  }
+  EXPECT_FALSE(fs::exists(out)) << "output written for a bad scenario";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadScenario,
+    ::testing::Values(
+        BadCase{"unknown_key", std::string(kMinimal) + "vehicle:\n  mass_kgg: 0.5\n", "vehicle.mass_kgg", 6},
+        BadCase{"missing_key", "trajectory:\n  waypoints:\n    - {t_s: 0, x_m: 1, y_m: 1, z_m: -1}\n",
+                "duration_s", 0},
+        BadCase{"missing_waypoint_field", "duration_s: 1\ntrajectory:\n  waypoints:\n    - {t_s: 0, x_m: 1, y_m: 1}\n",
+                "z_m", 4},
+        BadCase{"wrong_type", std::string(kMinimal) + "seed: abc\n", "seed", 5},
+        BadCase{"nan", std::string(kMinimal) + "vehicle:\n  arm_length_m: .nan\n", "vehicle.arm_length_m", 6},
+        BadCase{"negative_mass", std::string(kMinimal) + "vehicle:\n  mass_kg: -0.53\n", "vehicle.mass_kg", 6},
+        BadCase{"waypoint_outside_room",
+                "duration_s: 1\ntrajectory:\n  waypoints:\n    - {t_s: 0, x_m: 1, y_m: 1, z_m: -1}\n"
+                "    - {t_s: 5, x_m: 4.5, y_m: 1, z_m: -1}\n",
+                "waypoints[1]", 5},
+        BadCase{"zero_duration", "duration_s: 0\ntrajectory:\n  waypoints:\n    - {t_s: 0, x_m: 1, y_m: 1, z_m: -1}\n",
+                "duration_s", 1},
+        BadCase{"times_not_increasing",
+                "duration_s: 1\ntrajectory:\n  waypoints:\n    - {t_s: 2, x_m: 1, y_m: 1, z_m: -1}\n"
+                "    - {t_s: 1, x_m: 1, y_m: 1, z_m: -1}\n",
+                "waypoints[1].t_s", 5},
+        BadCase{"syntax", "duration_s: [1\ntrajectory: 2\n", "YAML", 0}),
+    [](const ::testing::TestParamInfo<BadCase>& p) { return std::string(p.param.name); });
+
+TEST(SimulateCli, MissingFileAndMissingOutAreBadInput) {
+  const fs::path dir = fresh_dir("missing");
+  CliResult r = run_quadnav("simulate " + (dir / "nope.yaml").string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("nope.yaml"), std::string::npos);
+  r = run_quadnav("simulate");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--out"), std::string::npos);
+}
+
+TEST(SimulateCli, HelpExitsZero) {
+  const CliResult r = run_quadnav("simulate --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--out"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace quadnav::testing
