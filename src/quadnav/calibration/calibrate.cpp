@@ -1,0 +1,596 @@
+#include "quadnav/calibration/calibrate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "quadnav/calibration/adc.hpp"
+#include "quadnav/io/error.hpp"
+
+namespace quadnav::calibration {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::size_t sz(int k) { return static_cast<std::size_t>(k); }
+
+std::int64_t seconds_to_us(double t_s) { return static_cast<std::int64_t>(std::llround(t_s * 1e6)); }
+
+bool triad_ok(const std::array<SampleFault, kAddressCount>& f, int first) {
+  return f[sz(first)] == SampleFault::kNone && f[sz(first + 1)] == SampleFault::kNone &&
+         f[sz(first + 2)] == SampleFault::kNone;
+}
+bool triad_any(const std::array<SampleFault, kAddressCount>& f, int first) {
+  return f[sz(first)] != SampleFault::kAbsent || f[sz(first + 1)] != SampleFault::kAbsent ||
+         f[sz(first + 2)] != SampleFault::kAbsent;
+}
+
+std::array<SampleFault, kAddressCount> classify_all(const RawSample& s) {
+  std::array<SampleFault, kAddressCount> f{};
+  for (std::size_t a = 0; a < kAddressCount; ++a) f[a] = classify_sample(static_cast<std::uint8_t>(a), s.value[a]);
+  return f;
+}
+
+// Running sums relative to a reference value (keeps the variance free of cancellation).
+struct Moments {
+  std::array<double, 3> ref{};
+  std::array<double, 3> sum{};
+  std::array<double, 3> sum2{};
+  std::size_t n{0};
+  void add(const double* v) {
+    if (n == 0) {
+      for (std::size_t k = 0; k < 3; ++k) ref[k] = v[k];
+    }
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double d = v[k] - ref[k];
+      sum[k] += d;
+      sum2[k] += d * d;
+    }
+    ++n;
+  }
+  std::array<double, 3> mean() const {
+    std::array<double, 3> m{};
+    for (std::size_t k = 0; k < 3; ++k) m[k] = ref[k] + sum[k] / static_cast<double>(n);
+    return m;
+  }
+  std::array<double, 3> stddev() const {
+    std::array<double, 3> s{};
+    if (n < 2) return s;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double nn = static_cast<double>(n);
+      const double var = (sum2[k] - sum[k] * sum[k] / nn) / (nn - 1.0);
+      s[k] = std::sqrt(std::max(var, 0.0));
+    }
+    return s;
+  }
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+RawLog raw_log_from_records(const std::vector<telemetry::PackRecord>& records, std::string source) {
+  RawLog log;
+  log.source = std::move(source);
+  log.samples.reserve(records.size());
+  for (const telemetry::PackRecord& r : records) {
+    RawSample s;
+    s.time_us = r.time_us;
+    for (std::uint8_t a = 0; a < kAddressCount; ++a) {
+      s.value[a] = r.has(a) ? static_cast<double>(r.values[a]) : kNaN;
+    }
+    log.samples.push_back(s);
+  }
+  return log;
+}
+
+RawLog raw_log_from_table(const io::CsvTable& table) {
+  RawLog log;
+  log.source = table.file;
+  const std::optional<std::size_t> t_col = table.column("t_s");
+  if (!t_col) throw io::InputError(table.file, 1, "t_s", "a raw.csv needs a t_s column");
+  std::array<std::optional<std::size_t>, kAddressCount> col{};
+  for (const telemetry::AddressInfo& info : telemetry::kAddressMap) {
+    col[info.address] = table.column(std::string(info.name));
+    if (!col[info.address]) log.missing_columns.emplace_back(info.name);
+  }
+  for (const std::string& c : table.columns) {
+    if (c != "t_s" && !telemetry::address_from_name(c)) log.ignored_columns.push_back(c);
+  }
+  log.unreadable_rows = table.skipped;
+  log.samples.reserve(table.rows.size());
+  for (std::size_t i = 0; i < table.rows.size(); ++i) {
+    const std::vector<double>& row = table.rows[i];
+    const std::size_t line = i < table.row_lines.size() ? table.row_lines[i] : 0;
+    const double t_s = row[*t_col];
+    if (!std::isfinite(t_s) || std::fabs(t_s) > 9.0e12) {
+      log.unreadable_rows.push_back({line, "t_s empty or out of range"});
+      continue;
+    }
+    RawSample s;
+    s.time_us = seconds_to_us(t_s);
+    s.line = line;
+    for (std::size_t a = 0; a < kAddressCount; ++a) s.value[a] = col[a] ? row[*col[a]] : kNaN;
+    log.samples.push_back(s);
+  }
+  return log;
+}
+
+RawLog read_raw_csv(const std::string& path) { return raw_log_from_table(io::read_csv(path)); }
+
+SampleFault classify_sample(std::uint8_t address, double v) {
+  if (std::isnan(v)) return SampleFault::kAbsent;
+  if (address >= kAddressCount || !std::isfinite(v) || v != std::floor(v)) return SampleFault::kOutOfFormat;
+  const telemetry::DataFormat format = telemetry::address_format(address);
+  const double lo = static_cast<double>(telemetry::format_min(format));
+  const double hi = static_cast<double>(telemetry::format_max(format));
+  if (v < lo || v > hi) return SampleFault::kOutOfFormat;
+  if (format != telemetry::DataFormat::kUnsigned16 && (v == lo || v == hi)) return SampleFault::kClipped;
+  return SampleFault::kNone;
+}
+
+bool SensorsRow::any() const {
+  return std::any_of(value.begin(), value.end(), [](double v) { return !std::isnan(v); });
+}
+
+bool operator==(const SensorsRow& a, const SensorsRow& b) {
+  if (a.time_us != b.time_us) return false;
+  for (std::size_t k = 0; k < a.value.size(); ++k) {
+    const bool na = std::isnan(a.value[k]);
+    const bool nb = std::isnan(b.value[k]);
+    if (na != nb || (!na && a.value[k] != b.value[k])) return false;
+  }
+  return true;
+}
+
+std::uint64_t CalibrationCounters::faulty_samples() const {
+  std::uint64_t n = 0;
+  for (const AddressCounters& a : address) n += a.out_of_format + a.clipped;
+  return n;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Static segment.
+
+std::optional<StaticSegment> detect_static_segment(const RawLog& log, const StaticSegmentConfig& cfg,
+                                                   double max_gap_s) {
+  const bool use_acc = std::isfinite(cfg.acc_std_max_counts);
+  // The usable samples, as offsets from the first (exact prefix sums of small numbers).
+  std::vector<std::int64_t> t;
+  std::vector<std::array<double, 6>> v;
+  for (const RawSample& s : log.samples) {
+    const auto f = classify_all(s);
+    if (!triad_ok(f, telemetry::kGyroX)) continue;
+    if (use_acc && !triad_ok(f, telemetry::kAccX)) continue;
+    t.push_back(s.time_us);
+    std::array<double, 6> x{s.value[telemetry::kGyroX], s.value[telemetry::kGyroY], s.value[telemetry::kGyroZ],
+                            use_acc ? s.value[telemetry::kAccX] : 0.0, use_acc ? s.value[telemetry::kAccY] : 0.0,
+                            use_acc ? s.value[telemetry::kAccZ] : 0.0};
+    v.push_back(x);
+  }
+  const std::size_t n = t.size();
+  if (n < 2) return std::nullopt;
+  const std::array<double, 6> ref = v[0];
+  std::vector<std::array<double, 6>> s1(n + 1), s2(n + 1);
+  std::vector<std::size_t> gaps(n, 0);  // gaps[k]: number of gaps between samples 0..k
+  s1[0].fill(0.0);
+  s2[0].fill(0.0);
+  const auto max_gap_us = static_cast<std::int64_t>(std::llround(max_gap_s * 1e6));
+  for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t c = 0; c < 6; ++c) {
+      const double d = v[k][c] - ref[c];
+      s1[k + 1][c] = s1[k][c] + d;
+      s2[k + 1][c] = s2[k][c] + d * d;
+    }
+    if (k > 0) gaps[k] = gaps[k - 1] + (t[k] - t[k - 1] > max_gap_us ? 1U : 0U);
+  }
+  const auto window_us = static_cast<std::int64_t>(std::llround(cfg.min_duration_s * 1e6));
+  // Window [i, j]: j the first sample at least min_duration after i.
+  auto window_end = [&](std::size_t i, std::size_t from) -> std::optional<std::size_t> {
+    std::size_t j = std::max(from, i + 1);
+    while (j < n && t[j] - t[i] < window_us) ++j;
+    if (j >= n) return std::nullopt;
+    return j;
+  };
+  auto is_static = [&](std::size_t i, std::size_t j) {
+    if (gaps[j] != gaps[i]) return false;
+    const double m = static_cast<double>(j - i + 1);
+    for (std::size_t c = 0; c < 6; ++c) {
+      if (c >= 3 && !use_acc) break;
+      const double sum = s1[j + 1][c] - s1[i][c];
+      const double sum2 = s2[j + 1][c] - s2[i][c];
+      const double var = std::max((sum2 - sum * sum / m) / (m - 1.0), 0.0);
+      const double limit = c < 3 ? cfg.gyro_std_max_counts : cfg.acc_std_max_counts;
+      if (std::sqrt(var) > limit) return false;
+    }
+    return true;
+  };
+  std::size_t j = 1;
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const std::optional<std::size_t> ji = window_end(i, j);
+    if (!ji) return std::nullopt;
+    j = *ji;
+    if (!is_static(i, j)) continue;
+    // Extend while the next windows are static too, up to max_duration.
+    std::size_t end = j;
+    std::size_t jj = j;
+    for (std::size_t k = i + 1; k + 1 < n; ++k) {
+      const std::optional<std::size_t> jk = window_end(k, jj);
+      if (!jk || !is_static(k, *jk)) break;
+      if (std::isfinite(cfg.max_duration_s) &&
+          static_cast<double>(t[*jk] - t[i]) > cfg.max_duration_s * 1e6) {
+        break;
+      }
+      jj = *jk;
+      end = jj;
+    }
+    StaticSegment seg = measure_static_segment(log, t[i], t[end]);
+    seg.detected = true;
+    return seg;
+  }
+  return std::nullopt;
+}
+
+StaticSegment measure_static_segment(const RawLog& log, std::int64_t start_us, std::int64_t end_us) {
+  Moments gyro;
+  Moments acc;
+  for (const RawSample& s : log.samples) {
+    if (s.time_us < start_us || s.time_us > end_us) continue;
+    const auto f = classify_all(s);
+    if (triad_ok(f, telemetry::kGyroX)) gyro.add(&s.value[telemetry::kGyroX]);
+    if (triad_ok(f, telemetry::kAccX)) acc.add(&s.value[telemetry::kAccX]);
+  }
+  if (gyro.n < 2) {
+    throw io::InputError(log.source, 0, "static_segment.t_start_s",
+                         "the static segment [" + std::to_string(static_cast<double>(start_us) * 1e-6) + ", " +
+                             std::to_string(static_cast<double>(end_us) * 1e-6) +
+                             "] s holds fewer than two valid gyro samples");
+  }
+  StaticSegment seg;
+  seg.start_us = start_us;
+  seg.end_us = end_us;
+  seg.gyro_samples = gyro.n;
+  seg.gyro_mean_counts = gyro.mean();
+  seg.gyro_std_counts = gyro.stddev();
+  seg.acc_samples = acc.n;
+  if (acc.n > 0) {
+    seg.acc_mean_counts = acc.mean();
+    seg.acc_std_counts = acc.stddev();
+  }
+  return seg;
+}
+
+CalibrationConfig apply_static_segment(const CalibrationConfig& config, const StaticSegment& segment) {
+  CalibrationConfig c = config;
+  c.gyro.zero_counts = segment.gyro_mean_counts;  // 9-1-1: rate zero at rest (earth rate < 0.01 count)
+  if (segment.acc_samples > 0) {
+    const Eigen::Vector3d f = static_specific_force(config.accelerometer.gravity_m_s2,
+                                                    config.static_segment.roll_rad, config.static_segment.pitch_rad);
+    for (std::size_t k = 0; k < 3; ++k) {
+      // 9-1-2: the reading at rest minus what the static specific force (8-1) explains.
+      c.accelerometer.zero_counts[k] =
+          segment.acc_mean_counts[k] - f(static_cast<Eigen::Index>(k)) / config.accelerometer.scale_m_s2_per_count[k];
+    }
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Streaming.
+
+StreamCalibrator::StreamCalibrator(const CalibrationConfig& config) : config_(config) {
+  validate(config_);
+  for (int k = 0; k < kIrChannelCount; ++k) {
+    const IrTypeParams& t = config_.ir.params(static_cast<IrChannel>(k));
+    ir_.emplace_back(t.max_window, t.median_window);
+  }
+  if (config_.ir.downward_pair) {
+    const double r4 = config_.ir.params(IrChannel::kZ1).max_range_m;
+    const double r5 = config_.ir.params(IrChannel::kZ2).max_range_m;
+    near_channel_ = r5 <= r4 ? 5 : 4;
+    far_channel_ = near_channel_ == 5 ? 4 : 5;
+  }
+}
+
+double StreamCalibrator::ir_channel(int k, const RawSample& s, SampleFault fault) {
+  if (fault != SampleFault::kNone) return kNaN;
+  IrChannelCounters& c = counters_.ir[sz(k)];
+  const auto max_gap_us = static_cast<std::int64_t>(std::llround(config_.ir.max_gap_s * 1e6));
+  std::optional<std::int64_t>& last = ir_last_us_[sz(k)];
+  if (last && s.time_us - *last > max_gap_us) {
+    ir_[sz(k)].reset();
+    ++c.gap_resets;
+  }
+  last = s.time_us;
+  ++c.pushed;
+  const std::optional<double> pre = ir_[sz(k)].push(s.value[sz(telemetry::kIrX1 + k)]);  // 9-1-4
+  if (!pre) {
+    ++c.warmup;
+    return kNaN;
+  }
+  const IrTypeParams& type = config_.ir.params(static_cast<IrChannel>(k));
+  std::optional<double> d = ir_counts_to_distance(type.curve, *pre);  // (9-1)
+  if (d) *d += type.bias_correction_m;
+  if (!d || *d < type.min_range_m || *d > type.max_range_m) {
+    ++c.out_of_range;
+    return kNaN;
+  }
+  ++c.ok;
+  return *d;
+}
+
+std::optional<SensorsRow> StreamCalibrator::push(const RawSample& s) {
+  using namespace telemetry;
+  ++counters_.rows_in;
+  if (last_time_us_ && s.time_us <= *last_time_us_) {
+    ++counters_.rows_time_not_increasing;
+    return std::nullopt;
+  }
+  last_time_us_ = s.time_us;
+
+  const auto f = classify_all(s);
+  for (std::size_t a = 0; a < kAddressCount; ++a) {
+    AddressCounters& c = counters_.address[a];
+    if (f[a] == SampleFault::kAbsent) continue;
+    ++c.present;
+    if (f[a] == SampleFault::kNone) ++c.accepted;
+    if (f[a] == SampleFault::kOutOfFormat) ++c.out_of_format;
+    if (f[a] == SampleFault::kClipped) ++c.clipped;
+  }
+
+  SensorsRow row;
+  row.time_us = s.time_us;
+  row.value.fill(kNaN);
+
+  if (f[kRcThrottle] == SampleFault::kNone) {
+    throttle_ = rc_ticks_to_throttle(config_.rc, s.value[kRcThrottle]);
+    throttle_us_ = s.time_us;
+  }
+
+  // Gyro (9-1-1) and accelerometer (9-1-2): zero removed, App. C scale.
+  if (triad_ok(f, kGyroX)) {
+    for (int k = 0; k < 3; ++k) row.value[sz(kGyroXCol + k)] = gyro_to_si(config_.gyro, k, s.value[sz(kGyroX + k)]);
+    ++counters_.gyro.ok;
+  } else if (triad_any(f, kGyroX)) {
+    ++counters_.gyro.rejected;
+  }
+  if (triad_ok(f, kAccX)) {
+    for (int k = 0; k < 3; ++k) {
+      row.value[sz(kAccXCol + k)] = accel_to_si(config_.accelerometer, k, s.value[sz(kAccX + k)]);
+    }
+    ++counters_.accelerometer.ok;
+  } else if (triad_any(f, kAccX)) {
+    ++counters_.accelerometer.rejected;
+  }
+
+  // Magnetometer (9-1-3): throttle effect removed, then normalised.
+  if (triad_ok(f, kMagX)) {
+    const auto max_age_us = static_cast<std::int64_t>(std::llround(config_.magnetometer.throttle_max_age_s * 1e6));
+    const bool need_throttle = config_.magnetometer.throttle_correction;
+    if (need_throttle && (!throttle_ || s.time_us - throttle_us_ > max_age_us)) {
+      ++counters_.mag_no_throttle;
+      ++counters_.magnetometer.rejected;
+    } else {
+      const Eigen::Vector3d counts(s.value[kMagX], s.value[kMagY], s.value[kMagZ]);
+      const std::optional<Eigen::Vector3d> m =
+          normalised(mag_corrected_counts(config_.magnetometer, counts, throttle_.value_or(0.0)));
+      if (m) {
+        for (int k = 0; k < 3; ++k) row.value[sz(kMagXCol + k)] = (*m)(k);
+        ++counters_.magnetometer.ok;
+      } else {
+        ++counters_.mag_zero_norm;
+        ++counters_.magnetometer.rejected;
+      }
+    }
+  } else if (triad_any(f, kMagX)) {
+    ++counters_.magnetometer.rejected;
+  }
+
+  // IR (9-1-4).
+  std::array<double, kIrChannelCount> d{};
+  for (int k = 0; k < kIrChannelCount; ++k) d[sz(k)] = ir_channel(k, s, f[sz(kIrX1 + k)]);
+  if (config_.ir.downward_pair) {
+    const double near = d[sz(near_channel_)];
+    const double far = d[sz(far_channel_)];
+    double fused = kNaN;
+    if (!std::isnan(near) && near < config_.ir.fuse_switch_m) {
+      fused = near;  // below the switch distance: the GP2Y0A02YK
+      ++counters_.fused_near;
+    } else if (!std::isnan(far)) {
+      fused = far;
+      ++counters_.fused_far;
+    } else if (!std::isnan(near)) {
+      fused = near;  // the long-range sensor has nothing: the short one up to its own range
+      ++counters_.fused_near;
+    }
+    d[4] = fused;
+    d[5] = kNaN;
+  }
+  for (int k = 0; k < kIrChannelCount; ++k) {
+    double v = d[sz(k)];
+    if (!std::isnan(v) && config_.ir.lever_arm_correction) {
+      v += ir_lever_arm_m(config_.ir, static_cast<IrChannel>(k));  // App. C: range from the CoG
+    }
+    row.value[sz(kIrX1Col + k)] = v;
+  }
+
+  if (row.any()) {
+    ++counters_.rows_out;
+  } else {
+    ++counters_.rows_empty;
+  }
+  return row;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Batch and files.
+
+CalibrationResult calibrate(const RawLog& log, const CalibrationConfig& config) {
+  try {
+    validate(config);
+  } catch (const std::invalid_argument& e) {
+    throw io::InputError("", 0, "", e.what());
+  }
+  CalibrationResult result;
+  result.source = log.source;
+  const StaticSegmentConfig& sc = config.static_segment;
+  switch (sc.mode) {
+    case StaticMode::kNone: break;
+    case StaticMode::kRange:
+      result.segment = measure_static_segment(log, seconds_to_us(sc.t_start_s), seconds_to_us(sc.t_end_s));
+      break;
+    case StaticMode::kAuto:
+      result.segment = detect_static_segment(log, sc);
+      if (!result.segment) {
+        throw io::InputError(log.source, 0, "static_segment.mode",
+                             "no static segment found (no " + std::to_string(sc.min_duration_s) +
+                                 " s with every gyro axis's standard deviation <= " +
+                                 std::to_string(sc.gyro_std_max_counts) +
+                                 " counts); give static_segment.mode: range with t_start_s and t_end_s, "
+                                 "or mode: none to use the configured zero_counts");
+      }
+      break;
+  }
+  result.applied = result.segment ? apply_static_segment(config, *result.segment) : config;
+  StreamCalibrator cal(result.applied);
+  result.rows.reserve(log.samples.size());
+  for (const RawSample& s : log.samples) {
+    std::optional<SensorsRow> row = cal.push(s);
+    if (row && row->any()) result.rows.push_back(*row);
+  }
+  result.counters = cal.counters();
+  result.counters.rows_unreadable = log.unreadable_rows.size();
+  result.columns = sensors_csv_columns(result.applied);
+  return result;
+}
+
+std::vector<std::string> sensors_csv_columns(const CalibrationConfig& config) {
+  std::vector<std::string> c{"t_s"};
+  for (int k = 0; k < kSensorsColumnCount; ++k) {
+    if (k == kIrZ2Col && config.ir.downward_pair) continue;
+    c.emplace_back(kSensorsColumnNames[sz(k)]);
+  }
+  return c;
+}
+
+void write_sensors_csv(const std::string& path, const CalibrationResult& result) {
+  io::CsvWriter w(path, result.columns);
+  const bool skip_z2 = result.applied.ir.downward_pair;
+  std::vector<double> cells;
+  cells.reserve(result.columns.size());
+  for (const SensorsRow& r : result.rows) {
+    cells.clear();
+    cells.push_back(static_cast<double>(r.time_us) / 1e6);
+    for (int k = 0; k < kSensorsColumnCount; ++k) {
+      if (k == kIrZ2Col && skip_z2) continue;
+      cells.push_back(r.value[sz(k)]);
+    }
+    w.row(cells.data(), cells.size());
+  }
+  w.commit();
+}
+
+io::JsonObject calibration_summary_json(const CalibrationResult& r) {
+  using ull = unsigned long long;
+  auto vec = [](const std::array<double, 3>& a) { return std::vector<double>(a.begin(), a.end()); };
+  const CalibrationCounters& c = r.counters;
+  io::JsonObject j;
+  j.add("source", r.source);
+  j.add("rows_in", static_cast<ull>(c.rows_in));
+  j.add("rows_out", static_cast<ull>(c.rows_out));
+  j.add("rows_empty", static_cast<ull>(c.rows_empty));
+  j.add("rows_time_not_increasing", static_cast<ull>(c.rows_time_not_increasing));
+  j.add("rows_unreadable", static_cast<ull>(c.rows_unreadable));
+  j.add("faulty_samples", static_cast<ull>(c.faulty_samples()));
+
+  io::JsonObject seg;
+  seg.add("mode", std::string(static_mode_name(r.applied.static_segment.mode)));
+  if (r.segment) {
+    seg.add("detected", r.segment->detected);
+    seg.add("t_start_s", static_cast<double>(r.segment->start_us) / 1e6);
+    seg.add("t_end_s", static_cast<double>(r.segment->end_us) / 1e6);
+    seg.add("gyro_samples", static_cast<ull>(r.segment->gyro_samples));
+    seg.add("acc_samples", static_cast<ull>(r.segment->acc_samples));
+    seg.add("gyro_mean_counts", vec(r.segment->gyro_mean_counts));
+    seg.add("gyro_std_counts", vec(r.segment->gyro_std_counts));
+    seg.add("acc_mean_counts", vec(r.segment->acc_mean_counts));
+    seg.add("acc_std_counts", vec(r.segment->acc_std_counts));
+  }
+  j.add("static_segment", seg);
+
+  io::JsonObject zeros;
+  zeros.add("gyro_zero_counts", vec(r.applied.gyro.zero_counts));
+  zeros.add("acc_zero_counts", vec(r.applied.accelerometer.zero_counts));
+  j.add("zeros", zeros);
+
+  io::JsonObject addresses;
+  for (const telemetry::AddressInfo& info : telemetry::kAddressMap) {
+    const AddressCounters& a = c.address[info.address];
+    io::JsonObject o;
+    o.add("present", static_cast<ull>(a.present));
+    o.add("accepted", static_cast<ull>(a.accepted));
+    o.add("out_of_format", static_cast<ull>(a.out_of_format));
+    o.add("clipped", static_cast<ull>(a.clipped));
+    addresses.add(std::string(info.name), o);
+  }
+  j.add("addresses", addresses);
+
+  auto triad = [](const TriadCounters& t) {
+    io::JsonObject o;
+    o.add("ok", static_cast<ull>(t.ok));
+    o.add("rejected", static_cast<ull>(t.rejected));
+    return o;
+  };
+  j.add("gyro", triad(c.gyro));
+  j.add("accelerometer", triad(c.accelerometer));
+  io::JsonObject mag = triad(c.magnetometer);
+  mag.add("no_throttle", static_cast<ull>(c.mag_no_throttle));
+  mag.add("zero_norm", static_cast<ull>(c.mag_zero_norm));
+  j.add("magnetometer", mag);
+
+  io::JsonObject ir;
+  for (int k = 0; k < kIrChannelCount; ++k) {
+    const IrChannelCounters& ic = c.ir[sz(k)];
+    io::JsonObject o;
+    o.add("type", std::string(ir_type_name(r.applied.ir.channel_type[sz(k)])));
+    o.add("pushed", static_cast<ull>(ic.pushed));
+    o.add("warmup", static_cast<ull>(ic.warmup));
+    o.add("out_of_range", static_cast<ull>(ic.out_of_range));
+    o.add("ok", static_cast<ull>(ic.ok));
+    o.add("gap_resets", static_cast<ull>(ic.gap_resets));
+    ir.add("ir_" + std::string(ir_channel_name(static_cast<IrChannel>(k))), o);
+  }
+  ir.add("downward_pair", r.applied.ir.downward_pair);
+  ir.add("fused_near", static_cast<ull>(c.fused_near));
+  ir.add("fused_far", static_cast<ull>(c.fused_far));
+  ir.add("lever_arm_correction", r.applied.ir.lever_arm_correction);
+  j.add("ir", ir);
+  return j;
+}
+
+void write_calibration_summary(const std::string& path, const CalibrationResult& result) {
+  io::write_text_file(path, calibration_summary_json(result).str(2) + "\n");
+}
+
+CalibrationResult calibrate_files(const std::string& raw_csv, const std::string& calib_yaml,
+                                  const std::string& out_dir) {
+  const CalibrationConfig config = calib_yaml.empty() ? CalibrationConfig{} : load_calibration_config_file(calib_yaml);
+  const RawLog log = read_raw_csv(raw_csv);
+  CalibrationResult result = calibrate(log, config);
+  const std::string dir = out_dir.empty() ? std::string(".") : out_dir;
+  write_sensors_csv(dir + "/sensors.csv", result);
+  write_calibration_summary(dir + "/calibration.json", result);
+  return result;
+}
+
+std::vector<SensorsRow> rows_between(const std::vector<SensorsRow>& rows, std::int64_t start_us,
+                                     std::int64_t end_us) {
+  std::vector<SensorsRow> out;
+  for (const SensorsRow& r : rows) {
+    if (r.time_us >= start_us && r.time_us <= end_us) out.push_back(r);
+  }
+  return out;
+}
+
+}  // namespace quadnav::calibration
