@@ -1,0 +1,159 @@
+// Estimation benchmarks (issue 3 item 9): one full-filter step (predict + 3 magnetometer + 6 IR
+// scalar updates) and one AHRS step, and a naive dense implementation of the same full step
+// (dynamic-size Eigen, full matrix products, Pade expm of the 30 x 30 Van Loan block each step,
+// one batch 9-row Joseph update) for comparison. Run with --benchmark_repetitions=10 and read
+// the median.
+
+#include <benchmark/benchmark.h>
+
+#include <cstdint>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "quadnav/estimation/ahrs_filter.hpp"
+#include "quadnav/estimation/full_filter.hpp"
+#include "quadnav/estimation/measurements/mag.hpp"
+#include "quadnav/math/linalg.hpp"
+#include "quadnav/math/rotation.hpp"
+
+namespace {
+
+using namespace quadnav;
+using namespace quadnav::estimation;
+
+constexpr std::uint64_t kStepUs = 2625;  // 381 Hz, the thesis's filter rate (5-4-1)
+
+struct Scene {
+  FullSetup setup;
+  NavModel::StateVector truth;
+  Eigen::Matrix3d R;
+  Eigen::Vector3d gyro, acc, mag;
+  std::array<double, 6> ranges{};
+  Scene() {
+    truth << 1.7, 2.2, -1.8, 0.0, 0.0, 0.0, 0.1, -0.05, 0.08, 0.12, -0.08, 0.25, 0.02, -0.03, 0.015;
+    R = math::dcm_from_euler(truth(kNavPhi), truth(kNavTheta), truth(kNavPsi));
+    gyro = truth.segment<3>(kNavBiasP);
+    acc = -R.transpose() * Eigen::Vector3d(0, 0, setup.gravity_m_s2) + truth.segment<3>(kNavBiasAx);
+    mag = R.transpose() * setup.reference_ned();
+    for (int s = 0; s < 6; ++s) {
+      const auto sensor = static_cast<math::IrSensor>(s);
+      ranges[static_cast<std::size_t>(s)] =
+          math::ir_range_to_wall(setup.room, ir_own_wall(sensor), sensor,
+                                 Eigen::Vector3d(truth.head<3>()), R,
+                                 setup.ir_offsets_body_m[static_cast<std::size_t>(s)]);
+    }
+  }
+  NavModel::StateMatrix initial_covariance() const {
+    NavModel::StateMatrix P = NavModel::StateMatrix::Zero();
+    P.diagonal().setConstant(0.01);
+    return P;
+  }
+};
+
+void BM_FullFilterStep(benchmark::State& state) {
+  const Scene scene;
+  FullFilter filter(scene.setup);
+  filter.initialise(0, scene.truth, scene.initial_covariance());
+  std::uint64_t t = 0;
+  for (auto _ : state) {
+    t += kStepUs;
+    filter.predict(t, scene.gyro, scene.acc);
+    filter.update_mag(scene.mag);
+    for (int s = 0; s < 6; ++s) filter.update_ir(s, scene.ranges[static_cast<std::size_t>(s)]);
+    benchmark::DoNotOptimize(filter.covariance().data());
+  }
+  state.counters["series_terms"] = filter.engine().last_series_terms();
+}
+BENCHMARK(BM_FullFilterStep);
+
+void BM_FullFilterPredict(benchmark::State& state) {
+  const Scene scene;
+  FullFilter filter(scene.setup);
+  filter.initialise(0, scene.truth, scene.initial_covariance());
+  std::uint64_t t = 0;
+  for (auto _ : state) {
+    t += kStepUs;
+    filter.predict(t, scene.gyro, scene.acc);
+    benchmark::DoNotOptimize(filter.covariance().data());
+  }
+}
+BENCHMARK(BM_FullFilterPredict);
+
+void BM_AhrsStep(benchmark::State& state) {
+  const AhrsSetup setup;
+  AhrsFilter filter(setup);
+  const Eigen::Matrix3d R = math::dcm_from_euler(0.12, -0.08, 0.25);
+  const Eigen::Vector3d acc = -R.transpose() * Eigen::Vector3d(0, 0, setup.gravity_m_s2);
+  const Eigen::Vector3d mag = R.transpose() * setup.reference_ned();
+  AhrsModel::StateVector x;
+  x << 0.12, -0.08, 0.25, 0.0, 0.0, 0.0;
+  filter.initialise(0, x, AhrsModel::StateMatrix::Identity() * 0.01);
+  std::uint64_t t = 0;
+  for (auto _ : state) {
+    t += kStepUs;
+    filter.predict(t, Eigen::Vector3d::Zero());
+    filter.update_accel(acc);
+    filter.update_mag(mag);
+    benchmark::DoNotOptimize(filter.covariance().data());
+  }
+}
+BENCHMARK(BM_AhrsStep);
+
+// The same full step written the naive way.
+void BM_FullFilterStepNaiveDense(benchmark::State& state) {
+  const Scene scene;
+  const FullTuning tuning;
+  const NavModel model(tuning.noise_psd(), scene.setup.gravity_m_s2);
+  NavModel::InputVector u;
+  u << scene.gyro, scene.acc;
+  Eigen::VectorXd x = scene.truth;
+  Eigen::MatrixXd P = scene.initial_covariance();
+  const Eigen::MatrixXd Qc = Eigen::MatrixXd(model.noise_psd().asDiagonal());
+  const double dt = static_cast<double>(kStepUs) * 1e-6;
+  Eigen::VectorXd z(9);
+  z << scene.mag / scene.mag.norm(), Eigen::Map<const Eigen::Matrix<double, 6, 1>>(scene.ranges.data());
+  Eigen::VectorXd r(9);
+  r << tuning.mag_var, Eigen::Map<const Eigen::Matrix<double, 6, 1>>(tuning.ir_var_m2.data());
+  const Eigen::MatrixXd R = Eigen::MatrixXd(r.asDiagonal());
+  const FullFilter helper(scene.setup, tuning);
+  const MagMeasurement<15, kNavPhi> mag(scene.setup.reference_ned(), tuning.mag_var, kFullMag);
+  for (auto _ : state) {
+    NavModel::StateMatrix Ff;
+    NavModel::NoiseMatrix Gf;
+    const NavModel::StateVector xf = x;
+    model.jacobians(xf, u, Ff, Gf);
+    const Eigen::MatrixXd F = Ff, G = Gf;
+    x = x + Eigen::VectorXd(model.derivative(xf, u, NavModel::NoiseVector::Zero())) * dt;
+    const math::DiscreteSystem<Eigen::Dynamic> d = math::van_loan_dynamic(F, G, Qc, dt);
+    P = d.A * P * d.A.transpose() + d.Qd;
+    // Stacked measurement: 3 mag + 6 IR.
+    const NavModel::StateVector xs = x;
+    Eigen::MatrixXd H(9, 15);
+    Eigen::VectorXd h(9);
+    Eigen::Vector3d hm;
+    Eigen::Matrix<double, 3, 15> Hm;
+    mag.evaluate(xs, hm, Hm);
+    H.topRows(3) = Hm;
+    h.head(3) = hm;
+    for (int s = 0; s < 6; ++s) {
+      Eigen::Matrix<double, 1, 1> hi = Eigen::Matrix<double, 1, 1>::Zero();
+      Eigen::Matrix<double, 1, 15> Hi = Eigen::Matrix<double, 1, 15>::Zero();
+      if (!helper.ir_measurement(s).evaluate(xs, hi, Hi)) state.SkipWithError("IR undefined");
+      H.row(3 + s) = Hi;
+      h(3 + s) = hi(0);
+    }
+    const Eigen::MatrixXd S = H * P * H.transpose() + R;
+    const Eigen::MatrixXd K = P * H.transpose() * S.inverse();
+    const Eigen::MatrixXd IKH = Eigen::MatrixXd::Identity(15, 15) - K * H;
+    P = IKH * P * IKH.transpose() + K * R * K.transpose();
+    P = 0.5 * (P + P.transpose());
+    x = x + K * (z - h);
+    benchmark::DoNotOptimize(P.data());
+  }
+}
+BENCHMARK(BM_FullFilterStepNaiveDense);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,111 @@
+#pragma once
+// The full navigation filter (6-4): NavModel in the EKF engine, gyro and accelerometer as inputs,
+// the magnetometer and any subset of the six IR ranges as measurements, each applied as it
+// arrives. Setup (world) and tuning are const inputs apart from the estimate.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "quadnav/estimation/ekf.hpp"
+#include "quadnav/estimation/measurements/ir_range.hpp"
+#include "quadnav/estimation/nav_model.hpp"
+#include "quadnav/math/room.hpp"
+#include "quadnav/math/rotation.hpp"
+
+namespace quadnav::estimation {
+
+/// Measurement kinds of the full filter: the magnetometer, then X1, X2, Y1, Y2, Z1, Z2.
+enum FullMeasurementKind : int {
+  kFullMag = 0, kFullIrX1, kFullIrX2, kFullIrY1, kFullIrY2, kFullIrZ1, kFullIrZ2, kFullKinds
+};
+constexpr int ir_kind(int sensor_index) { return kFullIrX1 + sensor_index; }
+
+struct FullSetup {
+  double gravity_m_s2{9.806};                          // App. A-1
+  math::Room room{};                                   // App. A-2: 4 x 4 x 4 m, psi_room 0
+  double mag_inclination_rad{math::deg_to_rad(0.0)};   // App. A-2 as printed (see docs)
+  double mag_declination_rad{math::deg_to_rad(60.0)};  // App. A-2 as printed
+  std::optional<Eigen::Vector3d> mag_reference_ned{};  // overrides the two angles when set
+  std::array<Eigen::Vector3d, 6> ir_offsets_body_m{     // App. C: 0.04 m / 0.01 m along the axis
+      math::ir_default_offset_body_m(math::IrSensor::kX1),
+      math::ir_default_offset_body_m(math::IrSensor::kX2),
+      math::ir_default_offset_body_m(math::IrSensor::kY1),
+      math::ir_default_offset_body_m(math::IrSensor::kY2),
+      math::ir_default_offset_body_m(math::IrSensor::kZ1),
+      math::ir_default_offset_body_m(math::IrSensor::kZ2)};
+  Eigen::Vector3d reference_ned() const;
+};
+
+/// Q as printed in App. H-1 (the variances of the thesis's noise samples at dt = 0.01 s, A-1;
+/// Qc = Q * q_sample_period_s), R as printed in H-1.
+struct FullTuning {
+  Eigen::Vector3d gyro_noise_var{0.005, 0.002, 0.003};   // H-1 Q(1:3) [(rad/s)^2]
+  Eigen::Vector3d gyro_bias_walk_var{0.08, 0.08, 0.03};  // H-1 Q(4:6) [(rad/s^2)^2]
+  Eigen::Vector3d acc_noise_var{2.0, 2.0, 1.0};          // H-1 Q(7:9) [(m/s^2)^2]
+  Eigen::Vector3d acc_bias_walk_var{1.0, 1.0, 1.0};      // H-1 Q(10:12) [(m/s^3)^2]
+  double q_sample_period_s{0.01};                        // A-1 dt
+  Eigen::Vector3d mag_var{3e-5, 5e-5, 6e-6};             // H-1 R(1:3) [-]
+  std::array<double, 6> ir_var_m2{0.01, 0.01, 0.01, 0.01, 0.01, 0.01};  // H-1 R(4:9) [m^2]
+  IrModelForm ir_form{IrModelForm::kExact};
+  // Initial uncertainty (initialise_from_samples).
+  double initial_sigma_velocity_m_s{0.1};     // starts at rest
+  double initial_sigma_acc_bias_m_s2{0.2};    // ~2x the A-2 initial bias (9.81/100)
+  double initial_sigma_gyro_bias_rad_s{0.05}; // ~2x the A-2 initial bias (1 bit)
+  double initial_sigma_min_yaw_rad{0.02};
+  double initial_sigma_min_position_m{0.02};
+  EkfOptions ekf{};
+  GateConfig mag_gate{};                      // off by default (thesis reproduction)
+  std::array<GateConfig, 6> ir_gates{};
+
+  NavModel::NoiseVector noise_psd() const;
+};
+
+class FullFilter {
+ public:
+  using Engine = Ekf<NavModel, kFullKinds>;
+  using State = NavModel::StateVector;
+  using Covariance = NavModel::StateMatrix;
+  using Ranges = std::array<std::optional<double>, 6>;
+
+  explicit FullFilter(const FullSetup& setup = {}, const FullTuning& tuning = {});
+
+  void initialise(std::uint64_t time_us, const State& x, const Covariance& P);
+  /// From (averaged) samples at rest: attitude from acc and mag, position from the ranges
+  /// present, velocity and biases zero; n_samples: how many samples were averaged.
+  void initialise_from_samples(std::uint64_t time_us, const Eigen::Vector3d& acc_m_s2,
+                               const Eigen::Vector3d& mag_body, const Ranges& ranges_m,
+                               int n_samples = 1);
+  bool initialised() const { return last_time_us_.has_value(); }
+
+  /// Integrates from the last time to time_us with this IMU sample held (6-10).
+  void predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_s,
+               const Eigen::Vector3d& acc_m_s2);
+  /// Any unit: normalised first (5-3-3).
+  UpdateResult update_mag(const Eigen::Vector3d& mag_body);
+  /// sensor_index 0..5 = X1, X2, Y1, Y2, Z1, Z2.
+  UpdateResult update_ir(int sensor_index, double range_m);
+
+  /// The measurement model of one IR sensor with this filter's setup and tuning.
+  IrRangeMeasurement<15, kNavX, kNavPhi> ir_measurement(int sensor_index) const;
+
+  const State& state() const { return ekf_.state(); }
+  const Covariance& covariance() const { return ekf_.covariance(); }
+  const MeasurementStats& stats(FullMeasurementKind kind) const { return ekf_.stats(kind); }
+  std::optional<std::uint64_t> time_us() const { return last_time_us_; }
+  const FullSetup& setup() const { return setup_; }
+  const FullTuning& tuning() const { return tuning_; }
+  const Engine& engine() const { return ekf_; }
+  const Eigen::Vector3d& mag_reference_ned() const { return m_ned_; }
+
+ private:
+  FullSetup setup_;
+  FullTuning tuning_;
+  Eigen::Vector3d m_ned_;
+  Engine ekf_;
+  std::optional<std::uint64_t> last_time_us_;
+};
+
+}  // namespace quadnav::estimation

@@ -1,0 +1,124 @@
+#pragma once
+// Infrared range measurement (6-34d..i), one sensor per instance, in two forms:
+//  - kExact: the distance along the sensor's body axis d = R e_s from its mounting point
+//    p + R r_s to the plane of the wall assigned to it, the wall that ray meets first at the
+//    current estimate (math::first_hit): t = (c - (p + R r_s)_k) / (R e_s)_k for the wall's axis
+//    k and coordinate c. H: dt/dp_k = -1 / d_k, dt/deta_i = -((dR_i r_s)_k + t (dR_i e_s)_k) / d_k.
+//  - kSmallAngle: the thesis's (6-34) = (5-10), e.g. X1 = (x_room - x) / (cos(theta) cos(psi)),
+//    no mounting offset, each sensor on its own wall; dh/d(angle) = h tan(angle).
+
+#include <array>
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "quadnav/estimation/attitude_jacobians.hpp"
+#include "quadnav/math/room.hpp"
+#include "quadnav/math/rotation.hpp"
+
+namespace quadnav::estimation {
+
+enum class IrModelForm { kExact, kSmallAngle };
+
+/// The wall a sensor looks at when level and aligned with the room (5-9).
+constexpr math::Wall ir_own_wall(math::IrSensor s) {
+  constexpr math::Wall kWalls[6] = {math::Wall::kXFar,  math::Wall::kXNear, math::Wall::kYFar,
+                                    math::Wall::kYNear, math::Wall::kFloor, math::Wall::kCeiling};
+  return kWalls[static_cast<int>(s)];
+}
+
+template <int N, int PositionIndex, int AttitudeIndex>
+class IrRangeMeasurement {
+ public:
+  static constexpr int kDim = 1;
+  using Vector = Eigen::Matrix<double, 1, 1>;
+  using Jacobian = Eigen::Matrix<double, 1, N>;
+  using State = Eigen::Matrix<double, N, 1>;
+
+  /// Smallest |(R e_s)_k| accepted: beyond ~89.4 deg incidence the range is meaningless.
+  static constexpr double kMinDirectionComponent = 1e-2;
+
+  IrRangeMeasurement(const math::Room& room, math::IrSensor sensor,
+                     const Eigen::Vector3d& offset_body_m, IrModelForm form, double variance_m2,
+                     int kind)
+      : room_(room), sensor_(sensor), offset_(offset_body_m), axis_(math::ir_axis_body(sensor)),
+        form_(form), variance_(variance_m2), kind_(kind) {}
+
+  /// The wall the sensor's ray meets first at state x (kExact), or its own wall (kSmallAngle).
+  math::Wall assigned_wall(const State& x) const {
+    if (form_ == IrModelForm::kSmallAngle) return ir_own_wall(sensor_);
+    const Eigen::Matrix3d R = rotation(x);
+    return math::first_hit(room_, Eigen::Vector3d(x.template segment<3>(PositionIndex) + R * offset_),
+                           Eigen::Vector3d(R * axis_))
+        .wall;
+  }
+
+  bool evaluate(const State& x, Vector& h, Jacobian& H) const {
+    return form_ == IrModelForm::kExact ? evaluate_exact(x, h, H) : evaluate_small_angle(x, h, H);
+  }
+  Vector noise_variance() const { return Vector(variance_); }
+  int kind() const { return kind_; }
+  math::IrSensor sensor() const { return sensor_; }
+  IrModelForm form() const { return form_; }
+
+ private:
+  static Eigen::Matrix3d rotation(const State& x) {
+    return math::dcm_from_euler(x(AttitudeIndex), x(AttitudeIndex + 1), x(AttitudeIndex + 2));
+  }
+
+  bool evaluate_exact(const State& x, Vector& h, Jacobian& H) const {
+    const EulerTrig trig(x(AttitudeIndex), x(AttitudeIndex + 1), x(AttitudeIndex + 2));
+    const Eigen::Matrix3d R = dcm(trig);
+    const Eigen::Vector3d origin = x.template segment<3>(PositionIndex) + R * offset_;
+    const Eigen::Vector3d dir = R * axis_;
+    const math::RayHit<double> hit = math::first_hit(room_, origin, dir);  // the assigned wall
+    const int k = math::wall_axis(hit.wall);
+    const double dk = dir(k);
+    const double t = hit.distance_m;
+    if (!(std::abs(dk) >= kMinDirectionComponent) || !(t > 0.0) || !std::isfinite(t)) return false;
+    h(0) = t;
+    const std::array<Eigen::Matrix3d, 3> dR = dcm_partials(trig);
+    H.setZero();
+    H(0, PositionIndex + k) = -1.0 / dk;
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Matrix3d& dRi = dR[static_cast<std::size_t>(i)];
+      const double d_origin = dRi.row(k).dot(offset_);
+      const double d_dir = dRi.row(k).dot(axis_);
+      H(0, AttitudeIndex + i) = -(d_origin + t * d_dir) / dk;
+    }
+    return true;
+  }
+
+  bool evaluate_small_angle(const State& x, Vector& h, Jacobian& H) const {
+    const double phi = x(AttitudeIndex), theta = x(AttitudeIndex + 1), psi = x(AttitudeIndex + 2);
+    const Eigen::Vector3d p = x.template segment<3>(PositionIndex);
+    const double range = math::ir_range_small_angle(room_, sensor_, p, phi, theta, psi);  // (6-34)
+    const int s = static_cast<int>(sensor_);
+    const int k = s / 2;                         // x, y or z
+    const double sign = (s % 2 == 0) ? -1.0 : 1.0;  // X1, Y1, Z1 decrease with the coordinate
+    // The two angles in the denominator: X: theta, psi; Y: phi, psi; Z: phi, theta.
+    constexpr int kAngleA[3] = {1, 0, 0};
+    constexpr int kAngleB[3] = {2, 2, 1};
+    const double angles[3] = {phi, theta, psi};
+    const double den = std::cos(angles[kAngleA[k]]) * std::cos(angles[kAngleB[k]]);
+    if (!(std::abs(den) >= kMinDirectionComponent) || !(range > 0.0) || !std::isfinite(range)) {
+      return false;
+    }
+    h(0) = range;
+    H.setZero();
+    H(0, PositionIndex + k) = sign / den;
+    H(0, AttitudeIndex + kAngleA[k]) = range * std::tan(angles[kAngleA[k]]);
+    H(0, AttitudeIndex + kAngleB[k]) = range * std::tan(angles[kAngleB[k]]);
+    return true;
+  }
+
+  math::Room room_;
+  math::IrSensor sensor_;
+  Eigen::Vector3d offset_;
+  Eigen::Vector3d axis_;
+  IrModelForm form_;
+  double variance_;
+  int kind_;
+};
+
+}  // namespace quadnav::estimation

@@ -1,0 +1,76 @@
+#pragma once
+// Statistics for filter validation (6-2-2, 6-2-3): RMSE, NEES/NIS, chi-square distribution
+// (CDF and inverse CDF via the regularised incomplete gamma function), and a seeded normal
+// sampler that gives the same numbers with every standard library.
+
+#include <cstdint>
+#include <random>
+#include <span>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+namespace quadnav::math {
+
+/// Regularised lower incomplete gamma P(a, x) = gamma(a, x) / Gamma(a); a > 0, x >= 0.
+double regularized_gamma_p(double a, double x);
+/// Regularised upper incomplete gamma Q(a, x) = 1 - P(a, x), accurate in the upper tail.
+double regularized_gamma_q(double a, double x);
+
+/// Chi-square CDF with dof degrees of freedom (dof > 0, need not be an integer).
+double chi2_cdf(double x, double dof);
+/// Chi-square probability density.
+double chi2_pdf(double x, double dof);
+/// Inverse chi-square CDF: the x with chi2_cdf(x, dof) = p, for p in (0, 1). Throws
+/// std::invalid_argument for p outside (0, 1) or dof <= 0.
+double chi2_quantile(double p, double dof);
+
+/// Two-sided interval [lower, upper] that the average of `runs` independent chi-square(dof)
+/// variables falls in with probability `confidence` (e.g. 0.95): chi2(dof * runs) quantiles / runs.
+struct Interval {
+  double lower{0.0};
+  double upper{0.0};
+  bool contains(double v) const { return v >= lower && v <= upper; }
+};
+Interval chi2_average_interval(double confidence, int dof, int runs);
+
+/// Root mean square of the values.
+double rmse(std::span<const double> errors);
+
+/// Normalised (estimation or innovation) squared error e^T S^-1 e; S must be symmetric PD.
+template <typename DerE, typename DerS>
+double normalised_squared_error(const Eigen::MatrixBase<DerE>& e, const Eigen::MatrixBase<DerS>& s) {
+  using Mat = typename DerS::PlainObject;
+  const Eigen::LDLT<Mat> ldlt(s);
+  return e.dot(ldlt.solve(e));
+}
+/// NEES of an estimate: error x_hat - x_true and its covariance P.
+template <typename DerE, typename DerS>
+double nees(const Eigen::MatrixBase<DerE>& error, const Eigen::MatrixBase<DerS>& P) {
+  return normalised_squared_error(error, P);
+}
+/// NIS of an innovation y with its covariance S = H P H^T + R.
+template <typename DerE, typename DerS>
+double nis(const Eigen::MatrixBase<DerE>& innovation, const Eigen::MatrixBase<DerS>& S) {
+  return normalised_squared_error(innovation, S);
+}
+
+/// Uniform double in [0, 1) from the top 53 bits of one draw (portable, unlike
+/// std::uniform_real_distribution / generate_canonical across standard libraries).
+inline double uniform01(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
+
+/// Standard normal sampler, Marsaglia polar method; bit-identical everywhere for one seed.
+class NormalSampler {
+ public:
+  double operator()(std::mt19937_64& rng);
+  /// Forgets a cached second value (so that a reseeded generator restarts the sequence).
+  void reset() { has_spare_ = false; }
+
+ private:
+  bool has_spare_{false};
+  double spare_{0.0};
+};
+
+}  // namespace quadnav::math
