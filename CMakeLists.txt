@@ -25,14 +25,14 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 
 # Modules, in dependency order.
-foreach(module io math onboard telemetry vehicle control sensors estimation calibration sim)
+foreach(module io math onboard telemetry vehicle control sensors estimation replay calibration sim)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/quadnav/${module}/CMakeLists.txt)
     add_subdirectory(src/quadnav/${module})
   endif()
 endforeach()
 # Everything, for the command-line program and the benchmarks.
 add_library(quadnav_all INTERFACE)
-foreach(module io math onboard telemetry vehicle control sensors estimation calibration sim)
+foreach(module io math onboard telemetry vehicle control sensors estimation replay calibration sim)
   if(TARGET quadnav_${module})
     target_link_libraries(quadnav_all INTERFACE quadnav_${module})
   endif()

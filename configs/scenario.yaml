@@ -108,14 +108,17 @@ sensors:                      # App. A-2 (docs/sensors.md)
     phase_us: 0
     initial_bias_rad_s: [0.027497528696628384, 0.028755996829197192, 0.018055130193044788]   # 1 ADC bit: 720/457, 720/437, 720/696 deg/s
     noise_sigma_rad_s: [0.0687, 0.0486, 0.0515]
-    bias_walk_sigma: [0.2749752869662838, 0.28755996829197195, 0.18055130193044788]          # 10 bits [rad/s/sqrt(s)]
+    bias_walk_sigma: [0.2749752869662838, 0.28755996829197195, 0.18055130193044788]          # 10 bits (A-2)
+    walk_model: held_rate     # held_rate: bias += sigma dt n per sample [sigma in rad/s^2], the model the
+                              # thesis's filter Q implies; rate_density: bias += sigma sqrt(dt) n [rad/s/sqrt(s)]
   accelerometer:
     enabled: true
     rate_hz: 100.0
     phase_us: 0
     initial_bias_m_s2: [0.0981, 0.0981, 0.0981]
     noise_sigma_m_s2: [1.5247, 1.5376, 1.0]
-    bias_walk_sigma: [0.9810000000000001, 0.9810000000000001, 0.9810000000000001]                        # [m/s^2/sqrt(s)]
+    bias_walk_sigma: [0.9810000000000001, 0.9810000000000001, 0.9810000000000001]  # A-2 [m/s^3 when held_rate]
+    walk_model: held_rate
   magnetometer:
     enabled: true
     rate_hz: 100.0

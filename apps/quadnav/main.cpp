@@ -47,6 +47,8 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", global.quiet, "Print nothing but errors");
   quadnav::app::Command run;
   quadnav::app::add_simulate(app, global, run);
+  quadnav::app::add_estimate(app, global, run);
+  quadnav::app::add_observe(app, global, run);
 
   try {
     app.parse(argc, argv);

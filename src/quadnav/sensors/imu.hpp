@@ -39,7 +39,7 @@ struct GyroConfig {
   // A-2 "random walk bias" (10 bits): rad/s/sqrt(s) for kRateDensity, rad/s^2 for kHeldRate.
   Eigen::Vector3d bias_walk_sigma{10.0 * kGyroBitX_rad_s, 10.0 * kGyroBitY_rad_s,
                                   10.0 * kGyroBitZ_rad_s};
-  BiasWalkModel walk_model{BiasWalkModel::kRateDensity};
+  BiasWalkModel walk_model{BiasWalkModel::kHeldRate};  // as the thesis's filter Q (App. F, H) implies
 };
 
 struct AccelConfig {
@@ -51,7 +51,7 @@ struct AccelConfig {
   // A-2 (printed under a second "Gyroscope random walk bias [rad/s^2]" heading): 9.81/10;
   // m/s^2/sqrt(s) for kRateDensity, m/s^3 for kHeldRate.
   Eigen::Vector3d bias_walk_sigma{9.81 / 10.0, 9.81 / 10.0, 9.81 / 10.0};
-  BiasWalkModel walk_model{BiasWalkModel::kRateDensity};
+  BiasWalkModel walk_model{BiasWalkModel::kHeldRate};  // as the thesis's filter Q (App. F, H) implies
 };
 
 /// A three-axis sensor with a random-walk bias and white noise, sampled on its own schedule.

@@ -124,6 +124,12 @@ void read_sensor_type(const ConfigNode& n, const std::string& key, sensors::IrCh
   if (type == "GP2Y0A700K0F") ch = sensors::kGp2y0a700k0f;
 }
 
+void read_walk_model(const ConfigNode& n, sensors::BiasWalkModel& m) {
+  std::string v = m == sensors::BiasWalkModel::kHeldRate ? "held_rate" : "rate_density";
+  n.read_choice("walk_model", v, {"held_rate", "rate_density"});
+  m = v == "held_rate" ? sensors::BiasWalkModel::kHeldRate : sensors::BiasWalkModel::kRateDensity;
+}
+
 void read_sensors(const ConfigNode& n, sensors::SensorConfig& s) {
   if (const auto g = n.optional_child("gyro")) {
     g->read_bool("enabled", s.gyro.enabled);
@@ -132,6 +138,7 @@ void read_sensors(const ConfigNode& n, sensors::SensorConfig& s) {
     read_vec3(*g, "initial_bias_rad_s", s.gyro.initial_bias_rad_s);
     read_vec3(*g, "noise_sigma_rad_s", s.gyro.noise_sigma_rad_s, Range::non_negative());
     read_vec3(*g, "bias_walk_sigma", s.gyro.bias_walk_sigma, Range::non_negative());
+    read_walk_model(*g, s.gyro.walk_model);
   }
   if (const auto a = n.optional_child("accelerometer")) {
     a->read_bool("enabled", s.accel.enabled);
@@ -140,6 +147,7 @@ void read_sensors(const ConfigNode& n, sensors::SensorConfig& s) {
     read_vec3(*a, "initial_bias_m_s2", s.accel.initial_bias_m_s2);
     read_vec3(*a, "noise_sigma_m_s2", s.accel.noise_sigma_m_s2, Range::non_negative());
     read_vec3(*a, "bias_walk_sigma", s.accel.bias_walk_sigma, Range::non_negative());
+    read_walk_model(*a, s.accel.walk_model);
   }
   if (const auto m = n.optional_child("magnetometer")) {
     m->read_bool("enabled", s.mag.enabled);

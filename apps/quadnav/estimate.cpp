@@ -1,0 +1,78 @@
+// quadnav estimate SENSORS.csv [--reference REF.csv] --filter ahrs|full [--ir X1,...] [--config F.yaml] --out DIR
+
+#include <cmath>
+#include <numbers>
+
+#include <fmt/core.h>
+
+#include "commands.hpp"
+#include "quadnav/io/error.hpp"
+#include "quadnav/replay/estimate.hpp"
+
+namespace quadnav::app {
+
+void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
+  struct Options {
+    std::string sensors, reference, filter{"full"}, ir{"X1,X2,Y1,Y2,Z1,Z2"}, config, out;
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand("estimate", "Run the AHRS or the full navigation filter over a sensors.csv");
+  sub->add_option("sensors", opt->sensors, "sensors.csv (design schema)")->required();
+  sub->add_option("--reference", opt->reference, "truth.csv or reference.csv to score against");
+  sub->add_option("--filter", opt->filter, "ahrs | full")->check(CLI::IsMember({"ahrs", "full"}));
+  sub->add_option("--ir", opt->ir, "IR sensors the full filter uses, e.g. X1,Y1,Z1");
+  sub->add_option("--config", opt->config, "estimation config YAML (configs/estimate.yaml)");
+  sub->add_option("--out", opt->out, "Output directory")->required();
+  sub->callback([opt, &global, &run] {
+    run = [opt, &global] {
+      replay::EstimateConfig cfg;
+      if (!opt->config.empty()) cfg = replay::load_estimate_config(opt->config);
+      cfg.filter = opt->filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull;
+      try {
+        cfg.ir = estimation::parse_ir_mask(opt->ir);
+      } catch (const std::invalid_argument& e) {
+        throw io::InputError("", 0, "--ir", e.what());
+      }
+      const replay::SensorLog log = replay::read_sensor_log(opt->sensors);
+      std::optional<replay::ReferenceLog> ref;
+      if (!opt->reference.empty()) ref = replay::read_reference_log(opt->reference);
+      const replay::EstimateRun result = replay::run_estimate(log, cfg, ref ? &*ref : nullptr);
+      make_output_dir(opt->out);
+      replay::write_estimate(result, opt->out);
+      if (!global.quiet) {
+        const auto& s = result.summary;
+        constexpr double kDeg = 180.0 / std::numbers::pi;
+        fmt::print("{} filter over {}: {} rows ({} input rows skipped)\n", s.filter, opt->sensors, s.rows, s.skipped_rows);
+        for (const auto& sk : log.skipped) {
+          fmt::print("  skipped {}:{}: {}\n", log.file, sk.line, sk.reason);
+          if (&sk - log.skipped.data() >= 4) {
+            fmt::print("  ... ({} in all)\n", log.skipped.size());
+            break;
+          }
+        }
+        if (ref) {
+          if (!std::isnan(s.position_rmse_m)) fmt::print("position RMSE {:.3f} m\n", s.position_rmse_m);
+          if (!std::isnan(s.attitude_rmse_rad)) fmt::print("attitude RMSE {:.2f} deg\n", s.attitude_rmse_rad * kDeg);
+          if (!std::isnan(s.attitude_total_rmse_rad)) {
+            fmt::print("attitude error (BROAD metric): total {:.2f} deg, heading {:.2f} deg, inclination {:.2f} deg\n",
+                       s.attitude_total_rmse_rad * kDeg, s.attitude_heading_rmse_rad * kDeg,
+                       s.attitude_inclination_rmse_rad * kDeg);
+          }
+          if (!std::isnan(s.mean_nees)) {
+            fmt::print("mean NEES {:.2f} ({} states; 95 % bounds for a consistent filter [{:.2f}, {:.2f}])\n", s.mean_nees,
+                       s.nees_dof, s.nees_bounds.lower, s.nees_bounds.upper);
+          }
+        }
+        for (const auto& k : s.measurements) {
+          if (k.accepted + k.rejected + k.invalid == 0) continue;
+          fmt::print("  {:6s} accepted {:6d} rejected {:4d} invalid {:3d}  mean NIS {:.2f} (dof {}, 95 % [{:.2f}, {:.2f}])\n",
+                     k.name, k.accepted, k.rejected, k.invalid, k.mean_nis, k.dof, k.nis_bounds.lower, k.nis_bounds.upper);
+        }
+        fmt::print("wrote {0}/estimate.csv {0}/summary.json\n", opt->out);
+      }
+      return 0;
+    };
+  });
+}
+
+}  // namespace quadnav::app

@@ -1,0 +1,90 @@
+#pragma once
+// Runs the AHRS or the full navigation filter over a sensor log (offline, `quadnav estimate`):
+// IMU rows drive the prediction, every other sensor is applied as it arrives at its own time,
+// and against a reference the errors, RMSE per state, NEES and NIS with their chi-square bounds.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadnav/estimation/ahrs_filter.hpp"
+#include "quadnav/estimation/full_filter.hpp"
+#include "quadnav/estimation/observability.hpp"
+#include "quadnav/io/output.hpp"
+#include "quadnav/replay/sensor_log.hpp"
+
+namespace quadnav::replay {
+
+enum class FilterKind { kAhrs, kFull };
+
+struct EstimateConfig {
+  FilterKind filter{FilterKind::kFull};
+  estimation::IrMask ir{estimation::kAllIr};  // IR sensors the full filter uses
+  estimation::AhrsSetup ahrs_setup{};
+  estimation::AhrsTuning ahrs_tuning{};
+  estimation::FullSetup full_setup{};
+  estimation::FullTuning full_tuning{};
+  // Samples averaged to initialise (the vehicle is assumed at rest over this window) [s].
+  double init_window_s{0.1};
+  // Real logs: the reference field from the init window (inclination of the levelled field,
+  // heading = magnetic north) instead of the setup's inclination/declination.
+  bool estimate_mag_reference{false};
+  // Skip the first seconds of the run in the RMSE/NEES statistics (convergence) [s].
+  double score_after_s{0.0};
+};
+
+/// Loads an estimation config (YAML; unknown keys are errors, see docs/configuration.md) over the
+/// defaults of `base`.
+EstimateConfig load_estimate_config(const std::string& path, EstimateConfig base = {});
+
+struct StateScore {
+  std::string name;
+  double rmse{0.0};
+  std::uint64_t samples{0};
+};
+
+struct KindStats {
+  std::string name;
+  std::uint64_t accepted{0}, rejected{0}, invalid{0};
+  double mean_nis{0.0};
+  int dof{0};
+  math::Interval nis_bounds{};  // 95 % for the mean NIS over the accepted+rejected samples
+};
+
+struct EstimateSummary {
+  std::string filter;
+  std::uint64_t rows{0};          // estimate.csv rows
+  std::uint64_t scored_rows{0};   // rows compared with the reference
+  std::vector<StateScore> rmse;   // per state present in the reference
+  // Attitude error of the BROAD metric (error quaternion in the earth frame), over the scored rows
+  // (the `moving` rows if the reference marks them) [rad].
+  double attitude_total_rmse_rad{0.0};
+  double attitude_heading_rmse_rad{0.0};
+  double attitude_inclination_rmse_rad{0.0};
+  double position_rmse_m{0.0};
+  double attitude_rmse_rad{0.0};  // RMS over the three Euler angles (wrapped)
+  // NEES of the states the reference has (all of them for a simulator truth).
+  double mean_nees{0.0};
+  int nees_dof{0};
+  math::Interval nees_bounds{};
+  std::vector<KindStats> measurements;
+  std::uint64_t skipped_rows{0};
+  Eigen::Vector3d mag_reference_ned{0, 0, 0};
+  io::JsonObject json() const;
+};
+
+struct EstimateRun {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;  // NaN = empty cell
+  EstimateSummary summary;
+};
+
+/// Throws io::InputError when the log cannot initialise the filter (no accelerometer or
+/// magnetometer samples in the init window, ...).
+EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, const ReferenceLog* reference = nullptr);
+
+/// estimate.csv and summary.json in out_dir, atomically.
+void write_estimate(const EstimateRun& run, const std::string& out_dir);
+
+}  // namespace quadnav::replay

@@ -1,0 +1,102 @@
+#include "quadnav/io/config.hpp"
+#include "quadnav/io/error.hpp"
+#include "quadnav/replay/estimate.hpp"
+
+namespace quadnav::replay {
+namespace {
+
+using io::ConfigNode;
+using io::Range;
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+void read_vec3(const ConfigNode& n, const std::string& key, Eigen::Vector3d& v, Range r = {}) {
+  double t[3] = {v(0), v(1), v(2)};
+  n.read_vector(key, t, 3, r);
+  v = {t[0], t[1], t[2]};
+}
+
+void read_ekf(const ConfigNode& n, estimation::EkfOptions& o) {
+  std::string integ = o.integrator == estimation::Integrator::kEuler ? "euler" : "rk4";
+  n.read_choice("integrator", integ, {"euler", "rk4"});
+  o.integrator = integ == "euler" ? estimation::Integrator::kEuler : estimation::Integrator::kRk4;
+  std::string disc = o.discretisation == estimation::Discretisation::kVanLoan ? "van_loan" : "thesis";
+  n.read_choice("discretisation", disc, {"van_loan", "thesis"});
+  o.discretisation = disc == "van_loan" ? estimation::Discretisation::kVanLoan : estimation::Discretisation::kThesis;
+}
+
+}  // namespace
+
+EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
+  const ConfigNode root = ConfigNode::load_file(path);
+  if (const auto r = root.optional_child("room")) {
+    math::Room& room = c.full_setup.room;
+    r->read_double("x_room_m", room.x_room_m, Range::positive());
+    r->read_double("y_room_m", room.y_room_m, Range::positive());
+    r->read_double("z_room_m", room.z_room_m, Range::positive());
+    double psi = room.psi_room_rad / kDeg;
+    r->read_double("psi_room_deg", psi, Range::between(-360, 360));
+    room.psi_room_rad = psi * kDeg;
+    c.ahrs_setup.room = room;
+  }
+  if (const auto m = root.optional_child("magnetometer")) {
+    double inc = c.full_setup.mag_inclination_rad / kDeg, dec = c.full_setup.mag_declination_rad / kDeg;
+    m->read_double("inclination_deg", inc, Range::between(-90, 90));
+    m->read_double("declination_deg", dec, Range::between(-180, 180));
+    c.full_setup.mag_inclination_rad = c.ahrs_setup.mag_inclination_rad = inc * kDeg;
+    c.full_setup.mag_declination_rad = c.ahrs_setup.mag_declination_rad = dec * kDeg;
+    if (m->has("reference_ned")) {
+      Eigen::Vector3d ref(0, 0, 0);
+      read_vec3(*m, "reference_ned", ref);
+      if (!(ref.norm() > 0)) m->fail("reference_ned", "must not be zero");
+      c.full_setup.mag_reference_ned = c.ahrs_setup.mag_reference_ned = ref.normalized();
+    } else {
+      m->mark_used("reference_ned");
+    }
+    m->read_bool("estimate_reference", c.estimate_mag_reference);
+  }
+  root.read_double("init_window_s", c.init_window_s, Range::non_negative());
+  root.read_double("score_after_s", c.score_after_s, Range::non_negative());
+  if (const auto a = root.optional_child("ahrs")) {
+    auto& t = c.ahrs_tuning;
+    read_vec3(*a, "gyro_noise_var", t.gyro_noise_var, Range::non_negative());
+    read_vec3(*a, "gyro_bias_walk_var", t.gyro_bias_walk_var, Range::non_negative());
+    read_vec3(*a, "acc_var", t.acc_var, Range::positive());
+    read_vec3(*a, "mag_var", t.mag_var, Range::positive());
+    a->read_double("q_sample_period_s", t.q_sample_period_s, Range::positive());
+    a->read_double("initial_sigma_gyro_bias_rad_s", t.initial_sigma_gyro_bias_rad_s, Range::positive());
+    bool gate = t.accel_gate.enabled && t.mag_gate.enabled;
+    a->read_bool("gate", gate);
+    t.accel_gate.enabled = t.mag_gate.enabled = gate;
+    a->read_double("gate_probability", t.accel_gate.probability, {0.5, 1.0, false, true});
+    t.mag_gate.probability = t.accel_gate.probability;
+    if (const auto e = a->optional_child("ekf")) read_ekf(*e, t.ekf);
+  }
+  if (const auto f = root.optional_child("full")) {
+    auto& t = c.full_tuning;
+    read_vec3(*f, "gyro_noise_var", t.gyro_noise_var, Range::non_negative());
+    read_vec3(*f, "gyro_bias_walk_var", t.gyro_bias_walk_var, Range::non_negative());
+    read_vec3(*f, "acc_noise_var", t.acc_noise_var, Range::non_negative());
+    read_vec3(*f, "acc_bias_walk_var", t.acc_bias_walk_var, Range::non_negative());
+    f->read_double("q_sample_period_s", t.q_sample_period_s, Range::positive());
+    read_vec3(*f, "mag_var", t.mag_var, Range::positive());
+    double ir_var = t.ir_var_m2[0];
+    f->read_double("ir_var_m2", ir_var, Range::positive());
+    t.ir_var_m2.fill(ir_var);
+    std::string form = t.ir_form == estimation::IrModelForm::kExact ? "exact" : "small_angle";
+    f->read_choice("ir_form", form, {"exact", "small_angle"});
+    t.ir_form = form == "exact" ? estimation::IrModelForm::kExact : estimation::IrModelForm::kSmallAngle;
+    bool gate = t.mag_gate.enabled;
+    f->read_bool("gate", gate);
+    t.mag_gate.enabled = gate;
+    for (auto& g : t.ir_gates) g.enabled = gate;
+    double p = t.mag_gate.probability;
+    f->read_double("gate_probability", p, {0.5, 1.0, false, true});
+    t.mag_gate.probability = p;
+    for (auto& g : t.ir_gates) g.probability = p;
+    if (const auto e = f->optional_child("ekf")) read_ekf(*e, t.ekf);
+  }
+  root.check_unknown_keys();
+  return c;
+}
+
+}  // namespace quadnav::replay

@@ -1,0 +1,36 @@
+#include "quadnav/sim/flight_points.hpp"
+
+#include <cmath>
+
+#include "quadnav/sim/simulator.hpp"
+
+namespace quadnav::sim {
+
+std::vector<FlightPoint> sample_flight(const Scenario& scenario, double period_s) {
+  Simulator sim(scenario);
+  std::vector<FlightPoint> points;
+  const auto period_us = static_cast<std::uint64_t>(std::llround(period_s * 1e6));
+  std::uint64_t next_us = period_us;
+  Eigen::Vector3d gyro_bias(0, 0, 0), acc_bias(0, 0, 0);
+  SimObservers obs;
+  obs.truth = [&](std::uint64_t, const vehicle::VehicleState&, const sensors::SensorSample& s) {
+    gyro_bias = s.gyro_bias_rad_s;
+    acc_bias = s.acc_bias_m_s2;
+  };
+  while (sim.time_us() < sim.end_time_us()) {
+    sim.step(obs);
+    if (sim.time_us() >= next_us) {
+      FlightPoint p;
+      p.t_s = static_cast<double>(sim.time_us()) * 1e-6;
+      p.truth = sim.truth();
+      p.specific_force_body_m_s2 = sim.specific_force_body_m_s2();
+      p.gyro_bias_rad_s = gyro_bias;
+      p.acc_bias_m_s2 = acc_bias;
+      points.push_back(p);
+      next_us += period_us;
+    }
+  }
+  return points;
+}
+
+}  // namespace quadnav::sim

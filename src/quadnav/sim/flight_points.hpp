@@ -1,0 +1,25 @@
+#pragma once
+// Samples of a flown scenario for analyses that need the true state and the true IMU inputs at
+// chosen times (observability along the flight, 6-2-4; filter linearisation studies).
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "quadnav/sim/scenario.hpp"
+#include "quadnav/vehicle/dynamics.hpp"
+
+namespace quadnav::sim {
+
+struct FlightPoint {
+  double t_s{0.0};
+  vehicle::VehicleState truth{};
+  Eigen::Vector3d specific_force_body_m_s2{0, 0, 0};  // (5-4), noise-free
+  Eigen::Vector3d gyro_bias_rad_s{0, 0, 0};           // the sensors' true biases then
+  Eigen::Vector3d acc_bias_m_s2{0, 0, 0};
+};
+
+/// Flies the scenario and returns one point every period_s (from t = period_s on).
+std::vector<FlightPoint> sample_flight(const Scenario& scenario, double period_s);
+
+}  // namespace quadnav::sim
