@@ -59,5 +59,32 @@ TEST(Allocation, DerivativeStepAndInversionDoNotAllocate) {
   }
 }
 
+TEST(Allocation, VehicleModelDoesNotAllocateAfterConstruction) {
+  for (ModelFidelity fidelity : {ModelFidelity::kComplete, ModelFidelity::kSimplified}) {
+    VehicleParams p;
+    p.fidelity = fidelity;
+    p.ground_effect = true;
+    const VehicleModel model(p);
+    VehicleState s = test::hover_state(p);
+    s.velocity_body_m_s = Eigen::Vector3d(1.0, -0.5, 0.2);
+    s.rate_body_rad_s = Eigen::Vector3d(0.1, 0.2, -0.3);
+    const Eigen::Vector4d u(4.0, 5.0, 6.0, 5.5);
+    ExternalWrench wrench;
+    wrench.force_body_N.x() = 0.1;
+    VehicleEnvironment env;
+    env.wind_ned_m_s = Eigen::Vector3d(0.5, 0.0, 0.0);
+    const long before = g_allocations.load();
+    double sink = 0.0;
+    for (int k = 0; k < 100; ++k) {
+      sink += model.derivative(s, u, wrench, env).rate_dot_body_rad_s2.sum();
+      sink += model.derivative(to_vector(s), u, wrench, env).sum();
+      s = model.step_rk4(s, u, 1e-3, wrench, env);
+      sink += model.rotor_forces(s, env)[0].thrust_N;
+    }
+    EXPECT_EQ(g_allocations.load(), before);
+    EXPECT_TRUE(std::isfinite(sink));
+  }
+}
+
 }  // namespace
 }  // namespace quadnav::vehicle

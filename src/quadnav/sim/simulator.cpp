@@ -57,6 +57,7 @@ control::NavState nav_state_from_truth(const vehicle::VehicleState& truth) {
 Simulator::Simulator(const Scenario& scenario, std::unique_ptr<StateSource> source)
     : scenario_(scenario),
       trajectory_((validate(scenario), scenario.waypoints), scenario.trajectory_mode),
+      model_(scenario.vehicle),
       controller_(controller_params_for(scenario)),
       sensors_(scenario.sensors, scenario.seed),
       source_(source ? std::move(source) : std::make_unique<TruthSource>()) {
@@ -66,6 +67,19 @@ Simulator::Simulator(const Scenario& scenario, std::unique_ptr<StateSource> sour
         scenario_.vehicle, vehicle::motor_voltage_for_rotor_speed(scenario_.vehicle, truth_.rotor_speed_rad_s(i)));
   }
   end_time_us_ = static_cast<std::uint64_t>(std::llround(scenario_.duration_s * 1e6));
+  next_sensor_us_ = sensors_.next_sample_time_us();
+  // A rate that divides 1e6: k 1e6 / f is then the exact integer k P, and so is its floor.
+  const double rate = scenario_.rates.physics_hz;
+  if (rate >= 1.0 && rate <= 1e6 && rate == std::floor(rate) && std::fmod(1e6, rate) == 0.0) {
+    physics_period_us_ = static_cast<std::uint64_t>(1e6 / rate);
+  }
+}
+
+std::uint64_t Simulator::physics_time_us(std::uint64_t k) const {
+  // k 1e6 is exact below 2^53 (about 285 years of simulated time at any rate).
+  constexpr std::uint64_t kExactTicks = (std::uint64_t{1} << 53) / 1000000u;
+  if (physics_period_us_ != 0 && k < kExactTicks) return k * physics_period_us_;
+  return tick_time_us(scenario_.rates.physics_hz, k);
 }
 
 vehicle::ExternalWrench Simulator::disturbance_at(std::uint64_t time_us) const {
@@ -81,7 +95,7 @@ vehicle::ExternalWrench Simulator::disturbance_at(std::uint64_t time_us) const {
 }
 
 Eigen::Vector3d Simulator::specific_force_body_m_s2() const {
-  const auto d = vehicle::vehicle_derivative(scenario_.vehicle, truth_, voltage_V_, disturbance_at(time_us_));
+  const auto d = model_.derivative(truth_, voltage_V_, disturbance_at(time_us_));
   // (5-4): f = V_dot + w x V - R^T g
   const Eigen::Vector3d g_body =
       truth_.q_ned_body.conjugate() * Eigen::Vector3d(0.0, 0.0, scenario_.vehicle.gravity_m_s2);
@@ -90,7 +104,7 @@ Eigen::Vector3d Simulator::specific_force_body_m_s2() const {
 
 void Simulator::step(const SimObservers& observers) {
   // Sensors due now see the state at this instant.
-  if (time_us_ >= sensors_.next_sample_time_us()) {
+  if (time_us_ >= next_sensor_us_) {
     sensors::SensorTruth st;
     st.position_ned_m = truth_.position_ned_m;
     st.velocity_body_m_s = truth_.velocity_body_m_s;
@@ -98,9 +112,14 @@ void Simulator::step(const SimObservers& observers) {
     st.rate_body_rad_s = truth_.rate_body_rad_s;
     st.specific_force_body_m_s2 = specific_force_body_m_s2();
     sensors_.sample(time_us_, st, sample_);
+    sample_empty_ = false;
+    next_sensor_us_ = sensors_.next_sample_time_us();
     if (observers.sensors && sample_.any()) observers.sensors(sample_);
   } else {
-    sample_ = sensors::SensorSample{};
+    if (!sample_empty_) {  // clearing the whole sample at every physics step is costly
+      sample_ = sensors::SensorSample{};
+      sample_empty_ = true;
+    }
     sample_.time_us = time_us_;
     sample_.gyro_bias_rad_s = sensors_.gyro_bias_rad_s();
     sample_.acc_bias_m_s2 = sensors_.acc_bias_m_s2();
@@ -137,9 +156,9 @@ void Simulator::step(const SimObservers& observers) {
   }
 
   ++physics_tick_;
-  const std::uint64_t next_us = tick_time_us(scenario_.rates.physics_hz, physics_tick_);
+  const std::uint64_t next_us = physics_time_us(physics_tick_);
   const double dt_s = static_cast<double>(next_us - time_us_) * 1e-6;
-  truth_ = vehicle::step_rk4(scenario_.vehicle, truth_, voltage_V_, dt_s, disturbance_at(time_us_));
+  truth_ = model_.step_rk4(truth_, voltage_V_, dt_s, disturbance_at(time_us_));
   time_us_ = next_us;
 }
 

@@ -89,15 +89,21 @@ class Simulator {
 
  private:
   vehicle::ExternalWrench disturbance_at(std::uint64_t time_us) const;
+  /// tick_time_us(physics_hz, k), without its division when the period is a whole number of us.
+  std::uint64_t physics_time_us(std::uint64_t k) const;
 
   Scenario scenario_;
   control::Trajectory trajectory_;
+  vehicle::VehicleModel model_;  // built once from scenario_.vehicle (after validate(scenario))
   control::CascadedController controller_;
   sensors::SensorSuite sensors_;
   std::unique_ptr<StateSource> source_;
   vehicle::VehicleState truth_{};
   Eigen::Vector4d voltage_V_{0, 0, 0, 0};
   sensors::SensorSample sample_{};
+  bool sample_empty_{false};             // sample_ holds no sensor value (only time and biases)
+  std::uint64_t next_sensor_us_{0};      // sensors_.next_sample_time_us(), which only sample() moves
+  std::uint64_t physics_period_us_{0};   // exact physics period, or 0: see physics_time_us()
 
   std::uint64_t time_us_{0};
   std::uint64_t end_time_us_{0};

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "quadnav/vehicle/motor.hpp"
 #include "quadnav/vehicle/params.hpp"
 #include "quadnav/vehicle/rotor.hpp"
 
@@ -104,6 +105,102 @@ struct BodyAccelerations {
                                                          const Eigen::Vector4d& thrust_N,
                                                          const Eigen::Vector4d& drag_torque_N_m,
                                                          const ExternalWrench& wrench = {});
+
+/// The vehicle model: VehicleParams validated once, with everything the inner loop derives from
+/// them precomputed (rotor and motor coefficients, hub positions, inertias, drag constants). It is
+/// the const model of a Drake-style model/context split, the VehicleState being the context: build
+/// one per vehicle (the simulator owns one) and call derivative() and step_rk4() on it. The free
+/// functions below are thin wrappers that build a temporary model without validating. Holds no
+/// heap memory; copyable.
+class VehicleModel {
+ public:
+  /// Throws std::invalid_argument (from VehicleParams::validate) naming the first bad field.
+  explicit VehicleModel(const VehicleParams& params);
+
+  [[nodiscard]] const VehicleParams& params() const { return params_; }
+  [[nodiscard]] const RotorCoefficients& rotor_coefficients() const { return rotor_; }
+  [[nodiscard]] const MotorCoefficients& motor_coefficients() const { return motor_; }
+  /// Rotor i (0-based) hub position in body axes, as the free rotor_position_body_m().
+  [[nodiscard]] const Eigen::Vector3d& rotor_position_body_m(int i) const;
+
+  /// As the free vehicle_derivative(): throws std::invalid_argument if a voltage is NaN.
+  [[nodiscard]] VehicleStateDerivative derivative(const VehicleState& state,
+                                                  const Eigen::Vector4d& motor_voltage_V,
+                                                  const ExternalWrench& wrench = {},
+                                                  const VehicleEnvironment& environment = {}) const;
+  /// The same on the flat state vector (StateIndex order); returns the flat derivative.
+  [[nodiscard]] StateVector derivative(const StateVector& x, const Eigen::Vector4d& motor_voltage_V,
+                                       const ExternalWrench& wrench = {},
+                                       const VehicleEnvironment& environment = {}) const;
+  /// As the free step_rk4(): throws std::invalid_argument for a bad dt_s or a NaN voltage.
+  [[nodiscard]] VehicleState step_rk4(const VehicleState& state,
+                                      const Eigen::Vector4d& motor_voltage_V, double dt_s,
+                                      const ExternalWrench& wrench = {},
+                                      const VehicleEnvironment& environment = {}) const;
+  /// As the free rotor_forces() (with the diagnostics).
+  [[nodiscard]] std::array<RotorLoads, 4> rotor_forces(
+      const VehicleState& state, const VehicleEnvironment& environment = {}) const;
+  /// As the free complete_accelerations() and simplified_accelerations().
+  [[nodiscard]] BodyAccelerations complete_accelerations(
+      const VehicleState& state, const std::array<RotorLoads, 4>& loads,
+      double residual_rotor_accel_rad_s2, const ExternalWrench& wrench = {},
+      const VehicleEnvironment& environment = {}) const;
+  [[nodiscard]] BodyAccelerations simplified_accelerations(const VehicleState& state,
+                                                           const Eigen::Vector4d& thrust_N,
+                                                           const Eigen::Vector4d& drag_torque_N_m,
+                                                           const ExternalWrench& wrench = {}) const;
+
+ private:
+  struct Unchecked {};
+  VehicleModel(const VehicleParams& params, Unchecked);
+  // For the free functions, whose contract is not to validate (dynamics.cpp).
+  friend VehicleModel unchecked_vehicle_model(const VehicleParams& params);
+
+  // Helpers of dynamics.cpp: a state unpacked into scalars, the hubs' air-relative velocities,
+  // the body accelerations as scalars, and the sinks that receive a derivative.
+  struct Motion;
+  struct Hubs;
+  struct Accelerations;
+  [[nodiscard]] Motion motion(const StateVector& x, const VehicleEnvironment& environment) const;
+  [[nodiscard]] Hubs hubs(const Motion& m, const VehicleEnvironment& environment) const;
+  [[nodiscard]] Accelerations complete(const Motion& m, const FourRotorLoads& loads,
+                                       double residual_rotor_accel_rad_s2,
+                                       const ExternalWrench& wrench) const;
+  [[nodiscard]] Accelerations simplified(const Motion& m, const Eigen::Vector4d& thrust_N,
+                                         const Eigen::Vector4d& drag_torque_N_m,
+                                         const ExternalWrench& wrench) const;
+  // The derivative at x for voltages already checked and clamped to [0, u_max], handed element
+  // by element to the sink (which stores it, or applies an RK4 stage update with it).
+  template <typename Sink>
+  void evaluate(const StateVector& x, const Eigen::Array4d& clamped_voltage_V,
+                const ExternalWrench& wrench, const VehicleEnvironment& environment,
+                Sink& sink) const;
+  struct StageSink;
+  void rk4_stage(const StateVector& x, const Eigen::Array4d& clamped_voltage_V,
+                 const ExternalWrench& wrench, const VehicleEnvironment& environment,
+                 StageSink& sink) const;
+  [[nodiscard]] Eigen::Array4d clamped_voltages(const Eigen::Vector4d& motor_voltage_V,
+                                                const char* caller) const;
+
+  VehicleParams params_;
+  RotorCoefficients rotor_;
+  MotorCoefficients motor_;
+  std::array<Eigen::Vector3d, 4> rotor_position_body_m_;
+  Eigen::Array4d rotor_x_m_;  // lanes of rotor_position_body_m_
+  Eigen::Array4d rotor_y_m_;
+  double rotor_z_m_{0.0};     // -h, the same for the four hubs
+  Eigen::Array4d spin_sign_;  // s_i
+  Eigen::Vector3d inertia_kg_m2_;      // J_x, J_y, J_z
+  Eigen::Vector3d inv_inertia_kg_m2_;  // 1 / J
+  double inertia_zy_kg_m2_{0.0};       // J_z - J_y
+  double inertia_xz_kg_m2_{0.0};       // J_x - J_z
+  double inertia_yx_kg_m2_{0.0};       // J_y - J_x
+  double inv_mass_kg_{0.0};            // 1 / m
+  Eigen::Vector3d drag_N_s2_m2_;  // 1/2 rho C A along x, y, z body (3-16...3-18)
+  double weight_N_{0.0};          // m g
+  double motor_load_rotor_{0.0};  // d / (eta r^2 J_t), (3-38) on the rotor side [1/rad]
+  double motor_gain_rotor_{0.0};  // 1 / (r k_m tau) [rad/(s^2 V)]
+};
 
 /// The state derivative for motor voltages u_1..4 [V] (each clamped to [0, u_max]), with the
 /// model chosen by params.fidelity. Throws std::invalid_argument if a voltage is NaN. No heap

@@ -46,6 +46,17 @@ struct RotorCoefficients {
 };
 [[nodiscard]] RotorCoefficients rotor_coefficients(const VehicleParams& params);
 
+/// The loads of the four rotors at once, one lane per rotor (what the derivative needs; no
+/// diagnostics). Lane i is bit for bit the RotorLoads of rotor_loads() for the same inputs.
+struct FourRotorLoads {
+  Eigen::Array4d thrust_N{Eigen::Array4d::Zero()};
+  Eigen::Array4d hub_force_u_N{Eigen::Array4d::Zero()};
+  Eigen::Array4d hub_force_v_N{Eigen::Array4d::Zero()};
+  Eigen::Array4d drag_torque_N_m{Eigen::Array4d::Zero()};
+  Eigen::Array4d rolling_moment_u_N_m{Eigen::Array4d::Zero()};
+  Eigen::Array4d rolling_moment_v_N_m{Eigen::Array4d::Zero()};
+};
+
 /// Loads of one rotor spinning at rotor_speed_rad_s (rotor side, >= 0) whose hub moves at
 /// hub_velocity_air_body_m_s relative to the air, in body axes (w down positive). The rotor's
 /// height above the floor [m] is used when params.ground_effect is set. Negative speeds are treated
@@ -61,6 +72,15 @@ struct RotorCoefficients {
     const RotorCoefficients& coefficients, double rotor_speed_rad_s,
     const Eigen::Vector3d& hub_velocity_air_body_m_s,
     double height_above_floor_m = std::numeric_limits<double>::infinity());
+
+/// rotor_loads() for four rotors in one pass (the simulator's inner loop): lane i holds rotor i's
+/// speed, hub velocity components relative to the air (body axes) and height above the floor.
+[[nodiscard]] FourRotorLoads four_rotor_loads(const RotorCoefficients& coefficients,
+                                              const Eigen::Array4d& rotor_speed_rad_s,
+                                              const Eigen::Array4d& hub_u_m_s,
+                                              const Eigen::Array4d& hub_v_m_s,
+                                              const Eigen::Array4d& hub_w_m_s,
+                                              const Eigen::Array4d& height_above_floor_m);
 
 /// Induced velocity of the nomenclature, v_i = sqrt(-V^2/2 + sqrt((V^2/2)^2 + (W/(2 rho A))^2)),
 /// with W = W_prop (kHoverWeight) or b Omega^2 (kNominalThrust); V the hub's horizontal speed.
