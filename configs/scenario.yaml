@@ -140,3 +140,8 @@ sensors:                      # App. A-2 (docs/sensors.md)
       near: {type: GP2Y0A02YK, rate_hz: 26.0, min_range_m: 0.2, max_range_m: 1.5, noise_sigma_m: 0.1}
       offset_body_m: [0.0, 0.0, 0.01]
     Z2: {enabled: true, type: GP2Y0A700K0F, offset_body_m: [0.0, 0.0, -0.01]}
+
+telemetry:                    # the simulated downlink (docs/telemetry.md, "The simulator's stream")
+  raw_bin: false              # true: also write DIR/raw.bin, the byte stream of 8-1 (60 bytes a pack at 100.8065 Hz)
+  byte_error_rate: 0.0        # [0, 1] each byte replaced by a different random byte with this probability (seeded)
+  ir_interference_p: 0.1      # [0, 1] chance that an IR update reads another sensor's beam (5-4-1; calibration/ir_signal.hpp)

@@ -49,6 +49,9 @@ int main(int argc, char** argv) {
   quadnav::app::add_simulate(app, global, run);
   quadnav::app::add_estimate(app, global, run);
   quadnav::app::add_observe(app, global, run);
+  quadnav::app::add_decode(app, global, run);
+  quadnav::app::add_calibrate(app, global, run);
+  quadnav::app::add_fit(app, global, run);
 
   try {
     app.parse(argc, argv);

@@ -4,10 +4,13 @@
 #include <cmath>
 #include <memory>
 #include <optional>
+#include <span>
+#include <string_view>
 #include <vector>
 
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/sim/raw_stream.hpp"
 #include "quadnav/sim/simulator.hpp"
 
 namespace quadnav::sim {
@@ -45,6 +48,16 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
     commands_csv = std::make_unique<io::CsvWriter>(out_dir + "/commands.csv", commands_csv_columns());
     for (const auto& c : sensors::sensors_csv_columns(scenario.sensors)) sensor_cols.emplace_back(c);
     sensors_csv = std::make_unique<io::CsvWriter>(out_dir + "/sensors.csv", sensor_cols);
+  }
+  std::unique_ptr<io::AtomicFile> raw_bin;
+  std::unique_ptr<RawStream> raw;
+  if (write && scenario.telemetry.raw_bin) {
+    raw_bin = std::make_unique<io::AtomicFile>(out_dir + "/raw.bin");
+    raw = std::make_unique<RawStream>(raw_stream_config(scenario), scenario.sensors, scenario.seed,
+                                      [&raw_bin](std::span<const std::uint8_t> bytes) {
+                                        raw_bin->write(std::string_view(reinterpret_cast<const char*>(bytes.data()),
+                                                                        bytes.size()));
+                                      });
   }
 
   FlightSummary sum;
@@ -86,12 +99,15 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
              r.reference.position_ned_m(0), r.reference.position_ned_m(1), r.reference.position_ned_m(2),
              r.reference.psi_rad, o.phi_d, o.theta_d};
       commands_csv->row(row.data(), row.size());
+      if (raw) raw->on_command(r);
     };
     obs.sensors = [&](const sensors::SensorSample& s) {
       cells.clear();
       for (const auto& c : sensors::sensors_csv_row(s, scenario.sensors)) cells.push_back(c.value);
       sensors_csv->row(cells);
       ++sum.sensor_rows;
+      // Observers run before the step advances the state: truth() is the pose at s.time_us.
+      if (raw) raw->on_sensors(s, sim.truth().position_ned_m, sim.truth().q_ned_body);
     };
   }
   sim.run(obs);
@@ -108,6 +124,13 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
     truth_csv->commit();
     commands_csv->commit();
     sensors_csv->commit();
+  }
+  if (raw) {
+    raw->finish(sim.time_us());
+    raw_bin->commit();
+    sum.raw_packs = raw->counters().packs;
+    sum.raw_bytes = raw->counters().bytes;
+    sum.raw_corrupted_bytes = raw->counters().corrupted_bytes;
   }
   sum.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   sum.real_time_factor = sum.wall_time_s > 0 ? sum.duration_s / sum.wall_time_s : 0.0;
@@ -127,6 +150,24 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
     counts.add("controller_ticks", static_cast<unsigned long long>(sum.controller_ticks));
     counts.add("saturated_ticks", static_cast<unsigned long long>(sum.saturated_ticks));
     j.add("counts", counts);
+    if (raw) {
+      io::JsonObject t;
+      t.add("downlink_rate_hz", raw->config().downlink_rate_hz);
+      t.add("packs", static_cast<unsigned long long>(sum.raw_packs));
+      t.add("bytes", static_cast<unsigned long long>(sum.raw_bytes));
+      t.add("byte_error_rate", raw->config().byte_error_rate);
+      t.add("corrupted_bytes", static_cast<unsigned long long>(sum.raw_corrupted_bytes));
+      t.add("clipped_values", static_cast<unsigned long long>(raw->counters().clipped_values));
+      t.add("ir_interference_p", raw->config().interference.p_start);
+      unsigned long long updates = 0, interfered = 0, no_target = 0;
+      for (std::size_t k = 0; k < raw->counters().ir_updates.size(); ++k) {
+        updates += raw->counters().ir_updates[k];
+        interfered += raw->counters().ir_interfered[k];
+        no_target += raw->counters().ir_no_target[k];
+      }
+      t.add("ir_updates", updates).add("ir_interfered", interfered).add("ir_no_target", no_target);
+      j.add("telemetry", t);
+    }
     io::JsonObject perf;
     perf.add("wall_time_s", sum.wall_time_s).add("real_time_factor", sum.real_time_factor);
     j.add("performance", perf);

@@ -21,12 +21,17 @@ struct FlightSummary {
   // Distance from the final position to the last waypoint, and yaw error there.
   double final_error_m{0.0};
   double final_yaw_error_rad{0.0};
+  // The downlink stream (scenario telemetry.raw_bin): packs and bytes of raw.bin, bytes damaged.
+  std::uint64_t raw_packs{0};
+  std::uint64_t raw_bytes{0};
+  std::uint64_t raw_corrupted_bytes{0};
   double wall_time_s{0.0};
   double real_time_factor{0.0};  // simulated seconds per wall second (including file output)
 };
 
 /// Flies the scenario. With an empty out_dir nothing is written (the summary is still computed).
-/// Files are written atomically: none appears until it is complete.
+/// Files are written atomically: none appears until it is complete. With telemetry.raw_bin the
+/// downlink byte stream goes to out_dir/raw.bin (sim/raw_stream.hpp).
 FlightSummary fly(const Scenario& scenario, const std::string& out_dir);
 
 /// Column names of truth.csv and commands.csv (design "Files").

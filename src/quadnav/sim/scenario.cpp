@@ -265,6 +265,11 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
       s.disturbances.push_back(dist);
     }
   }
+  if (const auto t = root.optional_child("telemetry")) {
+    t->read_bool("raw_bin", s.telemetry.raw_bin);
+    t->read_double("byte_error_rate", s.telemetry.byte_error_rate, Range::between(0.0, 1.0));
+    t->read_double("ir_interference_p", s.telemetry.ir_interference_p, Range::between(0.0, 1.0));
+  }
   root.check_unknown_keys();
   if (!math::contains(s.room, s.initial.position_ned_m)) {
     const auto i = root.optional_child("initial");
@@ -316,6 +321,12 @@ void validate(const Scenario& s) {
   }
   if (s.rates.controller_hz > s.rates.physics_hz) {
     throw std::invalid_argument("rates.controller_hz must not exceed rates.physics_hz");
+  }
+  if (!(s.telemetry.byte_error_rate >= 0.0 && s.telemetry.byte_error_rate <= 1.0)) {
+    throw std::invalid_argument("telemetry.byte_error_rate must lie in [0, 1]");
+  }
+  if (!(s.telemetry.ir_interference_p >= 0.0 && s.telemetry.ir_interference_p <= 1.0)) {
+    throw std::invalid_argument("telemetry.ir_interference_p must lie in [0, 1]");
   }
   if (s.waypoints.empty()) throw std::invalid_argument("at least one waypoint is needed");
   for (const auto& w : s.waypoints) {

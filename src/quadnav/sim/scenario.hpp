@@ -33,6 +33,13 @@ struct Disturbance {
   Eigen::Vector3d torque_body_Nm{0.0, 0.0, 0.0};
 };
 
+/// The simulated downlink (docs/telemetry.md, "The simulator's stream"): DIR/raw.bin.
+struct TelemetryOptions {
+  bool raw_bin{false};             // write the downlink byte stream (8-1) to DIR/raw.bin
+  double byte_error_rate{0.0};     // [0, 1]: each byte replaced by another with this probability
+  double ir_interference_p{0.1};   // [0, 1]: chance an IR update sees another beam (5-4-1)
+};
+
 struct Rates {
   double physics_hz{1000.0};    // fixed RK4 step (3-9: the thesis's Simulink ran at 100 Hz; we use 1 kHz)
   double controller_hz{100.0};  // App. A-1 sampling period 0.01 s
@@ -57,6 +64,7 @@ struct Scenario {
   std::vector<control::Waypoint> waypoints{};
   std::vector<Disturbance> disturbances{};
   sensors::SensorConfig sensors{};
+  TelemetryOptions telemetry{};
 };
 
 /// The thesis flight of figures 4-8/4-9 as we reconstruct it (the figures are missing from the

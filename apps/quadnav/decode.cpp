@@ -1,0 +1,67 @@
+// quadnav decode RAW.bin --out DIR  ->  DIR/raw.csv (counts, one column per table 8-2 address) and
+// DIR/errors.json (every decoder and pack-assembly counter). docs/telemetry.md.
+
+#include <fmt/core.h>
+
+#include "commands.hpp"
+#include "quadnav/io/error.hpp"
+#include "quadnav/telemetry/raw_log.hpp"
+
+namespace quadnav::app {
+
+void add_decode(CLI::App& app, const GlobalOptions& global, Command& run) {
+  struct Options {
+    std::string raw;
+    std::string out;
+    double rate_hz{100.8065};
+    bool no_positions{false};
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand(
+      "decode", "Decode a downlink byte stream (8-1, table 8-2); write raw.csv of counts and errors.json");
+  sub->add_option("raw", opt->raw, "RAW.bin: the bytes exactly as the downlink sent them")->required();
+  sub->add_option("--out", opt->out, "Output directory")->required();
+  sub->add_option("--rate-hz", opt->rate_hz, "Downlink reset rate, the time step of the packs [Hz] (default 100.8065, 8-1)")
+      ->check(CLI::PositiveNumber);
+  sub->add_flag("--no-byte-positions", opt->no_positions,
+                "Find pack boundaries from the address sequence only (for a stream that is not 60 bytes a pack)");
+  sub->callback([opt, &global, &run] {
+    run = [opt, &global] {
+      telemetry::PackConfig cfg;
+      cfg.downlink_rate_hz = opt->rate_hz;
+      cfg.use_byte_positions = !opt->no_positions;
+      telemetry::DecodedLog log;
+      try {
+        log = telemetry::decode_file(opt->raw, cfg);
+      } catch (const telemetry::FileError& e) {
+        throw io::InputError(e.path(), 0, "RAW.bin", e.what());
+      }
+      const auto& d = log.stats.decoder;
+      if (log.records.empty()) {
+        throw io::InputError(opt->raw, 0, "RAW.bin",
+                             fmt::format("no downlink frame in {} bytes: not a quadnav raw log", d.bytes));
+      }
+      make_output_dir(opt->out);
+      try {
+        telemetry::write_raw_csv_file(opt->out + "/raw.csv", log.records);
+        telemetry::write_error_summary_json_file(opt->out + "/errors.json", log.stats, cfg);
+      } catch (const telemetry::FileError& e) {
+        throw io::InputError(e.path(), 0, "--out", e.what());
+      }
+      if (!global.quiet) {
+        const auto& p = log.stats.packs;
+        fmt::print("decoded {}: {} bytes, {} frames ok\n", opt->raw, d.bytes, d.frames_ok);
+        fmt::print("packs: {} records ({} complete, {} partial), {} lost, {:.3f} s to {:.3f} s\n", p.records,
+                   p.complete, p.partial, p.lost, log.records.front().t_s, log.records.back().t_s);
+        fmt::print("errors: {} bad-header bytes, {} truncated frames ({} bytes), {} unknown address, "
+                   "{} value out of format, {} frames out of place, {} realignments\n",
+                   d.bad_header_bytes, d.truncated_frames, d.truncated_bytes, d.unknown_address,
+                   d.value_out_of_format, p.frames_out_of_place, p.realignments);
+        fmt::print("wrote {0}/raw.csv {0}/errors.json\n", opt->out);
+      }
+      return 0;
+    };
+  });
+}
+
+}  // namespace quadnav::app
