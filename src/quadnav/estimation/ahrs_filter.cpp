@@ -11,14 +11,7 @@
 namespace quadnav::estimation {
 
 Eigen::Vector3d AhrsSetup::reference_ned() const {
-  if (mag_reference_ned) {
-    const double n = mag_reference_ned->norm();
-    if (!(n > 0.0) || !mag_reference_ned->allFinite()) {
-      throw std::invalid_argument("AhrsSetup: mag_reference_ned must be finite and non-zero");
-    }
-    return *mag_reference_ned / n;
-  }
-  return math::magnetic_reference_ned(room, mag_inclination_rad, mag_declination_rad);
+  return unit_reference_field(mag_reference_ned, room, mag_inclination_rad, mag_declination_rad, "AhrsSetup");
 }
 
 AhrsModel::NoiseVector AhrsTuning::noise_psd() const {

@@ -10,14 +10,7 @@
 namespace quadnav::estimation {
 
 Eigen::Vector3d FullSetup::reference_ned() const {
-  if (mag_reference_ned) {
-    const double n = mag_reference_ned->norm();
-    if (!(n > 0.0) || !mag_reference_ned->allFinite()) {
-      throw std::invalid_argument("FullSetup: mag_reference_ned must be finite and non-zero");
-    }
-    return *mag_reference_ned / n;
-  }
-  return math::magnetic_reference_ned(room, mag_inclination_rad, mag_declination_rad);
+  return unit_reference_field(mag_reference_ned, room, mag_inclination_rad, mag_declination_rad, "FullSetup");
 }
 
 NavModel::NoiseVector FullTuning::noise_psd() const {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "quadnav/estimation/measurements/ir_range.hpp"
 #include "quadnav/math/rotation.hpp"
@@ -59,6 +60,18 @@ Eigen::Vector3d position_from_ranges(const math::Room& room, const Eigen::Vector
     p(k) = n > 0 ? sum(k) / n : centre(k);
   }
   return p;
+}
+
+Eigen::Vector3d unit_reference_field(const std::optional<Eigen::Vector3d>& override_ned, const math::Room& room,
+                                     double inclination_rad, double declination_rad, const char* who) {
+  if (override_ned) {
+    const double n = override_ned->norm();
+    if (!(n > 0.0) || !override_ned->allFinite()) {
+      throw std::invalid_argument(std::string(who) + ": mag_reference_ned must be finite and non-zero");
+    }
+    return *override_ned / n;
+  }
+  return math::magnetic_reference_ned(room, inclination_rad, declination_rad);
 }
 
 }  // namespace quadnav::estimation

@@ -13,6 +13,12 @@
 
 namespace quadnav::estimation {
 
+/// The unit reference field both filters use: `override_ned` normalised if set (throws
+/// std::invalid_argument naming `who` when it is zero or non-finite), else the physical field of
+/// the room's inclination and declination (math::magnetic_reference_ned).
+Eigen::Vector3d unit_reference_field(const std::optional<Eigen::Vector3d>& override_ned, const math::Room& room,
+                                     double inclination_rad, double declination_rad, const char* who);
+
 /// [phi, theta] from a specific force measured at rest: f = g [sin(theta), -cos(theta) sin(phi),
 /// -cos(theta) cos(phi)] (6-27a..c): phi = atan2(-f_y, -f_z), theta = atan2(f_x, |f_yz|).
 Eigen::Vector2d roll_pitch_from_accel(const Eigen::Vector3d& acc_m_s2);
