@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "quadnav/math/rotor_map.hpp"
+
 namespace quadnav::control {
 
 void validate(const MixerParams& p) {
@@ -41,13 +43,7 @@ Eigen::Vector4d Mixer::inputs_from_rotor_speeds(const Eigen::Vector4d& rotor_spe
 }
 
 Eigen::Vector4d Mixer::rotor_speeds_squared_from_inputs(const Eigen::Vector4d& U) const {
-  const double b = params_.thrust_factor_N_s2;
-  const double d = params_.drag_factor_N_m_s2;
-  const double c = U(kU1) / (4.0 * b);
-  const double roll = U(kU2) / (2.0 * b);
-  const double pitch = U(kU3) / (2.0 * b);
-  const double yaw = U(kU4) / (4.0 * d);  // (3-44) has 1/(4b) here: wrong units
-  return {c + pitch - yaw, c - roll + yaw, c - pitch - yaw, c + roll + yaw};  // (3-44)
+  return math::rotor_speeds_squared_from_inputs(params_.thrust_factor_N_s2, params_.drag_factor_N_m_s2, U);  // (3-44)
 }
 
 MixerResult Mixer::mix(const Eigen::Vector4d& U) const {

@@ -3,6 +3,8 @@
 #include <cassert>
 #include <cmath>
 
+#include "quadnav/math/rotor_map.hpp"
+
 namespace quadnav::vehicle {
 namespace {
 
@@ -94,12 +96,7 @@ double motor_voltage_linearised(const VehicleParams& params, double rotor_speed_
 
 Eigen::Vector4d rotor_speeds_squared_from_inputs(const VehicleParams& params,
                                                  const Eigen::Vector4d& inputs_U) {
-  const double u1 = inputs_U(0) / (4.0 * params.thrust_factor_N_s2);
-  const double u2 = inputs_U(1) / (2.0 * params.thrust_factor_N_s2);
-  const double u3 = inputs_U(2) / (2.0 * params.thrust_factor_N_s2);
-  const double u4 = inputs_U(3) / (4.0 * params.drag_factor_N_m_s2);  // (3-44) prints 1/(4b)
-  // (3-44), inner matrix, rows = rotors 1..4.
-  return Eigen::Vector4d(u1 + u3 - u4, u1 - u2 + u4, u1 - u3 - u4, u1 + u2 + u4);
+  return math::rotor_speeds_squared_from_inputs(params.thrust_factor_N_s2, params.drag_factor_N_m_s2, inputs_U);  // (3-44)
 }
 
 MotorInversion motor_inversion(const VehicleParams& params, const Eigen::Vector4d& inputs_U,
