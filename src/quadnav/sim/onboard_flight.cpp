@@ -211,6 +211,7 @@ std::uint16_t hover_throttle_ticks(const OnboardFlightConfig& config) {
 
 OnboardFlight::OnboardFlight(const OnboardFlightConfig& config)
     : config_((config.validate(), config)),
+      model_(config_.vehicle),
       loop_(config.onboard, config.timing, 0),
       gyro_gen_(sensors::make_generator(config.seed, kGyroStream)),
       acc_gen_(sensors::make_generator(config.seed, kAccStream)),
@@ -299,7 +300,7 @@ void OnboardFlight::commit_boundaries_up_to(std::uint64_t time_us) {
   for (std::uint64_t next = next_boundary_after(t_seg_us_); next <= time_us;
        next = next_boundary_after(t_seg_us_)) {
     if (t_seg_us_ >= config_.release_us) {
-      x_seg_ = vehicle::step_rk4(config_.vehicle, x_seg_, voltage_V_,
+      x_seg_ = model_.step_rk4(x_seg_, voltage_V_,
                                  static_cast<double>(next - t_seg_us_) * 1e-6, wrench_at(t_seg_us_));
     }
     t_seg_us_ = next;
@@ -315,7 +316,7 @@ const vehicle::VehicleState& OnboardFlight::state_at(std::uint64_t time_us) {
   // [t_seg, time_us]; while held (t_seg < release) the state does not move.
   if (time_us == t_seg_us_ || t_seg_us_ < config_.release_us) return x_seg_;
   if (time_us != t_sample_us_) {
-    x_sample_ = vehicle::step_rk4(config_.vehicle, x_seg_, voltage_V_,
+    x_sample_ = model_.step_rk4(x_seg_, voltage_V_,
                                   static_cast<double>(time_us - t_seg_us_) * 1e-6,
                                   wrench_at(t_seg_us_));
     t_sample_us_ = time_us;
@@ -495,7 +496,7 @@ void OnboardFlight::run(const OnboardObservers& observers) { run_until(config_.d
 vehicle::VehicleState OnboardFlight::truth() const {
   // The state at now_us_ without committing it (a const copy of state_at).
   if (now_us_ == t_seg_us_ || t_seg_us_ < config_.release_us) return x_seg_;
-  return vehicle::step_rk4(config_.vehicle, x_seg_, voltage_V_,
+  return model_.step_rk4(x_seg_, voltage_V_,
                            static_cast<double>(now_us_ - t_seg_us_) * 1e-6, wrench_at(t_seg_us_));
 }
 

@@ -8,7 +8,7 @@
 //             controller) ──▶ PWM ──▶ duty × battery voltage ──▶ motors (3-38) ──▶ rigid body
 //
 // Timing (docs/onboard.md, "Simulator in the loop"):
-// - The truth is integrated with vehicle::step_rk4 between "boundaries": the 1 kHz grid, the
+// - The truth is integrated with vehicle::VehicleModel::step_rk4 between "boundaries": the 1 kHz grid, the
 //   instants at which the PWM changes (slot iterations, every 2620.8 us) and the start and end of
 //   each wrench pulse, so every input is piecewise constant over an RK4 step and applied from
 //   the microsecond it changes.
@@ -211,6 +211,7 @@ class OnboardFlight {
   void update_outer_loop(std::uint64_t time_us);
 
   OnboardFlightConfig config_;
+  vehicle::VehicleModel model_;  // built once from config_.vehicle
   onboard::MainLoopModel loop_;
   std::uint16_t throttle_ticks_{0};
   Eigen::Vector3d mag_ned_counts_{0, 0, 0};
