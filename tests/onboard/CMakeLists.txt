@@ -2,6 +2,6 @@
 # functions, so it is an executable of its own.
 file(GLOB onboard_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(REMOVE_ITEM onboard_test_sources ${CMAKE_CURRENT_SOURCE_DIR}/noheap_test.cpp)
-quadnav_add_test(onboard_test SOURCES ${onboard_test_sources} DEPS quadnav::onboard LABELS onboard)
+quadnav_add_test(onboard_test SOURCES ${onboard_test_sources} DEPS quadnav::onboard quadnav::math LABELS onboard)
 quadnav_add_test(onboard_noheap_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/noheap_test.cpp
   DEPS quadnav::onboard LABELS onboard)

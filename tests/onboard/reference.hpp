@@ -1,4 +1,4 @@
-// Host-only helpers of the onboard tests: a seeded normal sampler, the floating-point
+// Host-only helpers of the onboard tests: the floating-point
 // reference of the attitude filter (the same equations (8-3)..(8-5) in double, with the
 // thesis's exact gains), and a generator of synthetic flights in ADC counts.
 #pragma once
@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "quadnav/onboard/flight_slot.hpp"
+#include "quadnav/math/statistics.hpp"
 #include "quadnav/onboard/host_scaling.hpp"
 
 namespace quadnav::onboard::test {
@@ -17,36 +18,10 @@ namespace quadnav::onboard::test {
 constexpr double kPi = host::kPi;
 constexpr double kDegPerRad = 180.0 / kPi;
 
-// Uniform in [0, 1) from 53 bits, and a Marsaglia-polar normal: same seed, same numbers on
-// every standard library.
-inline double uniform01(std::mt19937_64& rng) {
-  return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
-}
-class NormalSampler {
- public:
-  double operator()(std::mt19937_64& rng) {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    double u = 0.0;
-    double v = 0.0;
-    double s = 0.0;
-    do {
-      u = 2.0 * uniform01(rng) - 1.0;
-      v = 2.0 * uniform01(rng) - 1.0;
-      s = u * u + v * v;
-    } while (s >= 1.0 || s == 0.0);
-    const double f = std::sqrt(-2.0 * std::log(s) / s);
-    spare_ = v * f;
-    has_spare_ = true;
-    return u * f;
-  }
-
- private:
-  double spare_{0.0};
-  bool has_spare_{false};
-};
+// The project's seeded uniform and Marsaglia-polar normal (same seed, same numbers on every
+// standard library).
+using math::NormalSampler;
+using math::uniform01;
 
 // (8-3)..(8-5) in double: dt = 1, angle units, the thesis gains -1/400 and 1/4e6, the same
 // clamps as the fixed-point filter.

@@ -2,16 +2,15 @@
 
 #include <cmath>
 
+#include "quadnav/math/statistics.hpp"
+
 namespace quadnav::sensors {
 
 Generator make_generator(std::uint64_t seed, std::uint64_t index) {
   return Generator(stream_seed(seed, index));
 }
 
-double uniform01(Generator& gen) {
-  constexpr double kTwoToMinus53 = 0x1.0p-53;
-  return static_cast<double>(gen() >> 11) * kTwoToMinus53;
-}
+double uniform01(Generator& gen) { return math::uniform01(gen); }
 
 double standard_normal(Generator& gen) {
   for (;;) {
