@@ -145,3 +145,9 @@ telemetry:                    # the simulated downlink (docs/telemetry.md, "The 
   raw_bin: false              # true: also write DIR/raw.bin, the byte stream of 8-1 (60 bytes a pack at 100.8065 Hz)
   byte_error_rate: 0.0        # [0, 1] each byte replaced by a different random byte with this probability (seeded)
   ir_interference_p: 0.1      # [0, 1] chance that an IR update reads another sensor's beam (5-4-1; calibration/ir_signal.hpp)
+
+fly_on: truth                 # truth | estimate: what the controller flies on (quadnav simulate --fly-on overrides)
+estimator:                    # the in-loop full filter of fly_on: estimate (docs/control.md, "Flying on the estimate")
+  ir: X1-X2-Y1-Y2-Z1-Z2       # IR sensors it uses (a string as `quadnav estimate --ir`; at least one)
+  gate: false                 # chi-square innovation gates on the magnetometer and the IR ranges
+  init_window_s: 1.0          # (0, 60] s held still at the initial state while the filter averages its first samples

@@ -1,8 +1,9 @@
-// quadnav simulate [SCENARIO.yaml] --out DIR
+// quadnav simulate [SCENARIO.yaml] [--fly-on truth|estimate] --out DIR
 
 #include <fmt/core.h>
 
 #include "commands.hpp"
+#include "quadnav/sim/estimator_source.hpp"
 #include "quadnav/sim/flight.hpp"
 #include "quadnav/sim/scenario.hpp"
 
@@ -12,26 +13,45 @@ void add_simulate(CLI::App& app, const GlobalOptions& global, Command& run) {
   struct Options {
     std::string scenario;
     std::string out;
+    std::string fly_on;  // empty: the scenario's fly_on
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand(
       "simulate", "Fly a scenario in closed loop; write truth.csv, commands.csv, sensors.csv, summary.json");
   sub->add_option("scenario", opt->scenario, "Scenario YAML (default: the built-in thesis flight of figures 4-8/4-9)");
   sub->add_option("--out", opt->out, "Output directory")->required();
+  sub->add_option("--fly-on", opt->fly_on,
+                  "What the controller flies on: the true state, or the full filter run in the loop on the "
+                  "simulated sensors (also writes estimate.csv); overrides the scenario's fly_on")
+      ->check(CLI::IsMember({"truth", "estimate"}));
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
       // Load and check everything before anything is created on disk.
-      const sim::Scenario scenario = opt->scenario.empty() ? sim::default_scenario() : sim::load_scenario(opt->scenario);
+      sim::Scenario scenario = opt->scenario.empty() ? sim::default_scenario() : sim::load_scenario(opt->scenario);
+      if (!opt->fly_on.empty()) scenario.fly_on = opt->fly_on == "truth" ? sim::FlyOn::kTruth : sim::FlyOn::kEstimate;
       sim::validate(scenario);
       make_output_dir(opt->out);
-      const sim::FlightSummary s = sim::fly(scenario, opt->out);
+      sim::FlightSummary s;
+      try {
+        s = sim::fly(scenario, opt->out);
+      } catch (const sim::EstimatorDiverged& e) {
+        fmt::print(stderr, "quadnav: error: {}\n", e.what());
+        return 1;
+      }
+      const bool on_estimate = scenario.fly_on == sim::FlyOn::kEstimate;
       if (!global.quiet) {
         fmt::print("simulated '{}' ({}): {:.1f} s, {} truth rows, {} sensor rows\n", scenario.name, scenario.source,
                    s.duration_s, s.truth_rows, s.sensor_rows);
         fmt::print("tracking error: rms {:.3f} m, max {:.3f} m; final error {:.3f} m\n", s.tracking_rms_m,
                    s.tracking_max_m, s.final_error_m);
+        if (on_estimate) {
+          fmt::print("flown on the estimate (held {:.1f} s to initialise): estimation error rms {:.3f} m, {:.2f} deg\n",
+                     static_cast<double>(s.hold_us) * 1e-6, s.estimate_position_rmse_m,
+                     s.estimate_attitude_rmse_rad * 180.0 / 3.14159265358979323846);
+        }
         fmt::print("wall time {:.3f} s ({:.0f}x real time)\n", s.wall_time_s, s.real_time_factor);
-        fmt::print("wrote {0}/truth.csv {0}/commands.csv {0}/sensors.csv {0}/summary.json\n", opt->out);
+        fmt::print("wrote {0}/truth.csv {0}/commands.csv {0}/sensors.csv {1}{0}/summary.json\n", opt->out,
+                   on_estimate ? opt->out + "/estimate.csv " : std::string());
       }
       return 0;
     };

@@ -111,6 +111,36 @@ TEST(SimulateCli, MissingFileAndMissingOutAreBadInput) {
   EXPECT_NE(r.output.find("--out"), std::string::npos);
 }
 
+TEST(SimulateCli, FlyOnEstimateWritesEstimateCsvAndExitsZero) {
+  const fs::path dir = fresh_dir("fly_on_estimate");
+  write_file(dir / "s.yaml", kMinimal);
+  const CliResult r =
+      run_quadnav("simulate " + (dir / "s.yaml").string() + " --fly-on estimate --out " + (dir / "o").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("estimation error"), std::string::npos) << r.output;
+  const auto est = io::read_csv((dir / "o" / "estimate.csv").string());
+  EXPECT_GT(est.rows.size(), 200u);  // 2 s flown after the 1 s hold, a row per sample time
+  for (const char* col : {"t_s", "x_m", "psi_rad", "gyro_bias_z_rad_s", "sigma_x_m", "nis_mag", "nis_ir_z2"}) {
+    EXPECT_TRUE(est.column(col).has_value()) << col;
+  }
+  // The run lasts the hold longer: 3 s of truth at 100 Hz, both ends.
+  EXPECT_EQ(io::read_csv((dir / "o" / "truth.csv").string()).rows.size(), 301u);
+  // --fly-on truth overrides a scenario's fly_on: estimate (and writes no estimate.csv).
+  write_file(dir / "e.yaml", std::string(kMinimal) + "fly_on: estimate\n");
+  const CliResult t = run_quadnav("simulate " + (dir / "e.yaml").string() + " --fly-on truth --out " + (dir / "t").string());
+  ASSERT_EQ(t.exit_code, 0) << t.output;
+  EXPECT_FALSE(fs::exists(dir / "t" / "estimate.csv"));
+  EXPECT_EQ(io::read_csv((dir / "t" / "truth.csv").string()).rows.size(), 201u);
+}
+
+TEST(SimulateCli, BadFlyOnValueExitsTwo) {
+  const fs::path dir = fresh_dir("fly_on_bad");
+  const CliResult r = run_quadnav("simulate --fly-on sideways --out " + (dir / "o").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--fly-on"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "o"));
+}
+
 TEST(SimulateCli, HelpExitsZero) {
   const CliResult r = run_quadnav("simulate --help");
   EXPECT_EQ(r.exit_code, 0);

@@ -10,6 +10,7 @@
 
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/sim/estimator_source.hpp"
 #include "quadnav/sim/raw_stream.hpp"
 #include "quadnav/sim/simulator.hpp"
 
@@ -38,7 +39,11 @@ const std::vector<std::string>& commands_csv_columns() {
 
 FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
   const auto wall_start = std::chrono::steady_clock::now();
-  Simulator sim(scenario);
+  const bool on_estimate = scenario.fly_on == FlyOn::kEstimate;
+  std::unique_ptr<EstimatorSource> owned_source;
+  if (on_estimate) owned_source = std::make_unique<EstimatorSource>(estimator_source_config(scenario));
+  EstimatorSource* estimator = owned_source.get();
+  Simulator sim(scenario, std::move(owned_source));
   const bool write = !out_dir.empty();
 
   std::unique_ptr<io::CsvWriter> truth_csv, commands_csv, sensors_csv;
@@ -61,17 +66,47 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
   }
 
   FlightSummary sum;
+  sum.hold_us = sim.hold_us();
   double sq_err = 0.0;
+  std::uint64_t tracked = 0;
+  double est_pos_sq = 0.0, est_att_sq = 0.0;
   std::vector<double> row;
   std::vector<std::optional<double>> cells;
+  std::unique_ptr<io::CsvWriter> estimate_csv;
+  std::vector<double> estimate_row;
+  if (estimator) {
+    if (write) estimate_csv = std::make_unique<io::CsvWriter>(out_dir + "/estimate.csv", estimate_csv_columns());
+    estimator->set_step_observer([&](const EstimatorStep& step) {
+      ++sum.estimate_rows;
+      if (!estimate_csv) return;
+      estimate_csv_row(*estimator, step, estimate_row);
+      estimate_csv->row(estimate_row.data(), estimate_row.size());
+    });
+  }
   SimObservers obs;
   obs.truth = [&](std::uint64_t time_us, const vehicle::VehicleState& x, const sensors::SensorSample& sample) {
     const double t = static_cast<double>(time_us) * 1e-6;
-    const control::Reference ref = sim.trajectory().sample(t);
-    const double e = (x.position_ned_m - ref.position_ned_m).norm();
-    sq_err += e * e;
-    sum.tracking_max_m = std::max(sum.tracking_max_m, e);
     ++sum.truth_rows;
+    if (time_us >= sum.hold_us) {  // held still before: nothing to track
+      const control::Reference ref = sim.trajectory().sample(t);
+      const double e = (x.position_ned_m - ref.position_ned_m).norm();
+      sq_err += e * e;
+      sum.tracking_max_m = std::max(sum.tracking_max_m, e);
+      ++tracked;
+      if (estimator && estimator->initialised()) {
+        const auto& xe = estimator->filter().state();
+        const double ep = (xe.segment<3>(estimation::kNavX) - x.position_ned_m).norm();
+        est_pos_sq += ep * ep;
+        sum.estimate_position_max_m = std::max(sum.estimate_position_max_m, ep);
+        const Eigen::Vector3d eul_true = vehicle::euler_rad(x);
+        for (int i = 0; i < 3; ++i) {
+          const double ea = math::wrap_pi(xe(estimation::kNavPhi + i) - eul_true(i));
+          est_att_sq += ea * ea;
+          sum.estimate_attitude_max_rad = std::max(sum.estimate_attitude_max_rad, std::abs(ea));
+        }
+        ++sum.estimate_scored_rows;
+      }
+    }
     if (!truth_csv) return;
     const Eigen::Vector3d eul = vehicle::euler_rad(x);
     const Eigen::Vector3d v_ned = x.q_ned_body * x.velocity_body_m_s;
@@ -115,7 +150,12 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
   sum.duration_s = static_cast<double>(sim.time_us()) * 1e-6;
   sum.controller_ticks = sim.controller_ticks();
   sum.saturated_ticks = sim.saturated_ticks();
-  sum.tracking_rms_m = sum.truth_rows ? std::sqrt(sq_err / static_cast<double>(sum.truth_rows)) : 0.0;
+  sum.tracking_rms_m = tracked ? std::sqrt(sq_err / static_cast<double>(tracked)) : 0.0;
+  if (sum.estimate_scored_rows > 0) {
+    const double n = static_cast<double>(sum.estimate_scored_rows);
+    sum.estimate_position_rmse_m = std::sqrt(est_pos_sq / n);
+    sum.estimate_attitude_rmse_rad = std::sqrt(est_att_sq / (3.0 * n));
+  }
   const control::Waypoint& last = scenario.waypoints.back();
   sum.final_error_m = (sim.truth().position_ned_m - last.position_ned_m).norm();
   sum.final_yaw_error_rad = math::wrap_pi(vehicle::euler_rad(sim.truth())(2) - last.psi_rad);
@@ -124,6 +164,7 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
     truth_csv->commit();
     commands_csv->commit();
     sensors_csv->commit();
+    if (estimate_csv) estimate_csv->commit();
   }
   if (raw) {
     raw->finish(sim.time_us());
@@ -140,6 +181,7 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
     j.add("seed", static_cast<unsigned long long>(scenario.seed));
     j.add("model", scenario.vehicle.fidelity == vehicle::ModelFidelity::kComplete ? "complete" : "simplified");
     j.add("duration_s", sum.duration_s);
+    j.add("fly_on", on_estimate ? "estimate" : "truth");
     io::JsonObject tracking;
     tracking.add("rms_m", sum.tracking_rms_m).add("max_m", sum.tracking_max_m);
     tracking.add("final_error_m", sum.final_error_m).add("final_yaw_error_rad", sum.final_yaw_error_rad);
@@ -150,6 +192,29 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
     counts.add("controller_ticks", static_cast<unsigned long long>(sum.controller_ticks));
     counts.add("saturated_ticks", static_cast<unsigned long long>(sum.saturated_ticks));
     j.add("counts", counts);
+    if (estimator) {
+      io::JsonObject e;
+      e.add("filter", "full").add("ir", estimation::ir_mask_name(estimator->config().ir));
+      e.add("gate", scenario.estimator.gate);
+      e.add("hold_s", static_cast<double>(sum.hold_us) * 1e-6);
+      e.add("init_samples", estimator->init_samples());
+      e.add("rows", static_cast<unsigned long long>(sum.estimate_rows));
+      e.add("scored_rows", static_cast<unsigned long long>(sum.estimate_scored_rows));
+      e.add("position_rmse_m", sum.estimate_position_rmse_m).add("position_max_m", sum.estimate_position_max_m);
+      e.add("attitude_rmse_rad", sum.estimate_attitude_rmse_rad).add("attitude_max_rad", sum.estimate_attitude_max_rad);
+      e.add("attitude_rmse_deg", sum.estimate_attitude_rmse_rad * 180.0 / 3.14159265358979323846);
+      io::JsonObject rejected;
+      const char* kinds[] = {"mag", "ir_x1", "ir_x2", "ir_y1", "ir_y2", "ir_z1", "ir_z2"};
+      for (int k = 0; k < estimation::kFullKinds; ++k) {
+        const auto& st = estimator->filter().stats(static_cast<estimation::FullMeasurementKind>(k));
+        io::JsonObject m;
+        m.add("accepted", static_cast<unsigned long long>(st.accepted)).add("rejected", static_cast<unsigned long long>(st.rejected));
+        m.add("mean_nis", st.mean_nis());
+        rejected.add(kinds[k], m);
+      }
+      e.add("measurements", rejected);
+      j.add("estimation", e);
+    }
     if (raw) {
       io::JsonObject t;
       t.add("downlink_rate_hz", raw->config().downlink_rate_hz);

@@ -25,13 +25,26 @@ struct FlightSummary {
   std::uint64_t raw_packs{0};
   std::uint64_t raw_bytes{0};
   std::uint64_t raw_corrupted_bytes{0};
+  // fly_on: estimate (0 otherwise): the hold before the release, filter steps (estimate.csv rows),
+  // and the in-loop estimate against the truth at the log times after the release: RMS and max of
+  // the 3-D position error, RMS over the three Euler angles (wrapped) and max of any.
+  std::uint64_t hold_us{0};
+  std::uint64_t estimate_rows{0};
+  std::uint64_t estimate_scored_rows{0};
+  double estimate_position_rmse_m{0.0};
+  double estimate_position_max_m{0.0};
+  double estimate_attitude_rmse_rad{0.0};
+  double estimate_attitude_max_rad{0.0};
   double wall_time_s{0.0};
   double real_time_factor{0.0};  // simulated seconds per wall second (including file output)
 };
 
 /// Flies the scenario. With an empty out_dir nothing is written (the summary is still computed).
 /// Files are written atomically: none appears until it is complete. With telemetry.raw_bin the
-/// downlink byte stream goes to out_dir/raw.bin (sim/raw_stream.hpp).
+/// downlink byte stream goes to out_dir/raw.bin (sim/raw_stream.hpp). With fly_on: estimate the
+/// controller flies on sim::EstimatorSource and out_dir/estimate.csv is written too; the tracking
+/// figures then count from the release (after the hold). Throws sim::EstimatorDiverged (nothing
+/// written) when the in-loop filter fails.
 FlightSummary fly(const Scenario& scenario, const std::string& out_dir);
 
 /// Column names of truth.csv and commands.csv (design "Files").

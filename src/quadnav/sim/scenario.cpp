@@ -5,6 +5,7 @@
 #include <string>
 #include <utility>
 
+#include "quadnav/estimation/observability.hpp"
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/error.hpp"
 
@@ -193,6 +194,23 @@ void read_initial(const ConfigNode& n, InitialState& init) {
   if (std::abs(init.euler_rad(1)) >= 89.0 * kDeg) n.fail("euler_deg", "pitch must be inside (-89, 89) deg");
 }
 
+void read_estimator(const ConfigNode& n, InLoopEstimatorOptions& e) {
+  if (n.has("ir")) {
+    std::string text;
+    n.read_string("ir", text);  // "X1-X2-Y1" or "X1,X2,Y1" (as `quadnav estimate --ir`)
+    try {
+      e.ir_mask = estimation::parse_ir_mask(text);
+    } catch (const std::invalid_argument& err) {
+      n.fail("ir", err.what());
+    }
+    if (e.ir_mask == 0) n.fail("ir", "at least one IR sensor is needed (X1, X2, Y1, Y2, Z1, Z2)");
+  } else {
+    n.mark_used("ir");
+  }
+  n.read_bool("gate", e.gate);
+  n.read_double("init_window_s", e.init_window_s, {0.0, 60.0, true, false});
+}
+
 std::vector<control::Waypoint> read_waypoints(const ConfigNode& traj, const math::Room& room) {
   const ConfigNode list = traj.child("waypoints");
   if (!list.is_sequence()) list.fail("", "expected a list of waypoints");
@@ -270,6 +288,12 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
     t->read_double("byte_error_rate", s.telemetry.byte_error_rate, Range::between(0.0, 1.0));
     t->read_double("ir_interference_p", s.telemetry.ir_interference_p, Range::between(0.0, 1.0));
   }
+  {
+    std::string fly_on = s.fly_on == FlyOn::kTruth ? "truth" : "estimate";
+    root.read_choice("fly_on", fly_on, {"truth", "estimate"});
+    s.fly_on = fly_on == "truth" ? FlyOn::kTruth : FlyOn::kEstimate;
+  }
+  if (const auto e = root.optional_child("estimator")) read_estimator(*e, s.estimator);
   root.check_unknown_keys();
   if (!math::contains(s.room, s.initial.position_ned_m)) {
     const auto i = root.optional_child("initial");
@@ -327,6 +351,12 @@ void validate(const Scenario& s) {
   }
   if (!(s.telemetry.ir_interference_p >= 0.0 && s.telemetry.ir_interference_p <= 1.0)) {
     throw std::invalid_argument("telemetry.ir_interference_p must lie in [0, 1]");
+  }
+  if (s.estimator.ir_mask == 0 || s.estimator.ir_mask > 0x3F) {
+    throw std::invalid_argument("estimator.ir must name at least one of X1, X2, Y1, Y2, Z1, Z2");
+  }
+  if (!(s.estimator.init_window_s > 0.0 && s.estimator.init_window_s <= 60.0)) {
+    throw std::invalid_argument("estimator.init_window_s must lie in (0, 60] s");
   }
   if (s.waypoints.empty()) throw std::invalid_argument("at least one waypoint is needed");
   for (const auto& w : s.waypoints) {

@@ -46,6 +46,21 @@ struct Rates {
   double log_hz{100.0};         // truth.csv / commands.csv rows
 };
 
+/// What the controller flies on (docs/control.md, "Flying on the estimate").
+enum class FlyOn {
+  kTruth,     // the true state (as the thesis flew)
+  kEstimate,  // the full navigation filter run in the loop on the simulated sensors (sim::EstimatorSource)
+};
+
+/// The in-loop full filter of FlyOn::kEstimate (scenario key `estimator`).
+struct InLoopEstimatorOptions {
+  std::uint8_t ir_mask{0x3F};  // estimation::IrMask: bit s = X1, X2, Y1, Y2, Z1, Z2; all six
+  bool gate{false};            // chi-square innovation gates (default off, the thesis reproduction)
+  // The vehicle is held still at its initial state this long before the flight starts while the
+  // filter averages its first samples (docs/control.md) [s].
+  double init_window_s{1.0};
+};
+
 struct Scenario {
   std::string name{"default-flight"};
   std::string source{"built-in"};  // file it came from
@@ -65,6 +80,8 @@ struct Scenario {
   std::vector<Disturbance> disturbances{};
   sensors::SensorConfig sensors{};
   TelemetryOptions telemetry{};
+  FlyOn fly_on{FlyOn::kTruth};
+  InLoopEstimatorOptions estimator{};
 };
 
 /// The thesis flight of figures 4-8/4-9 as we reconstruct it (the figures are missing from the

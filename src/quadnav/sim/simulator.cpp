@@ -29,6 +29,14 @@ control::ControllerParams controller_params_for(const Scenario& s) {
   return c;
 }
 
+// The waypoints delayed by a hold (the trajectory holds the first one before it).
+std::vector<control::Waypoint> delayed(std::vector<control::Waypoint> waypoints, std::uint64_t hold_us) {
+  if (hold_us == 0) return waypoints;
+  const double hold_s = static_cast<double>(hold_us) * 1e-6;
+  for (auto& w : waypoints) w.t_s += hold_s;
+  return waypoints;
+}
+
 vehicle::VehicleState initial_truth(const Scenario& s) {
   vehicle::VehicleState x;
   x.position_ned_m = s.initial.position_ned_m;
@@ -56,17 +64,24 @@ control::NavState nav_state_from_truth(const vehicle::VehicleState& truth) {
 
 Simulator::Simulator(const Scenario& scenario, std::unique_ptr<StateSource> source)
     : scenario_(scenario),
-      trajectory_((validate(scenario), scenario.waypoints), scenario.trajectory_mode),
+      trajectory_((validate(scenario), delayed(scenario.waypoints, source ? source->hold_us() : 0)),
+                  scenario.trajectory_mode),
       model_(scenario.vehicle),
       controller_(controller_params_for(scenario)),
       sensors_(scenario.sensors, scenario.seed),
       source_(source ? std::move(source) : std::make_unique<TruthSource>()) {
+  hold_us_ = source_->hold_us();
   truth_ = initial_truth(scenario_);
   for (int i = 0; i < 4; ++i) {
     voltage_V_(i) = vehicle::clamp_motor_voltage(
         scenario_.vehicle, vehicle::motor_voltage_for_rotor_speed(scenario_.vehicle, truth_.rotor_speed_rad_s(i)));
   }
-  end_time_us_ = static_cast<std::uint64_t>(std::llround(scenario_.duration_s * 1e6));
+  end_time_us_ = static_cast<std::uint64_t>(std::llround(scenario_.duration_s * 1e6)) + hold_us_;
+  // The first controller tick is the first one at or after the release.
+  while (hold_us_ > 0 && tick_time_us(scenario_.rates.controller_hz, controller_tick_index_) < hold_us_) {
+    ++controller_tick_index_;
+  }
+  next_controller_us_ = tick_time_us(scenario_.rates.controller_hz, controller_tick_index_);
   next_sensor_us_ = sensors_.next_sample_time_us();
   // A rate that divides 1e6: k 1e6 / f is then the exact integer k P, and so is its floor.
   const double rate = scenario_.rates.physics_hz;
@@ -84,7 +99,8 @@ std::uint64_t Simulator::physics_time_us(std::uint64_t k) const {
 
 vehicle::ExternalWrench Simulator::disturbance_at(std::uint64_t time_us) const {
   vehicle::ExternalWrench w;
-  const double t = static_cast<double>(time_us) * 1e-6;
+  if (time_us < hold_us_) return w;
+  const double t = static_cast<double>(time_us - hold_us_) * 1e-6;  // scenario times count from the release
   for (const auto& d : scenario_.disturbances) {
     if (t >= d.start_s && t < d.start_s + d.duration_s) {
       w.force_body_N += d.force_body_N;
@@ -110,7 +126,11 @@ void Simulator::step(const SimObservers& observers) {
     st.velocity_body_m_s = truth_.velocity_body_m_s;
     st.q_ned_body = truth_.q_ned_body;
     st.rate_body_rad_s = truth_.rate_body_rad_s;
-    st.specific_force_body_m_s2 = specific_force_body_m_s2();
+    // Held still: the hand carries the weight, the accelerometer reads -R^T g (5-4 with V_dot = 0).
+    st.specific_force_body_m_s2 =
+        time_us_ < hold_us_
+            ? Eigen::Vector3d(truth_.q_ned_body.conjugate() * Eigen::Vector3d(0.0, 0.0, -scenario_.vehicle.gravity_m_s2))
+            : specific_force_body_m_s2();
     sensors_.sample(time_us_, st, sample_);
     sample_empty_ = false;
     next_sensor_us_ = sensors_.next_sample_time_us();
@@ -158,7 +178,7 @@ void Simulator::step(const SimObservers& observers) {
   ++physics_tick_;
   const std::uint64_t next_us = physics_time_us(physics_tick_);
   const double dt_s = static_cast<double>(next_us - time_us_) * 1e-6;
-  truth_ = model_.step_rk4(truth_, voltage_V_, dt_s, disturbance_at(time_us_));
+  if (time_us_ >= hold_us_) truth_ = model_.step_rk4(truth_, voltage_V_, dt_s, disturbance_at(time_us_));
   time_us_ = next_us;
 }
 

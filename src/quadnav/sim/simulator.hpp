@@ -33,6 +33,11 @@ class StateSource {
   virtual void observe(std::uint64_t time_us, const vehicle::VehicleState& truth,
                        const sensors::SensorSample& sample) = 0;
   virtual control::NavState nav_state(std::uint64_t time_us) const = 0;
+  /// How long the vehicle must be held still at its initial state before it flies (e.g. while an
+  /// estimator averages its first samples). The Simulator holds it until then (no physics, no
+  /// controller ticks, sensors sampling the still vehicle) and delays the trajectory and the
+  /// disturbances by this time. 0: no hold (read once, at construction).
+  virtual std::uint64_t hold_us() const { return 0; }
 };
 
 /// The truth, unchanged (the thesis flew its controller on the true state).
@@ -81,6 +86,8 @@ class Simulator {
   [[nodiscard]] const control::Trajectory& trajectory() const { return trajectory_; }
   [[nodiscard]] const StateSource& source() const { return *source_; }
   [[nodiscard]] std::uint64_t controller_ticks() const { return controller_ticks_; }
+  /// The source's hold (StateSource::hold_us): the flight starts then; the run lasts it longer.
+  [[nodiscard]] std::uint64_t hold_us() const { return hold_us_; }
   [[nodiscard]] std::uint64_t saturated_ticks() const { return saturated_ticks_; }
   /// Truth logging schedule (log_hz): true when the truth is due at the current time.
   [[nodiscard]] bool log_due() const { return time_us_ >= next_log_us_; }
@@ -104,6 +111,7 @@ class Simulator {
   bool sample_empty_{false};             // sample_ holds no sensor value (only time and biases)
   std::uint64_t next_sensor_us_{0};      // sensors_.next_sample_time_us(), which only sample() moves
   std::uint64_t physics_period_us_{0};   // exact physics period, or 0: see physics_time_us()
+  std::uint64_t hold_us_{0};             // held still before this time (StateSource::hold_us)
 
   std::uint64_t time_us_{0};
   std::uint64_t end_time_us_{0};

@@ -1,0 +1,168 @@
+#include "quadnav/sim/estimator_source.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "quadnav/math/room.hpp"
+#include "quadnav/math/rotation.hpp"
+
+namespace quadnav::sim {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string at_time(std::uint64_t time_us) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "t = %.3f s", static_cast<double>(time_us) * 1e-6);
+  return buf;
+}
+
+}  // namespace
+
+EstimatorDiverged::EstimatorDiverged(std::uint64_t time_us, const std::string& what)
+    : std::runtime_error("in-loop estimator failed at " + at_time(time_us) + ": " + what +
+                         "; the flight was stopped (fly_on: estimate)"),
+      time_us_(time_us) {}
+
+EstimatorSourceConfig estimator_source_config(const Scenario& scenario) {
+  EstimatorSourceConfig c;
+  c.setup.gravity_m_s2 = scenario.vehicle.gravity_m_s2;
+  c.setup.room = scenario.sensors.room;
+  c.setup.mag_inclination_rad = scenario.sensors.mag.inclination_rad;
+  c.setup.mag_declination_rad = scenario.sensors.mag.declination_rad;
+  for (std::size_t i = 0; i < 6; ++i) c.setup.ir_offsets_body_m[i] = scenario.sensors.ir[i].offset_body_m;
+  c.tuning.mag_gate.enabled = scenario.estimator.gate;
+  for (auto& g : c.tuning.ir_gates) g.enabled = scenario.estimator.gate;
+  c.ir = scenario.estimator.ir_mask;
+  c.init_window_us = static_cast<std::uint64_t>(std::llround(scenario.estimator.init_window_s * 1e6));
+  return c;
+}
+
+EstimatorSource::EstimatorSource(const EstimatorSourceConfig& config)
+    : config_(config), filter_(config.setup, config.tuning) {
+  if ((config_.ir & estimation::kAllIr) == 0) throw std::invalid_argument("EstimatorSource: empty IR set");
+  if (config_.init_window_us == 0) throw std::invalid_argument("EstimatorSource: init_window_us must be > 0");
+  if (!(config_.room_margin_m >= 0.0)) throw std::invalid_argument("EstimatorSource: room_margin_m must be >= 0");
+}
+
+void EstimatorSource::initialise() {
+  if (n_acc_ == 0 || n_mag_ == 0) {
+    throw EstimatorDiverged(last_sample_us_, "no accelerometer or magnetometer sample in the initialisation window");
+  }
+  estimation::FullFilter::Ranges ranges{};
+  for (std::size_t i = 0; i < 6; ++i) {
+    if (ir_n_[i] > 0 && ((config_.ir >> i) & 1u)) ranges[i] = ir_sum_[i] / ir_n_[i];
+  }
+  filter_.initialise_from_samples(last_sample_us_, acc_sum_ / n_acc_, mag_sum_ / n_mag_, ranges, n_acc_);
+}
+
+void EstimatorSource::check(std::uint64_t time_us) const {
+  const auto& x = filter_.state();
+  if (!x.allFinite() || !filter_.covariance().allFinite()) throw EstimatorDiverged(time_us, "non-finite state or covariance");
+  const Eigen::Vector3d p = x.segment<3>(estimation::kNavX);
+  const math::Room& room = config_.setup.room;
+  const double m = config_.room_margin_m;
+  if (p(0) < -m || p(0) > room.x_room_m + m || p(1) < -m || p(1) > room.y_room_m + m || p(2) > m ||
+      p(2) < -room.z_room_m - m) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "the estimated position (%.3f, %.3f, %.3f) m left the room [0, %g] x [0, %g] x [-%g, 0] m (margin %g m)",
+                  p(0), p(1), p(2), room.x_room_m, room.y_room_m, room.z_room_m, m);
+    throw EstimatorDiverged(time_us, buf);
+  }
+}
+
+void EstimatorSource::observe(std::uint64_t time_us, const vehicle::VehicleState& /*truth: never read*/,
+                              const sensors::SensorSample& s) {
+  const bool any = s.any();
+  if (!filter_.initialised()) {
+    if (time_us < config_.init_window_us) {
+      // Held still: average what the sensors see.
+      if (!any) return;
+      if (s.acc_m_s2) { acc_sum_ += *s.acc_m_s2; ++n_acc_; }
+      if (s.mag_norm) { mag_sum_ += s.mag_norm->normalized(); ++n_mag_; }
+      for (std::size_t i = 0; i < 6; ++i) {
+        if (s.ir_m[i]) { ir_sum_[i] += *s.ir_m[i]; ++ir_n_[i]; }
+      }
+      if (s.gyro_rad_s) gyro_rad_s_ = s.gyro_rad_s;
+      if (s.acc_m_s2) acc_m_s2_ = s.acc_m_s2;
+      last_sample_us_ = time_us;
+      return;
+    }
+    try {
+      initialise();
+    } catch (const EstimatorDiverged&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw EstimatorDiverged(time_us, std::string("initialisation threw: ") + e.what());
+    }
+  }
+  if (!any) return;
+  EstimatorStep step;
+  step.time_us = time_us;
+  step.nis.fill(kNaN);
+  try {
+    // Propagate to this sample's time with the last IMU sample held (6-10), then apply what
+    // arrived, as `quadnav estimate` does with a log.
+    if (gyro_rad_s_ && acc_m_s2_ && time_us > *filter_.time_us()) filter_.predict(time_us, *gyro_rad_s_, *acc_m_s2_);
+    if (s.mag_norm) step.nis[estimation::kFullMag] = filter_.update_mag(*s.mag_norm).nis;
+    for (int i = 0; i < 6; ++i) {
+      const auto& r = s.ir_m[static_cast<std::size_t>(i)];
+      if (r && ((config_.ir >> i) & 1u)) step.nis[static_cast<std::size_t>(estimation::ir_kind(i))] = filter_.update_ir(i, *r).nis;
+    }
+  } catch (const std::exception& e) {
+    throw EstimatorDiverged(time_us, std::string("the filter threw: ") + e.what());
+  }
+  if (s.gyro_rad_s) gyro_rad_s_ = s.gyro_rad_s;
+  if (s.acc_m_s2) acc_m_s2_ = s.acc_m_s2;
+  check(time_us);
+  if (step_observer_) step_observer_(step);
+}
+
+control::NavState EstimatorSource::nav_state(std::uint64_t /*time_us*/) const {
+  if (!filter_.initialised()) throw std::logic_error("EstimatorSource::nav_state before the filter is initialised");
+  const auto& x = filter_.state();
+  control::NavState n;
+  n.position_ned_m = x.segment<3>(estimation::kNavX);
+  n.euler_rad = x.segment<3>(estimation::kNavPhi);
+  const Eigen::Vector3d v_body = x.segment<3>(estimation::kNavU);
+  n.velocity_ned_m_s = math::dcm_from_euler(n.euler_rad(0), n.euler_rad(1), n.euler_rad(2)) * v_body;  // (3-4)
+  // The gyro is an input of the model (6-29), not a state: its latest sample less the estimated
+  // bias is the filter's own best rate (what it integrates the attitude with).
+  const Eigen::Vector3d gyro = gyro_rad_s_ ? *gyro_rad_s_ : Eigen::Vector3d::Zero();
+  n.rate_body_rad_s = gyro - x.segment<3>(estimation::kNavBiasP);
+  return n;
+}
+
+const std::vector<std::string>& estimate_csv_columns() {
+  static const std::vector<std::string> cols = [] {
+    const char* states[] = {"x_m", "y_m", "z_m", "u_m_s", "v_m_s", "w_m_s",
+                            "acc_bias_x_m_s2", "acc_bias_y_m_s2", "acc_bias_z_m_s2",
+                            "phi_rad", "theta_rad", "psi_rad",
+                            "gyro_bias_x_rad_s", "gyro_bias_y_rad_s", "gyro_bias_z_rad_s"};
+    std::vector<std::string> c{"t_s"};
+    for (const char* s : states) c.emplace_back(s);
+    for (const char* s : states) c.push_back(std::string("sigma_") + s);
+    for (const char* k : {"mag", "ir_x1", "ir_x2", "ir_y1", "ir_y2", "ir_z1", "ir_z2"}) c.push_back(std::string("nis_") + k);
+    return c;
+  }();
+  return cols;
+}
+
+void estimate_csv_row(const EstimatorSource& source, const EstimatorStep& step, std::vector<double>& row) {
+  constexpr std::size_t n = estimation::NavModel::StateVector::RowsAtCompileTime;
+  row.assign(estimate_csv_columns().size(), kNaN);
+  const auto& x = source.filter().state();
+  const auto& P = source.filter().covariance();
+  row[0] = static_cast<double>(step.time_us) * 1e-6;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    row[1 + i] = x(k);
+    row[1 + n + i] = std::sqrt(std::max(0.0, P(k, k)));
+  }
+  for (std::size_t k = 0; k < step.nis.size(); ++k) row[1 + 2 * n + k] = step.nis[k];
+}
+
+}  // namespace quadnav::sim

@@ -1,0 +1,107 @@
+#pragma once
+// The full navigation filter in the loop (`fly_on: estimate`, issue 3 item 6): a StateSource that
+// runs estimation::FullFilter on the simulated sensor samples as they arrive and hands the
+// controller its estimate. It never reads the truth the Simulator passes to observe() (nor the
+// true biases and walls inside the samples): only the sensor values and the known setup (room,
+// field, mounting points) taken from the scenario.
+//
+//   hold [0, init_window): the vehicle sits still; acc, mag and the IR ranges are averaged
+//   release:               initialise_from_samples(averages), then per sample time:
+//                          predict(last IMU held) -> update mag -> update the chosen IR ranges
+//   controller tick:       NavState from the estimate, rates = last gyro - estimated gyro bias
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "quadnav/estimation/full_filter.hpp"
+#include "quadnav/estimation/observability.hpp"
+#include "quadnav/sim/scenario.hpp"
+#include "quadnav/sim/simulator.hpp"
+
+namespace quadnav::sim {
+
+/// The in-loop filter failed (it threw, its state became non-finite, or its position left the
+/// room): the run stops rather than fly on garbage. what() says what and when.
+class EstimatorDiverged : public std::runtime_error {
+ public:
+  EstimatorDiverged(std::uint64_t time_us, const std::string& what);
+  [[nodiscard]] std::uint64_t time_us() const { return time_us_; }
+
+ private:
+  std::uint64_t time_us_;
+};
+
+struct EstimatorSourceConfig {
+  estimation::FullSetup setup{};
+  estimation::FullTuning tuning{};
+  estimation::IrMask ir{estimation::kAllIr};
+  std::uint64_t init_window_us{1'000'000};  // the hold (StateSource::hold_us)
+  // The estimate may lie this far outside the room before the run is stopped (noise near a wall) [m].
+  double room_margin_m{0.25};
+};
+
+/// The filter's setup from what the flight software would know of this scenario: gravity, the
+/// room, the magnetometer's inclination and declination, the IR mounting points; gates per
+/// scenario.estimator.gate.
+EstimatorSourceConfig estimator_source_config(const Scenario& scenario);
+
+/// One filter step (a sample time after the initialisation): NIS per measurement kind
+/// (estimation::FullMeasurementKind order), NaN where that kind did not update.
+struct EstimatorStep {
+  std::uint64_t time_us{0};
+  std::array<double, estimation::kFullKinds> nis{};
+};
+
+class EstimatorSource final : public StateSource {
+ public:
+  /// Throws std::invalid_argument for an empty IR set or a zero window.
+  explicit EstimatorSource(const EstimatorSourceConfig& config);
+
+  void observe(std::uint64_t time_us, const vehicle::VehicleState& truth,
+               const sensors::SensorSample& sample) override;
+  /// Position, NED velocity (the body velocity rotated by the estimated attitude), Euler angles,
+  /// and body rates = the latest gyro sample minus the estimated gyro bias. Throws
+  /// std::logic_error before the initialisation (the Simulator does not ask then).
+  control::NavState nav_state(std::uint64_t time_us) const override;
+  std::uint64_t hold_us() const override { return config_.init_window_us; }
+
+  /// Called after every filter step (for estimate.csv).
+  void set_step_observer(std::function<void(const EstimatorStep&)> observer) { step_observer_ = std::move(observer); }
+
+  [[nodiscard]] bool initialised() const { return filter_.initialised(); }
+  [[nodiscard]] const estimation::FullFilter& filter() const { return filter_; }
+  [[nodiscard]] const EstimatorSourceConfig& config() const { return config_; }
+  /// Samples averaged for the initialisation (accelerometer).
+  [[nodiscard]] int init_samples() const { return n_acc_; }
+
+ private:
+  void initialise();
+  void check(std::uint64_t time_us) const;
+
+  EstimatorSourceConfig config_;
+  estimation::FullFilter filter_;
+  std::function<void(const EstimatorStep&)> step_observer_;
+  // Averages over the hold.
+  Eigen::Vector3d acc_sum_{0, 0, 0}, mag_sum_{0, 0, 0};
+  int n_acc_{0}, n_mag_{0};
+  std::array<double, 6> ir_sum_{};
+  std::array<int, 6> ir_n_{};
+  std::uint64_t last_sample_us_{0};
+  // The IMU sample held over the next prediction (6-10).
+  std::optional<Eigen::Vector3d> gyro_rad_s_, acc_m_s2_;
+};
+
+/// estimate.csv of a flight on the estimate: the columns `quadnav estimate --filter full` writes
+/// (t_s, the 15 states, sigma_<state>, nis_mag, nis_ir_x1 ... nis_ir_z2).
+const std::vector<std::string>& estimate_csv_columns();
+/// One row of estimate.csv after `step` (size of estimate_csv_columns(); NaN = empty cell).
+void estimate_csv_row(const EstimatorSource& source, const EstimatorStep& step, std::vector<double>& row);
+
+}  // namespace quadnav::sim

@@ -1,0 +1,341 @@
+// Flying on the estimate (issue 3, item 6): the controller reads the full filter run in the loop
+// on the simulated sensors, never the truth.
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "quadnav/io/csv.hpp"
+#include "quadnav/io/error.hpp"
+#include "quadnav/math/rotation.hpp"
+#include "quadnav/replay/estimate.hpp"
+#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/sim/estimator_source.hpp"
+#include "quadnav/sim/flight.hpp"
+#include "quadnav/sim/scenario.hpp"
+#include "quadnav/sim/simulator.hpp"
+
+namespace quadnav::sim {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+Scenario on_estimate(double duration_s = 60.0, std::uint64_t seed = 1) {
+  Scenario s = default_scenario();
+  s.fly_on = FlyOn::kEstimate;
+  s.duration_s = duration_s;
+  s.seed = seed;
+  return s;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream b;
+  b << in.rdbuf();
+  return b.str();
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("quadnav_flyon_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// A StateSource in front of an EstimatorSource that changes what it is shown: `edit` may rewrite
+// the truth and the sample before they are passed on.
+class EditingSource final : public StateSource {
+ public:
+  using Edit = std::function<void(std::uint64_t, vehicle::VehicleState&, sensors::SensorSample&)>;
+  EditingSource(const Scenario& s, Edit edit)
+      : inner_(std::make_unique<EstimatorSource>(estimator_source_config(s))), edit_(std::move(edit)) {}
+  void observe(std::uint64_t time_us, const vehicle::VehicleState& truth, const sensors::SensorSample& sample) override {
+    vehicle::VehicleState t = truth;
+    sensors::SensorSample m = sample;
+    edit_(time_us, t, m);
+    inner_->observe(time_us, t, m);
+  }
+  control::NavState nav_state(std::uint64_t time_us) const override { return inner_->nav_state(time_us); }
+  std::uint64_t hold_us() const override { return inner_->hold_us(); }
+
+ private:
+  std::unique_ptr<EstimatorSource> inner_;
+  Edit edit_;
+};
+
+// The true positions at every physics step and the commands of a run.
+struct Trace {
+  std::vector<Eigen::Vector3d> position;
+  std::vector<Eigen::Vector4d> command;
+};
+
+Trace trace(Simulator& sim) {
+  Trace t;
+  SimObservers obs;
+  obs.command = [&t](const CommandRecord& r) { t.command.push_back(r.output.rotor_speed_cmd_rad_s); };
+  while (sim.time_us() < sim.end_time_us()) {
+    t.position.push_back(sim.truth().position_ned_m);
+    sim.step(obs);
+  }
+  return t;
+}
+
+TEST(FlyOnEstimate, DefaultFlightCompletesWithinTheMeasuredBounds) {
+  const FlightSummary truth_flown = fly(default_scenario(), "");
+  const FlightSummary est = fly(on_estimate(), "");
+  RecordProperty("truth_flown_tracking_rms_m", std::to_string(truth_flown.tracking_rms_m));
+  RecordProperty("truth_flown_tracking_max_m", std::to_string(truth_flown.tracking_max_m));
+  RecordProperty("estimate_flown_tracking_rms_m", std::to_string(est.tracking_rms_m));
+  RecordProperty("estimate_flown_tracking_max_m", std::to_string(est.tracking_max_m));
+  RecordProperty("estimate_position_rmse_m", std::to_string(est.estimate_position_rmse_m));
+  RecordProperty("estimate_position_max_m", std::to_string(est.estimate_position_max_m));
+  RecordProperty("estimate_attitude_rmse_deg", std::to_string(math::rad_to_deg(est.estimate_attitude_rmse_rad)));
+  RecordProperty("estimate_attitude_max_deg", std::to_string(math::rad_to_deg(est.estimate_attitude_max_rad)));
+  RecordProperty("final_error_m", std::to_string(est.final_error_m));
+  std::printf("figure: truth-flown tracking rms %.4f m max %.4f m | estimate-flown tracking rms %.4f m max %.4f m, "
+              "final %.4f m | estimate rmse %.4f m (max %.4f m), %.3f deg (max %.3f deg) | saturated %llu\n",
+              truth_flown.tracking_rms_m, truth_flown.tracking_max_m, est.tracking_rms_m, est.tracking_max_m,
+              est.final_error_m, est.estimate_position_rmse_m, est.estimate_position_max_m,
+              math::rad_to_deg(est.estimate_attitude_rmse_rad), math::rad_to_deg(est.estimate_attitude_max_rad),
+              static_cast<unsigned long long>(est.saturated_ticks));
+  EXPECT_EQ(est.hold_us, 1'000'000u);
+  EXPECT_EQ(est.controller_ticks, truth_flown.controller_ticks);  // the same 60 s flown after the hold
+  EXPECT_EQ(est.estimate_scored_rows, 6001u);
+  EXPECT_GT(est.estimate_rows, 6000u);
+  // Measured (seed 1): tracking rms 0.409 m, max 0.938 m, final 0.082 m; estimate 0.038 m, 1.23 deg.
+  // The truth-flown flight: 0.047 m, 0.107 m. docs/control.md, "Flying on the estimate", says why.
+  EXPECT_LT(est.tracking_rms_m, 0.6);
+  EXPECT_LT(est.tracking_max_m, 1.3);
+  EXPECT_LT(est.final_error_m, 0.2);
+  EXPECT_LT(est.estimate_position_rmse_m, 0.06);
+  EXPECT_LT(est.estimate_position_max_m, 0.15);
+  EXPECT_LT(math::rad_to_deg(est.estimate_attitude_rmse_rad), 1.6);
+  EXPECT_GT(est.tracking_rms_m, truth_flown.tracking_rms_m);  // the estimate's error is flown too
+}
+
+TEST(FlyOnEstimate, HoldKeepsTheVehicleStillAndDelaysTheFlight) {
+  const Scenario s = on_estimate(0.5);
+  Simulator sim(s, std::make_unique<EstimatorSource>(estimator_source_config(s)));
+  ASSERT_EQ(sim.hold_us(), 1'000'000u);
+  EXPECT_EQ(sim.end_time_us(), 1'500'000u);
+  std::vector<std::uint64_t> ticks;
+  SimObservers obs;
+  obs.command = [&ticks](const CommandRecord& r) { ticks.push_back(r.time_us); };
+  while (sim.time_us() < sim.hold_us()) {
+    EXPECT_EQ(sim.truth().position_ned_m, s.initial.position_ned_m);
+    sim.step(obs);
+  }
+  EXPECT_TRUE(ticks.empty());
+  EXPECT_EQ(sim.truth().position_ned_m, s.initial.position_ned_m);
+  EXPECT_EQ(sim.truth().velocity_body_m_s, Eigen::Vector3d::Zero());
+  // The trajectory is the scenario's, delayed by the hold.
+  const control::Trajectory plain(s.waypoints, s.trajectory_mode);
+  EXPECT_NEAR((sim.trajectory().sample(4.0).position_ned_m - plain.sample(3.0).position_ned_m).norm(), 0.0, 1e-12);
+  sim.run(obs);
+  ASSERT_FALSE(ticks.empty());
+  EXPECT_EQ(ticks.front(), 1'000'000u);
+  EXPECT_EQ(ticks.size(), 50u);
+  const auto& src = dynamic_cast<const EstimatorSource&>(sim.source());
+  EXPECT_TRUE(src.initialised());
+  EXPECT_EQ(src.init_samples(), 100);  // the 100 Hz accelerometer over the 1 s hold
+}
+
+TEST(FlyOnEstimate, SameSeedSameFilesBitForBit) {
+  const fs::path base = fresh_dir("determinism");
+  for (const char* run : {"a", "b"}) {
+    fs::create_directories(base / run);
+    fly(on_estimate(6.0), (base / run).string());
+  }
+  fs::create_directories(base / "c");
+  fly(on_estimate(6.0, 2), (base / "c").string());
+  for (const char* f : {"truth.csv", "commands.csv", "sensors.csv", "estimate.csv"}) {
+    const std::string a = slurp(base / "a" / f);
+    EXPECT_GT(a.size(), 1000u) << f;
+    EXPECT_EQ(a, slurp(base / "b" / f)) << f;
+  }
+  EXPECT_NE(slurp(base / "a" / "truth.csv"), slurp(base / "c" / "truth.csv"));
+  fs::remove_all(base);
+}
+
+TEST(FlyOnEstimate, TheEstimatorBlockDoesNotTouchATruthFlight) {
+  Scenario a = default_scenario();
+  a.duration_s = 5.0;
+  Scenario b = a;
+  b.estimator.ir_mask = 0x15;  // X1-Y1-Z1
+  b.estimator.gate = true;
+  b.estimator.init_window_s = 2.0;
+  const fs::path base = fresh_dir("truth_untouched");
+  fs::create_directories(base / "a");
+  fs::create_directories(base / "b");
+  fly(a, (base / "a").string());
+  fly(b, (base / "b").string());
+  for (const char* f : {"truth.csv", "commands.csv", "sensors.csv"}) EXPECT_EQ(slurp(base / "a" / f), slurp(base / "b" / f)) << f;
+  EXPECT_FALSE(fs::exists(base / "a" / "estimate.csv"));
+  fs::remove_all(base);
+}
+
+TEST(FlyOnEstimate, ControllerNeverReadsTheTruth) {
+  // Poison everything true the source is shown (the state, and the true biases and walls inside
+  // the sample): the flight is the same, bit for bit.
+  const Scenario s = on_estimate(8.0);
+  Simulator clean(s, std::make_unique<EstimatorSource>(estimator_source_config(s)));
+  Simulator poisoned(s, std::make_unique<EditingSource>(s, [](std::uint64_t, vehicle::VehicleState& t,
+                                                              sensors::SensorSample& m) {
+    t.position_ned_m.setConstant(kNaN);
+    t.velocity_body_m_s.setConstant(kNaN);
+    t.q_ned_body.coeffs().setConstant(kNaN);
+    t.rate_body_rad_s.setConstant(kNaN);
+    m.gyro_bias_rad_s.setConstant(kNaN);
+    m.acc_bias_m_s2.setConstant(kNaN);
+    m.ir_wall.fill(std::nullopt);
+  }));
+  const Trace a = trace(clean), b = trace(poisoned);
+  ASSERT_EQ(a.command.size(), b.command.size());
+  ASSERT_EQ(a.command.size(), 800u);
+  for (std::size_t i = 0; i < a.command.size(); ++i) ASSERT_EQ(a.command[i], b.command[i]) << "tick " << i;
+  EXPECT_EQ(a.position.back(), b.position.back());
+  EXPECT_TRUE(a.position.back().allFinite());
+}
+
+TEST(FlyOnEstimate, ACorruptedSensorChangesTheFlight) {
+  // X1 reads 0.15 m (1.5 sigma) long after the release. A truth-flown flight ignores the sensors;
+  // this one flies on the filter, so the real vehicle goes elsewhere. (The filter does not simply
+  // shift x by half the offset: the inconsistency between X1 and X2 also leaks into the attitude
+  // and accelerometer-bias states, so only the change is asserted, not its direction.)
+  const Scenario s = on_estimate(12.0);
+  Simulator clean(s, std::make_unique<EstimatorSource>(estimator_source_config(s)));
+  Simulator biased(s, std::make_unique<EditingSource>(s, [](std::uint64_t t_us, vehicle::VehicleState&,
+                                                            sensors::SensorSample& m) {
+    if (t_us >= 1'000'000u && m.ir_m[0]) *m.ir_m[0] += 0.15;
+  }));
+  const Trace a = trace(clean), b = trace(biased);
+  ASSERT_EQ(a.position.size(), b.position.size());
+  double max_diff = 0.0;
+  for (std::size_t i = 0; i < a.position.size(); ++i) max_diff = std::max(max_diff, (b.position[i] - a.position[i]).norm());
+  for (std::size_t i = 0; i < 1000; ++i) ASSERT_EQ(a.position[i], b.position[i]) << "differs during the hold";
+  RecordProperty("max_position_change_m", std::to_string(max_diff));
+  std::printf("figure: X1 +0.15 m -> the flown vehicle moves up to %.3f m away from the clean flight\n", max_diff);
+  EXPECT_GT(max_diff, 0.05);
+}
+
+TEST(FlyOnEstimate, DivergenceStopsTheRunWithWhatAndWhen) {
+  const Scenario s = on_estimate(10.0);
+  // From t = 4 s the forward and backward sensors claim a wall 30 m away and 0.2 m away: the
+  // estimate is dragged out of the room.
+  Simulator sim(s, std::make_unique<EditingSource>(s, [](std::uint64_t t_us, vehicle::VehicleState&,
+                                                         sensors::SensorSample& m) {
+    if (t_us < 4'000'000u) return;
+    if (m.ir_m[0]) *m.ir_m[0] = 30.0;
+    if (m.ir_m[1]) *m.ir_m[1] = 0.2;
+  }));
+  try {
+    sim.run();
+    FAIL() << "no divergence reported";
+  } catch (const EstimatorDiverged& e) {
+    EXPECT_GE(e.time_us(), 4'000'000u);
+    EXPECT_LT(e.time_us(), 11'000'000u);
+    const std::string what = e.what();
+    EXPECT_NE(what.find("t = "), std::string::npos) << what;
+    EXPECT_TRUE(what.find("left the room") != std::string::npos || what.find("threw") != std::string::npos ||
+                what.find("non-finite") != std::string::npos)
+        << what;
+  }
+}
+
+TEST(FlyOnEstimate, FlyWritesEstimateCsvWithTheColumnsOfQuadnavEstimate) {
+  const fs::path dir = fresh_dir("files");
+  const FlightSummary sum = fly(on_estimate(3.0), dir.string());
+  const io::CsvTable est = io::read_csv((dir / "estimate.csv").string());
+  EXPECT_EQ(est.rows.size(), sum.estimate_rows);
+  EXPECT_TRUE(est.skipped.empty());
+  // The same schema as `quadnav estimate --filter full` on this flight's sensors.csv.
+  const replay::SensorLog log = replay::read_sensor_log((dir / "sensors.csv").string());
+  const replay::EstimateRun offline = replay::run_estimate(log, replay::EstimateConfig{});
+  EXPECT_EQ(est.columns, offline.columns);
+  EXPECT_EQ(estimate_csv_columns(), offline.columns);
+  // Rows start at the release and sigmas are positive.
+  const auto t = est.column("t_s");
+  ASSERT_TRUE(t.has_value());
+  EXPECT_GE(est.rows.front()[*t], 1.0);
+  const std::string summary = slurp(dir / "summary.json");
+  for (const char* key : {"\"fly_on\": \"estimate\"", "\"estimation\"", "\"position_rmse_m\"", "\"attitude_rmse_rad\""}) {
+    EXPECT_NE(summary.find(key), std::string::npos) << key << "\n" << summary;
+  }
+  fs::remove_all(dir);
+}
+
+// ---- scenario keys ---------------------------------------------------------------------------
+
+const char* kMinimal =
+    "duration_s: 2.0\n"
+    "trajectory:\n"
+    "  waypoints:\n"
+    "    - {t_s: 0.0, x_m: 2.0, y_m: 2.0, z_m: -1.0}\n";
+
+TEST(FlyOnEstimateScenario, KeysAreRead) {
+  const Scenario d = load_scenario_string(kMinimal, "min.yaml");
+  EXPECT_EQ(d.fly_on, FlyOn::kTruth);
+  EXPECT_EQ(d.estimator.ir_mask, estimation::kAllIr);
+  EXPECT_FALSE(d.estimator.gate);
+  EXPECT_EQ(d.estimator.init_window_s, 1.0);
+  const Scenario s = load_scenario_string(std::string(kMinimal) +
+                                              "fly_on: estimate\n"
+                                              "estimator:\n"
+                                              "  ir: X1,y1-Z1\n"
+                                              "  gate: true\n"
+                                              "  init_window_s: 0.5\n",
+                                          "est.yaml");
+  EXPECT_EQ(s.fly_on, FlyOn::kEstimate);
+  EXPECT_EQ(s.estimator.ir_mask, estimation::parse_ir_mask("X1-Y1-Z1"));
+  EXPECT_TRUE(s.estimator.gate);
+  EXPECT_EQ(s.estimator.init_window_s, 0.5);
+  const EstimatorSourceConfig c = estimator_source_config(s);
+  EXPECT_EQ(c.init_window_us, 500'000u);
+  EXPECT_TRUE(c.tuning.mag_gate.enabled);
+  EXPECT_TRUE(c.tuning.ir_gates[5].enabled);
+}
+
+struct BadKey {
+  const char* name;
+  std::string yaml;
+  std::string key;
+  int line;
+};
+
+class FlyOnEstimateBadKey : public ::testing::TestWithParam<BadKey> {};
+
+TEST_P(FlyOnEstimateBadKey, NamesFileKeyAndLine) {
+  const BadKey& c = GetParam();
+  try {
+    (void)load_scenario_string(std::string(kMinimal) + c.yaml, "bad.yaml");
+    FAIL() << "accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.file(), "bad.yaml");
+    EXPECT_EQ(e.key(), c.key) << e.what();
+    EXPECT_EQ(e.line(), static_cast<std::size_t>(c.line)) << e.what();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, FlyOnEstimateBadKey,
+    ::testing::Values(BadKey{"fly_on_value", "fly_on: sideways\n", "fly_on", 5},
+                      BadKey{"fly_on_type", "fly_on: [truth]\n", "fly_on", 5},
+                      BadKey{"unknown_ir", "estimator:\n  ir: X1-Q7\n", "estimator.ir", 6},
+                      BadKey{"ir_list", "estimator:\n  ir: [X1, Y1]\n", "estimator.ir", 6},
+                      BadKey{"empty_ir", "estimator:\n  ir: ''\n", "estimator.ir", 6},
+                      BadKey{"gate_type", "estimator:\n  gate: maybe\n", "estimator.gate", 6},
+                      BadKey{"window_zero", "estimator:\n  init_window_s: 0\n", "estimator.init_window_s", 6},
+                      BadKey{"window_nan", "estimator:\n  init_window_s: .nan\n", "estimator.init_window_s", 6},
+                      BadKey{"unknown_key", "estimator:\n  gates: true\n", "estimator.gates", 6}),
+    [](const ::testing::TestParamInfo<BadKey>& p) { return std::string(p.param.name); });
+
+}  // namespace
+}  // namespace quadnav::sim
