@@ -52,6 +52,8 @@ int main(int argc, char** argv) {
   quadnav::app::add_decode(app, global, run);
   quadnav::app::add_calibrate(app, global, run);
   quadnav::app::add_fit(app, global, run);
+  quadnav::app::add_report(app, global, run);
+  quadnav::app::add_export(app, global, run);
 
   try {
     app.parse(argc, argv);

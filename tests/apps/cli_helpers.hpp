@@ -29,6 +29,20 @@ inline CliResult run_quadnav(const std::string& args) {
   return r;
 }
 
+/// Same, with environment assignments ("NAME=value ...", shell syntax) before the command.
+inline CliResult run_quadnav_env(const std::string& env, const std::string& args) {
+  const std::string cmd = env + " " + std::string(QUADNAV_EXE) + " " + args + " 2>&1";
+  CliResult r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
 /// A fresh, empty temporary directory for one test.
 inline std::filesystem::path fresh_dir(const std::string& name) {
   const auto d = std::filesystem::temp_directory_path() / ("quadnav_cli_" + name);

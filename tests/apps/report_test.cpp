@@ -1,0 +1,231 @@
+// `quadnav report` and `quadnav observe --trajectory` from the outside (issue 6, items 1, 3, 5):
+// every expected figure as a valid PNG of the stated size and a PDF, report.md embedding them,
+// exit code 2 for bad input and for a missing matplotlib; observability.csv's ranks equal those
+// of `quadnav observe` flying the same scenario.
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "cli_helpers.hpp"
+#include "quadnav/io/csv.hpp"
+
+namespace quadnav::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A short flight that moves in all three axes, so that the states are generic.
+const char* kShortFlight =
+    "duration_s: 3.0\n"
+    "trajectory:\n"
+    "  waypoints:\n"
+    "    - {t_s: 0.0, x_m: 1.5, y_m: 1.5, z_m: -1.0}\n"
+    "    - {t_s: 1.5, x_m: 2.0, y_m: 1.8, z_m: -1.3}\n"
+    "    - {t_s: 3.0, x_m: 2.4, y_m: 2.3, z_m: -1.2}\n";
+
+constexpr std::uint32_t kWidthPx = 1600;  // tools/report.py: 16 x 10 in at 100 dpi
+constexpr std::uint32_t kHeightPx = 1000;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct PngHeader {
+  bool valid{false};
+  std::uint32_t width{0}, height{0};
+};
+
+std::uint32_t be32(const std::string& s, std::size_t at) {
+  return (static_cast<std::uint32_t>(static_cast<unsigned char>(s[at])) << 24) |
+         (static_cast<std::uint32_t>(static_cast<unsigned char>(s[at + 1])) << 16) |
+         (static_cast<std::uint32_t>(static_cast<unsigned char>(s[at + 2])) << 8) |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(s[at + 3]));
+}
+
+// PNG signature, then the first chunk must be IHDR of length 13 (PNG spec, 5.2 and 11.2.2).
+PngHeader read_png_header(const fs::path& p) {
+  const std::string s = slurp(p);
+  PngHeader h;
+  static const std::string kSig = std::string("\x89PNG\r\n\x1a\n", 8);
+  if (s.size() < 8 + 8 + 13 || s.compare(0, 8, kSig) != 0) return h;
+  if (be32(s, 8) != 13 || s.compare(12, 4, "IHDR") != 0) return h;
+  h.width = be32(s, 16);
+  h.height = be32(s, 20);
+  const auto bit_depth = static_cast<unsigned char>(s[24]);
+  h.valid = h.width > 0 && h.height > 0 && bit_depth == 8;
+  return h;
+}
+
+// One simulated flight, its full-filter estimate and observability along it, shared by the tests.
+class ReportCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fresh_dir("report");
+    write_file(root_ / "s.yaml", kShortFlight);
+    const std::string sim = (root_ / "sim").string();
+    CliResult r = run_quadnav("-q simulate " + (root_ / "s.yaml").string() + " --out " + sim);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    r = run_quadnav("-q estimate " + sim + "/sensors.csv --reference " + sim + "/truth.csv --filter full --out " +
+                    sim + "/full");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    r = run_quadnav("observe --filter full --trajectory " + sim + "/truth.csv --out " + sim + "/full");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  static fs::path root_;
+};
+fs::path ReportCli::root_;
+
+void expect_figures(const fs::path& dir, const std::vector<std::string>& stems) {
+  ASSERT_TRUE(fs::exists(dir / "report.md")) << dir;
+  const std::string md = slurp(dir / "report.md");
+  for (const auto& stem : stems) {
+    const fs::path png = dir / (stem + ".png");
+    ASSERT_TRUE(fs::exists(png)) << png;
+    const PngHeader h = read_png_header(png);
+    EXPECT_TRUE(h.valid) << png;
+    EXPECT_EQ(h.width, kWidthPx) << png;
+    EXPECT_EQ(h.height, kHeightPx) << png;
+    const fs::path pdf = dir / (stem + ".pdf");
+    ASSERT_TRUE(fs::exists(pdf)) << pdf;
+    EXPECT_EQ(slurp(pdf).substr(0, 5), "%PDF-") << pdf;
+    EXPECT_NE(md.find("](" + stem + ".png)"), std::string::npos) << "report.md does not embed " << stem;
+  }
+  for (const auto& e : fs::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename().string().find(".part-"), std::string::npos) << "temporary left: " << e.path();
+  }
+}
+
+TEST_F(ReportCli, EstimateReportHasEveryFigureAsPngOfTheStatedSizeAndPdf) {
+  const fs::path out = root_ / "rep";
+  // The estimate directory sits inside the flight's: sensors.csv, truth.csv and commands.csv are
+  // found in DIR/.. (the demo's layout).
+  const CliResult r = run_quadnav("report " + (root_ / "sim" / "full").string() + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find((out / "report.md").string()), std::string::npos) << r.output;
+  expect_figures(out, {"states", "errors", "measurements", "observability", "track3d", "topview", "commands"});
+  const std::string md = slurp(out / "report.md");
+  // The summary table carries the RMSE and NIS of summary.json.
+  EXPECT_NE(md.find("| roll φ |"), std::string::npos);
+  EXPECT_NE(md.find("| ir_z1 |"), std::string::npos);
+  EXPECT_NE(md.find("truth.csv"), std::string::npos) << "the reference is not named";
+}
+
+TEST_F(ReportCli, SimulateDirectoryReportHasTrackCommandsAndSensors) {
+  const fs::path out = root_ / "simrep";
+  const CliResult r = run_quadnav("-q report " + (root_ / "sim").string() + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output, "") << "--quiet prints nothing";
+  expect_figures(out, {"states", "track3d", "topview", "commands", "sensors"});
+  EXPECT_FALSE(fs::exists(out / "errors.png")) << "no estimate: no error figure";
+  EXPECT_NE(slurp(out / "report.md").find("## Simulation"), std::string::npos);
+}
+
+TEST_F(ReportCli, RawLogReportShowsRawAndCalibratedSignals) {
+  // decode + calibrate of the simulated downlink: C-1 (raw counts) and C-2 (calibrated SI).
+  const fs::path d = root_ / "raw";
+  fs::create_directories(d);
+  write_file(d / "s.yaml", std::string(kShortFlight) + "telemetry:\n  raw_bin: true\n");
+  write_file(d / "calib.yaml", "static_segment:\n  mode: none\n");
+  CliResult r = run_quadnav("-q simulate " + (d / "s.yaml").string() + " --out " + (d / "run").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run_quadnav("-q decode " + (d / "run" / "raw.bin").string() + " --out " + (d / "dec").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run_quadnav("-q calibrate " + (d / "dec" / "raw.csv").string() + " --calib " + (d / "calib.yaml").string() +
+                  " --out " + (d / "cal").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run_quadnav("-q report " + (d / "cal").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  expect_figures(d / "cal" / "report", {"raw", "calibrated"});
+}
+
+TEST_F(ReportCli, MissingOrEmptyDirectoryIsBadInputWithOneLine) {
+  const fs::path d = fresh_dir("report_bad");
+  CliResult r = run_quadnav("report " + (d / "nope").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("nope"), std::string::npos) << r.output;
+  fs::create_directories(d / "empty");
+  r = run_quadnav("report " + (d / "empty").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("nothing to report"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("Traceback"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "empty" / "report" / "report.md"));
+}
+
+TEST_F(ReportCli, MissingMatplotlibGivesExitCode2AndAMessageNotATrace) {
+  // A matplotlib package earlier on the path that fails to import as a missing one would.
+  const fs::path d = fresh_dir("report_nompl");
+  fs::create_directories(d / "shadow" / "matplotlib");
+  write_file(d / "shadow" / "matplotlib" / "__init__.py",
+             "raise ModuleNotFoundError(\"No module named 'matplotlib'\", name='matplotlib')\n");
+  const CliResult r = run_quadnav_env("PYTHONPATH=" + (d / "shadow").string(),
+                                      "report " + (root_ / "sim").string() + " --out " + (d / "o").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("matplotlib"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("Traceback"), std::string::npos) << r.output;
+}
+
+TEST_F(ReportCli, ObservabilityCsvRanksEqualObserveFlyingTheSameScenario) {
+  // observe --trajectory linearises at the truth.csv rows (specific force from differentiated
+  // velocity); observe --scenario at the simulator's own states and exact specific force.
+  const std::string sim = (root_ / "sim").string();
+  const fs::path d = root_ / "obs";
+  for (const char* ir : {"X1,Y1,Z1", "X1,X2,Y1,Y2,Z1,Z2", "Z1"}) {
+    SCOPED_TRACE(ir);
+    CliResult r = run_quadnav(std::string("observe --filter full --ir ") + ir + " --trajectory " + sim +
+                              "/truth.csv --out " + (d / "traj").string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    r = run_quadnav(std::string("observe --filter full --ir ") + ir + " --every 0.1 --scenario " +
+                    (root_ / "s.yaml").string() + " --out " + (d / "fly").string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto traj = io::read_csv((d / "traj" / "observability.csv").string());
+    const auto fly = io::read_csv((d / "fly" / "observability.csv").string());
+    ASSERT_TRUE(traj.column("t_s") && traj.column("rank") && traj.column("condition") && traj.column("states"));
+    // Default every-n: about 10 Hz on the 100 Hz truth.
+    ASSERT_GE(traj.rows.size(), 2u);
+    EXPECT_NEAR(traj.rows[1][0] - traj.rows[0][0], 0.1, 1e-9);
+    std::map<long long, std::vector<double>> fly_at;
+    for (const auto& row : fly.rows) fly_at[std::llround(row[0] * 1e3)] = row;
+    int matched = 0;
+    for (const auto& row : traj.rows) {
+      const auto it = fly_at.find(std::llround(row[0] * 1e3));
+      if (it == fly_at.end()) continue;
+      ++matched;
+      EXPECT_EQ(static_cast<int>(row[1]), static_cast<int>(it->second[1])) << "t = " << row[0];
+      EXPECT_EQ(static_cast<int>(row[2]), 15);
+      // Where W has full rank its condition number is meaningful: the same to a few per cent
+      // (the differentiated specific force is close to the exact one). Rank-deficient W has
+      // sigma_min at round-off, whose ratio means nothing.
+      if (static_cast<int>(row[1]) == 15) {
+        EXPECT_NEAR(std::log10(row[3]), std::log10(it->second[3]), 1e-6) << "t = " << row[0];
+      }
+    }
+    EXPECT_GE(matched, 25);
+  }
+}
+
+TEST_F(ReportCli, ObserveTrajectoryRejectsBadInput) {
+  const fs::path d = fresh_dir("observe_bad");
+  write_file(d / "t.csv", "t_s,x_m\n0,1\n0.01,1\n0.02,1\n");
+  CliResult r = run_quadnav("observe --trajectory " + (d / "t.csv").string() + " --out " + (d / "o").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("y_m"), std::string::npos) << r.output;
+  r = run_quadnav("observe --trajectory " + (d / "missing.csv").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  r = run_quadnav("observe --filter ahrs --trajectory " + (root_ / "sim" / "truth.csv").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+}
+
+}  // namespace
+}  // namespace quadnav::testing

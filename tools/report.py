@@ -1,0 +1,842 @@
+#!/usr/bin/python3
+"""Figures and report.md of a quadnav run directory (issue 6; docs/report.md).
+
+Usage: /usr/bin/python3 tools/report.py DIR [--out OUTDIR] [--reference REF.csv]
+                                        [--sensors SENSORS.csv] [--room X,Y,Z] [--quiet]
+
+Looks at what DIR holds and draws what it can:
+  simulate  (truth.csv, commands.csv, sensors.csv)  states, 3-D track, top view, commands, sensors
+  estimate  (estimate.csv, summary.json)            states vs reference (F-1/H-1), errors with
+            sigma bands and running RMSE (F-2/H-2), measurements vs the filter's predictions
+            (F-3/H-3), observability over time (F-4/H-4, from observability.csv)
+  calibrate (sensors.csv, calibration.json)         raw and calibrated signals (C-1, C-2)
+  decode    (raw.csv, errors.json)                  raw signals (C-1)
+Every figure is written as PNG (1600 x 1000 pixels: 16 x 10 in at 100 dpi) and PDF, each file
+under a temporary name renamed when complete. Exit codes: 0 ok, 2 bad input (nothing known in
+DIR, unreadable file) or matplotlib/numpy missing, 1 internal failure.
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+
+FIG_SIZE_IN = (16.0, 10.0)
+FIG_DPI = 100  # 1600 x 1000 pixels (--dpi changes it, e.g. for the README's smaller copies)
+DEG = 180.0 / math.pi
+UMASK = os.umask(0)
+os.umask(UMASK)
+
+# chi-square quantiles at 0.999 (the filters' default gate probability, estimation/ekf.hpp)
+CHI2_999 = {1: 10.828, 2: 13.816, 3: 16.266, 4: 18.467, 5: 20.515, 6: 22.458}
+
+
+class BadInput(Exception):
+    """A user-input problem: reported as one line, exit code 2."""
+
+
+def fail(msg, code=2):
+    print(f"quadnav report: error: {msg}", file=sys.stderr)
+    sys.exit(code)
+
+
+try:
+    import numpy as np
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+except ImportError as e:  # a clear message, not a traceback (issue 6)
+    fail(f"{e.name or 'matplotlib/numpy'} is missing: install Debian's python3-matplotlib and "
+         "python3-numpy and run with /usr/bin/python3")
+
+
+# --------------------------------------------------------------------------------------------
+# Reading
+
+
+class Table:
+    """A numeric CSV with a header; empty cells are NaN."""
+
+    def __init__(self, path):
+        self.path = path
+        try:
+            with open(path, encoding="utf-8") as f:
+                header = f.readline().strip()
+                if not header:
+                    raise BadInput(f"{path}: empty file or no header")
+                self.columns = header.split(",")
+                rows = []
+                for line_no, line in enumerate(f, start=2):
+                    line = line.strip()
+                    if not line:
+                        continue
+                    cells = line.split(",")
+                    if len(cells) != len(self.columns):
+                        continue  # a damaged row: the C++ readers skip it too
+                    try:
+                        rows.append([float(c) if c else math.nan for c in cells])
+                    except ValueError:
+                        continue
+        except OSError as e:
+            raise BadInput(f"{path}: cannot read: {e.strerror}") from None
+        self.data = np.array(rows, dtype=float).reshape(len(rows), len(self.columns))
+        self.index = {c: i for i, c in enumerate(self.columns)}
+
+    def has(self, *names):
+        return all(n in self.index for n in names)
+
+    def __getitem__(self, name):
+        return self.data[:, self.index[name]]
+
+    def __len__(self):
+        return self.data.shape[0]
+
+
+def read_json(path):
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except OSError as e:
+        raise BadInput(f"{path}: cannot read: {e.strerror}") from None
+    except json.JSONDecodeError as e:
+        raise BadInput(f"{path}:{e.lineno}: not valid JSON: {e.msg}") from None
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry (docs/conventions.md: NED room frame, FRD body, Euler 3-2-1)
+
+
+def dcm_from_euler(phi, theta, psi):
+    """R_ned_body (3-5) for arrays of angles: shape (n, 3, 3)."""
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(psi), np.sin(psi)
+    R = np.empty((len(phi), 3, 3))
+    R[:, 0, 0] = ct * cp
+    R[:, 0, 1] = sf * st * cp - cf * sp
+    R[:, 0, 2] = cf * st * cp + sf * sp
+    R[:, 1, 0] = ct * sp
+    R[:, 1, 1] = sf * st * sp + cf * cp
+    R[:, 1, 2] = cf * st * sp - sf * cp
+    R[:, 2, 0] = -st
+    R[:, 2, 1] = sf * ct
+    R[:, 2, 2] = cf * ct
+    return R
+
+
+IR_NAMES = ["x1", "x2", "y1", "y2", "z1", "z2"]
+IR_AXIS = {"x1": (0, 1.0), "x2": (0, -1.0), "y1": (1, 1.0), "y2": (1, -1.0), "z1": (2, 1.0), "z2": (2, -1.0)}
+IR_OFFSET_M = {"x1": 0.04, "x2": 0.04, "y1": 0.04, "y2": 0.04, "z1": 0.01, "z2": 0.01}  # App. C
+
+
+def ir_predicted_range(name, pos, R, room):
+    """Range of an IR sensor to the first wall its ray meets (the exact model of math/room.hpp:
+    mounting point p + R r_s, direction R e_axis; slab exit of the box)."""
+    axis, sign = IR_AXIS[name]
+    e = np.zeros(3)
+    e[axis] = sign
+    origin = pos + np.einsum("nij,j->ni", R, IR_OFFSET_M[name] * e)
+    d = np.einsum("nij,j->ni", R, e)
+    best = np.full(len(pos), np.inf)
+    high = [room[0], room[1], 0.0]        # x far, y far, floor (z = 0)
+    low = [0.0, 0.0, -room[2]]            # x near, y near, ceiling
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for k in range(3):
+            plane = np.where(d[:, k] > 0, high[k], low[k])
+            t = np.where(d[:, k] != 0, (plane - origin[:, k]) / d[:, k], np.inf)
+            best = np.minimum(best, t)
+    return best
+
+
+# --------------------------------------------------------------------------------------------
+# Output
+
+
+class Writer:
+    def __init__(self, out, quiet, pdf=True):
+        self.out = out
+        self.quiet = quiet
+        self.pdf = pdf
+        self.figures = []  # (stem, caption)
+
+    def _atomic(self, name, write):
+        final = os.path.join(self.out, name)
+        fd, tmp = tempfile.mkstemp(prefix=f".{name}.part-", dir=self.out)
+        try:
+            os.chmod(tmp, 0o666 & ~UMASK)  # mkstemp makes 0600; a report is for reading
+            with os.fdopen(fd, "wb") as f:
+                write(f)
+            os.replace(tmp, final)
+        except BaseException:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+            raise
+        return final
+
+    def figure(self, fig, stem, caption):
+        for ext in ("png", "pdf") if self.pdf else ("png",):
+            self._atomic(f"{stem}.{ext}", lambda f, e=ext: fig.savefig(f, format=e, dpi=FIG_DPI))
+        plt.close(fig)
+        self.figures.append((stem, caption))
+        if not self.quiet:
+            print(f"  {stem}.png/.pdf  {caption}")
+
+    def text(self, name, text):
+        return self._atomic(name, lambda f: f.write(text.encode("utf-8")))
+
+
+def new_figure(rows, cols, title, sharex=True, **kw):
+    fig, axes = plt.subplots(rows, cols, figsize=FIG_SIZE_IN, dpi=FIG_DPI, sharex=sharex, squeeze=False, **kw)
+    fig.suptitle(title)
+    return fig, axes
+
+
+def finish(fig):
+    # Fixed margins: tight_layout would cost half of the report's run time.
+    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.06, top=0.92, hspace=0.3, wspace=0.22)
+
+
+# --------------------------------------------------------------------------------------------
+# States: (column, label, scale to display unit, display unit)
+
+FULL_STATES = [
+    ("x_m", "x", 1.0, "m"), ("y_m", "y", 1.0, "m"), ("z_m", "z", 1.0, "m"),
+    ("u_m_s", "u", 1.0, "m/s"), ("v_m_s", "v", 1.0, "m/s"), ("w_m_s", "w", 1.0, "m/s"),
+    ("acc_bias_x_m_s2", "acc bias x", 1.0, "m/s²"), ("acc_bias_y_m_s2", "acc bias y", 1.0, "m/s²"),
+    ("acc_bias_z_m_s2", "acc bias z", 1.0, "m/s²"),
+    ("phi_rad", "roll φ", DEG, "deg"), ("theta_rad", "pitch θ", DEG, "deg"), ("psi_rad", "yaw ψ", DEG, "deg"),
+    ("gyro_bias_x_rad_s", "gyro bias p", DEG, "deg/s"), ("gyro_bias_y_rad_s", "gyro bias q", DEG, "deg/s"),
+    ("gyro_bias_z_rad_s", "gyro bias r", DEG, "deg/s"),
+]
+ANGLES = {"phi_rad", "theta_rad", "psi_rad"}
+
+
+def states_of(est):
+    return [s for s in FULL_STATES if est.has(s[0])]
+
+
+def grid_for(n):
+    return (n // 3 + (n % 3 > 0), 3) if n > 4 else (n, 1)
+
+
+def ref_on(ref, col, t):
+    """Reference column at times t (linear interpolation; NaN outside its span). Angles are
+    unwrapped before and wrapped after, so that +-pi crossings do not interpolate through 0."""
+    tr, v = ref["t_s"], ref[col]
+    ok = ~np.isnan(v)
+    if ok.sum() < 2:
+        return np.full(len(t), np.nan)
+    tr, v = tr[ok], v[ok]
+    if col in ANGLES:
+        v = np.unwrap(v)
+    out = np.interp(t, tr, v, left=np.nan, right=np.nan)
+    if col in ANGLES:
+        out = wrap(out)
+    return out
+
+
+def wrap(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def plot_states(w, est, ref, kind):
+    states = states_of(est)
+    rows, cols = grid_for(len(states))
+    thesis = "H-1" if kind == "full" else "F-1"
+    fig, axes = new_figure(rows, cols, f"{kind} filter: states, reference (blue) and estimate (red) (as thesis {thesis})")
+    t = est["t_s"]
+    for i, (col, label, scale, unit) in enumerate(states):
+        ax = axes.flat[i]
+        if ref is not None and ref.has(col):
+            ax.plot(ref["t_s"], ref[col] * scale, color="tab:blue", lw=1.0, label="reference")
+        ax.plot(t, est[col] * scale, color="tab:red", lw=0.8, label="estimate")
+        ax.set_ylabel(f"{label} [{unit}]")
+        ax.grid(True, alpha=0.3)
+        if i == 0:
+            ax.legend(loc="best", fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    for j in range(len(states), rows * cols):
+        axes.flat[j].set_visible(False)
+    finish(fig)
+    w.figure(fig, "states", f"States: reference vs {kind}-filter estimate (thesis {thesis})")
+
+
+def plot_errors(w, est, ref, kind, score_from_s):
+    states = [s for s in states_of(est) if ref.has(s[0]) and est.has("sigma_" + s[0])]
+    if not states:
+        return
+    rows, cols = grid_for(len(states))
+    thesis = "H-2" if kind == "full" else "F-2"
+    fig, axes = new_figure(rows, cols, f"{kind} filter: error (blue), ±σ and ±3σ (red), running RMSE (green) (as thesis {thesis})")
+    t = est["t_s"]
+    for i, (col, label, scale, unit) in enumerate(states):
+        ax = axes.flat[i]
+        e = est[col] - ref_on(ref, col, t)
+        if col in ANGLES:
+            e = wrap(e)
+        s = est["sigma_" + col]
+        ok = ~np.isnan(e) & (t >= score_from_s)
+        run = np.full(len(t), np.nan)
+        if ok.any():
+            sq = np.where(ok, e * e, 0.0)
+            n = np.cumsum(ok)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                run = np.where(n > 0, np.sqrt(np.cumsum(sq) / np.maximum(n, 1)), np.nan)
+            run[t < score_from_s] = np.nan
+        ax.fill_between(t, -3 * s * scale, 3 * s * scale, color="tab:red", alpha=0.10, lw=0, label="±3σ",
+                        rasterized=True)
+        ax.plot(t, s * scale, color="tab:red", lw=0.8, label="±σ")
+        ax.plot(t, -s * scale, color="tab:red", lw=0.8)
+        ax.plot(t, e * scale, color="tab:blue", lw=0.6, label="error")
+        ax.plot(t, run * scale, color="tab:green", lw=1.2, label="running RMSE")
+        lim = np.nanpercentile(np.abs(np.concatenate([e[ok], 3 * s[ok]])) * scale, 99.5) if ok.any() else None
+        if lim and np.isfinite(lim) and lim > 0:
+            ax.set_ylim(-1.3 * lim, 1.3 * lim)
+        ax.set_ylabel(f"{label} error [{unit}]")
+        ax.grid(True, alpha=0.3)
+        if i == 0:
+            ax.legend(loc="upper right", fontsize=7, ncol=2)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    for j in range(len(states), rows * cols):
+        axes.flat[j].set_visible(False)
+    finish(fig)
+    w.figure(fig, "errors", f"Estimation error with ±σ/±3σ bands and running RMSE (thesis {thesis})")
+
+
+def plot_measurements(w, est, sensors, summary, kind, room):
+    """Measurements (blue dots) against the filter's prediction h(x̂) at the same row (red), as
+    the thesis's "original and corrected measurement"; samples over the gate marked."""
+    thesis = "H-3" if kind == "full" else "F-3"
+    t_est = est["t_s"]
+    # Match sensor rows to estimate rows by time (both come from the same clock; 0.5 ms tolerance).
+    t_sen = sensors["t_s"]
+    idx = np.searchsorted(t_sen, t_est)
+    idx = np.clip(idx, 0, len(t_sen) - 1)
+    prev = np.clip(idx - 1, 0, len(t_sen) - 1)
+    idx = np.where(np.abs(t_sen[prev] - t_est) < np.abs(t_sen[idx] - t_est), prev, idx)
+    matched = np.abs(t_sen[idx] - t_est) < 5e-4
+    R = dcm_from_euler(est["phi_rad"], est["theta_rad"], est["psi_rad"])
+    meas = summary.get("measurements", {}) if summary else {}
+    panels = []  # (title, unit, t, measured, predicted, nis column, dof, kind name)
+    if kind == "ahrs":
+        g = 9.81
+        f_pred = -R[:, 2, :] * g  # -R^T g_ned (6-27a..c): the third row of R
+        for i, a in enumerate("xyz"):
+            col = f"acc_{a}_m_s2"
+            if sensors.has(col):
+                panels.append((f"acc {a}", "m/s²", col, f_pred[:, i], "nis_acc", 3, "acc"))
+    mag_cols = [c for c in sensors.columns if c.startswith("mag_x_")]
+    if mag_cols and summary and "mag_reference_ned" in summary:
+        unit_sfx = mag_cols[0][len("mag_x_"):]
+        m_ref = np.array(summary["mag_reference_ned"], dtype=float)
+        m_pred = np.einsum("nji,j->ni", R, m_ref)  # R^T m_ned (5-6)
+        for i, a in enumerate("xyz"):
+            col = f"mag_{a}_{unit_sfx}"
+            if sensors.has(col):
+                panels.append((f"mag {a} (normalised)", "-", col, m_pred[:, i], "nis_mag", 3, "mag"))
+    if kind == "full" and est.has("x_m", "y_m", "z_m"):
+        pos = np.stack([est["x_m"], est["y_m"], est["z_m"]], axis=1)
+        for name in IR_NAMES:
+            col = f"ir_{name}_m"
+            if sensors.has(col) and est.has(f"nis_ir_{name}"):
+                panels.append((f"IR {name.upper()}", "m", col, ir_predicted_range(name, pos, R, room),
+                               f"nis_ir_{name}", 1, f"ir_{name}"))
+    if not panels:
+        return
+    rows, cols = grid_for(len(panels))
+    fig, axes = new_figure(rows, cols, f"{kind} filter: measurement (blue) and prediction h(x̂) (red); × over the χ² gate (as thesis {thesis})")
+    for i, (title, unit, col, pred, nis_col, dof, mkind) in enumerate(panels):
+        ax = axes.flat[i]
+        m = np.where(matched, sensors[col][idx], np.nan)
+        # The magnetometer filters use the normalised field.
+        if col.startswith("mag_"):
+            trip = np.stack([np.where(matched, sensors[c][idx], np.nan) for c in
+                             (col[:4] + a + col[5:] for a in "xyz")], axis=1)
+            norm = np.linalg.norm(trip, axis=1)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                m = m / norm
+        have = ~np.isnan(m)
+        if est.has(nis_col):
+            have &= ~np.isnan(est[nis_col])
+        ax.plot(t_est[have], m[have], ".", color="tab:blue", ms=1.5, label="measured")
+        ax.plot(t_est[have], pred[have], color="tab:red", lw=0.7, label="predicted")
+        n_over = 0
+        if est.has(nis_col):
+            over = have & (est[nis_col] > CHI2_999[dof])
+            n_over = int(over.sum())
+            if n_over:
+                rejected = meas.get(mkind, {}).get("rejected", 0)
+                lab = "rejected by the gate" if rejected else "NIS > χ²(0.999) (gate off)"
+                ax.plot(t_est[over], m[over], "x", color="k", ms=4, label=lab)
+        ax.set_ylabel(f"{title} [{unit}]")
+        ax.set_title(f"{title}: {int(have.sum())} samples, {n_over} over the gate", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        if i == 0 or n_over:
+            ax.legend(loc="best", fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    for j in range(len(panels), rows * cols):
+        axes.flat[j].set_visible(False)
+    finish(fig)
+    w.figure(fig, "measurements", f"Measurements vs predictions, samples over the gate marked (thesis {thesis})")
+
+
+def plot_observability(w, obs, kind):
+    thesis = "H-4" if kind == "full" else "F-4"
+    fig, axes = new_figure(2, 1, f"observability of the linearised filter along the flight (as thesis {thesis})")
+    t = obs["t_s"]
+    n = int(np.nanmax(obs["states"])) if obs.has("states") else None
+    axes[0, 0].step(t, obs["rank"], where="post", color="tab:blue")
+    if n:
+        axes[0, 0].axhline(n, color="k", ls="--", lw=0.8, label=f"states = {n}")
+        axes[0, 0].set_ylim(min(np.nanmin(obs["rank"]), n) - 1.5, n + 0.8)
+        axes[0, 0].legend(loc="lower right")
+    axes[0, 0].set_ylabel("rank W (6-19) [-]")
+    axes[0, 0].grid(True, alpha=0.3)
+    c = obs["condition"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        axes[1, 0].plot(t, np.log10(c), color="tab:red", lw=0.8)
+    inf = np.isnan(c)
+    if inf.any():
+        axes[1, 0].plot(t[inf], np.full(inf.sum(), np.nanmax(np.log10(c)) if (~inf).any() else 0.0), "x",
+                        color="k", label="σ_min = 0 (infinite)")
+        axes[1, 0].legend()
+    axes[1, 0].set_ylabel("log10 condition number of W [-]")
+    axes[1, 0].set_xlabel("t [s]")
+    axes[1, 0].grid(True, alpha=0.3)
+    finish(fig)
+    w.figure(fig, "observability", f"Observability rank and condition number over time (thesis {thesis})")
+
+
+def room_box(ax, room):
+    x, y, h = room
+    corners = [(0, 0), (x, 0), (x, y), (0, y), (0, 0)]
+    for z in (0.0, h):
+        ax.plot([c[0] for c in corners], [c[1] for c in corners], [z] * 5, color="0.6", lw=0.8)
+    for cx, cy in corners[:4]:
+        ax.plot([cx, cx], [cy, cy], [0, h], color="0.6", lw=0.8)
+
+
+def plot_track(w, truth, est, commands, room):
+    """3-D track in the room (I-5) and a top view. Height = -z (NED z is down)."""
+    tracks = []
+    if truth is not None and truth.has("x_m", "y_m", "z_m"):
+        tracks.append(("truth", truth, "tab:blue"))
+    if est is not None and est.has("x_m", "y_m", "z_m"):
+        tracks.append(("estimate", est, "tab:red"))
+    if not tracks:
+        return
+    fig = plt.figure(figsize=FIG_SIZE_IN, dpi=FIG_DPI)
+    fig.suptitle("3-D track inside the room box (as thesis I-5); height = -z")
+    ax = fig.add_subplot(111, projection="3d")
+    room_box(ax, room)
+    for name, tab, color in tracks:
+        # The estimate under the truth: it is the noisier line.
+        ax.plot(tab["x_m"], tab["y_m"], -tab["z_m"], color=color, lw=1.4 if name == "truth" else 0.7,
+                label=name, zorder=3 if name == "truth" else 2)
+    if commands is not None and commands.has("x_d_m", "y_d_m", "z_d_m"):
+        ax.plot(commands["x_d_m"], commands["y_d_m"], -commands["z_d_m"], color="0.3", lw=0.8, ls="--",
+                label="commanded")
+    ax.set_xlim(0, room[0])
+    ax.set_ylim(0, room[1])
+    ax.set_zlim(0, room[2])
+    ax.set_xlabel("x (north) [m]")
+    ax.set_ylabel("y (east) [m]")
+    ax.set_zlabel("height -z [m]")
+    ax.legend(loc="upper left")
+    w.figure(fig, "track3d", "3-D track in the room box (thesis I-5)")
+
+    fig, axes = new_figure(1, 1, "top view of the track in the room (x north up, y east right)", sharex=False)
+    ax = axes[0, 0]
+    ax.plot([0, 0, room[0], room[0], 0], [0, room[1], room[1], 0, 0], color="0.6", lw=1.0)
+    for name, tab, color in tracks:
+        ax.plot(tab["y_m"], tab["x_m"], color=color, lw=1.0, label=name)
+    if commands is not None and commands.has("x_d_m", "y_d_m"):
+        ax.plot(commands["y_d_m"], commands["x_d_m"], color="0.3", lw=0.8, ls="--", label="commanded")
+    ax.set_xlim(-0.1, room[1] + 0.1)
+    ax.set_ylim(-0.1, room[0] + 0.1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("y (east) [m]")
+    ax.set_ylabel("x (north) [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    finish(fig)
+    w.figure(fig, "topview", "Top view of the track in the room")
+
+
+def plot_commands(w, cmd):
+    fig, axes = new_figure(3, 2, "control commands (4-2 ... 4-10) and rotor speeds")
+    t = cmd["t_s"]
+    ax = axes[0, 0]
+    if cmd.has("U1_N"):
+        ax.plot(t, cmd["U1_N"], lw=0.8)
+    ax.set_ylabel("U1 thrust [N]")
+    ax = axes[0, 1]
+    for c, lab in (("U2_N", "U2"), ("U3_N", "U3")):
+        if cmd.has(c):
+            ax.plot(t, cmd[c], lw=0.8, label=lab)
+    ax.set_ylabel("U2, U3 [N]")
+    ax.legend(fontsize=8)
+    ax = axes[1, 0]
+    if cmd.has("U4_N_m"):
+        ax.plot(t, cmd["U4_N_m"], lw=0.8)
+    ax.set_ylabel("U4 yaw moment [N m]")
+    ax = axes[1, 1]
+    for c, lab in (("phi_d_rad", "φ_d"), ("theta_d_rad", "θ_d"), ("psi_d_rad", "ψ_d")):
+        if cmd.has(c):
+            ax.plot(t, cmd[c] * DEG, lw=0.8, label=lab)
+    ax.set_ylabel("commanded attitude [deg]")
+    ax.legend(fontsize=8)
+    ax = axes[2, 0]
+    for i in range(1, 5):
+        if cmd.has(f"omega_{i}_rad_s"):
+            line, = ax.plot(t, cmd[f"omega_{i}_rad_s"], lw=0.8, label=f"Ω{i}")
+            if cmd.has(f"omega_cmd_{i}_rad_s"):
+                ax.plot(t, cmd[f"omega_cmd_{i}_rad_s"], lw=0.6, ls="--", color=line.get_color())
+    ax.set_ylabel("rotor speed (solid), command (dashed) [rad/s]")
+    ax.legend(fontsize=8, ncol=4)
+    ax = axes[2, 1]
+    for i in range(1, 5):
+        if cmd.has(f"u_motor_{i}_V"):
+            ax.plot(t, cmd[f"u_motor_{i}_V"], lw=0.8, label=f"motor {i}")
+    ax.set_ylabel("motor voltage [V]")
+    ax.legend(fontsize=8, ncol=4)
+    for a in axes.flat:
+        a.grid(True, alpha=0.3)
+    for a in axes[-1]:
+        a.set_xlabel("t [s]")
+    finish(fig)
+    w.figure(fig, "commands", "Control commands U1..U4, commanded attitude, rotor speeds and motor voltages")
+
+
+def plot_signals(w, tab, stem, title, caption):
+    """Sensor signals in SI (sensors.csv: simulated or calibrated)."""
+    groups = [
+        ("gyro", [c for c in tab.columns if c.startswith("gyro_")], DEG, "deg/s", lambda c: c[5]),
+        ("accelerometer", [c for c in tab.columns if c.startswith("acc_")], 1.0, "m/s²", lambda c: c[4]),
+        ("magnetometer", [c for c in tab.columns if c.startswith("mag_")], 1.0, None, lambda c: c[4]),
+        ("IR range", [c for c in tab.columns if c.startswith("ir_")], 1.0, "m", lambda c: c[3:5].upper()),
+    ]
+    groups = [g for g in groups if g[1]]
+    if not groups:
+        return False
+    fig, axes = new_figure(len(groups), 1, title)
+    t = tab["t_s"]
+    for ax, (name, cols, scale, unit, short) in zip(axes[:, 0], groups):
+        if unit is None:
+            unit = cols[0].split("_", 2)[2] if cols[0].count("_") >= 2 else "-"
+        for c in cols:
+            v = tab[c]
+            ok = ~np.isnan(v)
+            ax.plot(t[ok], v[ok] * scale, lw=0.6, label=short(c))
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.legend(fontsize=7, ncol=6, loc="upper right")
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel("t [s]")
+    finish(fig)
+    w.figure(fig, stem, caption)
+    return True
+
+
+def plot_raw(w, raw):
+    groups = [
+        ("gyro", ["gyro_x", "gyro_y", "gyro_z"]),
+        ("accelerometer", ["acc_x", "acc_y", "acc_z"]),
+        ("magnetometer", ["mag_x", "mag_y", "mag_z"]),
+        ("IR", [f"ir_{n}" for n in IR_NAMES]),
+        ("battery and RC", ["battery", "rc_throttle", "rc_roll", "rc_pitch", "rc_yaw"]),
+    ]
+    groups = [(g, [c for c in cols if raw.has(c)]) for g, cols in groups]
+    groups = [g for g in groups if g[1]]
+    if not groups:
+        return False
+    fig, axes = new_figure(len(groups), 1, "raw downlink values (table 8-2) (as thesis C-1)")
+    t = raw["t_s"]
+    for ax, (name, cols) in zip(axes[:, 0], groups):
+        for c in cols:
+            v = raw[c]
+            ok = ~np.isnan(v)
+            ax.plot(t[ok], v[ok], lw=0.6, label=c)
+        ax.set_ylabel(f"{name} [counts]")
+        ax.legend(fontsize=7, ncol=6, loc="upper right")
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel("t [s]")
+    finish(fig)
+    w.figure(fig, "raw", "Raw downlink counts (thesis C-1)")
+    return True
+
+
+# --------------------------------------------------------------------------------------------
+# report.md
+
+
+def fmt_num(v, digits=4):
+    if v is None:
+        return "-"
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    if not math.isfinite(v):
+        return "-"
+    return f"{v:.{digits}g}"
+
+
+def summary_tables(summary, sim_summary, calib, decode_errors, ref_path):
+    md = []
+    if summary:
+        md.append(f"## Estimate: {summary.get('filter', '?')} filter\n")
+        md.append(f"{summary.get('rows', '?')} rows, {summary.get('scored_rows', '?')} scored against "
+                  f"`{ref_path or 'no reference'}`, {summary.get('skipped_input_rows', 0)} input rows skipped.\n")
+        rm = summary.get("rmse", {})
+        if rm:
+            md.append("| state | RMSE | unit |\n| --- | ---: | --- |")
+            for col, label, scale, unit in FULL_STATES:
+                if col in rm:
+                    v = rm[col]
+                    md.append(f"| {label} | {fmt_num(v * scale if v is not None else None)} | {unit} |")
+            md.append("")
+        agg = summary.get("rmse_summary", {})
+        if agg:
+            rows = []
+            if agg.get("position_m") is not None:
+                rows.append(("position (3-D)", agg.get("position_m"), 1.0, "m"))
+            rows.append(("attitude (RMS of the 3 angles)", agg.get("attitude_rad"), DEG, "deg"))
+            rows.append(("attitude total (BROAD metric)", agg.get("attitude_total_rad"), DEG, "deg"))
+            rows.append(("heading", agg.get("attitude_heading_rad"), DEG, "deg"))
+            rows.append(("inclination", agg.get("attitude_inclination_rad"), DEG, "deg"))
+            md.append("| aggregate | RMSE | unit |\n| --- | ---: | --- |")
+            for name, v, scale, unit in rows:
+                md.append(f"| {name} | {fmt_num(v * scale if isinstance(v, (int, float)) else None)} | {unit} |")
+            md.append("")
+        nees = summary.get("nees", {})
+        if nees:
+            md.append(f"Mean NEES {fmt_num(nees.get('mean'))} over {nees.get('dof')} states "
+                      f"(95 % bounds of a consistent filter [{fmt_num(nees.get('lower_95'))}, "
+                      f"{fmt_num(nees.get('upper_95'))}]).\n")
+        meas = summary.get("measurements", {})
+        if meas:
+            md.append("| measurement | accepted | rejected | invalid | mean NIS | dof | 95 % bounds |\n"
+                      "| --- | ---: | ---: | ---: | ---: | ---: | --- |")
+            for k, m in meas.items():
+                md.append(f"| {k} | {m.get('accepted')} | {m.get('rejected')} | {m.get('invalid')} | "
+                          f"{fmt_num(m.get('mean_nis'))} | {m.get('dof')} | "
+                          f"[{fmt_num(m.get('nis_lower_95'))}, {fmt_num(m.get('nis_upper_95'))}] |")
+            md.append("")
+    if sim_summary:
+        md.append(f"## Simulation: {sim_summary.get('scenario', '?')} ({sim_summary.get('source', '?')})\n")
+        tr = sim_summary.get("tracking", {})
+        cn = sim_summary.get("counts", {})
+        md.append("| quantity | value |\n| --- | ---: |")
+        md.append(f"| duration [s] | {fmt_num(sim_summary.get('duration_s'))} |")
+        md.append(f"| seed | {sim_summary.get('seed', '-')} |")
+        md.append(f"| model | {sim_summary.get('model', '-')} |")
+        md.append(f"| tracking error rms [m] | {fmt_num(tr.get('rms_m'))} |")
+        md.append(f"| tracking error max [m] | {fmt_num(tr.get('max_m'))} |")
+        md.append(f"| final error [m] | {fmt_num(tr.get('final_error_m'))} |")
+        for k, v in cn.items():
+            md.append(f"| {k.replace('_', ' ')} | {v} |")
+        md.append("")
+    if calib:
+        md.append("## Calibration\n")
+        md.append(f"Source `{calib.get('source', '?')}`: {calib.get('rows_in', '?')} rows in, "
+                  f"{calib.get('rows_out', '?')} out, {calib.get('faulty_samples', 0)} faulty samples; "
+                  f"static segment: {calib.get('static_segment', {}).get('mode', '?')}.\n")
+    if decode_errors:
+        packs = decode_errors.get("packs", {})
+        errs = decode_errors.get("decoder_errors", {})
+        md.append("## Telemetry decode\n")
+        md.append(f"{decode_errors.get('bytes', '?')} bytes, {decode_errors.get('frames_ok', '?')} frames ok; "
+                  f"{packs.get('records', '?')} records ({packs.get('complete', '?')} complete, "
+                  f"{packs.get('partial', '?')} partial, {packs.get('lost', '?')} lost).\n")
+        if errs:
+            md.append("| decoder error | count |\n| --- | ---: |")
+            for k, v in errs.items():
+                md.append(f"| {k.replace('_', ' ')} | {v} |")
+            md.append("")
+    return md
+
+
+# --------------------------------------------------------------------------------------------
+
+
+def main():
+    global FIG_DPI
+    ap = argparse.ArgumentParser(description="Figures and report.md of a quadnav run directory")
+    ap.add_argument("dir")
+    ap.add_argument("--out", help="output directory (default: DIR/report)")
+    ap.add_argument("--reference", help="truth.csv or reference.csv the estimate is compared with")
+    ap.add_argument("--sensors", help="sensors.csv the estimate was run on (for the measurement figure)")
+    ap.add_argument("--room", default="4,4,4", help="room size x,y,z [m] (default 4,4,4, App. A-2)")
+    ap.add_argument("--dpi", type=int, default=FIG_DPI, help=f"pixels per inch of the {FIG_SIZE_IN[0]:g} x "
+                    f"{FIG_SIZE_IN[1]:g} in figures (default {FIG_DPI})")
+    ap.add_argument("--no-pdf", action="store_true", help="PNG only")
+    ap.add_argument("--quiet", action="store_true")
+    a = ap.parse_args()
+
+    if not 20 <= a.dpi <= 600:
+        raise BadInput(f"--dpi: expected 20 ... 600, got {a.dpi}")
+    FIG_DPI = a.dpi
+    d = a.dir
+    if not os.path.isdir(d):
+        raise BadInput(f"{d}: not a directory")
+    try:
+        room = [float(v) for v in a.room.split(",")]
+        if len(room) != 3 or not all(math.isfinite(v) and v > 0 for v in room):
+            raise ValueError
+    except ValueError:
+        raise BadInput(f"--room: expected three positive sizes x,y,z in metres, got '{a.room}'") from None
+
+    def here(name):
+        p = os.path.join(d, name)
+        return p if os.path.isfile(p) else None
+
+    parent = os.path.dirname(os.path.abspath(d))
+
+    def near(name):
+        """DIR/name, else the parent's (the demo's layout: out/default/{truth.csv, full/})."""
+        p = here(name)
+        if p:
+            return p, "in DIR"
+        q = os.path.join(parent, name)
+        return (q, "in DIR/..") if os.path.isfile(q) else (None, None)
+
+    estimate_p, summary_p = here("estimate.csv"), here("summary.json")
+    summary = read_json(summary_p) if summary_p else None
+    is_estimate = estimate_p is not None
+    est_summary = summary if (is_estimate and summary and "filter" in summary) else None
+    sim_summary = summary if (summary and "scenario" in summary) else None
+    calib_p, decode_p = here("calibration.json"), here("errors.json")
+
+    truth_p = here("truth.csv")
+    ref_p, ref_how = None, None
+    if is_estimate:
+        if a.reference:
+            ref_p, ref_how = a.reference, "--reference"
+            if not os.path.isfile(ref_p):
+                raise BadInput(f"{ref_p}: reference not found (--reference)")
+        elif est_summary and isinstance(est_summary.get("reference"), str) and os.path.isfile(est_summary["reference"]):
+            ref_p, ref_how = est_summary["reference"], "summary.json"
+        else:
+            for name in ("truth.csv", "reference.csv"):
+                ref_p, ref_how = near(name)
+                if ref_p:
+                    break
+    sensors_p = None
+    if a.sensors:
+        sensors_p = a.sensors
+        if not os.path.isfile(sensors_p):
+            raise BadInput(f"{sensors_p}: sensors file not found (--sensors)")
+    elif is_estimate and est_summary and isinstance(est_summary.get("sensors"), str) and os.path.isfile(est_summary["sensors"]):
+        sensors_p = est_summary["sensors"]
+    elif is_estimate:
+        sensors_p, _ = near("sensors.csv")
+    else:
+        sensors_p = here("sensors.csv")
+    raw_p = here("raw.csv")
+    if raw_p is None and calib_p:
+        src = read_json(calib_p).get("source")
+        if isinstance(src, str) and os.path.isfile(src):
+            raw_p = src
+    commands_p = here("commands.csv") or (near("commands.csv")[0] if is_estimate else None)
+    obs_p = here("observability.csv")
+
+    known = [p for p in (estimate_p, truth_p, commands_p, sensors_p, raw_p, obs_p, calib_p) if p]
+    if not known:
+        raise BadInput(f"{d}: nothing to report (no estimate.csv, truth.csv, commands.csv, sensors.csv, "
+                       "raw.csv or observability.csv)")
+
+    out = a.out or os.path.join(d, "report")
+    try:
+        os.makedirs(out, exist_ok=True)
+    except OSError as e:
+        raise BadInput(f"{out}: cannot create the output directory: {e.strerror}") from None
+    w = Writer(out, a.quiet, pdf=not a.no_pdf)
+    if not a.quiet:
+        print(f"report of {d} -> {out}")
+
+    est = Table(estimate_p) if estimate_p else None
+    kind = (est_summary or {}).get("filter") or ("full" if est is not None and est.has("x_m") else "ahrs")
+    ref = Table(ref_p) if ref_p else None
+    truth = Table(truth_p) if truth_p else (ref if ref is not None and ref.has("x_m") else None)
+    commands = Table(commands_p) if commands_p else None
+    sensors = Table(sensors_p) if sensors_p else None
+    for tab in (est, ref, truth, commands, sensors):
+        if tab is not None and len(tab) == 0:
+            raise BadInput(f"{tab.path}: no data rows")
+
+    if est is not None:
+        plot_states(w, est, ref, kind)
+        if ref is not None:
+            # Scoring starts after the initialisation window (replay: score_after_s); the running
+            # RMSE starts at the first row the summary could have scored.
+            plot_errors(w, est, ref, kind, float(est["t_s"][0]))
+        if sensors is not None:
+            plot_measurements(w, est, sensors, est_summary, kind, room)
+    elif truth is not None:
+        fig_states_truth(w, truth)
+    if obs_p:
+        plot_observability(w, Table(obs_p), kind if est is not None else "full")
+    plot_track(w, truth, est if (est is not None and kind == "full") else None, commands, room)
+    if commands is not None and commands.has("t_s"):
+        plot_commands(w, commands)
+    if raw_p:
+        plot_raw(w, Table(raw_p))
+    if sensors is not None and est is None:
+        if calib_p:
+            plot_signals(w, sensors, "calibrated", "calibrated and preprocessed signals (SI) (as thesis C-2)",
+                         "Calibrated signals in SI (thesis C-2)")
+        else:
+            plot_signals(w, sensors, "sensors", "sensor signals (sensors.csv)", "Sensor signals (sensors.csv)")
+
+    if not w.figures:
+        raise BadInput(f"{d}: found {', '.join(os.path.basename(p) for p in known)} but nothing to draw from them")
+
+    md = [f"# quadnav report: `{d}`\n"]
+    md.append("Inputs: " + ", ".join(f"`{p}`" for p in known) +
+              (f"; reference `{ref_p}` ({ref_how})" if ref_p else "") + ".\n")
+    md.append(f"Figures are {int(FIG_SIZE_IN[0] * FIG_DPI)} × {int(FIG_SIZE_IN[1] * FIG_DPI)} px PNG"
+              + ("" if a.no_pdf else " (with a PDF of each alongside)") + "; angles in degrees, everything else SI. "
+              "Frames: NED room frame, FRD body, Euler 3-2-1 (docs/conventions.md).\n")
+    md.extend(summary_tables(est_summary, sim_summary, read_json(calib_p) if calib_p else None,
+                             read_json(decode_p) if decode_p else None, ref_p))
+    md.append("## Figures\n")
+    for stem, caption in w.figures:
+        md.append(f"### {caption}\n\n![{caption}]({stem}.png)\n" + ("" if a.no_pdf else f"\n[PDF]({stem}.pdf)\n"))
+    w.text("report.md", "\n".join(md) + "\n")
+    if not a.quiet:
+        print(f"wrote {os.path.join(out, 'report.md')} ({len(w.figures)} figures)")
+
+
+def fig_states_truth(w, truth):
+    states = [s for s in FULL_STATES if truth.has(s[0])]
+    if not states:
+        return
+    rows, cols = grid_for(len(states))
+    fig, axes = new_figure(rows, cols, "simulated states (truth.csv)")
+    for i, (col, label, scale, unit) in enumerate(states):
+        ax = axes.flat[i]
+        ax.plot(truth["t_s"], truth[col] * scale, color="tab:blue", lw=0.8)
+        ax.set_ylabel(f"{label} [{unit}]")
+        ax.grid(True, alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    for j in range(len(states), rows * cols):
+        axes.flat[j].set_visible(False)
+    finish(fig)
+    w.figure(fig, "states", "True states of the simulated flight (truth.csv)")
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except BadInput as e:
+        fail(str(e))
+    except KeyboardInterrupt:
+        sys.exit(130)
