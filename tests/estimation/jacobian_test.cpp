@@ -6,8 +6,10 @@
 #include "quadnav/estimation/ahrs_model.hpp"
 #include "quadnav/estimation/full_filter.hpp"
 #include "quadnav/estimation/measurements/accel.hpp"
+#include "quadnav/estimation/measurements/gyro_rest.hpp"
 #include "quadnav/estimation/measurements/ir_range.hpp"
 #include "quadnav/estimation/measurements/mag.hpp"
+#include "quadnav/estimation/measurements/mag_heading.hpp"
 #include "quadnav/estimation/nav_model.hpp"
 #include "test_support.hpp"
 
@@ -142,6 +144,41 @@ TEST(MeasurementJacobians, StaticAccelerometer) {
   double worst = 0.0;
   for (int n = 0; n < kSamples; ++n) {
     worst = std::max(worst, measurement_jacobian_error(acc, test::random_ahrs_state(rng)));
+  }
+  EXPECT_LT(worst, kTol);
+}
+
+TEST(MeasurementJacobians, MagnetometerHeadingFullAndYawOnly) {
+  // Any body field (here unrelated to the state, as a disturbed sample is), any state.
+  std::mt19937_64 rng(7);
+  double worst = 0.0;
+  for (int n = 0; n < kSamples; ++n) {
+    const AhrsModel::StateVector x = test::random_ahrs_state(rng);
+    const Eigen::Vector3d body(test::uniform(rng, -40, 40), test::uniform(rng, -40, 40), test::uniform(rng, -40, 40));
+    const double z = test::uniform(rng, -3.0, 3.0);
+    const MagHeadingMeasurement<6, kAhrsPhi> full(body, z, 1.0, 0, false);
+    worst = std::max(worst, measurement_jacobian_error(full, x));
+    // yaw_only: the same h, H with the roll/pitch columns zeroed.
+    const MagHeadingMeasurement<6, kAhrsPhi> yaw(body, z, 1.0, 0, true);
+    Eigen::Matrix<double, 1, 1> h_full, h_yaw;
+    Eigen::Matrix<double, 1, 6> H_full, H_yaw;
+    ASSERT_TRUE(full.evaluate(x, h_full, H_full));
+    ASSERT_TRUE(yaw.evaluate(x, h_yaw, H_yaw));
+    EXPECT_EQ(h_full(0), h_yaw(0));
+    Eigen::Matrix<double, 1, 6> expect = H_full;
+    expect(0, kAhrsPhi) = expect(0, kAhrsTheta) = 0.0;
+    EXPECT_EQ(H_yaw, expect);
+    EXPECT_EQ(H_yaw(0, kAhrsPsi), 1.0);
+  }
+  EXPECT_LT(worst, kTol);
+}
+
+TEST(MeasurementJacobians, GyroAtRest) {
+  std::mt19937_64 rng(8);
+  const GyroRestMeasurement<6, kAhrsBiasP> rest(Eigen::Vector3d::Ones(), 0);
+  double worst = 0.0;
+  for (int n = 0; n < kSamples; ++n) {
+    worst = std::max(worst, measurement_jacobian_error(rest, test::random_ahrs_state(rng)));
   }
   EXPECT_LT(worst, kTol);
 }

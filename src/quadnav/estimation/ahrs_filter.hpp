@@ -5,6 +5,7 @@
 // kalmanCoreData_t).
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 
 #include <Eigen/Core>
@@ -16,7 +17,7 @@
 
 namespace quadnav::estimation {
 
-enum AhrsMeasurementKind : int { kAhrsAccel = 0, kAhrsMag, kAhrsKinds };
+enum AhrsMeasurementKind : int { kAhrsAccel = 0, kAhrsMag, kAhrsRest, kAhrsKinds };
 
 /// What the filter knows about the world.
 struct AhrsSetup {
@@ -27,7 +28,67 @@ struct AhrsSetup {
   /// Unit reference field in the room frame; overrides inclination/declination when set (e.g.
   /// estimated from a real log's first still second).
   std::optional<Eigen::Vector3d> mag_reference_ned{};
+  /// Norm of the undisturbed field in the sample's own unit (e.g. uT), for the norm check of
+  /// MagDisturbanceConfig; e.g. the mean raw norm of a real log's first still second.
+  std::optional<double> mag_reference_norm{};
   Eigen::Vector3d reference_ned() const;
+};
+
+// Real-data options (off by default: the thesis reproduction). Formulas in docs/estimation.md,
+// "Real data (BROAD)".
+
+/// Motion handling of the static accelerometer model (6-27a..c), which holds only when the
+/// vehicle does not accelerate. An unmodelled acceleration a gives |f| = |g + a|, so
+/// ||f| - g| <= |a| bounds it from below; rotation adds centripetal/tangential acceleration at
+/// the IMU's lever arm, which grows with the rate. Each axis' R becomes
+///   R_i = acc_var_i + (norm_gain (|f| - g))^2 + (rate_gain |omega|)^2
+/// with omega = gyro - bias. A sample with ||f| - g| > reject_norm_m_s2 is not used.
+struct AccelMotionConfig {
+  bool enabled{false};
+  double norm_gain{0.0};                 // [-] sigma added per m/s^2 of ||f| - g|
+  double rate_gain_m_s2_per_rad_s{0.0};  // [m/s^2 per rad/s] sigma added per rad/s of rate
+  double reject_norm_m_s2{std::numeric_limits<double>::infinity()};  // [m/s^2]
+};
+
+/// Magnetic disturbance handling. A sample is not used when its norm deviates from the reference
+/// norm by more than norm_tolerance (relative) or its dip (angle below the horizontal of the
+/// estimated attitude) from the reference field's by more than dip_tolerance_rad, nor within
+/// recovery_s after such a sample. heading_only replaces the 3-D field measurement (6-27d..f) by
+/// the heading of the tilt-compensated field (MagHeadingMeasurement, roll/pitch columns zero)
+/// applied with the roll/pitch rows of the Kalman gain zeroed, so that neither H nor the
+/// cross-covariance lets the magnetometer move roll/pitch.
+struct MagDisturbanceConfig {
+  bool heading_only{false};
+  double heading_var_rad2{1e-2};                                      // [rad^2] R of the heading
+  double norm_tolerance{std::numeric_limits<double>::infinity()};     // [-] | |m| / m0 - 1 |
+  double dip_tolerance_rad{std::numeric_limits<double>::infinity()};  // [rad]
+  double recovery_s{0.0};                                             // [s]
+  bool active() const {
+    return heading_only || norm_tolerance < std::numeric_limits<double>::infinity() ||
+           dip_tolerance_rad < std::numeric_limits<double>::infinity() || recovery_s > 0.0;
+  }
+};
+
+/// Rest detection: while |gyro| < gyro_threshold_rad_s and ||f| - g| < acc_threshold_m_s2 have
+/// held for min_duration_s, each gyro sample is a measurement of the bias (GyroRestMeasurement)
+/// with variance rate_var per axis.
+struct RestDetectionConfig {
+  bool enabled{false};
+  double gyro_threshold_rad_s{0.05};   // [rad/s]
+  double acc_threshold_m_s2{0.3};      // [m/s^2]
+  double min_duration_s{0.5};          // [s]
+  Eigen::Vector3d rate_var{1e-5, 1e-5, 1e-5};  // [(rad/s)^2]
+};
+
+/// Samples the real-data options down-weighted or did not use (the engine's per-kind stats count
+/// the gate's rejections).
+struct AhrsCounters {
+  std::uint64_t acc_downweighted{0};     // R inflated to more than twice acc_var
+  std::uint64_t acc_rejected_motion{0};  // ||f| - g| > reject_norm_m_s2
+  std::uint64_t mag_rejected_norm{0};
+  std::uint64_t mag_rejected_dip{0};
+  std::uint64_t mag_rejected_recovery{0};
+  std::uint64_t rest_samples{0};         // samples at which rest was detected
 };
 
 /// Noise and initial uncertainty. Q as printed in App. F-1: variances of the noise samples of
@@ -45,6 +106,10 @@ struct AhrsTuning {
   EkfOptions ekf{};
   GateConfig accel_gate{};  // off by default (thesis reproduction)
   GateConfig mag_gate{};
+  AccelMotionConfig accel_motion{};
+  MagDisturbanceConfig mag_disturbance{};
+  RestDetectionConfig rest{};
+  GateConfig rest_gate{};
 
   AhrsModel::NoiseVector noise_psd() const;
 };
@@ -61,8 +126,10 @@ class AhrsFilter {
   void initialise(std::uint64_t time_us, const State& x, const Covariance& P);
   /// Starts from (averaged) samples taken at rest: roll/pitch from acc, yaw from mag, zero gyro
   /// bias. n_samples: how many samples were averaged (sets the initial sigmas).
+  /// gyro_bias_rad_s: initial bias (e.g. the mean gyro of a still window), else zero.
   void initialise_from_samples(std::uint64_t time_us, const Eigen::Vector3d& acc_m_s2,
-                               const Eigen::Vector3d& mag_body, int n_samples = 1);
+                               const Eigen::Vector3d& mag_body, int n_samples = 1,
+                               const std::optional<Eigen::Vector3d>& gyro_bias_rad_s = std::nullopt);
   bool initialised() const { return last_time_us_.has_value(); }
 
   /// Integrates from the last time to time_us with this gyro sample held (6-10).
@@ -70,10 +137,17 @@ class AhrsFilter {
   UpdateResult update_accel(const Eigen::Vector3d& acc_m_s2);
   /// Any unit: the sample is normalised first (5-3-3).
   UpdateResult update_mag(const Eigen::Vector3d& mag_body);
+  /// Rest detection (tuning().rest): call with each IMU sample; applies the zero-rate measurement
+  /// once rest has held for min_duration_s, else returns nothing.
+  std::optional<UpdateResult> update_rest(const Eigen::Vector3d& gyro_rad_s, const Eigen::Vector3d& acc_m_s2);
+  const AhrsCounters& counters() const { return counters_; }
 
   const State& state() const { return ekf_.state(); }
   const Covariance& covariance() const { return ekf_.covariance(); }
-  const MeasurementStats& stats(AhrsMeasurementKind kind) const { return ekf_.stats(kind); }
+  /// Per-kind counters; kAhrsMag counts the heading updates when mag_disturbance.heading_only.
+  const MeasurementStats& stats(AhrsMeasurementKind kind) const {
+    return kind == kAhrsMag && tuning_.mag_disturbance.heading_only ? heading_stats_ : ekf_.stats(kind);
+  }
   std::optional<std::uint64_t> time_us() const { return last_time_us_; }
   const AhrsSetup& setup() const { return setup_; }
   const AhrsTuning& tuning() const { return tuning_; }
@@ -83,8 +157,17 @@ class AhrsFilter {
   AhrsSetup setup_;
   AhrsTuning tuning_;
   Eigen::Vector3d m_ned_;
+  double reference_heading_rad_{0.0};
+  double reference_dip_rad_{0.0};
   Engine ekf_;
   std::optional<std::uint64_t> last_time_us_;
+  Eigen::Vector3d last_gyro_rad_s_{0.0, 0.0, 0.0};
+  std::optional<std::uint64_t> rest_since_us_;
+  std::optional<std::uint64_t> mag_disturbed_us_;
+  AhrsCounters counters_{};
+  MeasurementStats heading_stats_{};
+
+  UpdateResult update_heading(const Eigen::Vector3d& mag_body);
 };
 
 }  // namespace quadnav::estimation

@@ -1,3 +1,5 @@
+#include <limits>
+
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/replay/estimate.hpp"
@@ -53,9 +55,21 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
       m->mark_used("reference_ned");
     }
     m->read_bool("estimate_reference", c.estimate_mag_reference);
+    if (m->has("reference_norm")) {
+      double norm = 0.0;
+      m->read_double("reference_norm", norm, Range::positive());
+      c.ahrs_setup.mag_reference_norm = norm;
+    } else {
+      m->mark_used("reference_norm");
+    }
   }
   root.read_double("init_window_s", c.init_window_s, Range::non_negative());
   root.read_double("score_after_s", c.score_after_s, Range::non_negative());
+  root.read_bool("init_gyro_bias_from_window", c.init_gyro_bias_from_window);
+  root.read_double("init_max_rate_rad_s", c.init_max_rate_rad_s, Range::non_negative_or_inf());
+  std::string hold = c.gyro_hold == GyroHold::kPrevious ? "previous" : "current";
+  root.read_choice("gyro_hold", hold, {"previous", "current"});
+  c.gyro_hold = hold == "previous" ? GyroHold::kPrevious : GyroHold::kCurrent;
   if (const auto a = root.optional_child("ahrs")) {
     auto& t = c.ahrs_tuning;
     read_vec3(*a, "gyro_noise_var", t.gyro_noise_var, Range::non_negative());
@@ -70,6 +84,39 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
     a->read_double("gate_probability", t.accel_gate.probability, {0.5, 1.0, false, true});
     t.mag_gate.probability = t.accel_gate.probability;
     if (const auto e = a->optional_child("ekf")) read_ekf(*e, t.ekf);
+    if (const auto am = a->optional_child("accel_motion")) {
+      auto& o = t.accel_motion;
+      am->read_bool("enabled", o.enabled);
+      am->read_double("norm_gain", o.norm_gain, Range::non_negative());
+      am->read_double("rate_gain_m_s2_per_rad_s", o.rate_gain_m_s2_per_rad_s, Range::non_negative());
+      am->read_double("reject_norm_m_s2", o.reject_norm_m_s2, {0.0, std::numeric_limits<double>::infinity(), true, false, true});
+      bool g = t.accel_gate.enabled;
+      am->read_bool("gate", g);
+      t.accel_gate.enabled = g;
+      am->read_double("gate_probability", t.accel_gate.probability, {0.5, 1.0, false, true});
+    }
+    if (const auto md = a->optional_child("mag_disturbance")) {
+      auto& o = t.mag_disturbance;
+      md->read_bool("heading_only", o.heading_only);
+      md->read_double("heading_var_rad2", o.heading_var_rad2, Range::positive());
+      md->read_double("norm_tolerance", o.norm_tolerance, {0.0, std::numeric_limits<double>::infinity(), true, false, true});
+      double dip_deg = o.dip_tolerance_rad / kDeg;
+      md->read_double("dip_tolerance_deg", dip_deg, {0.0, std::numeric_limits<double>::infinity(), true, false, true});
+      o.dip_tolerance_rad = dip_deg * kDeg;
+      md->read_double("recovery_s", o.recovery_s, Range::non_negative());
+      bool g = t.mag_gate.enabled;
+      md->read_bool("gate", g);
+      t.mag_gate.enabled = g;
+      md->read_double("gate_probability", t.mag_gate.probability, {0.5, 1.0, false, true});
+    }
+    if (const auto rd = a->optional_child("rest")) {
+      auto& o = t.rest;
+      rd->read_bool("enabled", o.enabled);
+      rd->read_double("gyro_threshold_rad_s", o.gyro_threshold_rad_s, Range::positive());
+      rd->read_double("acc_threshold_m_s2", o.acc_threshold_m_s2, Range::positive());
+      rd->read_double("min_duration_s", o.min_duration_s, Range::non_negative());
+      read_vec3(*rd, "rate_var", o.rate_var, Range::positive());
+    }
   }
   if (const auto f = root.optional_child("full")) {
     auto& t = c.full_tuning;

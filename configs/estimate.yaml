@@ -1,0 +1,73 @@
+# quadnav estimate --config: every key load_estimate_config accepts, at its built-in default
+# (the thesis reproduction). Every key is optional; a missing key keeps the default below.
+# Unknown keys, wrong types and out-of-range values are errors naming the file, key and line.
+# Reference: docs/configuration.md, "Estimation config (`quadnav estimate --config`)".
+# The real-data set for BROAD (modern MEMS IMU, magnetic disturbances) is configs/real-imu.yaml.
+
+room:                      # the box of (5-9), App. A-2 (both filters)
+  x_room_m: 4.0            # [m] > 0
+  y_room_m: 4.0            # [m] > 0
+  z_room_m: 4.0            # [m] > 0
+  psi_room_deg: 0.0        # [deg] heading of the room's x axis, [-360, 360]
+
+magnetometer:
+  inclination_deg: 0.0     # [deg] App. A-2 as printed, [-90, 90]
+  declination_deg: 60.0    # [deg] App. A-2 as printed, [-180, 180]
+  # reference_ned: [1, 0, 0]  # unit field in the room frame; overrides the two angles (no default)
+  # reference_norm: 50.0      # [data unit, e.g. uT] undisturbed field norm for the AHRS norm check
+  estimate_reference: false  # true: reference field (and norm) from the init window (real logs)
+
+init_window_s: 0.1         # [s] >= 0; samples averaged to initialise, the vehicle at rest
+score_after_s: 0.0         # [s] >= 0; skip the first seconds in RMSE/NEES
+init_gyro_bias_from_window: false  # AHRS: initial gyro bias = mean gyro of the init window
+init_max_rate_rad_s: .inf  # [rad/s] >= 0 or .inf; error if the init window is not this still
+gyro_hold: previous        # previous | current: gyro sample driving the AHRS step into row k
+
+ahrs:                      # App. F-1 tuning (variances of samples at q_sample_period_s)
+  gyro_noise_var: [0.005, 0.002, 0.003]   # [(rad/s)^2] >= 0, F-1 Q(1:3)
+  gyro_bias_walk_var: [0.08, 0.08, 0.03]  # [(rad/s^2)^2] >= 0, F-1 Q(4:6)
+  acc_var: [2.0, 2.0, 1.0]                # [(m/s^2)^2] > 0, F-1 R(1:3)
+  mag_var: [3.0e-5, 5.0e-5, 6.0e-6]       # [-] > 0 (normalised field), F-1 R(4:6)
+  q_sample_period_s: 0.01                 # [s] > 0, A-1 dt; Qc = Q * q_sample_period_s
+  initial_sigma_gyro_bias_rad_s: 0.05     # [rad/s] > 0
+  gate: false                             # chi-square gate on acc and mag
+  gate_probability: 0.999                 # (0.5, 1)
+  ekf:
+    integrator: euler                     # euler (6-10) | rk4
+    discretisation: van_loan              # van_loan | thesis (6-12, 6-13)
+  accel_motion:                           # motion-adaptive accelerometer R (off: thesis)
+    enabled: false
+    norm_gain: 0.0                        # [-] >= 0; sigma added per m/s^2 of ||f| - g|
+    rate_gain_m_s2_per_rad_s: 0.0         # [m/s^2 per rad/s] >= 0; sigma added per rad/s
+    reject_norm_m_s2: .inf                # [m/s^2] > 0 or .inf; skip samples with ||f| - g| above
+    # gate: false                         # chi-square gate on acc only; overrides ahrs.gate when set
+    # gate_probability: 0.999             # (0.5, 1); overrides ahrs.gate_probability for acc
+  mag_disturbance:                        # magnetic disturbance handling (off: thesis)
+    heading_only: false                   # heading of the tilt-compensated field, yaw only
+    heading_var_rad2: 0.01                # [rad^2] > 0; R of the heading
+    norm_tolerance: .inf                  # [-] > 0 or .inf; reject | |m| / reference_norm - 1 | above
+    dip_tolerance_deg: .inf               # [deg] > 0 or .inf; reject |dip - reference dip| above
+    recovery_s: 0.0                       # [s] >= 0; keep rejecting this long after a disturbance
+    # gate: false                         # chi-square gate on mag only; overrides ahrs.gate when set
+    # gate_probability: 0.999             # (0.5, 1); overrides ahrs.gate_probability for mag
+  rest:                                   # rest detection: zero-rate bias measurement (off: thesis)
+    enabled: false
+    gyro_threshold_rad_s: 0.05            # [rad/s] > 0; |gyro| below this ...
+    acc_threshold_m_s2: 0.3               # [m/s^2] > 0; ... and ||f| - g| below this ...
+    min_duration_s: 0.5                   # [s] >= 0; ... for this long
+    rate_var: [1.0e-5, 1.0e-5, 1.0e-5]    # [(rad/s)^2] > 0; R of the bias measurement
+
+full:                      # App. H-1 tuning of the 15-state filter
+  gyro_noise_var: [0.005, 0.002, 0.003]   # [(rad/s)^2] >= 0, H-1 Q(1:3)
+  gyro_bias_walk_var: [0.08, 0.08, 0.03]  # [(rad/s^2)^2] >= 0, H-1 Q(4:6)
+  acc_noise_var: [2.0, 2.0, 1.0]          # [(m/s^2)^2] >= 0, H-1 Q(7:9)
+  acc_bias_walk_var: [1.0, 1.0, 1.0]      # [(m/s^3)^2] >= 0, H-1 Q(10:12)
+  q_sample_period_s: 0.01                 # [s] > 0, A-1 dt
+  mag_var: [3.0e-5, 5.0e-5, 6.0e-6]       # [-] > 0, H-1 R(1:3)
+  ir_var_m2: 0.01                         # [m^2] > 0, every IR sensor, H-1 R(4:9)
+  ir_form: exact                          # exact | small_angle (6-34d..i verbatim)
+  gate: false                             # chi-square gate on mag and IR
+  gate_probability: 0.999                 # (0.5, 1)
+  ekf:
+    integrator: euler                     # euler | rk4
+    discretisation: van_loan              # van_loan | thesis
