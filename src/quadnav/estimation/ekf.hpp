@@ -250,7 +250,9 @@ class Ekf {
       return result;
     }
     StateVector dx = StateVector::Zero();
-    if (M == 1 || options_.sequential_scalar_updates) {
+    if constexpr (M == 1) {
+      dx = scalar_joseph(H.row(0), nz, nnz, PHt.col(0), y(0), r(0));
+    } else if (options_.sequential_scalar_updates) {
       // Sequential scalar updates at one linearisation point == the batch update (diagonal R).
       for (int i = 0; i < M; ++i) {
         const Eigen::Matrix<double, 1, N> hi = H.row(i);
@@ -385,6 +387,12 @@ class Ekf {
     }
     StateVector pht = StateVector::Zero();
     for (int a = 0; a < n; ++a) pht.noalias() += h(nz[a]) * P_.col(nz[a]);
+    return scalar_joseph(h, nz, n, pht, y, r);
+  }
+  // The same with P h^T and the non-zero columns of h already computed (a one-row measurement's
+  // P H^T from update(): the same products in the same order, so the same bits).
+  StateVector scalar_joseph(const Eigen::Matrix<double, 1, N>& h, const std::array<int, N>& nz, int n,
+                            const StateVector& pht, double y, double r) {
     double hpht = 0.0;
     for (int a = 0; a < n; ++a) hpht += h(nz[a]) * pht(nz[a]);
     const double s = hpht + r;

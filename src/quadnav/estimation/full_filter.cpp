@@ -1,5 +1,6 @@
 #include "quadnav/estimation/full_filter.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -39,47 +40,79 @@ void FullFilter::initialise_from_samples(std::uint64_t time_us, const Eigen::Vec
                                          const Eigen::Vector3d& mag_body, const Ranges& ranges_m,
                                          int n_samples) {
   if (n_samples < 1) throw std::invalid_argument("FullFilter: n_samples must be >= 1");
-  const Eigen::Vector2d rp = roll_pitch_from_accel(acc_m_s2);
-  const double psi = yaw_from_mag(mag_body, rp(0), rp(1), m_ned_);
-  const Eigen::Vector3d euler(rp(0), rp(1), psi);
+  const Eigen::Vector3d mag_unit = mag_body / mag_body.norm();
+  // The initialisation map: [euler, position] from the averaged samples.
   std::array<int, 3> counts{};
-  const Eigen::Vector3d p =
-      position_from_ranges(setup_.room, euler, ranges_m, setup_.ir_offsets_body_m, counts);
+  const auto init_map = [&](const Eigen::Vector3d& f, const Eigen::Vector3d& m, const Ranges& r) {
+    const Eigen::Vector2d rp = roll_pitch_from_accel(f);
+    const double psi = yaw_from_mag(m, rp(0), rp(1), m_ned_);
+    const Eigen::Vector3d euler(rp(0), rp(1), psi);
+    Eigen::Matrix<double, 6, 1> out;
+    out << euler, position_from_ranges(setup_.room, euler, r, setup_.ir_offsets_body_m, counts);
+    return out;
+  };
+  const Eigen::Matrix<double, 6, 1> x0 = init_map(acc_m_s2, mag_unit, ranges_m);
+  const std::array<int, 3> axis_counts = counts;
   State x = State::Zero();
-  x.segment<3>(kNavX) = p;
-  x.segment<3>(kNavPhi) = euler;
+  x.segment<3>(kNavPhi) = x0.head<3>();
+  x.segment<3>(kNavX) = x0.tail<3>();
 
+  // Jacobian of the map w.r.t. its inputs [f, m, ranges] by central differences (smooth, once).
+  Eigen::Matrix<double, 6, 12> J = Eigen::Matrix<double, 6, 12>::Zero();
+  for (int i = 0; i < 12; ++i) {
+    if (i >= 6 && !ranges_m[static_cast<std::size_t>(i - 6)]) continue;
+    Eigen::Vector3d fp = acc_m_s2, fm = acc_m_s2, mp = mag_unit, mm = mag_unit;
+    Ranges rp = ranges_m, rm = ranges_m;
+    double h = 0.0;
+    if (i < 3) {
+      h = 1e-5 * acc_m_s2.norm();
+      fp(i) += h;
+      fm(i) -= h;
+    } else if (i < 6) {
+      h = 1e-6;
+      mp(i - 3) += h;
+      mm(i - 3) -= h;
+    } else {
+      const auto s = static_cast<std::size_t>(i - 6);
+      h = 1e-6 * std::max(1.0, std::abs(*ranges_m[s]));
+      *rp[s] += h;
+      *rm[s] -= h;
+    }
+    const Eigen::Matrix<double, 6, 1> d = init_map(fp, mp, rp) - init_map(fm, mm, rm);
+    J.col(i) = d / (2.0 * h);
+  }
+  // Error sources (estimate - truth): the accelerometer bias b (also the bias state's error -b),
+  // the averaged acc, mag and range noise; the attitude from the accelerometer carries b / g, so
+  // the tilt and the acc-bias errors are correlated (-J_f Sigma_b), not independent.
   const double n = n_samples;
-  const double g = setup_.gravity_m_s2;
-  const double sigma_rp = std::sqrt(tuning_.acc_noise_var.maxCoeff() / n +
-                                    tuning_.initial_sigma_acc_bias_m_s2 *
-                                        tuning_.initial_sigma_acc_bias_m_s2) / g;
-  const double horizontal = std::hypot(m_ned_.x(), m_ned_.y());
-  const double tan_incl = std::abs(m_ned_.z()) / horizontal;
-  const double sigma_yaw = std::hypot(std::sqrt(tuning_.mag_var.maxCoeff() / n) / horizontal,
-                                      sigma_rp * tan_incl) + tuning_.initial_sigma_min_yaw_rad;
+  const double var_b = tuning_.initial_sigma_acc_bias_m_s2 * tuning_.initial_sigma_acc_bias_m_s2;
+  Eigen::Matrix<double, 12, 1> source_var;
+  source_var.head<3>() = Eigen::Vector3d::Constant(var_b) + tuning_.acc_noise_var / n;
+  source_var.segment<3>(3) = tuning_.mag_var / n;
+  for (std::size_t s = 0; s < 6; ++s) source_var(6 + static_cast<Eigen::Index>(s)) = tuning_.ir_var_m2[s] / n;
+  const Eigen::Matrix<double, 6, 6> P_map = J * source_var.asDiagonal() * J.transpose();
+
+  constexpr int kMap[6] = {kNavPhi, kNavTheta, kNavPsi, kNavX, kNavY, kNavZ};
   Covariance P = Covariance::Zero();
+  for (int a = 0; a < 6; ++a) {
+    for (int b = 0; b < 6; ++b) P(kMap[a], kMap[b]) = P_map(a, b);
+    for (int k = 0; k < 3; ++k) P(kMap[a], kNavBiasAx + k) = -J(a, k) * var_b;
+    for (int k = 0; k < 3; ++k) P(kNavBiasAx + k, kMap[a]) = -J(a, k) * var_b;
+  }
+  // Floors for what the map does not see (not quite at rest, mounting): independent.
+  P(kNavPsi, kNavPsi) += tuning_.initial_sigma_min_yaw_rad * tuning_.initial_sigma_min_yaw_rad;
   const double room_size[3] = {setup_.room.x_room_m, setup_.room.y_room_m, setup_.room.z_room_m};
   for (int k = 0; k < 3; ++k) {
-    const int c = counts[static_cast<std::size_t>(k)];
-    // With ranges: their noise averaged over samples and sensors, plus the attitude error times
-    // the distance (lever of the tilted ray); without: uniform over the room, size / sqrt(12).
-    const double var_ir = tuning_.ir_var_m2[static_cast<std::size_t>(2 * k)];
-    const double sigma =
-        c > 0 ? std::sqrt(var_ir / (n * c)) + sigma_rp * room_size[k] * 0.5 +
-                    tuning_.initial_sigma_min_position_m
-              : room_size[k] / std::sqrt(12.0);
-    P(kNavX + k, kNavX + k) = sigma * sigma;
+    // Without a range: uniform over the room, size / sqrt(12).
+    const double floor = axis_counts[static_cast<std::size_t>(k)] > 0
+                             ? tuning_.initial_sigma_min_position_m
+                             : room_size[k] / std::sqrt(12.0);
+    P(kNavX + k, kNavX + k) += floor * floor;
   }
   for (int i = kNavU; i <= kNavW; ++i) {
     P(i, i) = tuning_.initial_sigma_velocity_m_s * tuning_.initial_sigma_velocity_m_s;
   }
-  for (int i = kNavBiasAx; i <= kNavBiasAz; ++i) {
-    P(i, i) = tuning_.initial_sigma_acc_bias_m_s2 * tuning_.initial_sigma_acc_bias_m_s2;
-  }
-  P(kNavPhi, kNavPhi) = sigma_rp * sigma_rp;
-  P(kNavTheta, kNavTheta) = sigma_rp * sigma_rp;
-  P(kNavPsi, kNavPsi) = sigma_yaw * sigma_yaw;
+  for (int i = kNavBiasAx; i <= kNavBiasAz; ++i) P(i, i) = var_b;
   for (int i = kNavBiasP; i <= kNavBiasR; ++i) {
     P(i, i) = tuning_.initial_sigma_gyro_bias_rad_s * tuning_.initial_sigma_gyro_bias_rad_s;
   }
@@ -123,6 +156,71 @@ IrRangeMeasurement<15, kNavX, kNavPhi> FullFilter::ir_measurement(int sensor_ind
 UpdateResult FullFilter::update_ir(int sensor_index, double range_m) {
   const auto meas = ir_measurement(sensor_index);
   return ekf_.update(meas, Eigen::Matrix<double, 1, 1>(range_m));
+}
+
+void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_us, const Eigen::Vector3d& gyro_rad_s,
+                                 const Eigen::Vector3d& acc_m_s2) {
+  const ImuGuardConfig& g = tuning_.imu_guard;
+  if (!g.enabled) {
+    predict(time_us, gyro_rad_s, acc_m_s2);
+    return;
+  }
+  const bool new_sample = !guard_sample_us_ || *guard_sample_us_ != imu_time_us;
+  if (new_sample) {
+    guard_sample_us_ = imu_time_us;
+    if (gyro_rad_s.allFinite() && acc_m_s2.allFinite()) {
+      good_gyro_ = gyro_rad_s;
+      good_acc_ = acc_m_s2;
+      guard_clipped_ = {};
+      bool gyro_clip = false, acc_clip = false;
+      for (int k = 0; k < 3; ++k) {
+        const auto i = static_cast<std::size_t>(k);
+        guard_clipped_[i] = std::abs(gyro_rad_s(k)) >= g.limit_fraction * g.gyro_limit_rad_s;
+        guard_clipped_[3 + i] = std::abs(acc_m_s2(k)) >= g.limit_fraction * g.acc_limit_m_s2;
+        gyro_clip = gyro_clip || guard_clipped_[i];
+        acc_clip = acc_clip || guard_clipped_[3 + i];
+      }
+      imu_counters_.gyro_clipped += gyro_clip ? 1u : 0u;
+      imu_counters_.acc_clipped += acc_clip ? 1u : 0u;
+    } else {
+      ++imu_counters_.nonfinite_imu;  // dropped: the last good sample stays held
+    }
+  }
+  if (!good_gyro_ || !good_acc_) return;  // nothing good to integrate yet; the next step spans it
+  if (!last_time_us_) throw std::logic_error("FullFilter::predict before initialise");
+  // Gap: the held sample is older than gap_periods nominal periods at the end of this step.
+  const double period_s = g.nominal_period_s > 0.0 ? g.nominal_period_s : 0.01;  // A-1 dt
+  const double age_s = time_us > imu_time_us ? static_cast<double>(time_us - imu_time_us) * 1e-6 : 0.0;
+  const bool gap = age_s > g.gap_periods * period_s;
+  if (gap) {
+    if (!guard_gap_us_ || *guard_gap_us_ != imu_time_us) ++imu_counters_.gaps;
+    guard_gap_us_ = imu_time_us;
+    imu_counters_.max_gap_s = std::max(imu_counters_.max_gap_s, age_s);
+  }
+  const bool clipped = std::find(guard_clipped_.begin(), guard_clipped_.end(), true) != guard_clipped_.end();
+  if (!gap && !clipped) {
+    predict(time_us, *good_gyro_, *good_acc_);
+    return;
+  }
+  const NavModel::NoiseVector base = ekf_.model().noise_psd();
+  NavModel::NoiseVector q = base;
+  for (int k = 0; k < 3; ++k) {
+    if (guard_clipped_[static_cast<std::size_t>(k)]) {
+      q(kNavNoiseGyro + k) = std::max(q(kNavNoiseGyro + k), g.clipped_gyro_var * tuning_.q_sample_period_s);
+    }
+    if (guard_clipped_[3 + static_cast<std::size_t>(k)]) {
+      q(kNavNoiseAcc + k) = std::max(q(kNavNoiseAcc + k), g.clipped_acc_var * tuning_.q_sample_period_s);
+    }
+  }
+  if (gap) q *= g.gap_q_scale;
+  ekf_.mutable_model().set_noise_psd(q);
+  try {
+    predict(time_us, *good_gyro_, *good_acc_);
+  } catch (...) {
+    ekf_.mutable_model().set_noise_psd(base);
+    throw;
+  }
+  ekf_.mutable_model().set_noise_psd(base);
 }
 
 }  // namespace quadnav::estimation

@@ -39,6 +39,33 @@ struct FullSetup {
   Eigen::Vector3d reference_ned() const;
 };
 
+/// IMU fault handling of FullFilter::predict_guarded (docs/reliability.md, "Faults"). A sample
+/// with an axis at the sensor's full scale is clipped: the truth lies beyond it by an unknown
+/// amount, so the sample is integrated (the limit is the nearest value known) with the process
+/// noise of that axis raised to clipped_*_var for as long as it is held. An IMU gap (the held
+/// sample older than gap_periods nominal periods) is predicted across with the held sample and
+/// Q multiplied by gap_q_scale; a non-finite IMU sample is dropped (the last good one held).
+struct ImuGuardConfig {
+  bool enabled{true};
+  double gyro_limit_rad_s{math::deg_to_rad(500.0)};  // IDG-300 full scale
+  double acc_limit_m_s2{3.0 * 9.806};                // ADXL330 full scale (+-3 g)
+  double limit_fraction{0.999};   // |value| >= fraction * limit counts as clipped
+  double clipped_gyro_var{1.0};   // [(rad/s)^2] Q (as H-1's, per q_sample_period_s) of a clipped axis
+  double clipped_acc_var{25.0};   // [(m/s^2)^2]
+  double nominal_period_s{0.0};   // IMU period [s]; 0: set by the caller (replay: from the log), else A-1's 0.01
+  double gap_periods{5.0};        // gap: held sample older than this many periods
+  double gap_q_scale{10.0};       // Q factor while predicting across a gap
+};
+
+/// What predict_guarded saw (each IMU sample counted once, however many predictions hold it).
+struct ImuGuardCounters {
+  std::uint64_t gyro_clipped{0};
+  std::uint64_t acc_clipped{0};
+  std::uint64_t gaps{0};
+  double max_gap_s{0.0};
+  std::uint64_t nonfinite_imu{0};
+};
+
 /// Q as printed in App. H-1 (the variances of the thesis's noise samples at dt = 0.01 s, A-1;
 /// Qc = Q * q_sample_period_s), R as printed in H-1.
 struct FullTuning {
@@ -59,6 +86,7 @@ struct FullTuning {
   EkfOptions ekf{};
   GateConfig mag_gate{};                      // off by default (thesis reproduction)
   std::array<GateConfig, 6> ir_gates{};
+  ImuGuardConfig imu_guard{};                 // predict_guarded only
 
   NavModel::NoiseVector noise_psd() const;
 };
@@ -83,6 +111,11 @@ class FullFilter {
   /// Integrates from the last time to time_us with this IMU sample held (6-10).
   void predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_s,
                const Eigen::Vector3d& acc_m_s2);
+  /// predict() with the IMU checks of tuning().imu_guard: imu_time_us is the time of the sample
+  /// held (for the gap and to count each sample once). Never throws for a non-finite sample.
+  void predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_us, const Eigen::Vector3d& gyro_rad_s,
+                       const Eigen::Vector3d& acc_m_s2);
+  const ImuGuardCounters& imu_counters() const { return imu_counters_; }
   /// Any unit: normalised first (5-3-3).
   UpdateResult update_mag(const Eigen::Vector3d& mag_body);
   /// sensor_index 0..5 = X1, X2, Y1, Y2, Z1, Z2.
@@ -106,6 +139,12 @@ class FullFilter {
   Eigen::Vector3d m_ned_;
   Engine ekf_;
   std::optional<std::uint64_t> last_time_us_;
+  // predict_guarded's state.
+  ImuGuardCounters imu_counters_{};
+  std::optional<std::uint64_t> guard_sample_us_;  // the held sample last checked
+  std::optional<std::uint64_t> guard_gap_us_;     // the held sample last counted as a gap
+  std::array<bool, 6> guard_clipped_{};           // its clipped axes: gyro xyz, acc xyz
+  std::optional<Eigen::Vector3d> good_gyro_, good_acc_;
 };
 
 }  // namespace quadnav::estimation

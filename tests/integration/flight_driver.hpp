@@ -1,0 +1,118 @@
+#pragma once
+// Runs the full filter over a simulated flight exactly as replay::run_estimate does (same
+// initialisation window, IMU held, every sensor applied as it arrives), but keeps the full
+// covariance at the truth times so that NEES can be averaged over runs per time. The tests check
+// that the final state equals run_estimate's last row bit for bit, so this is the same pipeline.
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "quadnav/estimation/full_filter.hpp"
+#include "quadnav/math/rotation.hpp"
+#include "quadnav/math/statistics.hpp"
+#include "quadnav/replay/estimate.hpp"
+#include "quadnav/replay/sensor_log.hpp"
+
+namespace quadnav::integration {
+
+using estimation::FullFilter;
+
+/// Error and covariance of the full filter at one truth time.
+struct FullSnapshot {
+  std::uint64_t time_us{0};
+  FullFilter::State truth;
+  FullFilter::State error;       // estimate - truth (angles wrapped)
+  FullFilter::Covariance P;
+  Eigen::Matrix<double, 6, 1> imu;  // the IMU sample held over the last step [gyro, acc]
+};
+
+struct FullRun {
+  std::vector<FullSnapshot> snapshots;  // every `stride`-th truth time that has a sensor row
+  FullFilter::State final_state;
+};
+
+inline FullFilter::State truth_state(const replay::ReferenceRow& ref) {
+  FullFilter::State t = FullFilter::State::Zero();
+  t.segment<3>(estimation::kNavX) = *ref.position_ned_m;
+  t.segment<3>(estimation::kNavU) = *ref.velocity_body_m_s;
+  t.segment<3>(estimation::kNavBiasAx) = *ref.acc_bias_m_s2;
+  t.segment<3>(estimation::kNavPhi) = *ref.euler_rad;
+  t.segment<3>(estimation::kNavBiasP) = *ref.gyro_bias_rad_s;
+  return t;
+}
+
+/// The full filter over `log` with `config` (its full_setup, full_tuning, ir mask and
+/// init_window_s), recording errors and P at every `stride`-th row of `truth` it meets.
+inline FullRun run_full(const replay::SensorLog& log, const replay::EstimateConfig& config,
+                        const replay::ReferenceLog& truth, int stride) {
+  // Initialisation window as in run_estimate (rows until t0 + window, at least one acc and mag).
+  const std::uint64_t t0 = log.rows.front().time_us;
+  const std::uint64_t end =
+      t0 + static_cast<std::uint64_t>(std::llround(config.init_window_s * 1e6));
+  Eigen::Vector3d acc = Eigen::Vector3d::Zero(), mag = Eigen::Vector3d::Zero();
+  int n_acc = 0, n_mag = 0;
+  std::array<double, 6> ir_sum{};
+  std::array<int, 6> ir_n{};
+  std::uint64_t init_us = t0;
+  std::size_t k = 0;
+  for (; k < log.rows.size() && (log.rows[k].time_us <= end || n_acc == 0 || n_mag == 0); ++k) {
+    const replay::SensorRow& r = log.rows[k];
+    if (r.acc_m_s2) { acc += *r.acc_m_s2; ++n_acc; }
+    if (r.mag) { mag += r.mag->normalized(); ++n_mag; }
+    for (std::size_t i = 0; i < 6; ++i) {
+      if (r.ir_m[i]) { ir_sum[i] += *r.ir_m[i]; ++ir_n[i]; }
+    }
+    init_us = r.time_us;
+  }
+  acc /= n_acc;
+  mag /= n_mag;
+  FullFilter filter(config.full_setup, config.full_tuning);
+  FullFilter::Ranges ranges{};
+  for (std::size_t i = 0; i < 6; ++i) {
+    if (ir_n[i] > 0 && ((config.ir >> i) & 1u)) ranges[i] = ir_sum[i] / ir_n[i];
+  }
+  filter.initialise_from_samples(init_us, acc, mag, ranges, n_acc);
+  std::optional<Eigen::Vector3d> last_gyro, last_acc;
+  for (std::size_t j = 0; j < k; ++j) {
+    if (log.rows[j].gyro_rad_s) last_gyro = log.rows[j].gyro_rad_s;
+    if (log.rows[j].acc_m_s2) last_acc = log.rows[j].acc_m_s2;
+  }
+
+  FullRun run;
+  std::size_t next_truth = 0;
+  for (; k < log.rows.size(); ++k) {
+    const replay::SensorRow& r = log.rows[k];
+    if (last_gyro && last_acc) filter.predict(r.time_us, *last_gyro, *last_acc);
+    if (r.mag) filter.update_mag(*r.mag);
+    for (int i = 0; i < 6; ++i) {
+      const auto s = static_cast<std::size_t>(i);
+      if (r.ir_m[s] && ((config.ir >> i) & 1u)) filter.update_ir(i, *r.ir_m[s]);
+    }
+    if (r.gyro_rad_s) last_gyro = r.gyro_rad_s;
+    if (r.acc_m_s2) last_acc = r.acc_m_s2;
+    // Truth rows at or before this time that were not met exactly are skipped.
+    while (next_truth < truth.rows.size() && truth.rows[next_truth].time_us < r.time_us) {
+      next_truth += static_cast<std::size_t>(stride);
+    }
+    if (next_truth < truth.rows.size() && truth.rows[next_truth].time_us == r.time_us) {
+      FullSnapshot snap;
+      snap.time_us = r.time_us;
+      snap.truth = truth_state(truth.rows[next_truth]);
+      snap.error = filter.state() - snap.truth;
+      if (last_gyro && last_acc) snap.imu << *last_gyro, *last_acc;
+      snap.error(estimation::kNavPhi) = math::wrap_pi(snap.error(estimation::kNavPhi));
+      snap.error(estimation::kNavPsi) = math::wrap_pi(snap.error(estimation::kNavPsi));
+      snap.P = filter.covariance();
+      run.snapshots.push_back(snap);
+      next_truth += static_cast<std::size_t>(stride);
+    }
+  }
+  run.final_state = filter.state();
+  return run;
+}
+
+}  // namespace quadnav::integration
