@@ -151,3 +151,23 @@ estimator:                    # the in-loop full filter of fly_on: estimate (doc
   ir: X1-X2-Y1-Y2-Z1-Z2       # IR sensors it uses (a string as `quadnav estimate --ir`; at least one)
   gate: false                 # chi-square innovation gates on the magnetometer and the IR ranges
   init_window_s: 1.0          # (0, 60] s held still at the initial state while the filter averages its first samples
+
+sensor_limits:                # the IMU's full scale: every sample is clamped to it (docs/reliability.md, "Faults")
+  enabled: true               # on by default: the real sensors saturate; the default flight stays far inside
+  gyro_limit_deg_s: 500.0     # IDG-300 +-500 deg/s
+  acc_limit_g: 3.0            # ADXL330 +-3 g (g = 9.806 m/s^2)
+
+# Injected faults (docs/reliability.md, "Faults"): a list; none by default. Times count from the
+# release (as the disturbances). Every entry has type, start_s >= 0 and duration_s > 0; IR faults
+# name the sensor (X1 X2 Y1 Y2 Z1 Z2); a key that does not apply to the type is an error.
+faults: []
+#  - {type: ir_dead, sensor: X1, start_s: 8.0, duration_s: 3.0}                 # no samples
+#  - {type: ir_stuck, sensor: Z1, start_s: 8.0, duration_s: 3.0, value_m: 0.6}  # value_m optional: default the last good reading
+#  - {type: ir_spikes, sensor: Y1, start_s: 8.0, duration_s: 3.0, probability: 0.3, size_m: 1.0}  # +-size_m with probability (per sample)
+#  - {type: ir_out_of_range, sensor: X2, start_s: 8.0, duration_s: 3.0, value_m: 9.0}  # every sample reads value_m
+#  - {type: mag_throttle, start_s: 8.0, duration_s: 3.0, field_body: [0.0, 0.8, 0.0]}   # adds field_body x (U1 / max thrust), earth-field units
+#  - {type: mag_magnet, start_s: 8.0, duration_s: 3.0, field_body: [0.4, 0.0, 0.2]}     # adds field_body, earth-field units
+#  - {type: gyro_saturation, start_s: 8.0, duration_s: 3.0, limit_deg_s: 3.0}   # the gyro clips at +-limit during the window
+#  - {type: acc_clipping, start_s: 8.0, duration_s: 3.0, limit_g: 0.95}         # the accelerometer clips at +-limit
+#  - {type: imu_drop, start_s: 8.0, duration_s: 0.3, probability: 1.0}          # each IMU sample (gyro + acc) dropped with probability
+#  - {type: time_jump, start_s: 8.0, duration_s: 3.0, jump_s: 0.5}              # logged time stamps offset by jump_s during the window

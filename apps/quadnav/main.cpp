@@ -1,6 +1,8 @@
 // quadnav: the command-line program. `quadnav <subcommand> [options]`, `--help` on each.
 // Exit codes: 0 success, 2 bad input (the message names file, key and line), 1 internal failure.
 
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdio>
 #include <exception>
@@ -17,8 +19,9 @@
 namespace {
 
 extern "C" void on_signal(int sig) {
-  // Leave no whole-looking partial output behind (design "Conventions").
-  quadnav::io::remove_all_temporaries();
+  // Leave no whole-looking partial output behind (design "Conventions") and say what was
+  // written; async-signal-safe (unlink and write only).
+  quadnav::io::interrupt_cleanup(sig, STDERR_FILENO);
   std::signal(sig, SIG_DFL);
   std::raise(sig);
 }
@@ -52,6 +55,8 @@ int main(int argc, char** argv) {
   quadnav::app::add_decode(app, global, run);
   quadnav::app::add_calibrate(app, global, run);
   quadnav::app::add_fit(app, global, run);
+  quadnav::app::add_sweep(app, global, run);
+  quadnav::app::add_merge(app, global, run);
   quadnav::app::add_report(app, global, run);
   quadnav::app::add_export(app, global, run);
 

@@ -2,6 +2,7 @@
 // Runs the quadnav binary and captures its exit code and output (tests only).
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -43,9 +44,11 @@ inline CliResult run_quadnav_env(const std::string& env, const std::string& args
   return r;
 }
 
-/// A fresh, empty temporary directory for one test.
+/// A fresh, empty temporary directory for one test. The process id keeps test processes that ctest
+/// runs in parallel (and two builds' suites run at once) out of each other's directories.
 inline std::filesystem::path fresh_dir(const std::string& name) {
-  const auto d = std::filesystem::temp_directory_path() / ("quadnav_cli_" + name);
+  const auto d = std::filesystem::temp_directory_path() /
+                 ("quadnav_cli_" + name + "_" + std::to_string(static_cast<long>(::getpid())));
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;

@@ -18,21 +18,52 @@ namespace {
 // Registry of live temporaries. A fixed table of C strings so that a signal handler can walk
 // it without allocating; guarded by a mutex for the normal (non-signal) paths.
 constexpr std::size_t kMaxTemporaries = 64;
-std::array<std::array<char, 4096>, kMaxTemporaries> g_temp_names{};
+constexpr std::size_t kMaxPath = 4096;
+std::array<std::array<char, kMaxPath>, kMaxTemporaries> g_temp_names{};
+std::array<std::array<char, kMaxPath>, kMaxTemporaries> g_temp_finals{};  // the file it becomes
 std::array<std::atomic<bool>, kMaxTemporaries> g_temp_used{};
 std::mutex g_temp_mutex;
 
-int register_temp(const std::string& name) {
+// Registry of committed files (final paths), append-only, readable from a signal handler.
+constexpr std::size_t kMaxCompleted = 256;
+std::array<std::array<char, kMaxPath>, kMaxCompleted> g_done_names{};
+std::atomic<std::size_t> g_done_count{0};
+
+int register_temp(const std::string& name, const std::string& final_path) {
   std::lock_guard<std::mutex> lock(g_temp_mutex);
-  if (name.size() + 1 > g_temp_names[0].size()) return -1;
+  if (name.size() + 1 > kMaxPath || final_path.size() + 1 > kMaxPath) return -1;
   for (std::size_t i = 0; i < kMaxTemporaries; ++i) {
     if (!g_temp_used[i].load()) {
       std::memcpy(g_temp_names[i].data(), name.c_str(), name.size() + 1);
+      std::memcpy(g_temp_finals[i].data(), final_path.c_str(), final_path.size() + 1);
       g_temp_used[i].store(true);
       return static_cast<int>(i);
     }
   }
   return -1;
+}
+
+void register_completed(const std::string& path) {
+  std::lock_guard<std::mutex> lock(g_temp_mutex);
+  const std::size_t n = g_done_count.load();
+  if (n >= kMaxCompleted || path.size() + 1 > kMaxPath) return;
+  std::memcpy(g_done_names[n].data(), path.c_str(), path.size() + 1);
+  g_done_count.store(n + 1);  // published after the name is complete
+}
+
+// write(2) of a NUL-terminated string; errors are ignored (nothing else is possible here).
+void put(int fd, const char* text) {
+  std::size_t len = 0;
+  while (text[len] != '\0') ++len;
+  while (len > 0) {
+    const ssize_t w = ::write(fd, text, len);
+    if (w <= 0) {
+      if (w < 0 && errno == EINTR) continue;
+      return;
+    }
+    text += w;
+    len -= static_cast<std::size_t>(w);
+  }
 }
 
 void unregister_temp(const std::string& name) {
@@ -56,13 +87,54 @@ void remove_all_temporaries() {
   }
 }
 
+std::vector<std::string> completed_files() {
+  std::lock_guard<std::mutex> lock(g_temp_mutex);
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < g_done_count.load(); ++i) out.emplace_back(g_done_names[i].data());
+  return out;
+}
+
+void interrupt_cleanup(int signal_number, int fd) {
+  const int saved_errno = errno;
+  char num[16];
+  int n = 0;
+  for (int v = signal_number < 0 ? 0 : signal_number; n == 0 || v > 0; v /= 10) num[n++] = static_cast<char>('0' + v % 10);
+  char sig[24] = "signal ";
+  int k = 7;
+  while (n > 0) sig[k++] = num[--n];
+  sig[k] = '\0';
+  put(fd, "quadnav: interrupted by ");
+  put(fd, sig);
+  put(fd, "; partial outputs removed\n");
+  const std::size_t done = g_done_count.load();
+  for (std::size_t i = 0; i < done; ++i) {
+    put(fd, "quadnav: completed: ");
+    put(fd, g_done_names[i].data());
+    put(fd, "\n");
+  }
+  std::size_t removed = 0;
+  for (std::size_t i = 0; i < kMaxTemporaries; ++i) {
+    if (g_temp_used[i].load()) {
+      ::unlink(g_temp_names[i].data());
+      g_temp_used[i].store(false);
+      put(fd, "quadnav: not completed (removed): ");
+      put(fd, g_temp_finals[i].data());
+      put(fd, "\n");
+      ++removed;
+    }
+  }
+  if (done == 0) put(fd, "quadnav: completed: none\n");
+  if (removed == 0) put(fd, "quadnav: not completed (removed): none\n");
+  errno = saved_errno;
+}
+
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
   temp_path_ = path_ + ".part-" + std::to_string(::getpid());
   file_ = std::fopen(temp_path_.c_str(), "wb");
   if (file_ == nullptr) {
     throw InputError(path_, 0, "", std::string("cannot write: ") + std::strerror(errno));
   }
-  register_temp(temp_path_);
+  register_temp(temp_path_, path_);
 }
 
 AtomicFile::~AtomicFile() {
@@ -91,6 +163,7 @@ void AtomicFile::commit() {
     throw InputError(path_, 0, "", std::string("cannot complete the file: ") + std::strerror(errno));
   }
   unregister_temp(temp_path_);
+  register_completed(path_);
   committed_ = true;
 }
 

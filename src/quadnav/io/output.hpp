@@ -35,6 +35,15 @@ class AtomicFile {
 /// Removes every temporary of an uncommitted AtomicFile (async-signal-tolerant: unlink only).
 void remove_all_temporaries();
 
+/// Final paths of the files this process committed, in commit order (the first 256 are kept).
+std::vector<std::string> completed_files();
+
+/// For a signal handler (async-signal-safe: unlink(2) and write(2) only, no allocation): removes
+/// every live temporary and writes to `fd` one line per committed file ("quadnav: completed:
+/// PATH") and per removed one ("quadnav: not completed (removed): PATH"), after a first line
+/// naming the signal.
+void interrupt_cleanup(int signal_number, int fd);
+
 /// Shortest text that reads back to the same double ("" for NaN, i.e. an empty CSV cell).
 std::string format_double(double v);
 

@@ -1,5 +1,6 @@
 #include "quadnav/replay/estimate.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -18,8 +19,10 @@ constexpr const char* kIrNames[6] = {"x1", "x2", "y1", "y2", "z1", "z2"};
 struct InitSamples {
   std::uint64_t time_us{0};
   std::size_t next_row{0};
-  Eigen::Vector3d acc{0, 0, 0}, mag{0, 0, 0};
-  int n_acc{0}, n_mag{0};
+  Eigen::Vector3d acc{0, 0, 0}, mag{0, 0, 0}, gyro{0, 0, 0};
+  int n_acc{0}, n_mag{0}, n_gyro{0};
+  double mag_norm{0.0};  // mean raw norm, data unit
+  double max_rate{0.0};
   std::array<double, 6> ir_sum{};
   std::array<int, 6> ir_n{};
 };
@@ -32,7 +35,8 @@ InitSamples collect_init(const SensorLog& log, double window_s) {
   for (; k < log.rows.size() && (log.rows[k].time_us <= end || s.n_acc == 0 || s.n_mag == 0); ++k) {
     const SensorRow& r = log.rows[k];
     if (r.acc_m_s2) { s.acc += *r.acc_m_s2; ++s.n_acc; }
-    if (r.mag) { s.mag += r.mag->normalized(); ++s.n_mag; }
+    if (r.mag) { s.mag += r.mag->normalized(); s.mag_norm += r.mag->norm(); ++s.n_mag; }
+    if (r.gyro_rad_s) { s.gyro += *r.gyro_rad_s; s.max_rate = std::max(s.max_rate, r.gyro_rad_s->norm()); ++s.n_gyro; }
     for (std::size_t i = 0; i < 6; ++i) {
       if (r.ir_m[i]) { s.ir_sum[i] += *r.ir_m[i]; ++s.ir_n[i]; }
     }
@@ -42,6 +46,8 @@ InitSamples collect_init(const SensorLog& log, double window_s) {
   if (s.n_mag == 0) throw io::InputError(log.file, 0, "mag_x", "no magnetometer sample to initialise the filter");
   s.acc /= s.n_acc;
   s.mag /= s.n_mag;
+  s.mag_norm /= s.n_mag;
+  if (s.n_gyro > 0) s.gyro /= s.n_gyro;
   s.next_row = k;
   return s;
 }
@@ -90,12 +96,39 @@ struct Scorer {
   }
 };
 
+// The IMU guard's nominal period, if not set: the median gyro interval of the init window.
+estimation::FullTuning with_imu_period(estimation::FullTuning t, const SensorLog& log, std::size_t init_rows) {
+  if (t.imu_guard.nominal_period_s > 0.0) return t;
+  std::vector<std::uint64_t> dts;
+  std::optional<std::uint64_t> prev;
+  for (std::size_t k = 0; k < init_rows && k < log.rows.size(); ++k) {
+    if (!log.rows[k].gyro_rad_s) continue;
+    if (prev && log.rows[k].time_us > *prev) dts.push_back(log.rows[k].time_us - *prev);
+    prev = log.rows[k].time_us;
+  }
+  if (!dts.empty()) {
+    std::nth_element(dts.begin(), dts.begin() + static_cast<std::ptrdiff_t>(dts.size() / 2), dts.end());
+    t.imu_guard.nominal_period_s = static_cast<double>(dts[dts.size() / 2]) * 1e-6;
+  }
+  return t;
+}
+
 }  // namespace
 
 EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, const ReferenceLog* reference) {
   EstimateRun run;
   const InitSamples init = collect_init(log, config.init_window_s);
   const bool full = config.filter == FilterKind::kFull;
+  if (init.max_rate > config.init_max_rate_rad_s) {
+    throw io::InputError(log.file, 0, "gyro",
+                         "the init window (first " + std::to_string(config.init_window_s) +
+                             " s) is not still: gyro rate " + std::to_string(init.max_rate) + " rad/s > init_max_rate_rad_s " +
+                             std::to_string(config.init_max_rate_rad_s) + "; start the log at rest or shorten init_window_s");
+  }
+  if (config.init_gyro_bias_from_window && init.n_gyro == 0) {
+    throw io::InputError(log.file, 0, "gyro_x_rad_s", "init_gyro_bias_from_window: no gyro sample in the init window");
+  }
+  const bool rest = !full && config.ahrs_tuning.rest.enabled;
   Scorer score;
   score.nees_dof = 0;
 
@@ -116,6 +149,7 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
     for (int i = 0; i < 6; ++i) kinds.push_back(std::string("ir_") + kIrNames[i]);
   } else {
     kinds = {"acc", "mag"};
+    if (rest) kinds.push_back("rest");
   }
   for (const auto& k : kinds) run.columns.push_back("nis_" + k);
   const std::size_t n_states = states.size();
@@ -125,11 +159,12 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
   if (config.estimate_mag_reference) {
     ahrs_setup.mag_reference_ned = reference_from_still(init);
     full_setup.mag_reference_ned = reference_from_still(init);
+    ahrs_setup.mag_reference_norm = init.mag_norm;
   }
   std::optional<estimation::AhrsFilter> ahrs;
   std::optional<estimation::FullFilter> nav;
   if (full) {
-    nav.emplace(full_setup, config.full_tuning);
+    nav.emplace(full_setup, with_imu_period(config.full_tuning, log, init.next_row));
     estimation::FullFilter::Ranges ranges{};
     for (std::size_t i = 0; i < 6; ++i) {
       if (init.ir_n[i] > 0 && (config.ir >> i) & 1u) ranges[i] = init.ir_sum[i] / init.ir_n[i];
@@ -138,8 +173,11 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
     run.summary.mag_reference_ned = nav->mag_reference_ned();
   } else {
     ahrs.emplace(ahrs_setup, config.ahrs_tuning);
-    ahrs->initialise_from_samples(init.time_us, init.acc, init.mag, init.n_acc);
+    std::optional<Eigen::Vector3d> bias;
+    if (config.init_gyro_bias_from_window) bias = init.gyro;
+    ahrs->initialise_from_samples(init.time_us, init.acc, init.mag, init.n_acc, bias);
     run.summary.mag_reference_ned = ahrs_setup.reference_ned();
+    if (ahrs_setup.mag_reference_norm) run.summary.mag_reference_norm = *ahrs_setup.mag_reference_norm;
   }
 
   std::optional<Eigen::Vector3d> last_gyro, last_acc;
@@ -149,30 +187,62 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
   }
   const std::uint64_t score_from_us = init.time_us + static_cast<std::uint64_t>(std::llround(config.score_after_s * 1e6));
 
+  run.summary.init_max_rate_rad_s = init.max_rate;
+  run.summary.init_gyro_mean_rad_s = init.gyro;
+  const bool hold_current = config.gyro_hold == GyroHold::kCurrent;
   std::vector<double> row(run.columns.size(), kNaN);
+  FaultSummary& faults = run.summary.faults;
+  DivergenceSupervisor supervisor(config.faults.supervisor, full_setup.room);
+  faults.supervisor_enabled = full && config.faults.supervisor.enabled;
+  std::uint64_t last_imu_us = init.next_row > 0 ? log.rows[init.next_row - 1].time_us : 0;
+  for (std::size_t k = 0; k < init.next_row; ++k) {
+    if (log.rows[k].gyro_rad_s && log.rows[k].acc_m_s2) last_imu_us = log.rows[k].time_us;
+  }
   for (std::size_t k = init.next_row; k < log.rows.size(); ++k) {
     const SensorRow& r = log.rows[k];
+    // A row older than the filter (a time jump back in the log) cannot be used.
+    const std::optional<std::uint64_t> filter_time = full ? nav->time_us() : ahrs->time_us();
+    if (filter_time && r.time_us < *filter_time) {
+      ++faults.time_backwards_rows;
+      continue;
+    }
     std::fill(row.begin(), row.end(), kNaN);
     // Propagate to this sample's time with the last IMU sample held (6-10).
     if (full) {
-      if (last_gyro && last_acc) nav->predict(r.time_us, *last_gyro, *last_acc);
+      if (last_gyro && last_acc) nav->predict_guarded(r.time_us, last_imu_us, *last_gyro, *last_acc);
+    } else if (hold_current && r.gyro_rad_s) {
+      ahrs->predict(r.time_us, *r.gyro_rad_s);
     } else if (last_gyro) {
       ahrs->predict(r.time_us, *last_gyro);
     }
     const std::size_t nis0 = 1 + 2 * n_states;
     if (full) {
       if (r.mag) row[nis0] = nav->update_mag(*r.mag).nis;
+      supervisor.add_nis(estimation::kFullMag, r.time_us, row[nis0], 3);
       for (int i = 0; i < 6; ++i) {
-        if (r.ir_m[static_cast<std::size_t>(i)] && ((config.ir >> i) & 1u)) {
-          row[nis0 + 1 + static_cast<std::size_t>(i)] = nav->update_ir(i, *r.ir_m[static_cast<std::size_t>(i)]).nis;
+        const std::optional<double>& z = r.ir_m[static_cast<std::size_t>(i)];
+        if (z && ((config.ir >> i) & 1u)) {
+          if (!(*z >= config.faults.ir_min_m && *z <= config.faults.ir_max_m)) {
+            ++faults.ir_out_of_range;  // implausible: not applied
+            continue;
+          }
+          const double nis = nav->update_ir(i, *z).nis;
+          row[nis0 + 1 + static_cast<std::size_t>(i)] = nis;
+          supervisor.add_nis(estimation::ir_kind(i), r.time_us, nis, 1);
         }
       }
+      supervisor.add_measurements(r.time_us, r.acc_m_s2, r.mag, r.ir_m);
+      if (const auto reset = supervisor.check_and_reset(r.time_us, *nav, config.ir)) faults.resets.push_back(*reset);
     } else {
       if (r.acc_m_s2) row[nis0] = ahrs->update_accel(*r.acc_m_s2).nis;
       if (r.mag) row[nis0 + 1] = ahrs->update_mag(*r.mag).nis;
+      if (rest && r.gyro_rad_s && r.acc_m_s2) {
+        if (const auto res = ahrs->update_rest(*r.gyro_rad_s, *r.acc_m_s2)) row[nis0 + 2] = res->nis;
+      }
     }
     if (r.gyro_rad_s) last_gyro = r.gyro_rad_s;
     if (r.acc_m_s2) last_acc = r.acc_m_s2;
+    if (r.gyro_rad_s || r.acc_m_s2) last_imu_us = r.time_us;
 
     const Eigen::VectorXd x = full ? Eigen::VectorXd(nav->state()) : Eigen::VectorXd(ahrs->state());
     const Eigen::MatrixXd P = full ? Eigen::MatrixXd(nav->covariance()) : Eigen::MatrixXd(ahrs->covariance());
@@ -265,13 +335,20 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
     s.measurements.push_back(ks);
   };
   if (full) {
+    faults.imu = nav->imu_counters();
     add_kind("mag", nav->stats(estimation::kFullMag));
     for (int i = 0; i < 6; ++i) {
       add_kind(std::string("ir_") + kIrNames[i], nav->stats(static_cast<estimation::FullMeasurementKind>(estimation::ir_kind(i))));
     }
   } else {
+    const estimation::AhrsCounters& c = ahrs->counters();
+    s.ahrs_counters = c;
     add_kind("acc", ahrs->stats(estimation::kAhrsAccel));
+    s.measurements.back().downweighted = c.acc_downweighted;
+    s.measurements.back().rejected_by_check = c.acc_rejected_motion;
     add_kind("mag", ahrs->stats(estimation::kAhrsMag));
+    s.measurements.back().rejected_by_check = c.mag_rejected_norm + c.mag_rejected_dip + c.mag_rejected_recovery;
+    if (rest) add_kind("rest", ahrs->stats(estimation::kAhrsRest));
   }
   return run;
 }
@@ -300,12 +377,31 @@ io::JsonObject EstimateSummary::json() const {
     m.add("accepted", static_cast<unsigned long long>(k.accepted));
     m.add("rejected", static_cast<unsigned long long>(k.rejected));
     m.add("invalid", static_cast<unsigned long long>(k.invalid));
+    m.add("downweighted", static_cast<unsigned long long>(k.downweighted));
+    m.add("rejected_by_check", static_cast<unsigned long long>(k.rejected_by_check));
     m.add("mean_nis", k.mean_nis).add("dof", k.dof);
     m.add("nis_lower_95", k.nis_bounds.lower).add("nis_upper_95", k.nis_bounds.upper);
     meas.add(k.name, m);
   }
   j.add("measurements", meas);
+  if (filter == "full") j.add("faults", faults.json());
   j.add("mag_reference_ned", std::vector<double>{mag_reference_ned(0), mag_reference_ned(1), mag_reference_ned(2)});
+  j.add("mag_reference_norm", mag_reference_norm);
+  io::JsonObject init;
+  init.add("max_rate_rad_s", init_max_rate_rad_s);
+  init.add("gyro_mean_rad_s", std::vector<double>{init_gyro_mean_rad_s(0), init_gyro_mean_rad_s(1), init_gyro_mean_rad_s(2)});
+  j.add("init_window", init);
+  if (ahrs_counters) {
+    const estimation::AhrsCounters& c = *ahrs_counters;
+    io::JsonObject a;
+    a.add("acc_downweighted", static_cast<unsigned long long>(c.acc_downweighted));
+    a.add("acc_rejected_motion", static_cast<unsigned long long>(c.acc_rejected_motion));
+    a.add("mag_rejected_norm", static_cast<unsigned long long>(c.mag_rejected_norm));
+    a.add("mag_rejected_dip", static_cast<unsigned long long>(c.mag_rejected_dip));
+    a.add("mag_rejected_recovery", static_cast<unsigned long long>(c.mag_rejected_recovery));
+    a.add("rest_samples", static_cast<unsigned long long>(c.rest_samples));
+    j.add("ahrs_checks", a);
+  }
   return j;
 }
 

@@ -4,6 +4,7 @@
 // and against a reference the errors, RMSE per state, NEES and NIS with their chi-square bounds.
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,10 +14,15 @@
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/replay/supervisor.hpp"
 
 namespace quadnav::replay {
 
 enum class FilterKind { kAhrs, kFull };
+/// Which gyro sample drives the AHRS prediction from row k-1 to row k: the previous row's (held,
+/// (6-10) as the thesis's loop) or row k's own (a sensor whose sample at t_k is the rate over the
+/// interval ending at t_k, e.g. BROAD).
+enum class GyroHold { kPrevious, kCurrent };
 
 struct EstimateConfig {
   FilterKind filter{FilterKind::kFull};
@@ -32,6 +38,14 @@ struct EstimateConfig {
   bool estimate_mag_reference{false};
   // Skip the first seconds of the run in the RMSE/NEES statistics (convergence) [s].
   double score_after_s{0.0};
+  // AHRS: the initial gyro bias is the mean gyro of the init window (else zero).
+  bool init_gyro_bias_from_window{false};
+  // The init window must be still: an InputError if any gyro sample in it exceeds this rate
+  // [rad/s] (inf: no check, the thesis's assumption).
+  double init_max_rate_rad_s{std::numeric_limits<double>::infinity()};
+  GyroHold gyro_hold{GyroHold::kPrevious};
+  // Full filter: IR plausibility range and the divergence supervisor (supervisor.hpp).
+  FaultHandlingConfig faults{};
 };
 
 /// Loads an estimation config (YAML; unknown keys are errors, see docs/configuration.md) over the
@@ -47,6 +61,9 @@ struct StateScore {
 struct KindStats {
   std::string name;
   std::uint64_t accepted{0}, rejected{0}, invalid{0};
+  // AHRS real-data options: samples whose R was inflated (downweighted), samples not used by the
+  // motion / disturbance checks before the gate (rejected_by_check; not in `rejected`).
+  std::uint64_t downweighted{0}, rejected_by_check{0};
   double mean_nis{0.0};
   int dof{0};
   math::Interval nis_bounds{};  // 95 % for the mean NIS over the accepted+rejected samples
@@ -71,6 +88,11 @@ struct EstimateSummary {
   std::vector<KindStats> measurements;
   std::uint64_t skipped_rows{0};
   Eigen::Vector3d mag_reference_ned{0, 0, 0};
+  double mag_reference_norm{std::numeric_limits<double>::quiet_NaN()};  // data unit; NaN: none
+  double init_max_rate_rad_s{0.0};      // largest gyro norm in the init window
+  Eigen::Vector3d init_gyro_mean_rad_s{0, 0, 0};
+  std::optional<estimation::AhrsCounters> ahrs_counters;  // AHRS runs: the real-data checks
+  FaultSummary faults{};  // full filter: clipping, gaps, out-of-range readings, resets
   io::JsonObject json() const;
 };
 

@@ -211,6 +211,74 @@ void read_estimator(const ConfigNode& n, InLoopEstimatorOptions& e) {
   n.read_double("init_window_s", e.init_window_s, {0.0, 60.0, true, false});
 }
 
+sensors::FaultType read_fault_type(const ConfigNode& el) {
+  std::string type;
+  std::vector<std::string> names;
+  for (const auto n : sensors::kFaultTypeNames) names.emplace_back(n);
+  if (!el.has("type")) el.fail("type", "missing key (one of ir_dead, ir_stuck, ..., time_jump)");
+  el.read_choice("type", type, names);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == type) return static_cast<sensors::FaultType>(i);
+  }
+  el.fail("type", "unknown fault type");
+}
+
+// faults: [{type, sensor, start_s, duration_s, ...}]; only the keys of the entry's type are read,
+// so a key that does not apply to it is an unknown-key error.
+void read_faults(const ConfigNode& list, std::vector<sensors::Fault>& out) {
+  using sensors::FaultType;
+  if (!list.is_sequence()) list.fail("", "expected a list of faults {type, start_s, duration_s, ...}");
+  out.clear();
+  for (const ConfigNode& el : list.elements()) {
+    if (!el.is_map()) el.fail("", "expected a map {type, start_s, duration_s, ...}");
+    sensors::Fault f;
+    f.type = read_fault_type(el);
+    f.start_s = el.require_double("start_s", Range::non_negative());
+    f.duration_s = el.require_double("duration_s", Range::positive());
+    const bool ir = f.type == FaultType::kIrDead || f.type == FaultType::kIrStuck ||
+                    f.type == FaultType::kIrSpikes || f.type == FaultType::kIrOutOfRange;
+    if (ir) {
+      std::string name;
+      if (!el.has("sensor")) el.fail("sensor", "missing key: the IR sensor (X1, X2, Y1, Y2, Z1, Z2)");
+      el.read_choice("sensor", name, {"X1", "X2", "Y1", "Y2", "Z1", "Z2"});
+      for (int i = 0; i < math::kIrSensorCount; ++i) {
+        if (math::ir_sensor_name(static_cast<math::IrSensor>(i)) == name) f.ir_sensor = i;
+      }
+    }
+    switch (f.type) {
+      case FaultType::kIrStuck:
+        if (el.has("value_m")) f.value_m = el.require_double("value_m");
+        break;
+      case FaultType::kIrOutOfRange: f.value_m = el.require_double("value_m"); break;
+      case FaultType::kIrSpikes:
+        el.read_double("probability", f.probability, Range::between(0.0, 1.0));
+        el.read_double("size_m", f.size_m);
+        break;
+      case FaultType::kMagThrottle:
+      case FaultType::kMagMagnet:
+        if (!el.has("field_body")) el.fail("field_body", "missing key: the added field [x, y, z] (earth-field units)");
+        read_vec3(el, "field_body", f.field_body);
+        break;
+      case FaultType::kGyroSaturation: f.limit = el.require_double("limit_deg_s", Range::positive()) * kDeg; break;
+      case FaultType::kAccClipping: f.limit = el.require_double("limit_g", Range::positive()) * sensors::kGravity_m_s2; break;
+      case FaultType::kImuDrop: el.read_double("probability", f.probability, Range::between(0.0, 1.0)); break;
+      case FaultType::kTimeJump: f.jump_s = el.require_double("jump_s"); break;
+      case FaultType::kIrDead: break;
+    }
+    out.push_back(f);
+  }
+}
+
+void read_sensor_limits(const ConfigNode& n, sensors::SensorLimits& l) {
+  n.read_bool("enabled", l.enabled);
+  double deg_s = l.gyro_limit_rad_s / kDeg;
+  n.read_double("gyro_limit_deg_s", deg_s, Range::positive());
+  l.gyro_limit_rad_s = deg_s * kDeg;
+  double g = l.acc_limit_m_s2 / sensors::kGravity_m_s2;
+  n.read_double("acc_limit_g", g, Range::positive());
+  l.acc_limit_m_s2 = g * sensors::kGravity_m_s2;
+}
+
 std::vector<control::Waypoint> read_waypoints(const ConfigNode& traj, const math::Room& room) {
   const ConfigNode list = traj.child("waypoints");
   if (!list.is_sequence()) list.fail("", "expected a list of waypoints");
@@ -294,6 +362,8 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
     s.fly_on = fly_on == "truth" ? FlyOn::kTruth : FlyOn::kEstimate;
   }
   if (const auto e = root.optional_child("estimator")) read_estimator(*e, s.estimator);
+  if (const auto l = root.optional_child("sensor_limits")) read_sensor_limits(*l, s.faults.limits);
+  if (const auto f = root.optional_child("faults")) read_faults(*f, s.faults.faults);
   root.check_unknown_keys();
   if (!math::contains(s.room, s.initial.position_ned_m)) {
     const auto i = root.optional_child("initial");
@@ -358,6 +428,7 @@ void validate(const Scenario& s) {
   if (!(s.estimator.init_window_s > 0.0 && s.estimator.init_window_s <= 60.0)) {
     throw std::invalid_argument("estimator.init_window_s must lie in (0, 60] s");
   }
+  sensors::validate(s.faults);
   if (s.waypoints.empty()) throw std::invalid_argument("at least one waypoint is needed");
   for (const auto& w : s.waypoints) {
     if (!math::contains(s.room, w.position_ned_m)) throw std::invalid_argument("a waypoint is outside the room");

@@ -11,6 +11,7 @@
 #include "quadnav/control/controller.hpp"
 #include "quadnav/control/trajectory.hpp"
 #include "quadnav/math/room.hpp"
+#include "quadnav/sensors/faults.hpp"
 #include "quadnav/sensors/suite.hpp"
 #include "quadnav/vehicle/params.hpp"
 
@@ -82,6 +83,8 @@ struct Scenario {
   TelemetryOptions telemetry{};
   FlyOn fly_on{FlyOn::kTruth};
   InLoopEstimatorOptions estimator{};
+  // Sensor limits and injected faults (keys `sensor_limits`, `faults`; docs/reliability.md).
+  sensors::FaultConfig faults{};
 };
 
 /// The thesis flight of figures 4-8/4-9 as we reconstruct it (the figures are missing from the

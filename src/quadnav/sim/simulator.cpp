@@ -69,9 +69,13 @@ Simulator::Simulator(const Scenario& scenario, std::unique_ptr<StateSource> sour
       model_(scenario.vehicle),
       controller_(controller_params_for(scenario)),
       sensors_(scenario.sensors, scenario.seed),
+      faults_(scenario.faults, scenario.seed),
       source_(source ? std::move(source) : std::make_unique<TruthSource>()) {
   hold_us_ = source_->hold_us();
   truth_ = initial_truth(scenario_);
+  const double w_max = vehicle::max_rotor_speed_rad_s(scenario_.vehicle);
+  max_thrust_N_ = 4.0 * scenario_.vehicle.thrust_factor_N_s2 * w_max * w_max;
+  throttle_ = scenario_.vehicle.mass_kg * scenario_.vehicle.gravity_m_s2 / max_thrust_N_;  // hover
   for (int i = 0; i < 4; ++i) {
     voltage_V_(i) = vehicle::clamp_motor_voltage(
         scenario_.vehicle, vehicle::motor_voltage_for_rotor_speed(scenario_.vehicle, truth_.rotor_speed_rad_s(i)));
@@ -134,7 +138,19 @@ void Simulator::step(const SimObservers& observers) {
     sensors_.sample(time_us_, st, sample_);
     sample_empty_ = false;
     next_sensor_us_ = sensors_.next_sample_time_us();
-    if (observers.sensors && sample_.any()) observers.sensors(sample_);
+    // Fault times count from the release, as the disturbances'.
+    const double t_fault_s = time_us_ < hold_us_ ? -1.0 : static_cast<double>(time_us_ - hold_us_) * 1e-6;
+    if (faults_.any()) faults_.apply(t_fault_s, throttle_, scenario_.sensors.mag.normalise, sample_);
+    const std::uint64_t log_us = sample_.any() ? faults_.log_time_us(t_fault_s, time_us_) : time_us_;
+    if (observers.sensors && sample_.any()) {
+      if (log_us == time_us_) {
+        observers.sensors(sample_);
+      } else {  // a time jump: only the logged stamp moves
+        sensors::SensorSample shifted = sample_;
+        shifted.time_us = log_us;
+        observers.sensors(shifted);
+      }
+    }
   } else {
     if (!sample_empty_) {  // clearing the whole sample at every physics step is costly
       sample_ = sensors::SensorSample{};
@@ -159,6 +175,7 @@ void Simulator::step(const SimObservers& observers) {
           scenario_.vehicle, vehicle::motor_voltage_for_rotor_speed(scenario_.vehicle, rec.output.rotor_speed_cmd_rad_s(i)));
     }
     rec.motor_voltage_V = voltage_V_;
+    throttle_ = rec.output.U(0) / max_thrust_N_;
     rec.rotor_speed_rad_s = truth_.rotor_speed_rad_s;
     ++controller_ticks_;
     if (rec.output.saturated[0] || rec.output.saturated[1] || rec.output.saturated[2] || rec.output.saturated[3]) {

@@ -93,6 +93,8 @@ class Simulator {
   [[nodiscard]] bool log_due() const { return time_us_ >= next_log_us_; }
   /// Specific force (5-4) at the current state with the current voltages.
   [[nodiscard]] Eigen::Vector3d specific_force_body_m_s2() const;
+  /// What the fault stage (scenario `sensor_limits`, `faults`) did so far.
+  [[nodiscard]] const sensors::FaultCounters& fault_counters() const { return faults_.counters(); }
 
  private:
   vehicle::ExternalWrench disturbance_at(std::uint64_t time_us) const;
@@ -104,6 +106,9 @@ class Simulator {
   vehicle::VehicleModel model_;  // built once from scenario_.vehicle (after validate(scenario))
   control::CascadedController controller_;
   sensors::SensorSuite sensors_;
+  sensors::FaultStage faults_;           // after the sensor models, its own random stream
+  double max_thrust_N_{0.0};             // 4 b Omega_max^2, for the throttle of mag_throttle
+  double throttle_{0.0};                 // last commanded U1 / max_thrust_N_
   std::unique_ptr<StateSource> source_;
   vehicle::VehicleState truth_{};
   Eigen::Vector4d voltage_V_{0, 0, 0, 0};

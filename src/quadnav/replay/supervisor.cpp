@@ -1,0 +1,167 @@
+#include "quadnav/replay/supervisor.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "quadnav/math/statistics.hpp"
+
+namespace quadnav::replay {
+namespace {
+
+std::uint64_t to_us(double s) { return static_cast<std::uint64_t>(std::llround(s * 1e6)); }
+
+}  // namespace
+
+DivergenceSupervisor::DivergenceSupervisor(const SupervisorConfig& config, const math::Room& room)
+    : config_(config), room_(room) {
+  const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  if (!(config.room_margin_m >= 0.0) || !std::isfinite(config.room_margin_m)) {
+    throw std::invalid_argument("supervisor.room_margin_m must be finite and >= 0");
+  }
+  if (!positive(config.nis_window_s)) throw std::invalid_argument("supervisor.nis_window_s must be > 0");
+  if (!(config.nis_hold_s >= 0.0) || !std::isfinite(config.nis_hold_s)) {
+    throw std::invalid_argument("supervisor.nis_hold_s must be finite and >= 0");
+  }
+  if (!(config.nis_probability > 0.0 && config.nis_probability < 1.0)) {
+    throw std::invalid_argument("supervisor.nis_probability must lie in (0, 1)");
+  }
+  if (!(config.min_interval_s >= 0.0) || !std::isfinite(config.min_interval_s)) {
+    throw std::invalid_argument("supervisor.min_interval_s must be finite and >= 0");
+  }
+  if (!positive(config.reinit_window_s)) throw std::invalid_argument("supervisor.reinit_window_s must be > 0");
+}
+
+void DivergenceSupervisor::add_measurements(std::uint64_t time_us, const std::optional<Eigen::Vector3d>& acc_m_s2,
+                                            const std::optional<Eigen::Vector3d>& mag,
+                                            const std::array<std::optional<double>, 6>& ir_m) {
+  Meas m{time_us, {}, {}, {}};
+  if (acc_m_s2 && acc_m_s2->allFinite()) m.acc = acc_m_s2;
+  if (mag && mag->allFinite() && mag->norm() > 0.0) m.mag = mag->normalized();
+  for (std::size_t i = 0; i < 6; ++i) {
+    if (ir_m[i] && std::isfinite(*ir_m[i])) m.ir[i] = ir_m[i];
+  }
+  recent_.push_back(m);
+  const std::uint64_t keep = to_us(config_.reinit_window_s);
+  while (!recent_.empty() && recent_.front().time_us + keep < time_us) recent_.pop_front();
+}
+
+void DivergenceSupervisor::add_nis(int kind, std::uint64_t time_us, double nis, int dof) {
+  if (kind < 0 || kind >= estimation::kFullKinds || !std::isfinite(nis) || dof <= 0) return;
+  Window& w = nis_[static_cast<std::size_t>(kind)];
+  w.samples.push_back({time_us, nis});
+  w.sum += nis;
+  w.dof = dof;
+}
+
+void DivergenceSupervisor::trim(std::uint64_t time_us) {
+  const std::uint64_t span = to_us(config_.nis_window_s);
+  for (Window& w : nis_) {
+    while (!w.samples.empty() && w.samples.front().time_us + span < time_us) {
+      w.sum -= w.samples.front().nis;
+      w.samples.pop_front();
+    }
+    if (w.samples.empty()) w.sum = 0.0;  // no drift of the running sum
+  }
+}
+
+bool DivergenceSupervisor::window_above(const Window& w) const {
+  const auto n = static_cast<int>(w.samples.size());
+  if (n < 3 || w.dof <= 0) return false;
+  // The mean of n independent chi2(dof) NIS values is chi2(n dof) / n.
+  const double bound = math::chi2_quantile(config_.nis_probability, n * w.dof) / n;
+  return w.sum / n > bound;
+}
+
+std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t time_us,
+                                                                estimation::FullFilter& filter,
+                                                                std::uint8_t ir_mask) {
+  if (!config_.enabled || !filter.initialised()) return std::nullopt;
+  trim(time_us);
+  const bool quiet = last_reset_us_ && time_us < *last_reset_us_ + to_us(config_.min_interval_s);
+
+  // Criterion 1: the position left the room by the margin.
+  const auto& x = filter.state();
+  const double mg = config_.room_margin_m;
+  const bool outside = !(x(estimation::kNavX) > -mg && x(estimation::kNavX) < room_.x_room_m + mg &&
+                         x(estimation::kNavY) > -mg && x(estimation::kNavY) < room_.y_room_m + mg &&
+                         x(estimation::kNavZ) > -room_.z_room_m - mg && x(estimation::kNavZ) < mg);
+  // Criterion 2: most IR kinds that report have their window mean NIS above the bound (one faulty
+  // sensor is its gate's business, not a divergence), held for nis_hold_s.
+  int reporting = 0, above = 0;
+  for (int s = 0; s < 6; ++s) {
+    const Window& w = nis_[static_cast<std::size_t>(estimation::ir_kind(s))];
+    if (w.samples.size() < 3) continue;
+    ++reporting;
+    if (window_above(w)) ++above;
+  }
+  const bool ir_bad = reporting >= 2 && 2 * above > reporting;
+  if (!ir_bad) ir_above_since_us_.reset();
+  else if (!ir_above_since_us_) ir_above_since_us_ = time_us;
+  const bool mag_bad = config_.mag_nis && window_above(nis_[estimation::kFullMag]);
+  if (!mag_bad) mag_above_since_us_.reset();
+  else if (!mag_above_since_us_) mag_above_since_us_ = time_us;
+
+  const std::uint64_t hold = to_us(config_.nis_hold_s);
+  std::string reason;
+  if (outside) reason = "position_outside_room";
+  else if (ir_above_since_us_ && time_us >= *ir_above_since_us_ + hold) reason = "ir_nis";
+  else if (mag_above_since_us_ && time_us >= *mag_above_since_us_ + hold) reason = "mag_nis";
+  if (reason.empty() || quiet) return std::nullopt;
+
+  // Re-initialise from the recent samples.
+  Eigen::Vector3d acc = Eigen::Vector3d::Zero(), mag = Eigen::Vector3d::Zero();
+  int n_acc = 0, n_mag = 0;
+  std::array<double, 6> ir_sum{};
+  std::array<int, 6> ir_n{};
+  const double diagonal = std::sqrt(room_.x_room_m * room_.x_room_m + room_.y_room_m * room_.y_room_m +
+                                    room_.z_room_m * room_.z_room_m);
+  for (const Meas& m : recent_) {
+    if (m.acc) { acc += *m.acc; ++n_acc; }
+    if (m.mag) { mag += *m.mag; ++n_mag; }
+    for (std::size_t i = 0; i < 6; ++i) {
+      // A range longer than the room's diagonal (or not positive) cannot be a wall: not used.
+      if (m.ir[i] && ((ir_mask >> i) & 1u) && *m.ir[i] > 0.0 && *m.ir[i] <= diagonal) {
+        ir_sum[i] += *m.ir[i];
+        ++ir_n[i];
+      }
+    }
+  }
+  if (n_acc == 0 || n_mag == 0 || mag.norm() == 0.0) return std::nullopt;  // nothing to start from
+  estimation::FullFilter::Ranges ranges{};
+  for (std::size_t i = 0; i < 6; ++i) {
+    if (ir_n[i] > 0) ranges[i] = ir_sum[i] / ir_n[i];
+  }
+  filter.initialise_from_samples(time_us, acc / n_acc, mag / n_mag, ranges, n_acc);
+  ResetEvent ev{static_cast<double>(time_us) * 1e-6, reason};
+  resets_.push_back(ev);
+  last_reset_us_ = time_us;
+  for (Window& w : nis_) w = Window{};
+  ir_above_since_us_.reset();
+  mag_above_since_us_.reset();
+  return ev;
+}
+
+io::JsonObject FaultSummary::json() const {
+  io::JsonObject j;
+  j.add("gyro_clipped", static_cast<unsigned long long>(imu.gyro_clipped));
+  j.add("acc_clipped", static_cast<unsigned long long>(imu.acc_clipped));
+  j.add("imu_gaps", static_cast<unsigned long long>(imu.gaps));
+  j.add("max_imu_gap_s", imu.max_gap_s);
+  j.add("nonfinite_imu", static_cast<unsigned long long>(imu.nonfinite_imu));
+  j.add("ir_out_of_range", static_cast<unsigned long long>(ir_out_of_range));
+  j.add("time_backwards_rows", static_cast<unsigned long long>(time_backwards_rows));
+  io::JsonObject sup;
+  sup.add("enabled", supervisor_enabled);
+  sup.add("reset_count", static_cast<unsigned long long>(resets.size()));
+  std::string list = "[";
+  for (std::size_t i = 0; i < resets.size(); ++i) {
+    list += (i ? ", " : "") + std::string("{\"t_s\": ") + io::format_double(resets[i].t_s) +
+            ", \"reason\": " + io::json_escape(resets[i].reason) + "}";
+  }
+  sup.add_raw("resets", list + "]");
+  j.add("supervisor", sup);
+  return j;
+}
+
+}  // namespace quadnav::replay
