@@ -10,6 +10,18 @@ function(quadnav_target_flags target)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
       -fno-sanitize-recover=all)
     target_link_options(${target} PUBLIC -fsanitize=address,undefined)
+    if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+      # The sanitizer build uses clang-14 (scripts/test, scripts/fuzz); the gcc Release build is the
+      # warnings gate. clang's extra warnings (e.g. -Wunused-private-field) are shown here, not
+      # fatal, so that a clang-only warning never stops the runtime checks.
+      target_compile_options(${target} PRIVATE -Wno-error)
+    endif()
+  endif()
+  if(QUADNAV_FUZZ)
+    # Coverage instrumentation for libFuzzer in every module (the fuzz targets add
+    # -fsanitize=fuzzer, which links libFuzzer's main). Tests built in the same tree carry the
+    # instrumentation too; without libFuzzer the sanitizer runtime's no-op callbacks take it.
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
   endif()
 endfunction()
 

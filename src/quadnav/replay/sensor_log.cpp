@@ -29,6 +29,9 @@ std::array<std::optional<std::size_t>, 3> cols3(const io::CsvTable& t, const std
   return {col(t, a), col(t, b), col(t, c)};
 }
 
+// Above this t_s * 1e6 leaves the range of llround (2^63 us); such a time is skipped, not wrapped.
+constexpr double kMaxTime_s = 9.0e12;
+
 }  // namespace
 
 std::uint64_t seconds_to_us(double t_s) { return static_cast<std::uint64_t>(std::llround(t_s * 1e6)); }
@@ -62,11 +65,12 @@ SensorLog parse_sensor_log(const io::CsvTable& t) {
   for (std::size_t k = 0; k < t.rows.size(); ++k) {
     const auto& row = t.rows[k];
     const double ts = row[*tcol];
-    if (std::isnan(ts) || ts < 0.0 || (last_us && seconds_to_us(ts) <= *last_us)) {
+    if (std::isnan(ts) || ts < 0.0 || ts > kMaxTime_s || (last_us && seconds_to_us(ts) <= *last_us)) {
       ++log.skipped_time;
-      log.skipped.push_back({t.row_lines[k], std::isnan(ts) ? "t_s missing"
-                                             : ts < 0.0   ? "t_s negative"
-                                                          : "t_s not increasing"});
+      log.skipped.push_back({t.row_lines[k], std::isnan(ts)    ? "t_s missing"
+                                             : ts < 0.0        ? "t_s negative"
+                                             : ts > kMaxTime_s ? "t_s too large"
+                                                               : "t_s not increasing"});
       continue;
     }
     SensorRow r;
@@ -130,7 +134,7 @@ ReferenceLog read_reference_log(const std::string& path) {
   std::optional<std::uint64_t> last;
   for (const auto& row : t.rows) {
     const double ts = row[*tcol];
-    if (std::isnan(ts) || ts < 0.0 || (last && seconds_to_us(ts) <= *last)) {
+    if (std::isnan(ts) || ts < 0.0 || ts > kMaxTime_s || (last && seconds_to_us(ts) <= *last)) {
       ++log.skipped;
       continue;
     }

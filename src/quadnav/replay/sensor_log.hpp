@@ -62,7 +62,7 @@ struct ReferenceLog {
 
 ReferenceLog read_reference_log(const std::string& path);
 
-/// t_s -> integer microseconds (rounded).
+/// t_s -> integer microseconds (rounded). Precondition: 0 <= t_s <= 9e12 (the readers skip other rows).
 std::uint64_t seconds_to_us(double t_s);
 
 }  // namespace quadnav::replay

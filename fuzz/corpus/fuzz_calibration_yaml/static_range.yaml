@@ -1,0 +1,4 @@
+static_segment:
+  mode: range
+  t_start_s: 1.0
+  t_end_s: 3.0

@@ -1,0 +1,1 @@
+gyro: {zero_counts: [512, 512

@@ -1,0 +1,1 @@
+gyro: {scale: 1}

@@ -1,0 +1,3 @@
+ir:
+  downward_pair: maybe
+  fuse_switch_m: [1]

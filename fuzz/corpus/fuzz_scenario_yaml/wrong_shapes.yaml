@@ -1,0 +1,3 @@
+duration_s: [1]
+trajectory: 3
+room: []
