@@ -20,6 +20,8 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_decode(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_calibrate(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_fit(CLI::App& app, const GlobalOptions& global, Command& run);
+void add_sweep(CLI::App& app, const GlobalOptions& global, Command& run);
+void add_merge(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_report(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_export(CLI::App& app, const GlobalOptions& global, Command& run);
 

@@ -1,0 +1,208 @@
+// quadnav sweep CONFIG.yaml --out DIR [--threads N] [--shard i/n] [--no-plot]
+// quadnav merge --out DIR SHARD...   (or: quadnav merge DIR SHARD...)
+// Monte Carlo over IR sensor sets (issue 6 item 2): every set x N seeded runs of one flight, the
+// full filter per set. A whole sweep writes DIR/sweep.csv, runs.csv, summary.json and
+// sweep.png (tools/plot_sweep.py, if /usr/bin/python3 has matplotlib); with --shard it writes
+// DIR/shard-i-of-n.txt instead, and `quadnav merge` joins such files into the same outputs,
+// byte for byte. docs/scaling.md shows GNU parallel and Slurm use.
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/core.h>
+
+#include "commands.hpp"
+#include "quadnav/io/error.hpp"
+#include "quadnav/sweep/sweep.hpp"
+
+namespace quadnav::app {
+namespace {
+
+std::string format_duration(double s) {
+  if (!(s >= 0) || s > 1e7) return "?";
+  const auto t = static_cast<long long>(s + 0.5);
+  if (t >= 3600) return fmt::format("{}h{:02d}m", t / 3600, static_cast<int>((t / 60) % 60));
+  if (t >= 60) return fmt::format("{}m{:02d}s", t / 60, static_cast<int>(t % 60));
+  return fmt::format("{}s", t);
+}
+
+// A one-line progress display on a terminal: done/total, rate, ETA; redrawn at most 5 times a
+// second (and at the end).
+class Progress {
+ public:
+  explicit Progress(bool enabled) : enabled_(enabled), start_(Clock::now()), last_(start_) {}
+  void update(std::size_t done, std::size_t total) {
+    if (!enabled_) return;
+    const auto now = Clock::now();
+    if (done != total && now - last_ < std::chrono::milliseconds(200)) return;
+    last_ = now;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
+    const double eta = rate > 0 ? static_cast<double>(total - done) / rate : -1.0;
+    std::fprintf(stderr, "\rsweep: %zu/%zu runs (%.0f %%), %.1f runs/s, ETA %s   ", done, total,
+                 total ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0, rate,
+                 format_duration(eta).c_str());
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  bool enabled_;
+  Clock::time_point start_, last_;
+};
+
+// tools/plot_sweep.py: next to the source tree the binary was built from, or under
+// QUADNAV_TOOLS_DIR.
+std::string plot_script() {
+  if (const char* d = std::getenv("QUADNAV_TOOLS_DIR")) return std::string(d) + "/plot_sweep.py";
+#ifdef QUADNAV_TOOLS_DIR
+  return std::string(QUADNAV_TOOLS_DIR) + "/plot_sweep.py";
+#else
+  return "tools/plot_sweep.py";
+#endif
+}
+
+// The figure, if /usr/bin/python3 with matplotlib is there; otherwise says it skipped.
+void plot(const std::string& dir, bool quiet) {
+  const std::string script = plot_script();
+  const bool have_python = std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
+  if (!have_python || !std::filesystem::exists(script)) {
+    if (!quiet) {
+      fmt::print("skipped the figure: {}\n", have_python ? script + " not found" : "/usr/bin/python3 with matplotlib not found");
+    }
+    return;
+  }
+  const std::string cmd = "/usr/bin/python3 '" + script + "' '" + dir + "/sweep.csv' '" + dir + "/sweep.png'" +
+                          " >/dev/null";
+  if (std::system(cmd.c_str()) != 0) {
+    fmt::print(stderr, "quadnav: warning: {} failed; the CSV files are complete\n", script);
+  } else if (!quiet) {
+    fmt::print("wrote {}/sweep.png\n", dir);
+  }
+}
+
+void print_table(const sweep::SweepTable& t, bool quiet, const std::string& dir) {
+  if (quiet) return;
+  const auto sums = t.summaries();
+  fmt::print("{:<20s} {:>4s} {:>9s} {:>11s} {:>10s} {:>9s} {:>8s}\n", "IR set", "rank", "condition", "pos med [m]",
+             "att [deg]", "mean NEES", "diverged");
+  for (const auto& s : sums) {
+    fmt::print("{:<20s} {:>4d} {:>9.2g} {:>11.3f} {:>10.2f} {:>9.1f} {:>8d}\n", s.name, s.observability.rank_max,
+               s.observability.condition_median, s.position_median_m, s.attitude_median_rad * 57.29577951308232,
+               s.mean_nees, s.diverged);
+  }
+  fmt::print("wrote {0}/sweep.csv {0}/runs.csv {0}/summary.json\n", dir);
+}
+
+}  // namespace
+
+void add_sweep(CLI::App& app, const GlobalOptions& global, Command& run) {
+  struct Options {
+    std::string config, out, shard;
+    unsigned threads{0};
+    bool quiet{false}, no_plot{false};
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand("sweep", "Monte Carlo over IR sensor sets: N seeded runs of one flight per set");
+  sub->add_option("config", opt->config, "sweep config YAML (configs/sweep.yaml)")->required();
+  sub->add_option("--out", opt->out, "Output directory")->required();
+  sub->add_option("--threads", opt->threads, "Worker threads (default: all cores)");
+  sub->add_option("--shard", opt->shard, "Run only slice i of n (0-based), writing DIR/shard-i-of-n.txt for `quadnav merge`");
+  sub->add_flag("--quiet", opt->quiet, "No progress line or table");
+  sub->add_flag("--no-plot", opt->no_plot, "Do not draw sweep.png");
+  sub->callback([opt, &global, &run] {
+    run = [opt, &global] {
+      const bool quiet = global.quiet || opt->quiet;
+      const sweep::SweepConfig cfg = sweep::load_sweep_config(opt->config);
+      sweep::RunOptions ro;
+      ro.threads = opt->threads;
+      if (!opt->shard.empty()) ro.shard = sweep::parse_shard(opt->shard);
+      make_output_dir(opt->out);
+      const unsigned threads = ro.threads ? ro.threads : std::max(1u, std::thread::hardware_concurrency());
+      const sweep::ItemRange range = sweep::shard_range(sweep::item_count(cfg), ro.shard);
+      if (!quiet) {
+        fmt::print("sweep over '{}' ({}): {} sets x {} runs, items {}..{} of {}, {} threads, config hash {}\n",
+                   cfg.scenario.name, cfg.scenario.source, cfg.sets.size(), cfg.runs, range.first, range.end,
+                   sweep::item_count(cfg), threads, cfg.config_hash);
+      }
+      auto progress = std::make_shared<Progress>(!quiet && ::isatty(STDERR_FILENO));
+      ro.progress = [progress](std::size_t done, std::size_t total) { progress->update(done, total); };
+      const auto t0 = std::chrono::steady_clock::now();
+      sweep::ShardResult result = sweep::run_sweep(cfg, ro);
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const std::size_t n = result.runs.size();
+      if (!opt->shard.empty()) {
+        const std::string file = fmt::format("{}/shard-{}-of-{}.txt", opt->out, ro.shard.index, ro.shard.count);
+        sweep::write_shard(result, file);
+        if (!quiet) fmt::print("{} runs in {:.1f} s ({:.2f} runs/s); wrote {}\n", n, wall, static_cast<double>(n) / wall, file);
+        return 0;
+      }
+      const sweep::SweepTable table = sweep::table_from(std::move(result));
+      sweep::write_sweep_outputs(table, opt->out);
+      if (!quiet) fmt::print("{} runs in {:.1f} s ({:.2f} runs/s)\n", n, wall, static_cast<double>(n) / wall);
+      print_table(table, quiet, opt->out);
+      if (!opt->no_plot) plot(opt->out, quiet);
+      return 0;
+    };
+  });
+}
+
+void add_merge(CLI::App& app, const GlobalOptions& global, Command& run) {
+  struct Options {
+    std::string out;
+    std::vector<std::string> shards;
+    bool no_plot{false};
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand("merge", "Join the shard files of `quadnav sweep --shard` into sweep.csv");
+  sub->add_option("--out", opt->out, "Output directory (without --out: the first positional argument)");
+  sub->add_option("shards", opt->shards, "Shard files, or directories holding shard-*-of-*.txt files")->required();
+  sub->add_flag("--no-plot", opt->no_plot, "Do not draw sweep.png");
+  sub->callback([opt, &global, &run] {
+    run = [opt, &global] {
+      if (opt->out.empty()) {  // `quadnav merge OUT SHARD_DIR...`
+        if (opt->shards.size() < 2) throw io::InputError("", 0, "--out", "give --out DIR or OUT SHARD...");
+        opt->out = opt->shards.front();
+        opt->shards.erase(opt->shards.begin());
+      }
+      std::vector<std::string> files;
+      for (const auto& s : opt->shards) {
+        if (std::filesystem::is_directory(s)) {
+          std::vector<std::string> in_dir;
+          for (const auto& e : std::filesystem::directory_iterator(s)) {
+            const std::string name = e.path().filename().string();
+            if (e.is_regular_file() && name.rfind("shard-", 0) == 0 && e.path().extension() == ".txt") {
+              in_dir.push_back(e.path().string());
+            }
+          }
+          std::sort(in_dir.begin(), in_dir.end());
+          if (in_dir.empty()) throw io::InputError(s, 0, "SHARD", "no shard-*-of-*.txt file in the directory");
+          files.insert(files.end(), in_dir.begin(), in_dir.end());
+        } else {
+          files.push_back(s);
+        }
+      }
+      std::vector<sweep::ShardResult> shards;
+      for (const auto& f : files) shards.push_back(sweep::read_shard(f));
+      const sweep::SweepTable table = sweep::merge_shards(std::move(shards), files);
+      make_output_dir(opt->out);
+      sweep::write_sweep_outputs(table, opt->out);
+      if (!global.quiet) fmt::print("merged {} shard files, {} runs\n", files.size(), table.runs.size());
+      print_table(table, global.quiet, opt->out);
+      if (!opt->no_plot) plot(opt->out, global.quiet);
+      return 0;
+    };
+  });
+}
+
+}  // namespace quadnav::app
