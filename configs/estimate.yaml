@@ -71,3 +71,25 @@ full:                      # App. H-1 tuning of the 15-state filter
   ekf:
     integrator: euler                     # euler | rk4
     discretisation: van_loan              # van_loan | thesis
+  imu_guard:                              # IMU faults (docs/reliability.md, "Faults"); on by default
+    enabled: true
+    gyro_limit_deg_s: 500.0               # [deg/s] > 0; IDG-300 full scale
+    acc_limit_m_s2: 29.418                # [m/s^2] > 0; ADXL330 full scale, 3 g
+    limit_fraction: 0.999                 # [0.5, 1]; |value| >= fraction * limit counts as clipped
+    clipped_gyro_var: 1.0                 # [(rad/s)^2] >= 0; Q (per q_sample_period_s) of a clipped gyro axis
+    clipped_acc_var: 25.0                 # [(m/s^2)^2] >= 0; Q of a clipped accelerometer axis
+    gap_periods: 5.0                      # >= 1 or .inf; gap: held IMU sample older than this many periods
+    gap_q_scale: 10.0                     # >= 1; Q factor while predicting across a gap
+
+faults:                    # full filter, offline (docs/reliability.md, "Faults"); off by default
+  ir_min_m: -.inf                         # [m]; IR readings outside [ir_min_m, ir_max_m] are not applied
+  ir_max_m: .inf                          # [m]; the Sharp sensors' union range is [0.2, 5.5] (table 7-2)
+  supervisor:                             # divergence supervisor: re-initialise from the measurements
+    enabled: false
+    room_margin_m: 0.5                    # [m] >= 0; position this far outside a wall: diverged
+    nis_window_s: 1.0                     # [s] > 0; IR NIS averaged over this window ...
+    nis_hold_s: 2.0                       # [s] >= 0; ... above its bound this long: diverged
+    nis_probability: 0.999                # (0.5, 1]; bound = chi2inv(p, n) / n
+    mag_nis: false                        # also the magnetometer's NIS as a trigger
+    min_interval_s: 2.0                   # [s] >= 0; no second reset sooner
+    reinit_window_s: 0.2                  # [s] > 0; measurements averaged for the reset

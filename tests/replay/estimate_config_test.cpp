@@ -101,6 +101,26 @@ TEST(EstimateConfig, TemplateEqualsTheBuiltInDefaultsFieldByField) {
   expect_ekf_eq(f.ekf, g.ekf);
   expect_gate_eq(f.mag_gate, g.mag_gate, "full mag_gate");
   for (std::size_t i = 0; i < 6; ++i) expect_gate_eq(f.ir_gates[i], g.ir_gates[i], "ir_gate");
+  const estimation::ImuGuardConfig &ig = f.imu_guard, &jg = g.imu_guard;
+  EXPECT_EQ(ig.enabled, jg.enabled);
+  EXPECT_DOUBLE_EQ(ig.gyro_limit_rad_s, jg.gyro_limit_rad_s);
+  EXPECT_DOUBLE_EQ(ig.acc_limit_m_s2, jg.acc_limit_m_s2);
+  EXPECT_EQ(ig.limit_fraction, jg.limit_fraction);
+  EXPECT_EQ(ig.clipped_gyro_var, jg.clipped_gyro_var);
+  EXPECT_EQ(ig.clipped_acc_var, jg.clipped_acc_var);
+  EXPECT_EQ(ig.gap_periods, jg.gap_periods);
+  EXPECT_EQ(ig.gap_q_scale, jg.gap_q_scale);
+  EXPECT_EQ(c.faults.ir_min_m, d.faults.ir_min_m);
+  EXPECT_EQ(c.faults.ir_max_m, d.faults.ir_max_m);
+  const SupervisorConfig &s = c.faults.supervisor, &t = d.faults.supervisor;
+  EXPECT_EQ(s.enabled, t.enabled);
+  EXPECT_EQ(s.room_margin_m, t.room_margin_m);
+  EXPECT_EQ(s.nis_window_s, t.nis_window_s);
+  EXPECT_EQ(s.nis_hold_s, t.nis_hold_s);
+  EXPECT_EQ(s.nis_probability, t.nis_probability);
+  EXPECT_EQ(s.mag_nis, t.mag_nis);
+  EXPECT_EQ(s.min_interval_s, t.min_interval_s);
+  EXPECT_EQ(s.reinit_window_s, t.reinit_window_s);
 }
 
 TEST(EstimateConfig, RealImuSetsTheRealDataOptions) {
@@ -123,6 +143,29 @@ std::string write_temp(const std::string& name, const std::string& text) {
   std::ofstream(path) << text;
   return path.string();
 }
+
+TEST(EstimateConfig, FaultKeysAreReadAndCheckedWithTheirLine) {
+  const std::string ok = write_temp("quadnav_est_faults.yaml",
+                                    "faults:\n  ir_min_m: 0.2\n  ir_max_m: 5.5\n  supervisor:\n    enabled: true\n"
+                                    "    nis_hold_s: 3\nfull:\n  imu_guard:\n    gyro_limit_deg_s: 300\n");
+  const EstimateConfig c = load_estimate_config(ok);
+  EXPECT_EQ(c.faults.ir_min_m, 0.2);
+  EXPECT_EQ(c.faults.ir_max_m, 5.5);
+  EXPECT_TRUE(c.faults.supervisor.enabled);
+  EXPECT_EQ(c.faults.supervisor.nis_hold_s, 3.0);
+  EXPECT_NEAR(c.full_tuning.imu_guard.gyro_limit_rad_s, 300.0 * 3.14159265358979 / 180.0, 1e-12);
+  const std::string bad = write_temp("quadnav_est_faults_bad.yaml", "faults:\n  ir_min_m: 2\n  ir_max_m: 1\n");
+  try {
+    (void)load_estimate_config(bad);
+    FAIL() << "ir_max_m below ir_min_m accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ir_max_m"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(":3"), std::string::npos) << e.what();
+  }
+  const std::string unknown = write_temp("quadnav_est_faults_unknown.yaml", "faults:\n  supervisor:\n    enable: true\n");
+  EXPECT_THROW((void)load_estimate_config(unknown), io::InputError);
+}
+
 
 TEST(EstimateConfig, NewKeysAreParsedAndValidated) {
   const std::string ok = write_temp("quadnav_cfg_ok.yaml",
