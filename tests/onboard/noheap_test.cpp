@@ -13,7 +13,17 @@ namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 
-#if !defined(__SANITIZE_ADDRESS__)
+// Under AddressSanitizer malloc belongs to ASan (gcc says so with __SANITIZE_ADDRESS__, clang with
+// __has_feature): only operator new is counted there.
+#if defined(__SANITIZE_ADDRESS__)
+#define QUADNAV_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define QUADNAV_ASAN 1
+#endif
+#endif
+
+#if !defined(QUADNAV_ASAN)
 extern "C" void* __libc_malloc(std::size_t);  // NOLINT: glibc's allocator behind malloc
 extern "C" void* __libc_calloc(std::size_t, std::size_t);
 extern "C" void* __libc_realloc(void*, std::size_t);
