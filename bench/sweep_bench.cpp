@@ -7,6 +7,10 @@
 //
 //   build-sweep/bench/sweep_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
+#include <cstdint>
+#include <utility>
+#include <vector>
+
 #include <benchmark/benchmark.h>
 
 #include "quadnav/sweep/sweep.hpp"
@@ -15,39 +19,30 @@ namespace {
 
 constexpr std::uint64_t kRuns = 4;
 
-void BM_SweepSixIr(benchmark::State& state) {
+// Runs the sweep of `sets` x `runs` with state.range(0) threads, the filter alone (no rank analysis).
+void run_sweep_benchmark(benchmark::State& state, std::vector<quadnav::estimation::IrMask> sets, std::uint64_t runs) {
   quadnav::sweep::SweepConfig config = quadnav::sweep::default_sweep_config();
-  config.sets = {quadnav::estimation::kAllIr};
-  config.runs = kRuns;
+  config.sets = std::move(sets);
+  config.runs = runs;
   quadnav::sweep::RunOptions options;
   options.threads = static_cast<unsigned>(state.range(0));
-  options.observability = false;  // the filter runs alone
-  std::size_t runs = 0;
+  options.observability = false;
+  std::size_t done = 0;
   for (auto _ : state) {
     const auto result = quadnav::sweep::run_sweep(config, options);
     benchmark::DoNotOptimize(result.runs.data());
-    runs += result.runs.size();
+    done += result.runs.size();
   }
-  state.counters["runs_per_s"] = benchmark::Counter(static_cast<double>(runs), benchmark::Counter::kIsRate);
+  state.counters["runs_per_s"] = benchmark::Counter(static_cast<double>(done), benchmark::Counter::kIsRate);
 }
+
+void BM_SweepSixIr(benchmark::State& state) { run_sweep_benchmark(state, {quadnav::estimation::kAllIr}, kRuns); }
 BENCHMARK(BM_SweepSixIr)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // The shared-flight case: one flight, the six-IR set and 7 more sets estimated on it (8 filter
 // runs per flight), as in a many-set sweep.
 void BM_SweepEightSetsOneFlight(benchmark::State& state) {
-  quadnav::sweep::SweepConfig config = quadnav::sweep::default_sweep_config();
-  config.sets = {0x3F, 0x1F, 0x17, 0x1D, 0x35, 0x15, 0x2F, 0x3E};
-  config.runs = 1;
-  quadnav::sweep::RunOptions options;
-  options.threads = static_cast<unsigned>(state.range(0));
-  options.observability = false;  // the filter runs alone
-  std::size_t runs = 0;
-  for (auto _ : state) {
-    const auto result = quadnav::sweep::run_sweep(config, options);
-    benchmark::DoNotOptimize(result.runs.data());
-    runs += result.runs.size();
-  }
-  state.counters["runs_per_s"] = benchmark::Counter(static_cast<double>(runs), benchmark::Counter::kIsRate);
+  run_sweep_benchmark(state, {0x3F, 0x1F, 0x17, 0x1D, 0x35, 0x15, 0x2F, 0x3E}, 1);
 }
 BENCHMARK(BM_SweepEightSetsOneFlight)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 

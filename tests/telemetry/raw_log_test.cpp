@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "quadnav/io/text.hpp"
 #include "quadnav/telemetry/address_map.hpp"
 #include "quadnav/telemetry/raw_log.hpp"
 #include "stream_helpers.hpp"
@@ -33,20 +34,7 @@ std::string read_text(const fs::path& p) {
   return s.str();
 }
 
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (const char c : s) {
-    if (c == sep) {
-      out.push_back(cur);
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
-}
+using io::split;
 
 TEST(TelemetryRawLog, DecodeFileEqualsDecodeBytes) {
   test::Stream s = test::make_stream(2000, 21);  // > one 64 KiB read chunk

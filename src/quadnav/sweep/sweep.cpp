@@ -1,3 +1,4 @@
+#include "quadnav/io/text.hpp"
 #include "quadnav/sweep/sweep.hpp"
 
 #include <algorithm>
@@ -138,20 +139,7 @@ std::uint64_t parse_u64(const std::string& text, const std::string& file, std::s
   return v;
 }
 
-std::vector<std::string> split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (const char c : line) {
-    if (c == sep) {
-      out.push_back(cur);
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
-}
+using io::split;
 
 bool same_observability(const SetObservability& a, const SetObservability& b) {
   auto eq = [](double x, double y) { return (std::isnan(x) && std::isnan(y)) || x == y; };
