@@ -115,6 +115,30 @@ estimation::FullTuning with_imu_period(estimation::FullTuning t, const SensorLog
 
 }  // namespace
 
+std::vector<std::string> estimate_csv_columns(FilterKind filter, bool ahrs_rest) {
+  const bool full = filter == FilterKind::kFull;
+  static const std::vector<std::string> full_states = {"x_m", "y_m", "z_m", "u_m_s", "v_m_s", "w_m_s",
+                                                       "acc_bias_x_m_s2", "acc_bias_y_m_s2", "acc_bias_z_m_s2",
+                                                       "phi_rad", "theta_rad", "psi_rad",
+                                                       "gyro_bias_x_rad_s", "gyro_bias_y_rad_s", "gyro_bias_z_rad_s"};
+  static const std::vector<std::string> ahrs_states = {"phi_rad", "theta_rad", "psi_rad",
+                                                       "gyro_bias_x_rad_s", "gyro_bias_y_rad_s", "gyro_bias_z_rad_s"};
+  const auto& states = full ? full_states : ahrs_states;
+  std::vector<std::string> columns{"t_s"};
+  for (const auto& s : states) columns.push_back(s);
+  for (const auto& s : states) columns.push_back("sigma_" + s);
+  std::vector<std::string> kinds;
+  if (full) {
+    kinds = {"mag"};
+    for (int i = 0; i < 6; ++i) kinds.push_back(std::string("ir_") + kIrNames[i]);
+  } else {
+    kinds = {"acc", "mag"};
+    if (ahrs_rest) kinds.push_back("rest");
+  }
+  for (const auto& k : kinds) columns.push_back("nis_" + k);
+  return columns;
+}
+
 EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, const ReferenceLog* reference) {
   EstimateRun run;
   const InitSamples init = collect_init(log, config.init_window_s);
@@ -132,27 +156,10 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
   Scorer score;
   score.nees_dof = 0;
 
-  // Columns.
-  const std::vector<std::string> full_states = {"x_m", "y_m", "z_m", "u_m_s", "v_m_s", "w_m_s",
-                                                "acc_bias_x_m_s2", "acc_bias_y_m_s2", "acc_bias_z_m_s2",
-                                                "phi_rad", "theta_rad", "psi_rad",
-                                                "gyro_bias_x_rad_s", "gyro_bias_y_rad_s", "gyro_bias_z_rad_s"};
-  const std::vector<std::string> ahrs_states = {"phi_rad", "theta_rad", "psi_rad",
-                                                "gyro_bias_x_rad_s", "gyro_bias_y_rad_s", "gyro_bias_z_rad_s"};
-  const auto& states = full ? full_states : ahrs_states;
-  run.columns.push_back("t_s");
-  for (const auto& s : states) run.columns.push_back(s);
-  for (const auto& s : states) run.columns.push_back("sigma_" + s);
-  std::vector<std::string> kinds;
-  if (full) {
-    kinds = {"mag"};
-    for (int i = 0; i < 6; ++i) kinds.push_back(std::string("ir_") + kIrNames[i]);
-  } else {
-    kinds = {"acc", "mag"};
-    if (rest) kinds.push_back("rest");
-  }
-  for (const auto& k : kinds) run.columns.push_back("nis_" + k);
-  const std::size_t n_states = states.size();
+  run.columns = estimate_csv_columns(config.filter, rest);
+  const std::size_t n_states = full ? static_cast<std::size_t>(estimation::NavModel::StateVector::RowsAtCompileTime)
+                                    : static_cast<std::size_t>(estimation::AhrsModel::StateVector::RowsAtCompileTime);
+  // run.columns = t_s, the n_states state names, their sigmas, the NIS per kind.
 
   estimation::AhrsSetup ahrs_setup = config.ahrs_setup;
   estimation::FullSetup full_setup = config.full_setup;
@@ -264,7 +271,7 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
     Eigen::VectorXd e = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(n_states), kNaN);
     auto put = [&](int index, double err) {
       e(index) = err;
-      score.add(score.index(states[static_cast<std::size_t>(index)]), err);
+      score.add(score.index(run.columns[1 + static_cast<std::size_t>(index)]), err);
     };
     if (full && ref->position_ned_m) for (int i = 0; i < 3; ++i) put(estimation::kNavX + i, x(estimation::kNavX + i) - (*ref->position_ned_m)(i));
     if (full && ref->velocity_body_m_s) for (int i = 0; i < 3; ++i) put(estimation::kNavU + i, x(estimation::kNavU + i) - (*ref->velocity_body_m_s)(i));

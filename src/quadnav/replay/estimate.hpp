@@ -102,6 +102,10 @@ struct EstimateRun {
   EstimateSummary summary;
 };
 
+/// Columns of estimate.csv: t_s, the states, sigma_<state>, nis_<measurement kind> (the AHRS's
+/// rest measurement only when `ahrs_rest`). The in-loop estimator writes the same file.
+std::vector<std::string> estimate_csv_columns(FilterKind filter, bool ahrs_rest = false);
+
 /// Throws io::InputError when the log cannot initialise the filter (no accelerometer or
 /// magnetometer samples in the init window, ...).
 EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, const ReferenceLog* reference = nullptr);

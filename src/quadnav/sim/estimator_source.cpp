@@ -7,6 +7,7 @@
 
 #include "quadnav/math/room.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/replay/estimate.hpp"
 
 namespace quadnav::sim {
 namespace {
@@ -137,17 +138,7 @@ control::NavState EstimatorSource::nav_state(std::uint64_t /*time_us*/) const {
 }
 
 const std::vector<std::string>& estimate_csv_columns() {
-  static const std::vector<std::string> cols = [] {
-    const char* states[] = {"x_m", "y_m", "z_m", "u_m_s", "v_m_s", "w_m_s",
-                            "acc_bias_x_m_s2", "acc_bias_y_m_s2", "acc_bias_z_m_s2",
-                            "phi_rad", "theta_rad", "psi_rad",
-                            "gyro_bias_x_rad_s", "gyro_bias_y_rad_s", "gyro_bias_z_rad_s"};
-    std::vector<std::string> c{"t_s"};
-    for (const char* s : states) c.emplace_back(s);
-    for (const char* s : states) c.push_back(std::string("sigma_") + s);
-    for (const char* k : {"mag", "ir_x1", "ir_x2", "ir_y1", "ir_y2", "ir_z1", "ir_z2"}) c.push_back(std::string("nis_") + k);
-    return c;
-  }();
+  static const std::vector<std::string> cols = replay::estimate_csv_columns(replay::FilterKind::kFull);
   return cols;
 }
 
