@@ -35,6 +35,9 @@ DivergenceSupervisor::DivergenceSupervisor(const SupervisorConfig& config, const
 void DivergenceSupervisor::add_measurements(std::uint64_t time_us, const std::optional<Eigen::Vector3d>& acc_m_s2,
                                             const std::optional<Eigen::Vector3d>& mag,
                                             const std::array<std::optional<double>, 6>& ir_m) {
+  // Off (the default): keep nothing. check_and_reset is the only reader and does nothing then, and
+  // the windows would otherwise grow for the whole log (trim runs only in check_and_reset).
+  if (!config_.enabled) return;
   Meas m{time_us, {}, {}, {}};
   if (acc_m_s2 && acc_m_s2->allFinite()) m.acc = acc_m_s2;
   if (mag && mag->allFinite() && mag->norm() > 0.0) m.mag = mag->normalized();
@@ -47,7 +50,7 @@ void DivergenceSupervisor::add_measurements(std::uint64_t time_us, const std::op
 }
 
 void DivergenceSupervisor::add_nis(int kind, std::uint64_t time_us, double nis, int dof) {
-  if (kind < 0 || kind >= estimation::kFullKinds || !std::isfinite(nis) || dof <= 0) return;
+  if (!config_.enabled || kind < 0 || kind >= estimation::kFullKinds || !std::isfinite(nis) || dof <= 0) return;
   Window& w = nis_[static_cast<std::size_t>(kind)];
   w.samples.push_back({time_us, nis});
   w.sum += nis;
