@@ -151,6 +151,27 @@ estimator:                    # the in-loop full filter of fly_on: estimate (doc
   ir: X1-X2-Y1-Y2-Z1-Z2       # IR sensors it uses (a string as `quadnav estimate --ir`; at least one)
   gate: false                 # chi-square innovation gates on the magnetometer and the IR ranges
   init_window_s: 1.0          # (0, 60] s held still at the initial state while the filter averages its first samples
+  faults:                    # IR plausibility range, divergence supervisor: as configs/estimate.yaml "faults"
+    ir_min_m: -.inf                         # [m]; IR readings outside [ir_min_m, ir_max_m] are not applied
+    ir_max_m: .inf                          # [m]; the Sharp sensors' union range is [0.2, 5.5] (table 7-2)
+    supervisor:                             # divergence supervisor: re-initialise from the measurements
+      enabled: false
+      room_margin_m: 0.5                    # [m] >= 0; position this far outside a wall: diverged
+      nis_window_s: 1.0                     # [s] > 0; IR NIS averaged over this window ...
+      nis_hold_s: 2.0                       # [s] >= 0; ... above its bound this long: diverged
+      nis_probability: 0.999                # (0.5, 1]; bound = chi2inv(p, n) / n
+      mag_nis: false                        # also the magnetometer's NIS as a trigger
+      min_interval_s: 2.0                   # [s] >= 0; no second reset sooner
+      reinit_window_s: 0.2                  # [s] > 0; measurements averaged for the reset
+  imu_guard:                 # as configs/estimate.yaml "full.imu_guard"; nominal period = the gyro sample period
+    enabled: true
+    gyro_limit_deg_s: 500.0               # [deg/s] > 0; IDG-300 full scale
+    acc_limit_m_s2: 29.418                # [m/s^2] > 0; ADXL330 full scale, 3 g
+    limit_fraction: 0.999                 # [0.5, 1]; |value| >= fraction * limit counts as clipped
+    clipped_gyro_var: 1.0                 # [(rad/s)^2] >= 0; Q (per q_sample_period_s) of a clipped gyro axis
+    clipped_acc_var: 25.0                 # [(m/s^2)^2] >= 0; Q of a clipped accelerometer axis
+    gap_periods: 5.0                      # >= 1 or .inf; gap: held IMU sample older than this many periods
+    gap_q_scale: 10.0                     # >= 1; Q factor while predicting across a gap
 
 sensor_limits:                # the IMU's full scale: every sample is clamped to it (docs/reliability.md, "Faults")
   enabled: true               # on by default: the real sensors saturate; the default flight stays far inside

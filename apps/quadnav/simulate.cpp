@@ -48,6 +48,9 @@ void add_simulate(CLI::App& app, const GlobalOptions& global, Command& run) {
           fmt::print("flown on the estimate (held {:.1f} s to initialise): estimation error rms {:.3f} m, {:.2f} deg\n",
                      static_cast<double>(s.hold_us) * 1e-6, s.estimate_position_rmse_m,
                      s.estimate_attitude_rmse_rad * 180.0 / 3.14159265358979323846);
+          for (const auto& r : s.estimate_faults.resets) {
+            fmt::print("divergence supervisor reset the filter at t = {:.3f} s ({})\n", r.t_s, r.reason);
+          }
         }
         fmt::print("wall time {:.3f} s ({:.0f}x real time)\n", s.wall_time_s, s.real_time_factor);
         fmt::print("wrote {0}/truth.csv {0}/commands.csv {0}/sensors.csv {1}{0}/summary.json\n", opt->out,

@@ -272,6 +272,107 @@ TEST(FlyOnEstimate, FlyWritesEstimateCsvWithTheColumnsOfQuadnavEstimate) {
   fs::remove_all(dir);
 }
 
+// The fault handling of `quadnav estimate` runs in the loop too: X1 and Y1 read 9 m (outside the
+// 4 m room) for 0.4 s from 5 s after the release; with `imu_gap` the IMU also drops out for 0.2 s
+// from 9 s (a gap for the IMU guard).
+Scenario with_faults(bool supervisor, bool imu_gap = false) {
+  Scenario s = on_estimate(14.0);
+  sensors::Fault ir;
+  ir.type = sensors::FaultType::kIrOutOfRange;
+  ir.start_s = 5.0;
+  ir.duration_s = 0.4;
+  ir.value_m = 9.0;
+  ir.ir_sensor = 0;  // X1
+  s.faults.faults.push_back(ir);
+  ir.ir_sensor = 2;  // Y1
+  s.faults.faults.push_back(ir);
+  s.estimator.faults.supervisor.enabled = supervisor;
+  if (!imu_gap) return s;
+  sensors::Fault drop;
+  drop.type = sensors::FaultType::kImuDrop;
+  drop.start_s = 9.0;
+  drop.duration_s = 0.2;
+  drop.probability = 1.0;
+  s.faults.faults.push_back(drop);
+  return s;
+}
+
+TEST(FlyOnEstimate, InLoopFilterStepsAsQuadnavEstimateBitForBit) {
+  // One step function (replay::FullStepper) for both: the in-loop estimate.csv equals
+  // `quadnav estimate` on the flight's own sensors.csv, byte for byte, resets included.
+  const Scenario s = with_faults(true, true);
+  const fs::path dir = fresh_dir("same_step");
+  const FlightSummary sum = fly(s, dir.string());
+  ASSERT_FALSE(sum.estimate_faults.resets.empty()) << "the supervisor never acted: the test would prove little";
+  EXPECT_EQ(sum.estimate_faults.imu.gaps, 1u);
+  EXPECT_NEAR(sum.estimate_faults.imu.max_gap_s, 0.2, 0.011);
+  const replay::SensorLog log = replay::read_sensor_log((dir / "sensors.csv").string());
+  replay::EstimateConfig cfg;
+  cfg.faults = s.estimator.faults;
+  // The in-loop filter averages the samples before the release (t < 1 s) and starts at the last.
+  const std::uint64_t t0 = log.rows.front().time_us;
+  cfg.init_window_s = static_cast<double>(999'999 - t0) * 1e-6;
+  const replay::EstimateRun offline = replay::run_estimate(log, cfg);
+  const fs::path off = dir / "offline";
+  fs::create_directories(off);
+  replay::write_estimate(offline, off.string());
+  EXPECT_EQ(slurp(dir / "estimate.csv"), slurp(off / "estimate.csv"));
+  ASSERT_EQ(offline.summary.faults.resets.size(), sum.estimate_faults.resets.size());
+  for (std::size_t i = 0; i < sum.estimate_faults.resets.size(); ++i) {
+    EXPECT_EQ(offline.summary.faults.resets[i].t_s, sum.estimate_faults.resets[i].t_s);
+    EXPECT_EQ(offline.summary.faults.resets[i].reason, sum.estimate_faults.resets[i].reason);
+  }
+  EXPECT_EQ(offline.summary.faults.imu.gaps, sum.estimate_faults.imu.gaps);
+  const std::string summary = slurp(dir / "summary.json");
+  EXPECT_NE(summary.find("\"reset_count\": " + std::to_string(sum.estimate_faults.resets.size())), std::string::npos)
+      << summary;
+  fs::remove_all(dir);
+}
+
+TEST(FlyOnEstimate, SupervisorKeepsTheFlightGoingWhereTheUnsupervisedRunStops) {
+  // Without the supervisor the out-of-room ranges drag the estimate out and the run stops.
+  try {
+    (void)fly(with_faults(false), "");
+    FAIL() << "the unsupervised run did not stop";
+  } catch (const EstimatorDiverged& e) {
+    EXPECT_GE(e.time_us(), 6'000'000u);  // the fault starts 5 s after the 1-s release
+    EXPECT_LT(e.time_us(), 7'000'000u);
+  }
+  // With it the filter is reset from the measurements, the flight completes, and the estimate is
+  // back to its fault-free accuracy after the last reset.
+  const Scenario s = with_faults(true);
+  Simulator sim(s, std::make_unique<EstimatorSource>(estimator_source_config(s)));
+  const auto& src = dynamic_cast<const EstimatorSource&>(sim.source());
+  double worst_late_m = 0.0;
+  SimObservers obs;
+  std::uint64_t last_reset_us = 0;
+  obs.sensors = [&](const sensors::SensorSample&) {
+    const auto f = src.faults();
+    if (!f.resets.empty()) last_reset_us = static_cast<std::uint64_t>(std::llround(f.resets.back().t_s * 1e6));
+    if (!src.initialised() || last_reset_us == 0 || sim.time_us() < last_reset_us + 3'000'000u) return;
+    const Eigen::Vector3d p = src.filter().state().segment<3>(estimation::kNavX);
+    worst_late_m = std::max(worst_late_m, (p - sim.truth().position_ned_m).norm());
+  };
+  sim.run(obs);
+  EXPECT_GE(sim.time_us(), sim.end_time_us());
+  const auto f = src.faults();
+  ASSERT_FALSE(f.resets.empty());
+  EXPECT_EQ(f.resets.front().reason, "position_outside_room");
+  EXPECT_GT(last_reset_us, 6'000'000u);
+  std::printf("figure: supervised in-loop run: %zu resets (last at %.3f s); position error 3 s after it <= %.3f m\n",
+              f.resets.size(), static_cast<double>(last_reset_us) * 1e-6, worst_late_m);
+  EXPECT_LT(worst_late_m, 0.15);
+}
+
+TEST(FlyOnEstimate, IrPlausibilityRangeRejectsTheOutOfRoomReadings) {
+  Scenario s = with_faults(false);
+  s.estimator.faults.ir_max_m = 5.5;  // the Sharp sensors' union range (table 7-2)
+  const FlightSummary sum = fly(s, "");
+  EXPECT_GT(sum.estimate_faults.ir_out_of_range, 10u);
+  EXPECT_TRUE(sum.estimate_faults.resets.empty());
+  EXPECT_LT(sum.estimate_position_max_m, 0.2);
+}
+
 // ---- scenario keys ---------------------------------------------------------------------------
 
 const char* kMinimal =
@@ -301,6 +402,20 @@ TEST(FlyOnEstimateScenario, KeysAreRead) {
   EXPECT_EQ(c.init_window_us, 500'000u);
   EXPECT_TRUE(c.tuning.mag_gate.enabled);
   EXPECT_TRUE(c.tuning.ir_gates[5].enabled);
+  EXPECT_FALSE(c.faults.supervisor.enabled);
+  EXPECT_DOUBLE_EQ(c.tuning.imu_guard.nominal_period_s, 0.01);  // the gyro's 100 Hz
+  const Scenario f = load_scenario_string(std::string(kMinimal) +
+                                              "estimator:\n"
+                                              "  faults: {ir_max_m: 5.5, supervisor: {enabled: true, room_margin_m: 0.3}}\n"
+                                              "  imu_guard: {gap_periods: 3, clipped_acc_var: 9}\n",
+                                          "faults.yaml");
+  EXPECT_EQ(f.estimator.faults.ir_max_m, 5.5);
+  EXPECT_TRUE(f.estimator.faults.supervisor.enabled);
+  EXPECT_EQ(f.estimator.faults.supervisor.room_margin_m, 0.3);
+  EXPECT_EQ(f.estimator.imu_guard.gap_periods, 3.0);
+  const EstimatorSourceConfig fc = estimator_source_config(f);
+  EXPECT_EQ(fc.tuning.imu_guard.clipped_acc_var, 9.0);
+  EXPECT_TRUE(fc.faults.supervisor.enabled);
 }
 
 struct BadKey {
@@ -334,7 +449,12 @@ INSTANTIATE_TEST_SUITE_P(
                       BadKey{"gate_type", "estimator:\n  gate: maybe\n", "estimator.gate", 6},
                       BadKey{"window_zero", "estimator:\n  init_window_s: 0\n", "estimator.init_window_s", 6},
                       BadKey{"window_nan", "estimator:\n  init_window_s: .nan\n", "estimator.init_window_s", 6},
-                      BadKey{"unknown_key", "estimator:\n  gates: true\n", "estimator.gates", 6}),
+                      BadKey{"unknown_key", "estimator:\n  gates: true\n", "estimator.gates", 6},
+                      BadKey{"ir_max_below_min", "estimator:\n  faults:\n    ir_min_m: 2\n    ir_max_m: 1\n",
+                             "estimator.faults.ir_max_m", 8},
+                      BadKey{"supervisor_key", "estimator:\n  faults:\n    supervisor: {enable: true}\n",
+                             "estimator.faults.supervisor.enable", 7},
+                      BadKey{"guard_type", "estimator:\n  imu_guard:\n    enabled: often\n", "estimator.imu_guard.enabled", 7}),
     [](const ::testing::TestParamInfo<BadKey>& p) { return std::string(p.param.name); });
 
 }  // namespace

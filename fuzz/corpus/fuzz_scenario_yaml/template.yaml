@@ -145,3 +145,50 @@ telemetry:                    # the simulated downlink (docs/telemetry.md, "The 
   raw_bin: false              # true: also write DIR/raw.bin, the byte stream of 8-1 (60 bytes a pack at 100.8065 Hz)
   byte_error_rate: 0.0        # [0, 1] each byte replaced by a different random byte with this probability (seeded)
   ir_interference_p: 0.1      # [0, 1] chance that an IR update reads another sensor's beam (5-4-1; calibration/ir_signal.hpp)
+
+fly_on: truth                 # truth | estimate: what the controller flies on (quadnav simulate --fly-on overrides)
+estimator:                    # the in-loop full filter of fly_on: estimate (docs/control.md, "Flying on the estimate")
+  ir: X1-X2-Y1-Y2-Z1-Z2       # IR sensors it uses (a string as `quadnav estimate --ir`; at least one)
+  gate: false                 # chi-square innovation gates on the magnetometer and the IR ranges
+  init_window_s: 1.0          # (0, 60] s held still at the initial state while the filter averages its first samples
+  faults:                    # IR plausibility range, divergence supervisor: as configs/estimate.yaml "faults"
+    ir_min_m: -.inf                         # [m]; IR readings outside [ir_min_m, ir_max_m] are not applied
+    ir_max_m: .inf                          # [m]; the Sharp sensors' union range is [0.2, 5.5] (table 7-2)
+    supervisor:                             # divergence supervisor: re-initialise from the measurements
+      enabled: false
+      room_margin_m: 0.5                    # [m] >= 0; position this far outside a wall: diverged
+      nis_window_s: 1.0                     # [s] > 0; IR NIS averaged over this window ...
+      nis_hold_s: 2.0                       # [s] >= 0; ... above its bound this long: diverged
+      nis_probability: 0.999                # (0.5, 1]; bound = chi2inv(p, n) / n
+      mag_nis: false                        # also the magnetometer's NIS as a trigger
+      min_interval_s: 2.0                   # [s] >= 0; no second reset sooner
+      reinit_window_s: 0.2                  # [s] > 0; measurements averaged for the reset
+  imu_guard:                 # as configs/estimate.yaml "full.imu_guard"; nominal period = the gyro sample period
+    enabled: true
+    gyro_limit_deg_s: 500.0               # [deg/s] > 0; IDG-300 full scale
+    acc_limit_m_s2: 29.418                # [m/s^2] > 0; ADXL330 full scale, 3 g
+    limit_fraction: 0.999                 # [0.5, 1]; |value| >= fraction * limit counts as clipped
+    clipped_gyro_var: 1.0                 # [(rad/s)^2] >= 0; Q (per q_sample_period_s) of a clipped gyro axis
+    clipped_acc_var: 25.0                 # [(m/s^2)^2] >= 0; Q of a clipped accelerometer axis
+    gap_periods: 5.0                      # >= 1 or .inf; gap: held IMU sample older than this many periods
+    gap_q_scale: 10.0                     # >= 1; Q factor while predicting across a gap
+
+sensor_limits:                # the IMU's full scale: every sample is clamped to it (docs/reliability.md, "Faults")
+  enabled: true               # on by default: the real sensors saturate; the default flight stays far inside
+  gyro_limit_deg_s: 500.0     # IDG-300 +-500 deg/s
+  acc_limit_g: 3.0            # ADXL330 +-3 g (g = 9.806 m/s^2)
+
+# Injected faults (docs/reliability.md, "Faults"): a list; none by default. Times count from the
+# release (as the disturbances). Every entry has type, start_s >= 0 and duration_s > 0; IR faults
+# name the sensor (X1 X2 Y1 Y2 Z1 Z2); a key that does not apply to the type is an error.
+faults: []
+#  - {type: ir_dead, sensor: X1, start_s: 8.0, duration_s: 3.0}                 # no samples
+#  - {type: ir_stuck, sensor: Z1, start_s: 8.0, duration_s: 3.0, value_m: 0.6}  # value_m optional: default the last good reading
+#  - {type: ir_spikes, sensor: Y1, start_s: 8.0, duration_s: 3.0, probability: 0.3, size_m: 1.0}  # +-size_m with probability (per sample)
+#  - {type: ir_out_of_range, sensor: X2, start_s: 8.0, duration_s: 3.0, value_m: 9.0}  # every sample reads value_m
+#  - {type: mag_throttle, start_s: 8.0, duration_s: 3.0, field_body: [0.0, 0.8, 0.0]}   # adds field_body x (U1 / max thrust), earth-field units
+#  - {type: mag_magnet, start_s: 8.0, duration_s: 3.0, field_body: [0.4, 0.0, 0.2]}     # adds field_body, earth-field units
+#  - {type: gyro_saturation, start_s: 8.0, duration_s: 3.0, limit_deg_s: 3.0}   # the gyro clips at +-limit during the window
+#  - {type: acc_clipping, start_s: 8.0, duration_s: 3.0, limit_g: 0.95}         # the accelerometer clips at +-limit
+#  - {type: imu_drop, start_s: 8.0, duration_s: 0.3, probability: 1.0}          # each IMU sample (gyro + acc) dropped with probability
+#  - {type: time_jump, start_s: 8.0, duration_s: 3.0, jump_s: 0.5}              # logged time stamps offset by jump_s during the window

@@ -9,6 +9,7 @@
 #include "quadnav/io/error.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
+#include "quadnav/replay/full_step.hpp"
 
 namespace quadnav::replay {
 namespace {
@@ -187,10 +188,13 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
     if (ahrs_setup.mag_reference_norm) run.summary.mag_reference_norm = *ahrs_setup.mag_reference_norm;
   }
 
-  std::optional<Eigen::Vector3d> last_gyro, last_acc;
+  // AHRS: the gyro sample held over the next prediction. Full filter: the shared step (full_step.hpp).
+  std::optional<Eigen::Vector3d> last_gyro;
+  std::optional<FullStepper> stepper;
+  if (full) stepper.emplace(*nav, config.faults, config.ir);
   for (std::size_t k = 0; k < init.next_row; ++k) {
+    if (stepper) stepper->hold(log.rows[k]);
     if (log.rows[k].gyro_rad_s) last_gyro = log.rows[k].gyro_rad_s;
-    if (log.rows[k].acc_m_s2) last_acc = log.rows[k].acc_m_s2;
   }
   const std::uint64_t score_from_us = init.time_us + static_cast<std::uint64_t>(std::llround(config.score_after_s * 1e6));
 
@@ -198,58 +202,34 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
   run.summary.init_gyro_mean_rad_s = init.gyro;
   const bool hold_current = config.gyro_hold == GyroHold::kCurrent;
   std::vector<double> row(run.columns.size(), kNaN);
-  FaultSummary& faults = run.summary.faults;
-  DivergenceSupervisor supervisor(config.faults.supervisor, full_setup.room);
-  faults.supervisor_enabled = full && config.faults.supervisor.enabled;
-  std::uint64_t last_imu_us = init.next_row > 0 ? log.rows[init.next_row - 1].time_us : 0;
-  for (std::size_t k = 0; k < init.next_row; ++k) {
-    if (log.rows[k].gyro_rad_s && log.rows[k].acc_m_s2) last_imu_us = log.rows[k].time_us;
-  }
+  std::uint64_t ahrs_time_backwards = 0;
   for (std::size_t k = init.next_row; k < log.rows.size(); ++k) {
     const SensorRow& r = log.rows[k];
-    // A row older than the filter (a time jump back in the log) cannot be used.
-    const std::optional<std::uint64_t> filter_time = full ? nav->time_us() : ahrs->time_us();
-    if (filter_time && r.time_us < *filter_time) {
-      ++faults.time_backwards_rows;
-      continue;
-    }
     std::fill(row.begin(), row.end(), kNaN);
-    // Propagate to this sample's time with the last IMU sample held (6-10).
-    if (full) {
-      if (last_gyro && last_acc) nav->predict_guarded(r.time_us, last_imu_us, *last_gyro, *last_acc);
-    } else if (hold_current && r.gyro_rad_s) {
-      ahrs->predict(r.time_us, *r.gyro_rad_s);
-    } else if (last_gyro) {
-      ahrs->predict(r.time_us, *last_gyro);
-    }
     const std::size_t nis0 = 1 + 2 * n_states;
     if (full) {
-      if (r.mag) row[nis0] = nav->update_mag(*r.mag).nis;
-      supervisor.add_nis(estimation::kFullMag, r.time_us, row[nis0], 3);
-      for (int i = 0; i < 6; ++i) {
-        const std::optional<double>& z = r.ir_m[static_cast<std::size_t>(i)];
-        if (z && ((config.ir >> i) & 1u)) {
-          if (!(*z >= config.faults.ir_min_m && *z <= config.faults.ir_max_m)) {
-            ++faults.ir_out_of_range;  // implausible: not applied
-            continue;
-          }
-          const double nis = nav->update_ir(i, *z).nis;
-          row[nis0 + 1 + static_cast<std::size_t>(i)] = nis;
-          supervisor.add_nis(estimation::ir_kind(i), r.time_us, nis, 1);
-        }
-      }
-      supervisor.add_measurements(r.time_us, r.acc_m_s2, r.mag, r.ir_m);
-      if (const auto reset = supervisor.check_and_reset(r.time_us, *nav, config.ir)) faults.resets.push_back(*reset);
+      const FullStepResult step = stepper->step(r);
+      if (!step.used) continue;
+      std::copy(step.nis.begin(), step.nis.end(), row.begin() + static_cast<std::ptrdiff_t>(nis0));
     } else {
+      // A row older than the filter (a time jump back in the log) cannot be used.
+      if (const auto t = ahrs->time_us(); t && r.time_us < *t) {
+        ++ahrs_time_backwards;
+        continue;
+      }
+      // Propagate to this sample's time with the last gyro sample held (6-10), or this row's own.
+      if (hold_current && r.gyro_rad_s) {
+        ahrs->predict(r.time_us, *r.gyro_rad_s);
+      } else if (last_gyro) {
+        ahrs->predict(r.time_us, *last_gyro);
+      }
       if (r.acc_m_s2) row[nis0] = ahrs->update_accel(*r.acc_m_s2).nis;
       if (r.mag) row[nis0 + 1] = ahrs->update_mag(*r.mag).nis;
       if (rest && r.gyro_rad_s && r.acc_m_s2) {
         if (const auto res = ahrs->update_rest(*r.gyro_rad_s, *r.acc_m_s2)) row[nis0 + 2] = res->nis;
       }
+      if (r.gyro_rad_s) last_gyro = r.gyro_rad_s;
     }
-    if (r.gyro_rad_s) last_gyro = r.gyro_rad_s;
-    if (r.acc_m_s2) last_acc = r.acc_m_s2;
-    if (r.gyro_rad_s || r.acc_m_s2) last_imu_us = r.time_us;
 
     const Eigen::VectorXd x = full ? Eigen::VectorXd(nav->state()) : Eigen::VectorXd(ahrs->state());
     const Eigen::MatrixXd P = full ? Eigen::MatrixXd(nav->covariance()) : Eigen::MatrixXd(ahrs->covariance());
@@ -342,12 +322,13 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
     s.measurements.push_back(ks);
   };
   if (full) {
-    faults.imu = nav->imu_counters();
+    s.faults = stepper->faults();
     add_kind("mag", nav->stats(estimation::kFullMag));
     for (int i = 0; i < 6; ++i) {
       add_kind(std::string("ir_") + kIrNames[i], nav->stats(static_cast<estimation::FullMeasurementKind>(estimation::ir_kind(i))));
     }
   } else {
+    s.faults.time_backwards_rows = ahrs_time_backwards;
     const estimation::AhrsCounters& c = ahrs->counters();
     s.ahrs_counters = c;
     add_kind("acc", ahrs->stats(estimation::kAhrsAccel));

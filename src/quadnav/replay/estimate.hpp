@@ -12,6 +12,7 @@
 #include "quadnav/estimation/ahrs_filter.hpp"
 #include "quadnav/estimation/full_filter.hpp"
 #include "quadnav/estimation/observability.hpp"
+#include "quadnav/io/config.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/replay/sensor_log.hpp"
 #include "quadnav/replay/supervisor.hpp"
@@ -51,6 +52,12 @@ struct EstimateConfig {
 /// Loads an estimation config (YAML; unknown keys are errors, see docs/configuration.md) over the
 /// defaults of `base`.
 EstimateConfig load_estimate_config(const std::string& path, EstimateConfig base = {});
+
+/// The `faults` block (IR plausibility range, `supervisor`) and the `full.imu_guard` block of an
+/// estimate config, read over the values already in `f` / `g`. A scenario's `estimator` block
+/// reads the same keys for the in-loop filter.
+void read_fault_handling(const io::ConfigNode& node, FaultHandlingConfig& f);
+void read_imu_guard(const io::ConfigNode& node, estimation::ImuGuardConfig& g);
 
 struct StateScore {
   std::string name;

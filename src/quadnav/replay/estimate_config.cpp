@@ -26,6 +26,8 @@ void read_ekf(const ConfigNode& n, estimation::EkfOptions& o) {
   o.discretisation = disc == "van_loan" ? estimation::Discretisation::kVanLoan : estimation::Discretisation::kThesis;
 }
 
+}  // namespace
+
 // FullTuning::imu_guard (docs/reliability.md, "Faults"): clipping flags, gaps, non-finite samples.
 void read_imu_guard(const ConfigNode& n, estimation::ImuGuardConfig& g) {
   n.read_bool("enabled", g.enabled);
@@ -59,8 +61,6 @@ void read_fault_handling(const ConfigNode& n, FaultHandlingConfig& f) {
     s->read_double("reinit_window_s", v.reinit_window_s, Range::positive());
   }
 }
-
-}  // namespace
 
 EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
   const ConfigNode root = ConfigNode::load_file(path);

@@ -37,12 +37,15 @@ EstimatorSourceConfig estimator_source_config(const Scenario& scenario) {
   c.tuning.mag_gate.enabled = scenario.estimator.gate;
   for (auto& g : c.tuning.ir_gates) g.enabled = scenario.estimator.gate;
   c.ir = scenario.estimator.ir_mask;
+  c.faults = scenario.estimator.faults;
+  c.tuning.imu_guard = scenario.estimator.imu_guard;
+  if (c.tuning.imu_guard.nominal_period_s <= 0.0) c.tuning.imu_guard.nominal_period_s = 1.0 / scenario.sensors.gyro.rate_hz;
   c.init_window_us = static_cast<std::uint64_t>(std::llround(scenario.estimator.init_window_s * 1e6));
   return c;
 }
 
 EstimatorSource::EstimatorSource(const EstimatorSourceConfig& config)
-    : config_(config), filter_(config.setup, config.tuning) {
+    : config_(config), filter_(config.setup, config.tuning), stepper_(filter_, config.faults, config.ir) {
   if ((config_.ir & estimation::kAllIr) == 0) throw std::invalid_argument("EstimatorSource: empty IR set");
   if (config_.init_window_us == 0) throw std::invalid_argument("EstimatorSource: init_window_us must be > 0");
   if (!(config_.room_margin_m >= 0.0)) throw std::invalid_argument("EstimatorSource: room_margin_m must be >= 0");
@@ -64,7 +67,8 @@ void EstimatorSource::check(std::uint64_t time_us) const {
   if (!x.allFinite() || !filter_.covariance().allFinite()) throw EstimatorDiverged(time_us, "non-finite state or covariance");
   const Eigen::Vector3d p = x.segment<3>(estimation::kNavX);
   const math::Room& room = config_.setup.room;
-  const double m = config_.room_margin_m;
+  const double m = config_.faults.supervisor.enabled ? config_.faults.supervisor.room_margin_m + config_.room_margin_m
+                                                     : config_.room_margin_m;
   if (p(0) < -m || p(0) > room.x_room_m + m || p(1) < -m || p(1) > room.y_room_m + m || p(2) > m ||
       p(2) < -room.z_room_m - m) {
     char buf[256];
@@ -77,18 +81,23 @@ void EstimatorSource::check(std::uint64_t time_us) const {
 
 void EstimatorSource::observe(std::uint64_t time_us, const vehicle::VehicleState& /*truth: never read*/,
                               const sensors::SensorSample& s) {
-  const bool any = s.any();
+  if (!s.any()) return;
+  // Only what a log row would hold: the true biases and walls of the sample stay unread.
+  replay::SensorRow sample;
+  sample.time_us = time_us;
+  sample.gyro_rad_s = s.gyro_rad_s;
+  sample.acc_m_s2 = s.acc_m_s2;
+  sample.mag = s.mag_norm;
+  sample.ir_m = s.ir_m;
   if (!filter_.initialised()) {
     if (time_us < config_.init_window_us) {
       // Held still: average what the sensors see.
-      if (!any) return;
       if (s.acc_m_s2) { acc_sum_ += *s.acc_m_s2; ++n_acc_; }
       if (s.mag_norm) { mag_sum_ += s.mag_norm->normalized(); ++n_mag_; }
       for (std::size_t i = 0; i < 6; ++i) {
         if (s.ir_m[i]) { ir_sum_[i] += *s.ir_m[i]; ++ir_n_[i]; }
       }
-      if (s.gyro_rad_s) gyro_rad_s_ = s.gyro_rad_s;
-      if (s.acc_m_s2) acc_m_s2_ = s.acc_m_s2;
+      stepper_.hold(sample);
       last_sample_us_ = time_us;
       return;
     }
@@ -100,24 +109,16 @@ void EstimatorSource::observe(std::uint64_t time_us, const vehicle::VehicleState
       throw EstimatorDiverged(time_us, std::string("initialisation threw: ") + e.what());
     }
   }
-  if (!any) return;
   EstimatorStep step;
   step.time_us = time_us;
-  step.nis.fill(kNaN);
   try {
-    // Propagate to this sample's time with the last IMU sample held (6-10), then apply what
-    // arrived, as `quadnav estimate` does with a log.
-    if (gyro_rad_s_ && acc_m_s2_ && time_us > *filter_.time_us()) filter_.predict(time_us, *gyro_rad_s_, *acc_m_s2_);
-    if (s.mag_norm) step.nis[estimation::kFullMag] = filter_.update_mag(*s.mag_norm).nis;
-    for (int i = 0; i < 6; ++i) {
-      const auto& r = s.ir_m[static_cast<std::size_t>(i)];
-      if (r && ((config_.ir >> i) & 1u)) step.nis[static_cast<std::size_t>(estimation::ir_kind(i))] = filter_.update_ir(i, *r).nis;
-    }
+    // The step `quadnav estimate` runs on a log row.
+    replay::FullStepResult r = stepper_.step(sample);
+    step.nis = r.nis;
+    step.reset = std::move(r.reset);
   } catch (const std::exception& e) {
     throw EstimatorDiverged(time_us, std::string("the filter threw: ") + e.what());
   }
-  if (s.gyro_rad_s) gyro_rad_s_ = s.gyro_rad_s;
-  if (s.acc_m_s2) acc_m_s2_ = s.acc_m_s2;
   check(time_us);
   if (step_observer_) step_observer_(step);
 }
@@ -132,7 +133,7 @@ control::NavState EstimatorSource::nav_state(std::uint64_t /*time_us*/) const {
   n.velocity_ned_m_s = math::dcm_from_euler(n.euler_rad(0), n.euler_rad(1), n.euler_rad(2)) * v_body;  // (3-4)
   // The gyro is an input of the model (6-29), not a state: its latest sample less the estimated
   // bias is the filter's own best rate (what it integrates the attitude with).
-  const Eigen::Vector3d gyro = gyro_rad_s_ ? *gyro_rad_s_ : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d gyro = stepper_.last_gyro() ? *stepper_.last_gyro() : Eigen::Vector3d::Zero();
   n.rate_body_rad_s = gyro - x.segment<3>(estimation::kNavBiasP);
   return n;
 }

@@ -6,8 +6,10 @@
 // field, mounting points) taken from the scenario.
 //
 //   hold [0, init_window): the vehicle sits still; acc, mag and the IR ranges are averaged
-//   release:               initialise_from_samples(averages), then per sample time:
-//                          predict(last IMU held) -> update mag -> update the chosen IR ranges
+//   release:               initialise_from_samples(averages), then per sample time the step
+//                          `quadnav estimate` runs on a log (replay::FullStepper): predict with the
+//                          IMU guard (last IMU sample held) -> mag -> the chosen IR ranges inside
+//                          the plausibility range -> divergence supervisor (reset if enabled)
 //   controller tick:       NavState from the estimate, rates = last gyro - estimated gyro bias
 
 #include <array>
@@ -22,6 +24,7 @@
 
 #include "quadnav/estimation/full_filter.hpp"
 #include "quadnav/estimation/observability.hpp"
+#include "quadnav/replay/full_step.hpp"
 #include "quadnav/sim/scenario.hpp"
 #include "quadnav/sim/simulator.hpp"
 
@@ -43,13 +46,16 @@ struct EstimatorSourceConfig {
   estimation::FullTuning tuning{};
   estimation::IrMask ir{estimation::kAllIr};
   std::uint64_t init_window_us{1'000'000};  // the hold (StateSource::hold_us)
-  // The estimate may lie this far outside the room before the run is stopped (noise near a wall) [m].
+  // The estimate may lie this far outside the room before the run is stopped (noise near a wall);
+  // with the supervisor enabled, this far beyond the supervisor's own margin (it resets first) [m].
   double room_margin_m{0.25};
+  replay::FaultHandlingConfig faults{};  // IR plausibility range, divergence supervisor
 };
 
 /// The filter's setup from what the flight software would know of this scenario: gravity, the
 /// room, the magnetometer's inclination and declination, the IR mounting points; gates per
-/// scenario.estimator.gate.
+/// scenario.estimator.gate; fault handling per scenario.estimator.faults and .imu_guard (the guard's
+/// nominal period is the gyro's sample period).
 EstimatorSourceConfig estimator_source_config(const Scenario& scenario);
 
 /// One filter step (a sample time after the initialisation): NIS per measurement kind
@@ -57,12 +63,15 @@ EstimatorSourceConfig estimator_source_config(const Scenario& scenario);
 struct EstimatorStep {
   std::uint64_t time_us{0};
   std::array<double, estimation::kFullKinds> nis{};
+  std::optional<replay::ResetEvent> reset;  // the supervisor re-initialised the filter at this step
 };
 
 class EstimatorSource final : public StateSource {
  public:
   /// Throws std::invalid_argument for an empty IR set or a zero window.
   explicit EstimatorSource(const EstimatorSourceConfig& config);
+  EstimatorSource(const EstimatorSource&) = delete;  // the stepper refers to filter_
+  EstimatorSource& operator=(const EstimatorSource&) = delete;
 
   void observe(std::uint64_t time_us, const vehicle::VehicleState& truth,
                const sensors::SensorSample& sample) override;
@@ -80,6 +89,8 @@ class EstimatorSource final : public StateSource {
   [[nodiscard]] const EstimatorSourceConfig& config() const { return config_; }
   /// Samples averaged for the initialisation (accelerometer).
   [[nodiscard]] int init_samples() const { return n_acc_; }
+  /// IMU clipping and gaps, IR readings out of range, supervisor resets so far (summary.json).
+  [[nodiscard]] replay::FaultSummary faults() const { return stepper_.faults(); }
 
  private:
   void initialise();
@@ -87,6 +98,7 @@ class EstimatorSource final : public StateSource {
 
   EstimatorSourceConfig config_;
   estimation::FullFilter filter_;
+  replay::FullStepper stepper_;  // after filter_, which it steps
   std::function<void(const EstimatorStep&)> step_observer_;
   // Averages over the hold.
   Eigen::Vector3d acc_sum_{0, 0, 0}, mag_sum_{0, 0, 0};
@@ -94,8 +106,6 @@ class EstimatorSource final : public StateSource {
   std::array<double, 6> ir_sum_{};
   std::array<int, 6> ir_n_{};
   std::uint64_t last_sample_us_{0};
-  // The IMU sample held over the next prediction (6-10).
-  std::optional<Eigen::Vector3d> gyro_rad_s_, acc_m_s2_;
 };
 
 /// estimate.csv of a flight on the estimate: the columns `quadnav estimate --filter full` writes

@@ -156,6 +156,7 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
     sum.estimate_position_rmse_m = std::sqrt(est_pos_sq / n);
     sum.estimate_attitude_rmse_rad = std::sqrt(est_att_sq / (3.0 * n));
   }
+  if (estimator) sum.estimate_faults = estimator->faults();
   const control::Waypoint& last = scenario.waypoints.back();
   sum.final_error_m = (sim.truth().position_ned_m - last.position_ned_m).norm();
   sum.final_yaw_error_rad = math::wrap_pi(vehicle::euler_rad(sim.truth())(2) - last.psi_rad);
@@ -213,6 +214,7 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
         rejected.add(kinds[k], m);
       }
       e.add("measurements", rejected);
+      e.add("faults", sum.estimate_faults.json());
       j.add("estimation", e);
     }
     if (raw) {

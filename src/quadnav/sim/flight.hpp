@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "quadnav/replay/supervisor.hpp"
 #include "quadnav/sim/scenario.hpp"
 
 namespace quadnav::sim {
@@ -35,6 +36,7 @@ struct FlightSummary {
   double estimate_position_max_m{0.0};
   double estimate_attitude_rmse_rad{0.0};
   double estimate_attitude_max_rad{0.0};
+  replay::FaultSummary estimate_faults{};  // the in-loop filter's fault counts and supervisor resets
   double wall_time_s{0.0};
   double real_time_factor{0.0};  // simulated seconds per wall second (including file output)
 };

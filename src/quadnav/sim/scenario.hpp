@@ -11,6 +11,7 @@
 #include "quadnav/control/controller.hpp"
 #include "quadnav/control/trajectory.hpp"
 #include "quadnav/math/room.hpp"
+#include "quadnav/replay/supervisor.hpp"
 #include "quadnav/sensors/faults.hpp"
 #include "quadnav/sensors/suite.hpp"
 #include "quadnav/vehicle/params.hpp"
@@ -60,6 +61,11 @@ struct InLoopEstimatorOptions {
   // The vehicle is held still at its initial state this long before the flight starts while the
   // filter averages its first samples (docs/control.md) [s].
   double init_window_s{1.0};
+  // Fault handling as `quadnav estimate`'s (keys `estimator.faults`, `estimator.imu_guard`,
+  // docs/reliability.md "Faults"): IR plausibility range and divergence supervisor (off by
+  // default), IMU clipping/gap guard (on; its nominal period is the gyro's sample period).
+  replay::FaultHandlingConfig faults{};
+  estimation::ImuGuardConfig imu_guard{};
 };
 
 struct Scenario {

@@ -1,0 +1,62 @@
+#pragma once
+// One step of the full navigation filter at a sensor sample, with its fault handling: the one
+// loop body shared by `quadnav estimate` (replay::run_estimate) and the in-loop estimator
+// (sim::EstimatorSource), so a log and a live flight are filtered alike.
+//
+//   step(sample):  a sample older than the filter: not used (counted)
+//                  predict_guarded to the sample's time with the last IMU sample held (6-10)
+//                  update the magnetometer, then each IR range in the mask that passes the
+//                  plausibility range (FaultHandlingConfig::ir_min_m/ir_max_m)
+//                  the divergence supervisor: NIS windows, recent samples, reset if diverged
+//                  remember this sample's IMU values for the next prediction
+
+#include <array>
+#include <cstdint>
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "quadnav/estimation/full_filter.hpp"
+#include "quadnav/estimation/observability.hpp"
+#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/replay/supervisor.hpp"
+
+namespace quadnav::replay {
+
+/// What one step did. nis: per estimation::FullMeasurementKind, NaN where that kind did not update.
+struct FullStepResult {
+  bool used{false};  // false: the sample was older than the filter and skipped
+  std::array<double, estimation::kFullKinds> nis{};
+  std::optional<ResetEvent> reset;
+};
+
+class FullStepper {
+ public:
+  /// `filter` must outlive the stepper; it is initialised by the caller before the first step().
+  FullStepper(estimation::FullFilter& filter, const FaultHandlingConfig& faults, estimation::IrMask ir);
+
+  /// Before the filter is initialised: only remember the sample's IMU values (held over the
+  /// first prediction) and its time.
+  void hold(const SensorRow& sample);
+  FullStepResult step(const SensorRow& sample);
+
+  /// The fault counts so far (IMU guard counters from the filter, out-of-range IR readings,
+  /// samples back in time, the supervisor's resets).
+  [[nodiscard]] FaultSummary faults() const;
+  /// The latest gyro sample (held over the next prediction), if any.
+  [[nodiscard]] const std::optional<Eigen::Vector3d>& last_gyro() const { return last_gyro_; }
+
+ private:
+  void remember_imu(const SensorRow& sample);
+
+  estimation::FullFilter& filter_;
+  FaultHandlingConfig config_;
+  estimation::IrMask ir_;
+  DivergenceSupervisor supervisor_;
+  std::optional<Eigen::Vector3d> last_gyro_, last_acc_;
+  std::uint64_t last_imu_us_{0};
+  std::uint64_t ir_out_of_range_{0};
+  std::uint64_t time_backwards_{0};
+};
+
+}  // namespace quadnav::replay
