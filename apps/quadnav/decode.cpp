@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "quadnav/io/error.hpp"
+#include "quadnav/io/output.hpp"
 #include "quadnav/telemetry/raw_log.hpp"
 
 namespace quadnav::app {
@@ -42,12 +43,14 @@ void add_decode(CLI::App& app, const GlobalOptions& global, Command& run) {
                              fmt::format("no downlink frame in {} bytes: not a quadnav raw log", d.bytes));
       }
       make_output_dir(opt->out);
-      try {
-        telemetry::write_raw_csv_file(opt->out + "/raw.csv", log.records);
-        telemetry::write_error_summary_json_file(opt->out + "/errors.json", log.stats, cfg);
-      } catch (const telemetry::FileError& e) {
-        throw io::InputError(e.path(), 0, "--out", e.what());
-      }
+      // Through io's atomic files: hidden until complete, removed on SIGINT/SIGTERM, and named in
+      // the interrupt's "completed" list like every other output.
+      io::AtomicOstream raw_csv(opt->out + "/raw.csv");
+      telemetry::write_raw_csv(raw_csv, log.records);
+      io::AtomicOstream errors(opt->out + "/errors.json");
+      telemetry::write_error_summary_json(errors, log.stats, cfg);
+      raw_csv.commit();
+      errors.commit();
       if (!global.quiet) {
         const auto& p = log.stats.packs;
         fmt::print("decoded {}: {} bytes, {} frames ok\n", opt->raw, d.bytes, d.frames_ok);

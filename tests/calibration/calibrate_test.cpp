@@ -537,7 +537,10 @@ TEST(CalibrationPipeline, CalibrateFilesRunsTheWholeCommand) {
     records.push_back(r);
   }
   const std::string raw = (dir / "raw.csv").string();
-  telemetry::write_raw_csv_file(raw, records);
+  {
+    std::ofstream out(raw, std::ios::binary);
+    telemetry::write_raw_csv(out, records);
+  }
   const std::string calib = (dir / "calib.yaml").string();
   {
     std::ofstream y(calib);

@@ -27,13 +27,6 @@ fs::path temp_dir(const std::string& name) {
   return p;
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 using io::split;
 
 TEST(TelemetryRawLog, DecodeFileEqualsDecodeBytes) {
@@ -164,22 +157,6 @@ TEST(TelemetryRawLog, JsonSummaryCarriesEveryCounter) {
   }
   EXPECT_EQ(j.find(",\n}"), std::string::npos);  // no trailing commas
   EXPECT_EQ(j.find(",\n  }"), std::string::npos);
-}
-
-TEST(TelemetryRawLog, FilesAreWrittenWhole) {
-  const test::Stream s = test::make_stream(30, 24);
-  const DecodedLog log = decode_bytes(s.bytes);
-  const fs::path dir = temp_dir("write");
-  write_raw_csv_file((dir / "raw.csv").string(), log.records);
-  write_error_summary_json_file((dir / "errors.json").string(), log.stats, PackConfig{});
-  std::ostringstream csv, json;
-  write_raw_csv(csv, log.records);
-  write_error_summary_json(json, log.stats, PackConfig{});
-  EXPECT_EQ(read_text(dir / "raw.csv"), csv.str());
-  EXPECT_EQ(read_text(dir / "errors.json"), json.str());
-  EXPECT_FALSE(fs::exists(dir / "raw.csv.part"));
-  EXPECT_FALSE(fs::exists(dir / "errors.json.part"));
-  EXPECT_THROW(write_raw_csv_file((dir / "no_such_dir" / "raw.csv").string(), log.records), FileError);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <mutex>
+#include <utility>
 
 #include "quadnav/io/error.hpp"
 
@@ -274,6 +275,29 @@ std::string JsonObject::str(int indent) const {
     out += i + 1 < items_.size() ? ",\n" : "\n";
   }
   return out + std::string(static_cast<std::size_t>(indent), ' ') + "}";
+}
+
+AtomicOstream::AtomicOstream(std::string path) : std::ostream(nullptr), file_(std::move(path)) {
+  rdbuf(&buffer_);
+  exceptions(std::ios::badbit);
+}
+
+// Unbuffered here: AtomicFile's stdio stream buffers.
+AtomicOstream::Buffer::int_type AtomicOstream::Buffer::overflow(int_type c) {
+  if (traits_type::eq_int_type(c, traits_type::eof())) return traits_type::not_eof(c);
+  const char ch = traits_type::to_char_type(c);
+  file_.write(std::string_view(&ch, 1));
+  return c;
+}
+
+std::streamsize AtomicOstream::Buffer::xsputn(const char* s, std::streamsize n) {
+  file_.write(std::string_view(s, static_cast<std::size_t>(n)));
+  return n;
+}
+
+void AtomicOstream::commit() {
+  flush();
+  file_.commit();
 }
 
 void write_text_file(const std::string& path, const std::string& text) {

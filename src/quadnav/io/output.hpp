@@ -6,6 +6,8 @@
 
 #include <cstdio>
 #include <optional>
+#include <ostream>
+#include <streambuf>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -30,6 +32,32 @@ class AtomicFile {
   std::string temp_path_;
   std::FILE* file_{nullptr};
   bool committed_{false};
+};
+
+/// An std::ostream onto an AtomicFile, for writers that take a stream (telemetry's raw.csv and
+/// errors.json): the same temporary, registry and commit(). A write error throws from the stream
+/// operation (badbit is an exception here), so a failed write is never silent.
+class AtomicOstream final : public std::ostream {
+ public:
+  explicit AtomicOstream(std::string path);
+  /// Flushes and commits the file (AtomicFile::commit).
+  void commit();
+  const std::string& path() const { return file_.path(); }
+
+ private:
+  class Buffer final : public std::streambuf {
+   public:
+    explicit Buffer(AtomicFile& file) : file_(file) {}
+
+   protected:
+    int_type overflow(int_type c) override;
+    std::streamsize xsputn(const char* s, std::streamsize n) override;
+
+   private:
+    AtomicFile& file_;
+  };
+  AtomicFile file_;
+  Buffer buffer_{file_};
 };
 
 /// Removes every temporary of an uncommitted AtomicFile (async-signal-tolerant: unlink only).

@@ -47,27 +47,6 @@ void append_double(std::string& s, double v) {
   s.append(buf.data(), res.ptr);
 }
 
-// Writes `text` to a temporary beside `path` and renames it into place.
-template <typename WriteFn>
-void write_file_atomically(const std::string& path, WriteFn&& write) {
-  const std::string temp = path + ".part";
-  {
-    std::ofstream f(temp, std::ios::binary | std::ios::trunc);
-    if (!f) throw FileError(path, "cannot write: " + describe_errno());
-    write(f);
-    f.flush();
-    if (!f) {
-      std::remove(temp.c_str());
-      throw FileError(path, "write failed: " + describe_errno());
-    }
-  }
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    const std::string why = describe_errno();
-    std::remove(temp.c_str());
-    throw FileError(path, "cannot complete the file: " + why);
-  }
-}
-
 class JsonWriter {
  public:
   explicit JsonWriter(std::string& s) : s_(s) {}
@@ -255,14 +234,6 @@ void write_error_summary_json(std::ostream& out, const DecodeStats& stats, const
   j.close();
   s += '\n';
   out << s;
-}
-
-void write_raw_csv_file(const std::string& path, const std::vector<PackRecord>& records) {
-  write_file_atomically(path, [&](std::ostream& f) { write_raw_csv(f, records); });
-}
-
-void write_error_summary_json_file(const std::string& path, const DecodeStats& stats, const PackConfig& config) {
-  write_file_atomically(path, [&](std::ostream& f) { write_error_summary_json(f, stats, config); });
 }
 
 }  // namespace quadnav::telemetry

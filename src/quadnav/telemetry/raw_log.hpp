@@ -68,9 +68,7 @@ std::vector<std::string> raw_csv_columns();
 void write_raw_csv(std::ostream& out, const std::vector<PackRecord>& records);
 /// Error summary (hand-written JSON, keys in a fixed order).
 void write_error_summary_json(std::ostream& out, const DecodeStats& stats, const PackConfig& config);
-
-/// The same into files, written under a temporary name and renamed when complete. Throw FileError.
-void write_raw_csv_file(const std::string& path, const std::vector<PackRecord>& records);
-void write_error_summary_json_file(const std::string& path, const DecodeStats& stats, const PackConfig& config);
+// Files: `quadnav decode` streams these into io::AtomicOstream (temporary name, renamed when
+// complete, removed on SIGINT/SIGTERM with the other outputs).
 
 }  // namespace quadnav::telemetry
