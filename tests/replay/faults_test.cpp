@@ -263,21 +263,24 @@ TEST(Faults, GyroSaturationIsFlaggedAndItsAxisDownWeighted) {
   EXPECT_LT(o.err.after_att_rad, baseline().err.after_att_rad + 0.01);
 }
 
-// A hit from below (an upward force pulse) takes the specific force past the ADXL330's 3 g.
+// A hit from below (an upward force pulse of 30 N for 0.08 s, the vehicle rises 0.7 m) takes the
+// specific force far past the ADXL330's 3 g: the clamped samples understate the climb.
 TEST(Faults, AccelerometerClippingIsFlaggedAndDownWeighted) {
   sim::Disturbance hit;
   hit.start_s = kStart_s;
-  hit.duration_s = 0.05;
-  hit.force_body_N = {0.0, 0.0, -15.0};
+  hit.duration_s = 0.08;
+  hit.force_body_N = {0.0, 0.0, -30.0};
   const Outcome o = fly_hit(hit);
   print("acc_clipping", o);
-  EXPECT_GT(o.injected.acc_clamped, 2u);
+  EXPECT_GT(o.injected.acc_clamped, 5u);
   EXPECT_EQ(o.run.summary.faults.imu.acc_clipped, o.injected.acc_clamped);
+  // Without the flag the clamped specific force is integrated as if true.
   replay::EstimateConfig plain = robust_config();
   plain.full_tuning.imu_guard.enabled = false;
   const Outcome u = fly_hit(hit, plain);
   print("acc_clip unflagged", u);
-  EXPECT_LT(o.err.during_pos_m, 0.15);  // measured 0.080 m (unflagged the same: 5 samples)
+  EXPECT_LT(o.err.during_pos_m, 0.25);  // measured 0.195 m (unflagged 0.312 m)
+  EXPECT_LT(o.err.during_pos_m, 0.75 * u.err.during_pos_m);
   EXPECT_LT(o.err.during_att_rad, 0.09);
   EXPECT_LT(o.err.after_pos_m, baseline().err.after_pos_m + 0.05);
   EXPECT_LT(o.err.after_att_rad, baseline().err.after_att_rad + 0.01);
@@ -471,3 +474,4 @@ TEST(FaultsConfig, NoFaultsIsTheSameFlightBitForBit) {
 
 }  // namespace
 }  // namespace quadnav
+
