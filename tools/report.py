@@ -20,6 +20,7 @@ import argparse
 import json
 import math
 import os
+import signal
 import sys
 import tempfile
 
@@ -833,10 +834,27 @@ def fig_states_truth(w, truth):
     w.figure(fig, "states", "True states of the simulated flight (truth.csv)")
 
 
+class Interrupted(BaseException):
+    """SIGTERM/SIGINT: unwinds like KeyboardInterrupt, so Writer._atomic removes its temporary."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_signal(signum, _frame):
+    raise Interrupted(signum)
+
+
 if __name__ == "__main__":
+    # quadnav forwards SIGTERM/SIGINT here; without a handler SIGTERM would kill the interpreter
+    # before the temporary of the figure being written is removed.
+    signal.signal(signal.SIGTERM, _on_signal)
+    signal.signal(signal.SIGINT, _on_signal)
     try:
         main()
     except BadInput as e:
         fail(str(e))
-    except KeyboardInterrupt:
-        sys.exit(130)
+    except Interrupted as e:
+        print(f"report.py: interrupted by signal {e.signum}; no partial file left", file=sys.stderr)
+        sys.exit(128 + e.signum)

@@ -3,6 +3,8 @@
 // that runs it; the function returns the process exit code (0 ok, 2 bad input, 1 internal).
 
 #include <functional>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -27,5 +29,11 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run);
 
 /// Creates the output directory (and parents). Throws io::InputError if it cannot.
 void make_output_dir(const std::string& dir);
+
+/// Runs args[0] with args (no shell, so paths need no quoting; stdout, and with `quiet_stderr`
+/// stderr too, to /dev/null if `quiet_stdout`) and waits for it. While it runs, a SIGINT/SIGTERM to quadnav is forwarded to it
+/// and quadnav waits for it to clean up before it dies itself. Returns its exit code, or -1 if it
+/// did not exit normally; throws std::runtime_error if it cannot be started.
+int run_child(const std::vector<std::string>& args, bool quiet_stdout = false, bool quiet_stderr = false);
 
 }  // namespace quadnav::app

@@ -1,13 +1,21 @@
 // quadnav: the command-line program. `quadnav <subcommand> [options]`, `--help` on each.
 // Exit codes: 0 success, 2 bad input (the message names file, key and line), 1 internal failure.
 
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
@@ -16,9 +24,21 @@
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
 
+extern char** environ;
+
 namespace {
 
+// The child run_child waits for (0: none).
+volatile std::sig_atomic_t g_child_pid = 0;
+
 extern "C" void on_signal(int sig) {
+  // A child (tools/report.py, plot_sweep.py) gets the signal too and is waited for, so that it
+  // removes its own temporaries first (kill and waitpid are async-signal-safe).
+  if (const pid_t child = static_cast<pid_t>(g_child_pid); child > 0) {
+    ::kill(child, sig);
+    while (::waitpid(child, nullptr, 0) < 0 && errno == EINTR) {
+    }
+  }
   // Leave no whole-looking partial output behind (design "Conventions") and say what was
   // written; async-signal-safe (unlink and write only).
   quadnav::io::interrupt_cleanup(sig, STDERR_FILENO);
@@ -36,6 +56,44 @@ void make_output_dir(const std::string& dir) {
   if (ec || !std::filesystem::is_directory(dir)) {
     throw io::InputError(dir, 0, "--out", "cannot create the output directory: " + ec.message());
   }
+}
+
+int run_child(const std::vector<std::string>& args, bool quiet_stdout, bool quiet_stderr) {
+  std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  ::posix_spawn_file_actions_init(&actions);
+  if (quiet_stdout) ::posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  if (quiet_stdout && quiet_stderr) ::posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+  // Block the two signals around the spawn so the handler never sees a pid that is not stored yet.
+  sigset_t block, old;
+  sigemptyset(&block);
+  sigaddset(&block, SIGINT);
+  sigaddset(&block, SIGTERM);
+  ::sigprocmask(SIG_BLOCK, &block, &old);
+  // The child must not inherit that block (it would never see the forwarded signal).
+  posix_spawnattr_t attr;
+  ::posix_spawnattr_init(&attr);
+  ::posix_spawnattr_setsigmask(&attr, &old);
+  ::posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
+  pid_t pid = 0;
+  const int err = ::posix_spawn(&pid, argv[0], &actions, &attr, argv.data(), environ);
+  if (err == 0) g_child_pid = static_cast<std::sig_atomic_t>(pid);
+  ::sigprocmask(SIG_SETMASK, &old, nullptr);
+  ::posix_spawnattr_destroy(&attr);
+  ::posix_spawn_file_actions_destroy(&actions);
+  if (err != 0) throw std::runtime_error(fmt::format("cannot run {}: {}", args[0], std::strerror(err)));
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) {
+      g_child_pid = 0;
+      throw std::runtime_error(fmt::format("waiting for {}: {}", args[0], std::strerror(errno)));
+    }
+  }
+  g_child_pid = 0;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 }  // namespace quadnav::app

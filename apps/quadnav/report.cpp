@@ -4,13 +4,7 @@
 // is found in QUADNAV_TOOLS_DIR (environment) or the source tree's tools/ (compile definition).
 // Its exit code is passed through: 0 ok, 2 bad input or matplotlib/numpy missing, 1 internal.
 
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -24,31 +18,12 @@
 #error "QUADNAV_TOOLS_DIR must name the source tree's tools/ directory"
 #endif
 
-extern char** environ;
-
 namespace quadnav::app {
 namespace {
 
 namespace fs = std::filesystem;
 
 constexpr const char* kPython = "/usr/bin/python3";
-
-// Runs argv[0] with argv (no shell, so paths need no quoting); returns its exit code, or -1 if
-// it did not exit normally.
-int run_program(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  argv.reserve(args.size() + 1);
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int err = ::posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
-  if (err != 0) throw std::runtime_error(fmt::format("cannot run {}: {}", args[0], std::strerror(err)));
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::runtime_error(fmt::format("waiting for {}: {}", args[0], std::strerror(errno)));
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 }  // namespace
 
@@ -98,7 +73,7 @@ void add_report(CLI::App& app, const GlobalOptions& global, Command& run) {
         args.push_back(opt->room);
       }
       if (global.quiet) args.emplace_back("--quiet");
-      const int code = run_program(args);
+      const int code = run_child(args);
       if (code < 0) throw std::runtime_error("the report script was killed");
       if (code == 0 && !global.quiet) fmt::print("report: {}\n", (fs::path(out) / "report.md").string());
       return code;

@@ -11,7 +11,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -75,16 +74,14 @@ std::string plot_script() {
 // The figure, if /usr/bin/python3 with matplotlib is there; otherwise says it skipped.
 void plot(const std::string& dir, bool quiet) {
   const std::string script = plot_script();
-  const bool have_python = std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
+  const bool have_python = run_child({"/usr/bin/python3", "-c", "import matplotlib"}, true, true) == 0;
   if (!have_python || !std::filesystem::exists(script)) {
     if (!quiet) {
       fmt::print("skipped the figure: {}\n", have_python ? script + " not found" : "/usr/bin/python3 with matplotlib not found");
     }
     return;
   }
-  const std::string cmd = "/usr/bin/python3 '" + script + "' '" + dir + "/sweep.csv' '" + dir + "/sweep.png'" +
-                          " >/dev/null";
-  if (std::system(cmd.c_str()) != 0) {
+  if (run_child({"/usr/bin/python3", script, dir + "/sweep.csv", dir + "/sweep.png"}, true) != 0) {
     fmt::print(stderr, "quadnav: warning: {} failed; the CSV files are complete\n", script);
   } else if (!quiet) {
     fmt::print("wrote {}/sweep.png\n", dir);

@@ -3,7 +3,13 @@
 // exit code 2 for bad input and for a missing matplotlib; observability.csv's ranks equal those
 // of `quadnav observe` flying the same scenario.
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -11,6 +17,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -120,6 +127,62 @@ TEST_F(ReportCli, EstimateReportHasEveryFigureAsPngOfTheStatedSizeAndPdf) {
   EXPECT_NE(md.find("| roll φ |"), std::string::npos);
   EXPECT_NE(md.find("| ir_z1 |"), std::string::npos);
   EXPECT_NE(md.find("truth.csv"), std::string::npos) << "the reference is not named";
+}
+
+// Processes whose command line mentions `needle` (the python child names the output directory).
+int processes_mentioning(const std::string& needle) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string pid = e.path().filename().string();
+    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmd = slurp(e.path() / "cmdline");
+    for (char& c : cmd) c = c == '\0' ? ' ' : c;
+    if (cmd.find(needle) != std::string::npos) ++n;
+  }
+  return n;
+}
+
+// SIGTERM to quadnav while tools/report.py draws: the child gets it too and is waited for, so no
+// python process and no temporary survive, and quadnav dies of the signal.
+TEST_F(ReportCli, SigtermDuringReportStopsThePythonChildAndLeavesNoTemporary) {
+  const fs::path out = root_ / "report_sigterm";
+  fs::remove_all(out);
+  const std::string dir = (root_ / "sim" / "full").string();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    ::dup2(devnull, STDOUT_FILENO);
+    ::dup2(devnull, STDERR_FILENO);
+    ::execl(QUADNAV_EXE, QUADNAV_EXE, "report", dir.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Wait until the python child is running and has started writing (its first figure or temporary).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  auto started = [&] {
+    if (!fs::exists(out)) return false;
+    for (const auto& e : fs::directory_iterator(out)) {
+      if (e.path().filename().string().find(".png") != std::string::npos) return true;
+    }
+    return false;
+  };
+  while (!started() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(started()) << "report never started writing";
+  ASSERT_EQ(processes_mentioning(out.string()), 2) << "quadnav and its python child";
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  std::string listing;
+  for (const auto& e : fs::directory_iterator(out)) listing += " " + e.path().filename().string();
+  SCOPED_TRACE("output directory after the signal:" + listing);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM)
+      << "status " << status << (WIFEXITED(status) ? " exited " + std::to_string(WEXITSTATUS(status)) : "");
+  EXPECT_EQ(processes_mentioning(out.string()), 0) << "a child outlived quadnav";
+  EXPECT_FALSE(fs::exists(out / "report.md"));  // the last file written: the run was cut short
+  for (const auto& e : fs::directory_iterator(out)) {
+    EXPECT_EQ(e.path().filename().string().find(".part-"), std::string::npos) << "temporary left: " << e.path();
+  }
 }
 
 TEST_F(ReportCli, SimulateDirectoryReportHasTrackCommandsAndSensors) {
