@@ -1,6 +1,7 @@
 // `quadnav simulate` from the outside: exit codes, messages, files (issue 2, items 6 and 7).
 
 #include <filesystem>
+#include <ostream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -58,6 +59,8 @@ struct BadCase {
   std::string key;   // must appear in the message
   int line;          // must appear as file:line (0: no line check)
 };
+// gtest prints the case by its name (not as raw bytes) in failure messages.
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name; }
 
 class BadScenario : public ::testing::TestWithParam<BadCase> {};
 

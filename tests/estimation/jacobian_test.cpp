@@ -3,6 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <ostream>
+#include <string>
+#include <tuple>
+
 #include "quadnav/estimation/ahrs_model.hpp"
 #include "quadnav/estimation/full_filter.hpp"
 #include "quadnav/estimation/measurements/accel.hpp"
@@ -14,6 +18,10 @@
 #include "test_support.hpp"
 
 namespace quadnav::estimation {
+
+// gtest prints the form by name (found by ADL, so outside the unnamed namespace).
+void PrintTo(IrModelForm form, std::ostream* os) { *os << (form == IrModelForm::kExact ? "exact" : "small_angle"); }
+
 namespace {
 
 using test::numerical_jacobian;
@@ -222,10 +230,17 @@ TEST_P(IrJacobian, MatchesFiniteDifferences) {
   }
 }
 
+// Test names like X1_exact (not the raw bytes of the enum).
+std::string ir_case_name(const ::testing::TestParamInfo<std::tuple<int, IrModelForm>>& info) {
+  static const char* const kSensor[6] = {"X1", "X2", "Y1", "Y2", "Z1", "Z2"};
+  return std::string(kSensor[std::get<0>(info.param)]) +
+         (std::get<1>(info.param) == IrModelForm::kExact ? "_exact" : "_small_angle");
+}
+
 INSTANTIATE_TEST_SUITE_P(AllSensorsBothForms, IrJacobian,
                          ::testing::Combine(::testing::Range(0, 6),
-                                            ::testing::Values(IrModelForm::kExact,
-                                                              IrModelForm::kSmallAngle)));
+                                            ::testing::Values(IrModelForm::kExact, IrModelForm::kSmallAngle)),
+                         ir_case_name);
 
 TEST(IrModel, ExactMatchesTheRoomGeometryOfTheSensorsModule) {
   // The filter's exact model and math::ir_range_to_wall (used by the simulator) agree, and the

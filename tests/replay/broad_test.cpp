@@ -18,6 +18,8 @@ struct Trial {
   const char* name;
   double target_total_deg;
 };
+// gtest prints the case by its name (not as raw bytes) in failure messages.
+void PrintTo(const Trial& c, std::ostream* os) { *os << c.name; }
 
 EstimateSummary run_trial(const std::string& name) {
   const std::string dir = std::string(QUADNAV_DATA_DIR) + "/broad/";

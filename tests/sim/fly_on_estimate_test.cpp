@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 #include <sstream>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -424,6 +425,8 @@ struct BadKey {
   std::string key;
   int line;
 };
+// gtest prints the case by its name (not as raw bytes) in failure messages.
+void PrintTo(const BadKey& c, std::ostream* os) { *os << c.name; }
 
 class FlyOnEstimateBadKey : public ::testing::TestWithParam<BadKey> {};
 

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,7 @@ struct BadCase {
   std::string key;  // must appear in the message
   int line;         // "file:line" must appear (0: no line check)
 };
+// gtest prints the case by its name (not as raw bytes) in failure messages.
 void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name; }
 
 class SweepConfigErrors : public ::testing::TestWithParam<BadCase> {};

@@ -111,7 +111,6 @@ class MainLoopModel {
   uint8_t mag_axis_{0};     // 0..2
   uint32_t loop_index_{0};
   uint8_t downlink_next_{kDownlinkAddressCount};  // nothing to send before the first reset
-  bool downlink_reset_pending_{false};
   bool rc_flag_{false};
   uint16_t latest_[kInputCount]{};
   RcCommand rc_receiver_;   // frame being received

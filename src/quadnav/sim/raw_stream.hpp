@@ -137,7 +137,6 @@ class RawStream {
   std::array<IrHeld, math::kIrSensorCount> ir_{};
   // Held counts of the non-IR addresses; 0 until the first sample (a 10-bit rail: rejected).
   std::array<std::int32_t, telemetry::kAddressCount> held_{};
-  std::uint32_t held_clipped_{0};
   double throttle_{0.0};
   std::uint64_t next_pack_{0};
   RawStreamCounters counters_{};
