@@ -197,26 +197,37 @@ TEST(DefaultFlightMonteCarlo, H7WalksConsistentSubDegreeAttitude) {
     EXPECT_LT(r.attitude_rmse_rad(i), 1.15 * r.attitude_sigma_rad(i)) << "angle " << i;
   }
   EXPECT_GE(r.gyro_bias_within_3sigma, 0.97);
-  // The thesis's finding (6-3-3, 6-4-3) does NOT reproduce on this flight: it is gentle, the A-2
-  // accelerometer bias is 1 bit and the A-2 field is horizontal, so the magnetometer fixes one tilt
-  // axis and the AHRS's static model is nearly right; the full filter, which must separate tilt
-  // from an unknown bias (prior 0.2 m/s^2), is worse. Measured AHRS / full = 0.77 (0.92 vs 1.20 deg).
+  // The thesis's finding (6-3-3, 6-4-3) does NOT reproduce with the H-7 walks (it does with the
+  // A-2 walks, below): the flight is gentle, the 1/10 walk keeps the accelerometer bias near its
+  // 1-bit start and the A-2 field is horizontal, so the magnetometer fixes one tilt axis and the
+  // AHRS's static model is nearly right; the full filter, which must separate tilt from an unknown
+  // bias (prior 0.2 m/s^2), is worse. Measured AHRS / full = 0.77 (0.92 vs 1.20 deg).
   const double factor = r.ahrs_roll_pitch_rmse_rad / r.full_roll_pitch_rmse_rad;
   EXPECT_GT(factor, 0.6);
   EXPECT_LT(factor, 0.95);
 }
 
-TEST(DefaultFlightMonteCarlo, A2WalksAttitudeConsistentWithSigma) {
-  const McResult r = monte_carlo(Walks::kA2, false);
+TEST(DefaultFlightMonteCarlo, A2WalksThesisFindingAndAttitudeAgainstSigma) {
+  const McResult r = monte_carlo(Walks::kA2, true);
   EXPECT_LT(r.position_rmse_m, 0.05);
   for (int i = 0; i < 3; ++i) {
     EXPECT_GT(r.attitude_rmse_rad(i), 0.9 * r.attitude_sigma_rad(i)) << "angle " << i;
     EXPECT_LT(r.attitude_rmse_rad(i), 1.25 * r.attitude_sigma_rad(i)) << "angle " << i;
   }
   EXPECT_GE(r.gyro_bias_within_3sigma, 0.97);
+  // The thesis's finding (6-3-3, App. H-1: the full filter's angles "much more accurate" than the
+  // AHRS's, whose static accelerometer model takes the walking accelerometer bias for tilt)
+  // reproduces with the A-2 walks: measured AHRS 3.51 deg vs full 2.49 deg roll/pitch RMSE, a
+  // factor 1.41.
+  const double factor = r.ahrs_roll_pitch_rmse_rad / r.full_roll_pitch_rmse_rad;
+  EXPECT_GT(factor, 1.2);
+  EXPECT_LT(factor, 1.7);
   // Measured: overconfident, grand ANEES 17.6 (per time inside the 95 % interval at 39 % of the
-  // times); the excess lies along the tilt the magnetometer measures and goes with a 400 Hz IMU of
-  // the same noise densities (docs/estimation.md, "Open points"). Asserted as measured.
+  // times). The excess lies along the tilt about the horizontal field axis traded against the
+  // horizontal acc bias, the direction the magnetometer cannot see and the IR ranges see only to
+  // second order; it grows with the noise level (all noises, Q and R scaled by 0.1: ANEES 15.6,
+  // by 2: 21.9), so it is the EKF's linearisation error there (docs/estimation.md, "Open points").
+  // Asserted as measured.
   EXPECT_GT(r.grand_anees, 16.0);
   EXPECT_LT(r.grand_anees, 20.0);
 }

@@ -1,6 +1,6 @@
 #pragma once
 // Runs the full filter over a simulated flight exactly as replay::run_estimate does (same
-// initialisation window, IMU held, every sensor applied as it arrives), but keeps the full
+// initialisation window, the same step: replay::FullStepper), but keeps the full
 // covariance at the truth times so that NEES can be averaged over runs per time. The tests check
 // that the final state equals run_estimate's last row bit for bit, so this is the same pipeline.
 
@@ -15,6 +15,7 @@
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/replay/estimate.hpp"
+#include "quadnav/replay/full_step.hpp"
 #include "quadnav/replay/sensor_log.hpp"
 
 namespace quadnav::integration {
@@ -76,24 +77,15 @@ inline FullRun run_full(const replay::SensorLog& log, const replay::EstimateConf
     if (ir_n[i] > 0 && ((config.ir >> i) & 1u)) ranges[i] = ir_sum[i] / ir_n[i];
   }
   filter.initialise_from_samples(init_us, acc, mag, ranges, n_acc);
-  std::optional<Eigen::Vector3d> last_gyro, last_acc;
-  for (std::size_t j = 0; j < k; ++j) {
-    if (log.rows[j].gyro_rad_s) last_gyro = log.rows[j].gyro_rad_s;
-    if (log.rows[j].acc_m_s2) last_acc = log.rows[j].acc_m_s2;
-  }
+  // The step of run_estimate itself (replay::FullStepper).
+  replay::FullStepper stepper(filter, config.faults, config.ir);
+  for (std::size_t j = 0; j < k; ++j) stepper.hold(log.rows[j]);
 
   FullRun run;
   std::size_t next_truth = 0;
   for (; k < log.rows.size(); ++k) {
     const replay::SensorRow& r = log.rows[k];
-    if (last_gyro && last_acc) filter.predict(r.time_us, *last_gyro, *last_acc);
-    if (r.mag) filter.update_mag(*r.mag);
-    for (int i = 0; i < 6; ++i) {
-      const auto s = static_cast<std::size_t>(i);
-      if (r.ir_m[s] && ((config.ir >> i) & 1u)) filter.update_ir(i, *r.ir_m[s]);
-    }
-    if (r.gyro_rad_s) last_gyro = r.gyro_rad_s;
-    if (r.acc_m_s2) last_acc = r.acc_m_s2;
+    stepper.step(r);
     // Truth rows at or before this time that were not met exactly are skipped.
     while (next_truth < truth.rows.size() && truth.rows[next_truth].time_us < r.time_us) {
       next_truth += static_cast<std::size_t>(stride);
@@ -103,7 +95,7 @@ inline FullRun run_full(const replay::SensorLog& log, const replay::EstimateConf
       snap.time_us = r.time_us;
       snap.truth = truth_state(truth.rows[next_truth]);
       snap.error = filter.state() - snap.truth;
-      if (last_gyro && last_acc) snap.imu << *last_gyro, *last_acc;
+      if (stepper.last_gyro() && stepper.last_acc()) snap.imu << *stepper.last_gyro(), *stepper.last_acc();
       snap.error(estimation::kNavPhi) = math::wrap_pi(snap.error(estimation::kNavPhi));
       snap.error(estimation::kNavPsi) = math::wrap_pi(snap.error(estimation::kNavPsi));
       snap.P = filter.covariance();

@@ -43,8 +43,9 @@ class FullStepper {
   /// The fault counts so far (IMU guard counters from the filter, out-of-range IR readings,
   /// samples back in time, the supervisor's resets).
   [[nodiscard]] FaultSummary faults() const;
-  /// The latest gyro sample (held over the next prediction), if any.
+  /// The latest gyro and accelerometer samples (held over the next prediction), if any.
   [[nodiscard]] const std::optional<Eigen::Vector3d>& last_gyro() const { return last_gyro_; }
+  [[nodiscard]] const std::optional<Eigen::Vector3d>& last_acc() const { return last_acc_; }
 
  private:
   void remember_imu(const SensorRow& sample);
