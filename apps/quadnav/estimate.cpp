@@ -1,6 +1,7 @@
 // quadnav estimate SENSORS.csv [--reference REF.csv] --filter ahrs|full [--ir X1,...] [--config F.yaml] --out DIR
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 
 #include <fmt/core.h>
@@ -36,7 +37,10 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
       const replay::SensorLog log = replay::read_sensor_log(opt->sensors);
       std::optional<replay::ReferenceLog> ref;
       if (!opt->reference.empty()) ref = replay::read_reference_log(opt->reference);
-      const replay::EstimateRun result = replay::run_estimate(log, cfg, ref ? &*ref : nullptr);
+      replay::EstimateRun result = replay::run_estimate(log, cfg, ref ? &*ref : nullptr);
+      // summary.json names its inputs by absolute path, so `quadnav report` finds them from anywhere.
+      result.summary.sensors_file = std::filesystem::absolute(opt->sensors).lexically_normal().string();
+      if (ref) result.summary.reference_file = std::filesystem::absolute(opt->reference).lexically_normal().string();
       make_output_dir(opt->out);
       replay::write_estimate(result, opt->out);
       if (!global.quiet) {

@@ -142,7 +142,18 @@ TEST_F(ExportCli, AhrsEstimateHasZeroPositionAndSaysSo) {
   bool said = false;
   for (const auto& c : est.comments) said = said || c.find("written as 0") != std::string::npos;
   EXPECT_TRUE(said);
-  EXPECT_FALSE(fs::exists(out / "truth.tum")) << "no reference given or found";
+  // The estimate was run with --reference: summary.json names it, so truth.tum is written.
+  EXPECT_TRUE(fs::exists(out / "truth.tum")) << "the reference summary.json names was not used";
+  // Without a reference there is none to find.
+  const fs::path bare = root_ / "ahrs_no_ref";
+  CliResult e = run_quadnav("-q estimate " + (sim / "sensors.csv").string() + " --filter ahrs --out " + bare.string());
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  EXPECT_EQ(read_file(bare / "summary.json").find("\"reference\""), std::string::npos);
+  const fs::path out2 = root_ / "tum_ahrs_no_ref";
+  e = run_quadnav("export " + bare.string() + " --tum --out " + out2.string());
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  EXPECT_TRUE(fs::exists(out2 / "estimate.tum"));
+  EXPECT_FALSE(fs::exists(out2 / "truth.tum")) << "no reference given or found";
 }
 
 TEST_F(ExportCli, TruthInTheDirectoryIsFoundAndOutDefaultsToTheDirectory) {

@@ -42,13 +42,6 @@ const char* kShortFlight =
 constexpr std::uint32_t kWidthPx = 1600;  // tools/report.py: 16 x 10 in at 100 dpi
 constexpr std::uint32_t kHeightPx = 1000;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 struct PngHeader {
   bool valid{false};
   std::uint32_t width{0}, height{0};
@@ -63,7 +56,7 @@ std::uint32_t be32(const std::string& s, std::size_t at) {
 
 // PNG signature, then the first chunk must be IHDR of length 13 (PNG spec, 5.2 and 11.2.2).
 PngHeader read_png_header(const fs::path& p) {
-  const std::string s = slurp(p);
+  const std::string s = read_file(p);
   PngHeader h;
   static const std::string kSig = std::string("\x89PNG\r\n\x1a\n", 8);
   if (s.size() < 8 + 8 + 13 || s.compare(0, 8, kSig) != 0) return h;
@@ -96,7 +89,7 @@ fs::path ReportCli::root_;
 
 void expect_figures(const fs::path& dir, const std::vector<std::string>& stems) {
   ASSERT_TRUE(fs::exists(dir / "report.md")) << dir;
-  const std::string md = slurp(dir / "report.md");
+  const std::string md = read_file(dir / "report.md");
   for (const auto& stem : stems) {
     const fs::path png = dir / (stem + ".png");
     ASSERT_TRUE(fs::exists(png)) << png;
@@ -106,7 +99,7 @@ void expect_figures(const fs::path& dir, const std::vector<std::string>& stems) 
     EXPECT_EQ(h.height, kHeightPx) << png;
     const fs::path pdf = dir / (stem + ".pdf");
     ASSERT_TRUE(fs::exists(pdf)) << pdf;
-    EXPECT_EQ(slurp(pdf).substr(0, 5), "%PDF-") << pdf;
+    EXPECT_EQ(read_file(pdf).substr(0, 5), "%PDF-") << pdf;
     EXPECT_NE(md.find("](" + stem + ".png)"), std::string::npos) << "report.md does not embed " << stem;
   }
   for (const auto& e : fs::directory_iterator(dir)) {
@@ -122,7 +115,7 @@ TEST_F(ReportCli, EstimateReportHasEveryFigureAsPngOfTheStatedSizeAndPdf) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find((out / "report.md").string()), std::string::npos) << r.output;
   expect_figures(out, {"states", "errors", "measurements", "observability", "track3d", "topview", "commands"});
-  const std::string md = slurp(out / "report.md");
+  const std::string md = read_file(out / "report.md");
   // The summary table carries the RMSE and NIS of summary.json.
   EXPECT_NE(md.find("| roll φ |"), std::string::npos);
   EXPECT_NE(md.find("| ir_z1 |"), std::string::npos);
@@ -135,7 +128,7 @@ int processes_mentioning(const std::string& needle) {
   for (const auto& e : fs::directory_iterator("/proc")) {
     const std::string pid = e.path().filename().string();
     if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmd = slurp(e.path() / "cmdline");
+    std::string cmd = read_file(e.path() / "cmdline");
     for (char& c : cmd) c = c == '\0' ? ' ' : c;
     if (cmd.find(needle) != std::string::npos) ++n;
   }
@@ -192,7 +185,7 @@ TEST_F(ReportCli, SimulateDirectoryReportHasTrackCommandsAndSensors) {
   EXPECT_EQ(r.output, "") << "--quiet prints nothing";
   expect_figures(out, {"states", "track3d", "topview", "commands", "sensors"});
   EXPECT_FALSE(fs::exists(out / "errors.png")) << "no estimate: no error figure";
-  EXPECT_NE(slurp(out / "report.md").find("## Simulation"), std::string::npos);
+  EXPECT_NE(read_file(out / "report.md").find("## Simulation"), std::string::npos);
 }
 
 TEST_F(ReportCli, RawLogReportShowsRawAndCalibratedSignals) {

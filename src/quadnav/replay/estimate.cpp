@@ -278,6 +278,8 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
 
   EstimateSummary& s = run.summary;
   s.filter = full ? "full" : "ahrs";
+  s.sensors_file = log.file;
+  if (reference) s.reference_file = reference->file;
   s.rows = run.rows.size();
   s.scored_rows = score.rows;
   s.skipped_rows = log.skipped.size();
@@ -344,6 +346,8 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
 io::JsonObject EstimateSummary::json() const {
   io::JsonObject j;
   j.add("filter", filter);
+  if (!sensors_file.empty()) j.add("sensors", sensors_file);
+  if (!reference_file.empty()) j.add("reference", reference_file);
   j.add("rows", static_cast<unsigned long long>(rows));
   j.add("scored_rows", static_cast<unsigned long long>(scored_rows));
   j.add("skipped_input_rows", static_cast<unsigned long long>(skipped_rows));

@@ -78,6 +78,8 @@ struct KindStats {
 
 struct EstimateSummary {
   std::string filter;
+  // The input files (SensorLog::file, ReferenceLog::file; "" if none), for `quadnav report`.
+  std::string sensors_file, reference_file;
   std::uint64_t rows{0};          // estimate.csv rows
   std::uint64_t scored_rows{0};   // rows compared with the reference
   std::vector<StateScore> rmse;   // per state present in the reference
