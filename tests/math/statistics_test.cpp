@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include <Eigen/LU>
@@ -56,6 +57,22 @@ TEST(ChiSquare, QuantileInvertsTheCdfForLargeAndFractionalDof) {
   EXPECT_NEAR(chi2_quantile(0.975, dof), wh, 0.05);
   EXPECT_THROW(chi2_quantile(1.0, 3.0), std::invalid_argument);
   EXPECT_THROW(chi2_quantile(0.5, 0.0), std::invalid_argument);
+}
+
+// The sweep computes gates and bounds in several threads at once: the same values as one thread
+// (and, under ThreadSanitizer, no race: std::lgamma's global signgam was one, see log_gamma).
+TEST(ChiSquare, ConcurrentCallsGiveTheSingleThreadedValues) {
+  std::vector<double> expected;
+  for (int dof = 1; dof <= 200; ++dof) expected.push_back(chi2_quantile(0.999, dof) + chi2_cdf(dof * 0.9, dof));
+  std::vector<std::vector<double>> got(4);
+  std::vector<std::thread> threads;
+  for (auto& g : got) {
+    threads.emplace_back([&g] {
+      for (int dof = 1; dof <= 200; ++dof) g.push_back(chi2_quantile(0.999, dof) + chi2_cdf(dof * 0.9, dof));
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (const auto& g : got) EXPECT_EQ(g, expected);
 }
 
 TEST(ChiSquare, AverageIntervalAndPdf) {

@@ -13,6 +13,14 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kTiny = 1e-300;
 constexpr int kMaxIterations = 10000;
 
+// ln Gamma(a) for a > 0. std::lgamma also writes the global `signgam` (POSIX), a data race when
+// sweep threads compute chi-square bounds at once (found by ThreadSanitizer); lgamma_r returns
+// the sign instead and gives the same value (glibc's lgamma is lgamma_r plus that store).
+double log_gamma(double a) {
+  int sign = 0;
+  return ::lgamma_r(a, &sign);
+}
+
 // Series for P(a, x), good for x < a + 1.
 double gamma_p_series(double a, double x) {
   double term = 1.0 / a;
@@ -22,7 +30,7 @@ double gamma_p_series(double a, double x) {
     sum += term;
     if (std::abs(term) < std::abs(sum) * kEps) break;
   }
-  return sum * std::exp(-x + a * std::log(x) - std::lgamma(a));
+  return sum * std::exp(-x + a * std::log(x) - log_gamma(a));
 }
 
 // Continued fraction for Q(a, x) (modified Lentz), good for x >= a + 1.
@@ -43,7 +51,7 @@ double gamma_q_continued_fraction(double a, double x) {
     h *= delta;
     if (std::abs(delta - 1.0) < kEps) break;
   }
-  return std::exp(-x + a * std::log(x) - std::lgamma(a)) * h;
+  return std::exp(-x + a * std::log(x) - log_gamma(a)) * h;
 }
 
 void check_gamma_args(double a, double x) {
@@ -77,7 +85,7 @@ double chi2_pdf(double x, double dof) {
   if (!(dof > 0.0)) throw std::invalid_argument("chi2_pdf: dof must be > 0");
   if (x <= 0.0) return 0.0;
   const double k2 = 0.5 * dof;
-  return std::exp((k2 - 1.0) * std::log(x) - 0.5 * x - k2 * std::log(2.0) - std::lgamma(k2));
+  return std::exp((k2 - 1.0) * std::log(x) - 0.5 * x - k2 * std::log(2.0) - log_gamma(k2));
 }
 
 double chi2_quantile(double p, double dof) {
