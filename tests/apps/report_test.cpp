@@ -149,12 +149,14 @@ TEST_F(ReportCli, SigtermDuringReportStopsThePythonChildAndLeavesNoTemporary) {
     ::execl(QUADNAV_EXE, QUADNAV_EXE, "report", dir.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
-  // Wait until the python child is running and has started writing (its first figure or temporary).
+  // Wait until the python child has completed its first figure (a final name, not a temporary):
+  // it is then inside its run, with its signal handlers installed, and has more figures to draw.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   auto started = [&] {
-    if (!fs::exists(out)) return false;
-    for (const auto& e : fs::directory_iterator(out)) {
-      if (e.path().filename().string().find(".png") != std::string::npos) return true;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(out, ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.front() != '.' && name.size() > 4 && name.compare(name.size() - 4, 4, ".png") == 0) return true;
     }
     return false;
   };
