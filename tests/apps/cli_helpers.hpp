@@ -6,10 +6,15 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <system_error>
+#include <vector>
+
+#include <gtest/gtest.h>
 
 namespace quadnav::testing {
 
@@ -45,6 +50,21 @@ inline CliResult run_quadnav_env(const std::string& env, const std::string& args
   return r;
 }
 
+/// Directories fresh_dir made in this process; removed when it exits, unless a test failed (to
+/// look at) or QUADNAV_KEEP_TEST_DIRS is set.
+inline void remove_at_exit(const std::filesystem::path& d) {
+  struct Registry {
+    std::vector<std::filesystem::path> dirs;
+    ~Registry() {
+      if (std::getenv("QUADNAV_KEEP_TEST_DIRS") != nullptr || ::testing::UnitTest::GetInstance()->Failed()) return;
+      std::error_code ec;
+      for (const auto& p : dirs) std::filesystem::remove_all(p, ec);
+    }
+  };
+  static Registry registry;
+  registry.dirs.push_back(d);
+}
+
 /// A fresh, empty temporary directory for one test. The process id keeps test processes that ctest
 /// runs in parallel (and two builds' suites run at once) out of each other's directories.
 inline std::filesystem::path fresh_dir(const std::string& name) {
@@ -52,6 +72,7 @@ inline std::filesystem::path fresh_dir(const std::string& name) {
                  ("quadnav_cli_" + name + "_" + std::to_string(static_cast<long>(::getpid())));
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
+  remove_at_exit(d);
   return d;
 }
 
