@@ -10,10 +10,9 @@ panel shows the attitude RMSE, a third the mean NEES against its 95 % chi-square
 
 import csv
 import math
-import os
-import signal
 import sys
-import tempfile
+
+from atomic_file import Interrupted, raise_on_signals, write_atomically
 
 
 def number(text):
@@ -102,32 +101,15 @@ def main(argv):
     runs = rows[0]["runs"]
     fig.suptitle(f"IR sensor sets ranked by median position RMSE ({runs} runs per set; label: set (rank of W))")
     fig.tight_layout()
-    # Under a temporary name, renamed when complete (design "Conventions"): a killed run leaves
-    # no whole-looking PNG.
-    out_dir = os.path.dirname(os.path.abspath(argv[2]))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(argv[2]) + ".part-", dir=out_dir)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        with os.fdopen(fd, "wb") as f:
-            fig.savefig(f, dpi=110, format="png")
-        os.replace(tmp, argv[2])
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    # Under a temporary name, renamed when complete: a killed run leaves no whole-looking PNG.
+    write_atomically(argv[2], lambda f: fig.savefig(f, dpi=110, format="png"))
     print(f"wrote {argv[2]}")
     return 0
 
 
-def _on_signal(signum, _frame):
-    sys.exit(128 + signum)  # SystemExit unwinds through the temporary's cleanup
-
-
 if __name__ == "__main__":
-    signal.signal(signal.SIGTERM, _on_signal)
-    signal.signal(signal.SIGINT, _on_signal)
-    sys.exit(main(sys.argv))
+    raise_on_signals()
+    try:
+        sys.exit(main(sys.argv))
+    except Interrupted as e:
+        sys.exit(128 + e.signum)

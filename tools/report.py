@@ -20,15 +20,13 @@ import argparse
 import json
 import math
 import os
-import signal
 import sys
-import tempfile
+
+from atomic_file import Interrupted, raise_on_signals, write_atomically
 
 FIG_SIZE_IN = (16.0, 10.0)
 FIG_DPI = 100  # 1600 x 1000 pixels (--dpi changes it, e.g. for the README's smaller copies)
 DEG = 180.0 / math.pi
-UMASK = os.umask(0)
-os.umask(UMASK)
 
 # chi-square quantiles at 0.999 (the filters' default gate probability, estimation/ekf.hpp)
 CHI2_999 = {1: 10.828, 2: 13.816, 3: 16.266, 4: 18.467, 5: 20.515, 6: 22.458}
@@ -163,20 +161,7 @@ class Writer:
         self.figures = []  # (stem, caption)
 
     def _atomic(self, name, write):
-        final = os.path.join(self.out, name)
-        fd, tmp = tempfile.mkstemp(prefix=f".{name}.part-", dir=self.out)
-        try:
-            os.chmod(tmp, 0o666 & ~UMASK)  # mkstemp makes 0600; a report is for reading
-            with os.fdopen(fd, "wb") as f:
-                write(f)
-            os.replace(tmp, final)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-            raise
-        return final
+        return write_atomically(os.path.join(self.out, name), write)
 
     def figure(self, fig, stem, caption):
         for ext in ("png", "pdf") if self.pdf else ("png",):
@@ -834,23 +819,8 @@ def fig_states_truth(w, truth):
     w.figure(fig, "states", "True states of the simulated flight (truth.csv)")
 
 
-class Interrupted(BaseException):
-    """SIGTERM/SIGINT: unwinds like KeyboardInterrupt, so Writer._atomic removes its temporary."""
-
-    def __init__(self, signum):
-        super().__init__(signum)
-        self.signum = signum
-
-
-def _on_signal(signum, _frame):
-    raise Interrupted(signum)
-
-
 if __name__ == "__main__":
-    # quadnav forwards SIGTERM/SIGINT here; without a handler SIGTERM would kill the interpreter
-    # before the temporary of the figure being written is removed.
-    signal.signal(signal.SIGTERM, _on_signal)
-    signal.signal(signal.SIGINT, _on_signal)
+    raise_on_signals()  # quadnav forwards SIGTERM/SIGINT here
     try:
         main()
     except BadInput as e:
