@@ -4,6 +4,8 @@
 // is found in QUADNAV_TOOLS_DIR (environment) or the source tree's tools/ (compile definition).
 // Its exit code is passed through: 0 ok, 2 bad input or matplotlib/numpy missing, 1 internal.
 
+#include <unistd.h>  // access
+
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -59,7 +61,8 @@ void add_report(CLI::App& app, const GlobalOptions& global, Command& run) {
                              "not found: install Debian's python3, python3-matplotlib and python3-numpy");
       }
       const std::string out = opt->out.empty() ? (fs::path(opt->dir) / "report").string() : opt->out;
-      std::vector<std::string> args = {kPython, script.string(), opt->dir, "--out", out};
+      // -B: running a report writes nothing into the source tree (no __pycache__ of atomic_file.py).
+      std::vector<std::string> args = {kPython, "-B", script.string(), opt->dir, "--out", out};
       if (!opt->reference.empty()) {
         args.emplace_back("--reference");
         args.push_back(opt->reference);

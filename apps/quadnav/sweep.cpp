@@ -81,7 +81,7 @@ void plot(const std::string& dir, bool quiet) {
     }
     return;
   }
-  if (run_child({"/usr/bin/python3", script, dir + "/sweep.csv", dir + "/sweep.png"}, true) != 0) {
+  if (run_child({"/usr/bin/python3", "-B", script, dir + "/sweep.csv", dir + "/sweep.png"}, true) != 0) {
     fmt::print(stderr, "quadnav: warning: {} failed; the CSV files are complete\n", script);
   } else if (!quiet) {
     fmt::print("wrote {}/sweep.png\n", dir);
