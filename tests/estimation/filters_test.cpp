@@ -231,13 +231,14 @@ FullRunResult run_full(const FullTuning& tuning, std::mt19937_64& rng, double du
   return out;
 }
 
-TEST(FullFilter, MonteCarloNeesAndIrNisAreConsistentWithTheThesisTuning) {
+// 50 runs x 15 s: ANEES in the 95 % interval at >= 85 % of the checks, mean IR NIS ~1.
+void expect_full_monte_carlo_consistent(const FullTuning& tuning) {
   std::mt19937_64 rng(41);
   std::vector<std::vector<double>> nees_runs;
   double nis_total = 0.0;
   int nis_n = 0;
   for (int r = 0; r < 50; ++r) {
-    const FullRunResult res = run_full(FullTuning{}, rng, 15.0, 40);
+    const FullRunResult res = run_full(tuning, rng, 15.0, 40);
     nees_runs.push_back(res.nees);
     for (double v : res.nis_ir) {
       nis_total += v;
@@ -247,6 +248,16 @@ TEST(FullFilter, MonteCarloNeesAndIrNisAreConsistentWithTheThesisTuning) {
   expect_consistent<15>(nees_runs, 0.85);
   // Mean IR NIS (1 dof): ~1 when R and the predicted covariance are right.
   EXPECT_NEAR(nis_total / nis_n, 1.0, 0.1);
+}
+
+TEST(FullFilter, MonteCarloNeesAndIrNisAreConsistentWithTheThesisTuning) {
+  expect_full_monte_carlo_consistent(FullTuning{});
+}
+
+TEST(FullFilter, UnscentedEngineMonteCarloNeesAndIrNisAreConsistent) {
+  FullTuning tuning;
+  tuning.engine = FilterEngine::kUkf;
+  expect_full_monte_carlo_consistent(tuning);
 }
 
 TEST(FullFilter, BiasesConvergeWithTheReducedRandomWalkOfH7) {

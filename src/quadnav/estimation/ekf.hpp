@@ -89,7 +89,7 @@ struct GateConfig {
   double probability{0.999};
 };
 
-enum class UpdateStatus { kAccepted, kRejected, kInvalid };
+enum class UpdateStatus { kAccepted, kRejected, kInvalid, kAmbiguous };
 
 constexpr int kMaxMeasurementDim = 6;
 using InnovationVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxMeasurementDim, 1>;
@@ -99,6 +99,7 @@ struct MeasurementStats {
   std::uint64_t accepted{0};
   std::uint64_t rejected{0};  // by the gate
   std::uint64_t invalid{0};   // non-finite sample or model undefined at the estimate
+  std::uint64_t ambiguous{0}; // UKF: the sigma points disagree on the data association (skipped)
   InnovationVector last_innovation;
   double last_nis{std::numeric_limits<double>::quiet_NaN()};
   int last_dof{0};
@@ -116,36 +117,14 @@ struct UpdateResult {
   int dof{0};
 };
 
-/// The EKF engine for a ProcessModel with `Kinds` measurement kinds.
-template <ProcessModel Model, int Kinds>
-class Ekf {
+/// Gates, thresholds and counters of `Kinds` measurement kinds: the bookkeeping shared by the
+/// EKF and UKF engines.
+template <int Kinds>
+class MeasurementLedger {
  public:
-  static constexpr int N = Model::kStates;
-  static constexpr int U = Model::kInputs;
-  static constexpr int L = Model::kNoise;
-  using StateVector = typename Model::StateVector;
-  using StateMatrix = typename Model::StateMatrix;
-  using InputVector = typename Model::InputVector;
-  using NoiseVector = typename Model::NoiseVector;
-  using NoiseMatrix = typename Model::NoiseMatrix;
-
-  explicit Ekf(Model model = Model(), EkfOptions options = EkfOptions())
-      : model_(std::move(model)), options_(options) {
-    x_.setZero();
-    P_.setIdentity();
+  MeasurementLedger() {
     for (int k = 0; k < Kinds; ++k) set_gate(k, GateConfig{});
   }
-
-  /// Sets the state and covariance (P must be finite and symmetric).
-  void reset(const StateVector& x, const StateMatrix& P) {
-    if (!x.allFinite() || !P.allFinite()) throw std::invalid_argument("Ekf::reset: non-finite x or P");
-    if (!P.isApprox(P.transpose(), 1e-9)) throw std::invalid_argument("Ekf::reset: P not symmetric");
-    x_ = x;
-    model_.normalise(x_);
-    P_ = P;
-    math::symmetrise(P_);
-  }
-
   void set_gate(int kind, const GateConfig& gate) {
     check_kind(kind);
     if (!(gate.probability > 0.0 && gate.probability < 1.0)) {
@@ -159,14 +138,142 @@ class Ekf {
   }
   const GateConfig& gate(int kind) const { return gates_[check_kind(kind)]; }
   double gate_threshold(int kind, int dim) const { return thresholds_[check_kind(kind)][dim]; }
+  const MeasurementStats& stats(int kind) const { return stats_[check_kind(kind)]; }
+  MeasurementStats& mutable_stats(int kind) { return stats_[check_kind(kind)]; }
+  void clear_stats() { stats_ = {}; }
+  /// Records innovation y with its NIS for `kind`; returns true (and counts it) when the gate
+  /// rejects it.
+  template <int M>
+  bool record_innovation(int kind, const Eigen::Matrix<double, M, 1>& y, double nis_value) {
+    MeasurementStats& st = stats_[kind];
+    st.last_innovation = y;
+    st.last_nis = nis_value;
+    st.last_dof = M;
+    st.nis_sum += nis_value;
+    ++st.nis_count;
+    if (gates_[kind].enabled && nis_value > thresholds_[kind][M]) {
+      ++st.rejected;
+      return true;
+    }
+    return false;
+  }
+  static int check_kind(int kind) {
+    if (kind < 0 || kind >= Kinds) {
+      throw std::out_of_range("measurement kind " + std::to_string(kind) + " out of range");
+    }
+    return kind;
+  }
+
+ private:
+  std::array<GateConfig, Kinds> gates_{};
+  std::array<std::array<double, kMaxMeasurementDim + 1>, Kinds> thresholds_{};
+  std::array<MeasurementStats, Kinds> stats_{};
+};
+
+namespace detail {
+
+// Argument checks and the state integration shared by the EKF and UKF engines.
+template <class X, class P>
+void check_reset(const X& x, const P& cov, const char* engine) {
+  if (!x.allFinite() || !cov.allFinite()) throw std::invalid_argument(std::string(engine) + "::reset: non-finite x or P");
+  if (!cov.isApprox(cov.transpose(), 1e-9)) throw std::invalid_argument(std::string(engine) + "::reset: P not symmetric");
+}
+
+template <class U>
+void check_predict(const U& u, double dt_s, const char* engine) {
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) {
+    throw std::invalid_argument(std::string(engine) + "::predict: dt must be finite and > 0, got " + std::to_string(dt_s));
+  }
+  if (!u.allFinite()) throw std::invalid_argument(std::string(engine) + "::predict: non-finite input");
+}
+
+/// x <- x + int f(x, u, 0) dt with u held: Euler (6-10) or RK4.
+template <ProcessModel Model>
+void integrate_state(const Model& model, Integrator integrator, const typename Model::InputVector& u, double dt,
+                     typename Model::StateVector& x) {
+  using StateVector = typename Model::StateVector;
+  const typename Model::NoiseVector w0 = Model::NoiseVector::Zero();
+  if (integrator == Integrator::kEuler) {
+    x += model.derivative(x, u, w0) * dt;  // (6-10)
+    return;
+  }
+  const StateVector k1 = model.derivative(x, u, w0);
+  const StateVector k2 = model.derivative(StateVector(x + 0.5 * dt * k1), u, w0);
+  const StateVector k3 = model.derivative(StateVector(x + 0.5 * dt * k2), u, w0);
+  const StateVector k4 = model.derivative(StateVector(x + dt * k3), u, w0);
+  x += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+
+}  // namespace detail
+
+/// What both engines (Ekf here, Ukf in ukf.hpp) hold and expose: the model, the options, the
+/// estimate (x, P) and the per-kind gates and counters.
+template <ProcessModel Model, int Kinds>
+class EngineCore {
+ public:
+  using StateVector = typename Model::StateVector;
+  using StateMatrix = typename Model::StateMatrix;
+
+  EngineCore(Model model, EkfOptions options) : model_(std::move(model)), options_(options) {
+    x_.setZero();
+    P_.setIdentity();
+  }
+
+  /// Sets the state and covariance (P must be finite and symmetric).
+  void reset(const StateVector& x, const StateMatrix& P) {
+    detail::check_reset(x, P, "filter engine");
+    x_ = x;
+    model_.normalise(x_);
+    P_ = P;
+    math::symmetrise(P_);
+  }
+
+  void set_gate(int kind, const GateConfig& gate) { ledger_.set_gate(kind, gate); }
+  const GateConfig& gate(int kind) const { return ledger_.gate(kind); }
+  double gate_threshold(int kind, int dim) const { return ledger_.gate_threshold(kind, dim); }
+
+  const StateVector& state() const { return x_; }
+  const StateMatrix& covariance() const { return P_; }
+  const Model& model() const { return model_; }
+  Model& mutable_model() { return model_; }
+  const EkfOptions& options() const { return options_; }
+  void set_options(const EkfOptions& o) { options_ = o; }
+  const MeasurementStats& stats(int kind) const { return ledger_.stats(kind); }
+  void clear_stats() { ledger_.clear_stats(); }
+
+ protected:
+  Model model_;
+  EkfOptions options_;
+  StateVector x_;
+  StateMatrix P_;
+  MeasurementLedger<Kinds> ledger_;
+};
+
+/// The EKF engine for a ProcessModel with `Kinds` measurement kinds.
+template <ProcessModel Model, int Kinds>
+class Ekf : public EngineCore<Model, Kinds> {
+  using Core = EngineCore<Model, Kinds>;
+  using Core::ledger_;
+  using Core::model_;
+  using Core::options_;
+  using Core::P_;
+  using Core::x_;
+
+ public:
+  static constexpr int N = Model::kStates;
+  static constexpr int U = Model::kInputs;
+  static constexpr int L = Model::kNoise;
+  using StateVector = typename Model::StateVector;
+  using StateMatrix = typename Model::StateMatrix;
+  using InputVector = typename Model::InputVector;
+  using NoiseVector = typename Model::NoiseVector;
+  using NoiseMatrix = typename Model::NoiseMatrix;
+
+  explicit Ekf(Model model = Model(), EkfOptions options = EkfOptions()) : Core(std::move(model), options) {}
 
   /// Propagates the state and covariance over dt_s with the input u held constant.
   void predict(const InputVector& u, double dt_s) {
-    if (!(dt_s > 0.0) || !std::isfinite(dt_s)) {
-      throw std::invalid_argument("Ekf::predict: dt must be finite and > 0, got " +
-                                  std::to_string(dt_s));
-    }
-    if (!u.allFinite()) throw std::invalid_argument("Ekf::predict: non-finite input");
+    detail::check_predict(u, dt_s, "Ekf");
     const StateVector x_prev = x_;
     StateMatrix F;
     NoiseMatrix G;
@@ -199,8 +306,8 @@ class Ekf {
   UpdateResult update(const Meas& meas, const Eigen::Matrix<double, Meas::kDim, 1>& z) {
     constexpr int M = Meas::kDim;
     static_assert(M >= 1 && M <= kMaxMeasurementDim, "measurement dimension out of range");
-    const int kind = check_kind(meas.kind());
-    MeasurementStats& st = stats_[kind];
+    const int kind = ledger_.check_kind(meas.kind());
+    MeasurementStats& st = ledger_.mutable_stats(kind);
     UpdateResult result;
     result.dof = M;
     Eigen::Matrix<double, M, 1> h;
@@ -239,13 +346,7 @@ class Ekf {
       nis_value = y.dot(ldlt.solve(y));
     }
     result.nis = nis_value;
-    st.last_innovation = y;
-    st.last_nis = nis_value;
-    st.last_dof = M;
-    st.nis_sum += nis_value;
-    ++st.nis_count;
-    if (gates_[kind].enabled && nis_value > thresholds_[kind][M]) {
-      ++st.rejected;
+    if (ledger_.record_innovation(kind, y, nis_value)) {
       result.status = UpdateStatus::kRejected;
       return result;
     }
@@ -282,37 +383,11 @@ class Ekf {
     return result;
   }
 
-  const StateVector& state() const { return x_; }
-  const StateMatrix& covariance() const { return P_; }
-  const Model& model() const { return model_; }
-  Model& mutable_model() { return model_; }
-  const EkfOptions& options() const { return options_; }
-  void set_options(const EkfOptions& o) { options_ = o; }
-  const MeasurementStats& stats(int kind) const { return stats_[check_kind(kind)]; }
-  void clear_stats() { stats_ = {}; }
   /// Series terms used by the last covariance prediction (0: Pade; -1: the (6-12, 6-13) series).
   int last_series_terms() const { return last_series_terms_; }
 
  private:
-  static int check_kind(int kind) {
-    if (kind < 0 || kind >= Kinds) {
-      throw std::out_of_range("measurement kind " + std::to_string(kind) + " out of range");
-    }
-    return kind;
-  }
-
-  void integrate(const InputVector& u, double dt) {
-    const NoiseVector w0 = NoiseVector::Zero();
-    if (options_.integrator == Integrator::kEuler) {
-      x_ += model_.derivative(x_, u, w0) * dt;  // (6-10)
-      return;
-    }
-    const StateVector k1 = model_.derivative(x_, u, w0);
-    const StateVector k2 = model_.derivative(StateVector(x_ + 0.5 * dt * k1), u, w0);
-    const StateVector k3 = model_.derivative(StateVector(x_ + 0.5 * dt * k2), u, w0);
-    const StateVector k4 = model_.derivative(StateVector(x_ + dt * k3), u, w0);
-    x_ += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  }
+  void integrate(const InputVector& u, double dt) { detail::integrate_state(model_, options_.integrator, u, dt, x_); }
 
   // G diag(q) G^T using the sparsity of G's columns.
   static StateMatrix gqgt(const NoiseMatrix& G, const NoiseVector& q) {
@@ -407,13 +482,6 @@ class Ekf {
     return k * y;
   }
 
-  Model model_;
-  EkfOptions options_;
-  StateVector x_;
-  StateMatrix P_;
-  std::array<GateConfig, Kinds> gates_{};
-  std::array<std::array<double, kMaxMeasurementDim + 1>, Kinds> thresholds_{};
-  std::array<MeasurementStats, Kinds> stats_{};
   int last_series_terms_{0};
 };
 

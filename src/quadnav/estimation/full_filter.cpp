@@ -27,12 +27,36 @@ NavModel::NoiseVector FullTuning::noise_psd() const {
 FullFilter::FullFilter(const FullSetup& setup, const FullTuning& tuning)
     : setup_(setup), tuning_(tuning), m_ned_(setup.reference_ned()),
       ekf_(NavModel(tuning.noise_psd(), setup.gravity_m_s2), tuning.ekf) {
-  ekf_.set_gate(kFullMag, tuning.mag_gate);
-  for (int s = 0; s < 6; ++s) ekf_.set_gate(ir_kind(s), tuning.ir_gates[static_cast<std::size_t>(s)]);
+  if (tuning.engine == FilterEngine::kUkf) {
+    ukf_.emplace(NavModel(tuning.noise_psd(), setup.gravity_m_s2), tuning.ekf, tuning.ukf);
+  }
+  const auto gates = [&](auto& engine) {
+    engine.set_gate(kFullMag, tuning.mag_gate);
+    for (int s = 0; s < 6; ++s) engine.set_gate(ir_kind(s), tuning.ir_gates[static_cast<std::size_t>(s)]);
+  };
+  if (ukf_) {
+    gates(*ukf_);
+  } else {
+    gates(ekf_);
+  }
+}
+
+const FullFilter::Engine& FullFilter::engine() const {
+  if (ukf_) throw std::logic_error("FullFilter::engine: this filter runs the unscented engine");
+  return ekf_;
+}
+
+const FullFilter::UnscentedEngine& FullFilter::unscented_engine() const {
+  if (!ukf_) throw std::logic_error("FullFilter::unscented_engine: this filter runs the EKF engine");
+  return *ukf_;
 }
 
 void FullFilter::initialise(std::uint64_t time_us, const State& x, const Covariance& P) {
-  ekf_.reset(x, P);
+  if (ukf_) {
+    ukf_->reset(x, P);
+  } else {
+    ekf_.reset(x, P);
+  }
   last_time_us_ = time_us;
 }
 
@@ -131,7 +155,11 @@ void FullFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_
   const double dt = static_cast<double>(time_us - *last_time_us_) * 1e-6;
   NavModel::InputVector u;
   u << gyro_rad_s, acc_m_s2;  // (6-31)
-  ekf_.predict(u, dt);
+  if (ukf_) {
+    ukf_->predict(u, dt);
+  } else {
+    ekf_.predict(u, dt);
+  }
   last_time_us_ = time_us;
 }
 
@@ -140,7 +168,7 @@ UpdateResult FullFilter::update_mag(const Eigen::Vector3d& mag_body) {
   const double n = mag_body.norm();
   const Eigen::Vector3d z = n > 0.0 ? Eigen::Vector3d(mag_body / n)
                                     : Eigen::Vector3d::Constant(std::nan(""));
-  return ekf_.update(meas, z);
+  return ukf_ ? ukf_->update(meas, z) : ekf_.update(meas, z);
 }
 
 IrRangeMeasurement<15, kNavX, kNavPhi> FullFilter::ir_measurement(int sensor_index) const {
@@ -155,7 +183,8 @@ IrRangeMeasurement<15, kNavX, kNavPhi> FullFilter::ir_measurement(int sensor_ind
 
 UpdateResult FullFilter::update_ir(int sensor_index, double range_m) {
   const auto meas = ir_measurement(sensor_index);
-  return ekf_.update(meas, Eigen::Matrix<double, 1, 1>(range_m));
+  const Eigen::Matrix<double, 1, 1> z(range_m);
+  return ukf_ ? ukf_->update(meas, z) : ekf_.update(meas, z);
 }
 
 void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_us, const Eigen::Vector3d& gyro_rad_s,
@@ -202,7 +231,8 @@ void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_u
     predict(time_us, *good_gyro_, *good_acc_);
     return;
   }
-  const NavModel::NoiseVector base = ekf_.model().noise_psd();
+  NavModel& model = ukf_ ? ukf_->mutable_model() : ekf_.mutable_model();
+  const NavModel::NoiseVector base = model.noise_psd();
   NavModel::NoiseVector q = base;
   for (int k = 0; k < 3; ++k) {
     if (guard_clipped_[static_cast<std::size_t>(k)]) {
@@ -213,14 +243,14 @@ void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_u
     }
   }
   if (gap) q *= g.gap_q_scale;
-  ekf_.mutable_model().set_noise_psd(q);
+  model.set_noise_psd(q);
   try {
     predict(time_us, *good_gyro_, *good_acc_);
   } catch (...) {
-    ekf_.mutable_model().set_noise_psd(base);
+    model.set_noise_psd(base);
     throw;
   }
-  ekf_.mutable_model().set_noise_psd(base);
+  model.set_noise_psd(base);
 }
 
 }  // namespace quadnav::estimation

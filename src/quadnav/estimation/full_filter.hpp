@@ -12,6 +12,7 @@
 #include "quadnav/estimation/ekf.hpp"
 #include "quadnav/estimation/measurements/ir_range.hpp"
 #include "quadnav/estimation/nav_model.hpp"
+#include "quadnav/estimation/ukf.hpp"
 #include "quadnav/math/room.hpp"
 #include "quadnav/math/rotation.hpp"
 
@@ -66,6 +67,10 @@ struct ImuGuardCounters {
   std::uint64_t nonfinite_imu{0};
 };
 
+/// Which engine runs the full filter: the EKF of chapter 6 (default, the thesis reproduction) or
+/// the unscented filter its section 6-6 recommends (docs/estimation.md, "Sigma-point engine").
+enum class FilterEngine { kEkf, kUkf };
+
 /// Q as printed in App. H-1 (the variances of the thesis's noise samples at dt = 0.01 s, A-1;
 /// Qc = Q * q_sample_period_s), R as printed in H-1.
 struct FullTuning {
@@ -83,7 +88,9 @@ struct FullTuning {
   double initial_sigma_gyro_bias_rad_s{0.05}; // ~2x the A-2 initial bias (1 bit)
   double initial_sigma_min_yaw_rad{0.02};
   double initial_sigma_min_position_m{0.02};
-  EkfOptions ekf{};
+  EkfOptions ekf{};                           // integrator and discretisation of either engine
+  FilterEngine engine{FilterEngine::kEkf};
+  UkfOptions ukf{};                           // engine == kUkf only
   GateConfig mag_gate{};                      // off by default (thesis reproduction)
   std::array<GateConfig, 6> ir_gates{};
   ImuGuardConfig imu_guard{};                 // predict_guarded only
@@ -94,6 +101,7 @@ struct FullTuning {
 class FullFilter {
  public:
   using Engine = Ekf<NavModel, kFullKinds>;
+  using UnscentedEngine = Ukf<NavModel, kFullKinds>;
   using State = NavModel::StateVector;
   using Covariance = NavModel::StateMatrix;
   using Ranges = std::array<std::optional<double>, 6>;
@@ -124,20 +132,26 @@ class FullFilter {
   /// The measurement model of one IR sensor with this filter's setup and tuning.
   IrRangeMeasurement<15, kNavX, kNavPhi> ir_measurement(int sensor_index) const;
 
-  const State& state() const { return ekf_.state(); }
-  const Covariance& covariance() const { return ekf_.covariance(); }
-  const MeasurementStats& stats(FullMeasurementKind kind) const { return ekf_.stats(kind); }
+  const State& state() const { return ukf_ ? ukf_->state() : ekf_.state(); }
+  const Covariance& covariance() const { return ukf_ ? ukf_->covariance() : ekf_.covariance(); }
+  const MeasurementStats& stats(FullMeasurementKind kind) const {
+    return ukf_ ? ukf_->stats(kind) : ekf_.stats(kind);
+  }
   std::optional<std::uint64_t> time_us() const { return last_time_us_; }
   const FullSetup& setup() const { return setup_; }
   const FullTuning& tuning() const { return tuning_; }
-  const Engine& engine() const { return ekf_; }
+  /// The EKF engine (tuning().engine == kEkf; throws otherwise).
+  const Engine& engine() const;
+  /// The unscented engine (tuning().engine == kUkf; throws otherwise).
+  const UnscentedEngine& unscented_engine() const;
   const Eigen::Vector3d& mag_reference_ned() const { return m_ned_; }
 
  private:
   FullSetup setup_;
   FullTuning tuning_;
   Eigen::Vector3d m_ned_;
-  Engine ekf_;
+  Engine ekf_;                           // idle when ukf_ is set
+  std::optional<UnscentedEngine> ukf_;   // set when tuning.engine == kUkf
   std::optional<std::uint64_t> last_time_us_;
   // predict_guarded's state.
   ImuGuardCounters imu_counters_{};

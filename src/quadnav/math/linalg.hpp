@@ -178,8 +178,14 @@ ThesisDiscreteSystem<N, L> thesis_discretisation(const Eigen::Matrix<double, N, 
   const Eigen::Index n = F.rows();
   const Eigen::Index l = G.cols();
   Eigen::Matrix<double, kM, kM> m = Eigen::Matrix<double, kM, kM>::Zero(n + l, n + l);
-  m.topLeftCorner(n, n) = F * dt_s;
-  m.topRightCorner(n, l) = G * dt_s;
+  // Element by element: for N = L = 1 GCC 12 takes the vectorised block copy of a 1x1 product for
+  // a 16-byte read of an 8-byte object (-Warray-bounds, a false positive).
+  for (Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index i = 0; i < n; ++i) m(i, j) = F(i, j) * dt_s;
+  }
+  for (Eigen::Index j = 0; j < l; ++j) {
+    for (Eigen::Index i = 0; i < n; ++i) m(i, n + j) = G(i, j) * dt_s;
+  }
   const Eigen::Matrix<double, kM, kM> e = expm(m);
   ThesisDiscreteSystem<N, L> out;
   out.A = e.topLeftCorner(n, n);

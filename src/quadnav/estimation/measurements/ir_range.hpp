@@ -9,6 +9,9 @@
 
 #include <array>
 #include <cmath>
+#include <optional>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -53,6 +56,19 @@ class IrRangeMeasurement {
         .wall;
   }
 
+  /// Data association for the sigma-point engine (ukf.hpp): the wall the ray meets first at x.
+  int association(const State& x) const { return static_cast<int>(assigned_wall(x)); }
+  /// This model held to one wall: evaluate() then gives the distance to that wall's plane at any
+  /// state, the first hit or not (kSmallAngle always uses the sensor's own wall and ignores it).
+  IrRangeMeasurement with_association(int wall) const {
+    if (wall < 0 || wall > static_cast<int>(math::Wall::kCeiling)) {
+      throw std::out_of_range("IrRangeMeasurement: wall index " + std::to_string(wall) + " out of range");
+    }
+    IrRangeMeasurement held = *this;
+    held.held_wall_ = static_cast<math::Wall>(wall);
+    return held;
+  }
+
   bool evaluate(const State& x, Vector& h, Jacobian& H) const {
     return form_ == IrModelForm::kExact ? evaluate_exact(x, h, H) : evaluate_small_angle(x, h, H);
   }
@@ -71,7 +87,9 @@ class IrRangeMeasurement {
     const Eigen::Matrix3d R = dcm(trig);
     const Eigen::Vector3d origin = x.template segment<3>(PositionIndex) + R * offset_;
     const Eigen::Vector3d dir = R * axis_;
-    const math::RayHit<double> hit = math::first_hit(room_, origin, dir);  // the assigned wall
+    const math::RayHit<double> hit =
+        held_wall_ ? math::RayHit<double>{*held_wall_, math::ray_distance_to_wall(room_, *held_wall_, origin, dir)}
+                   : math::first_hit(room_, origin, dir);  // the assigned wall
     const int k = math::wall_axis(hit.wall);
     const double dk = dir(k);
     const double t = hit.distance_m;
@@ -119,6 +137,7 @@ class IrRangeMeasurement {
   IrModelForm form_;
   double variance_;
   int kind_;
+  std::optional<math::Wall> held_wall_{};  // with_association(); none: the first hit at x
 };
 
 }  // namespace quadnav::estimation
