@@ -51,9 +51,8 @@ struct Scene {
   }
 };
 
-void BM_FullFilterStep(benchmark::State& state) {
-  const Scene scene;
-  FullFilter filter(scene.setup);
+// One full step per iteration: predict, the magnetometer, the six IR ranges.
+void full_steps(benchmark::State& state, FullFilter& filter, const Scene& scene) {
   filter.initialise(0, scene.truth, scene.initial_covariance());
   std::uint64_t t = 0;
   for (auto _ : state) {
@@ -63,9 +62,27 @@ void BM_FullFilterStep(benchmark::State& state) {
     for (int s = 0; s < 6; ++s) filter.update_ir(s, scene.ranges[static_cast<std::size_t>(s)]);
     benchmark::DoNotOptimize(filter.covariance().data());
   }
+}
+
+void BM_FullFilterStep(benchmark::State& state) {
+  const Scene scene;
+  FullFilter filter(scene.setup);
+  full_steps(state, filter, scene);
   state.counters["series_terms"] = filter.engine().last_series_terms();
 }
 BENCHMARK(BM_FullFilterStep);
+
+// The same step on the unscented engine (FullTuning::engine = kUkf): 31 sigma points through the
+// prediction and through each of the seven updates (mag as one 3-D update, six IR).
+void BM_FullFilterStepUnscented(benchmark::State& state) {
+  const Scene scene;
+  FullTuning tuning;
+  tuning.engine = FilterEngine::kUkf;
+  FullFilter filter(scene.setup, tuning);
+  full_steps(state, filter, scene);
+  state.counters["ambiguous"] = static_cast<double>(filter.stats(kFullIrX1).ambiguous);
+}
+BENCHMARK(BM_FullFilterStepUnscented);
 
 void BM_FullFilterPredict(benchmark::State& state) {
   const Scene scene;

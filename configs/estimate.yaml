@@ -71,6 +71,12 @@ full:                      # App. H-1 tuning of the 15-state filter
   ekf:
     integrator: euler                     # euler | rk4
     discretisation: van_loan              # van_loan | thesis
+  engine: ekf                             # ekf (chapter 6) | ukf (sigma points, 6-6; docs/estimation.md "Sigma-point engine")
+  ukf:                                    # engine: ukf only
+    alpha: 1.0                            # [1e-4, 1] sigma-point spread
+    beta: 2.0                             # >= 0 (2: Gaussian prior)
+    kappa: 0.0                            # [-14, 100] (n + kappa > 0, n = 15)
+    skip_ambiguous: true                  # skip an IR sample whose sigma points' rays meet different walls (counted)
   imu_guard:                              # IMU faults (docs/reliability.md, "Faults"); on by default
     enabled: true
     gyro_limit_deg_s: 500.0               # [deg/s] > 0; IDG-300 full scale

@@ -172,6 +172,12 @@ estimator:                    # the in-loop full filter of fly_on: estimate (doc
     clipped_acc_var: 25.0                 # [(m/s^2)^2] >= 0; Q of a clipped accelerometer axis
     gap_periods: 5.0                      # >= 1 or .inf; gap: held IMU sample older than this many periods
     gap_q_scale: 10.0                     # >= 1; Q factor while predicting across a gap
+  engine: ekf                # ekf | ukf: the full filter's engine, as configs/estimate.yaml "full.engine"
+  ukf:                       # as configs/estimate.yaml "full.ukf"
+    alpha: 1.0
+    beta: 2.0
+    kappa: 0.0
+    skip_ambiguous: true
 
 sensor_limits:                # the IMU's full scale: every sample is clamped to it (docs/reliability.md, "Faults")
   enabled: true               # on by default: the real sensors saturate; the default flight stays far inside

@@ -68,9 +68,11 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
           }
         }
         for (const auto& k : s.measurements) {
-          if (k.accepted + k.rejected + k.invalid == 0) continue;
-          fmt::print("  {:6s} accepted {:6d} rejected {:4d} invalid {:3d}  mean NIS {:.2f} (dof {}, 95 % [{:.2f}, {:.2f}])\n",
-                     k.name, k.accepted, k.rejected, k.invalid, k.mean_nis, k.dof, k.nis_bounds.lower, k.nis_bounds.upper);
+          if (k.accepted + k.rejected + k.invalid + k.ambiguous == 0) continue;
+          fmt::print("  {:6s} accepted {:6d} rejected {:4d} invalid {:3d}", k.name, k.accepted, k.rejected, k.invalid);
+          if (s.engine == "ukf") fmt::print(" ambiguous {:3d}", k.ambiguous);
+          fmt::print("  mean NIS {:.2f} (dof {}, 95 % [{:.2f}, {:.2f}])\n", k.mean_nis, k.dof, k.nis_bounds.lower,
+                     k.nis_bounds.upper);
         }
         fmt::print("wrote {0}/estimate.csv {0}/summary.json\n", opt->out);
       }

@@ -41,9 +41,10 @@ sim::Scenario scenario(std::uint64_t seed, Walks walks) {
   return sc;
 }
 
-replay::EstimateConfig full_config(Walks walks) {
+replay::EstimateConfig full_config(Walks walks, estimation::FilterEngine engine = estimation::FilterEngine::kEkf) {
   replay::EstimateConfig cfg;
   cfg.filter = replay::FilterKind::kFull;
+  cfg.full_tuning.engine = engine;
   if (walks == Walks::kH7) {
     cfg.full_tuning.gyro_bias_walk_var /= 100.0;  // H-7: 0.0008, 0.0008, 0.0003
     cfg.full_tuning.acc_bias_walk_var /= 100.0;   // H-7: 0.01
@@ -74,9 +75,9 @@ struct McResult {
   double full_roll_pitch_rmse_rad{0.0};
 };
 
-McResult monte_carlo(Walks walks, bool with_ahrs) {
+McResult monte_carlo(Walks walks, bool with_ahrs, estimation::FilterEngine engine = estimation::FilterEngine::kEkf) {
   McResult out;
-  const replay::EstimateConfig cfg = full_config(walks);
+  const replay::EstimateConfig cfg = full_config(walks, engine);
   replay::EstimateConfig ahrs_cfg;
   ahrs_cfg.filter = replay::FilterKind::kAhrs;
   if (walks == Walks::kH7) ahrs_cfg.ahrs_tuning.gyro_bias_walk_var /= 100.0;
@@ -163,10 +164,11 @@ McResult monte_carlo(Walks walks, bool with_ahrs) {
     out.full_mean_error_rad = full_mean / mean_n;
   }
   out.full_roll_pitch_rmse_rad = std::sqrt(full_sq / kRuns);
-  std::printf("%s walks, %d runs: ANEES grand %.2f, per time inside [%.2f, %.2f] at %.1f %% of %zu times\n"
+  std::printf("%s, %s walks, %d runs: ANEES grand %.2f, per time inside [%.2f, %.2f] at %.1f %% of %zu times\n"
               "  position RMSE %.4f m; roll/pitch/yaw RMSE %.3f %.3f %.3f deg, RMS sigma %.3f %.3f %.3f deg\n"
               "  gyro bias within 3 sigma after 30 s: %.2f %%\n",
-              walks == Walks::kA2 ? "A-2" : "H-7", kRuns, out.grand_anees, out.per_time_bounds.lower,
+              engine == estimation::FilterEngine::kEkf ? "EKF" : "UKF", walks == Walks::kA2 ? "A-2" : "H-7", kRuns,
+              out.grand_anees, out.per_time_bounds.lower,
               out.per_time_bounds.upper, 100.0 * out.inside_fraction, nees_sum.size(), out.position_rmse_m,
               kRadToDeg * out.attitude_rmse_rad(0), kRadToDeg * out.attitude_rmse_rad(1),
               kRadToDeg * out.attitude_rmse_rad(2), kRadToDeg * out.attitude_sigma_rad(0),
@@ -183,10 +185,10 @@ McResult monte_carlo(Walks walks, bool with_ahrs) {
   return out;
 }
 
-TEST(DefaultFlightMonteCarlo, H7WalksConsistentSubDegreeAttitude) {
-  const McResult r = monte_carlo(Walks::kH7, true);
-  const math::Interval grand = r.per_time_bounds;
-  EXPECT_TRUE(grand.contains(r.grand_anees)) << r.grand_anees;
+// Issue 3 item 7 on the H-7 walks: consistent, < 5 cm, < 1 deg, RMSE/sigma in [0.85, 1.15], biases
+// within 3 sigma.
+void expect_item7_h7(const McResult& r) {
+  EXPECT_TRUE(r.per_time_bounds.contains(r.grand_anees)) << r.grand_anees;
   // Per time the 50-run average is inside at 76.6 % of the 598 times (95 % if exactly consistent;
   // neighbouring times are correlated, so the fraction itself varies a lot).
   EXPECT_GE(r.inside_fraction, 0.70);
@@ -197,6 +199,11 @@ TEST(DefaultFlightMonteCarlo, H7WalksConsistentSubDegreeAttitude) {
     EXPECT_LT(r.attitude_rmse_rad(i), 1.15 * r.attitude_sigma_rad(i)) << "angle " << i;
   }
   EXPECT_GE(r.gyro_bias_within_3sigma, 0.97);
+}
+
+TEST(DefaultFlightMonteCarlo, H7WalksConsistentSubDegreeAttitude) {
+  const McResult r = monte_carlo(Walks::kH7, true);
+  expect_item7_h7(r);
   // The thesis's finding (6-3-3, 6-4-3) does NOT reproduce with the H-7 walks (it does with the
   // A-2 walks, below): the flight is gentle, the 1/10 walk keeps the accelerometer bias near its
   // 1-bit start and the A-2 field is horizontal, so the magnetometer fixes one tilt axis and the
@@ -230,6 +237,21 @@ TEST(DefaultFlightMonteCarlo, A2WalksThesisFindingAndAttitudeAgainstSigma) {
   // Asserted as measured.
   EXPECT_GT(r.grand_anees, 16.0);
   EXPECT_LT(r.grand_anees, 20.0);
+}
+
+TEST(DefaultFlightMonteCarlo, UnscentedA2WalksConsistent) {
+  const McResult r = monte_carlo(Walks::kA2, false, estimation::FilterEngine::kUkf);
+  EXPECT_TRUE(r.per_time_bounds.contains(r.grand_anees)) << r.grand_anees;
+  EXPECT_LT(r.position_rmse_m, 0.05);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_GT(r.attitude_rmse_rad(i), 0.9 * r.attitude_sigma_rad(i)) << "angle " << i;
+    EXPECT_LT(r.attitude_rmse_rad(i), 1.1 * r.attitude_sigma_rad(i)) << "angle " << i;
+  }
+  EXPECT_GE(r.gyro_bias_within_3sigma, 0.97);
+}
+
+TEST(DefaultFlightMonteCarlo, UnscentedH7WalksConsistentSubDegreeAttitude) {
+  expect_item7_h7(monte_carlo(Walks::kH7, false, estimation::FilterEngine::kUkf));
 }
 
 TEST(DefaultFlight, WithX1Y1Z1TheWeakestDirectionDoesNotShrink) {

@@ -167,6 +167,33 @@ TEST(EstimateConfig, FaultKeysAreReadAndCheckedWithTheirLine) {
 }
 
 
+TEST(EstimateConfig, FilterEngineKeysAreReadAndCheckedWithTheirKey) {
+  const EstimateConfig d = load_estimate_config(kConfigs + "estimate.yaml");
+  EXPECT_EQ(d.full_tuning.engine, estimation::FilterEngine::kEkf);
+  EXPECT_EQ(d.full_tuning.ukf.alpha, estimation::UkfOptions{}.alpha);
+  EXPECT_EQ(d.full_tuning.ukf.beta, estimation::UkfOptions{}.beta);
+  EXPECT_EQ(d.full_tuning.ukf.kappa, estimation::UkfOptions{}.kappa);
+  EXPECT_EQ(d.full_tuning.ukf.skip_ambiguous_association, estimation::UkfOptions{}.skip_ambiguous_association);
+  const EstimateConfig c = load_estimate_config(write_temp(
+      "quadnav_cfg_ukf.yaml", "full:\n  engine: ukf\n  ukf: {alpha: 0.5, beta: 0.0, kappa: -12, skip_ambiguous: false}\n"));
+  EXPECT_EQ(c.full_tuning.engine, estimation::FilterEngine::kUkf);
+  EXPECT_EQ(c.full_tuning.ukf.alpha, 0.5);
+  EXPECT_EQ(c.full_tuning.ukf.beta, 0.0);
+  EXPECT_EQ(c.full_tuning.ukf.kappa, -12.0);
+  EXPECT_FALSE(c.full_tuning.ukf.skip_ambiguous_association);
+  for (const std::string bad : {"full: {engine: pf}\n", "full: {ukf: {alpha: 0}}\n", "full: {ukf: {kappa: -15}}\n",
+                                "full: {ukf: {lambda: 1}}\n"}) {
+    try {
+      load_estimate_config(write_temp("quadnav_cfg_bad.yaml", bad));
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const io::InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("quadnav_cfg_bad.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find(":1"), std::string::npos) << what;  // the line
+    }
+  }
+}
+
 TEST(EstimateConfig, NewKeysAreParsedAndValidated) {
   const std::string ok = write_temp("quadnav_cfg_ok.yaml",
                                     "gyro_hold: current\n"

@@ -298,18 +298,29 @@ Scenario with_faults(bool supervisor, bool imu_gap = false) {
   return s;
 }
 
-TEST(FlyOnEstimate, InLoopFilterStepsAsQuadnavEstimateBitForBit) {
-  // One step function (replay::FullStepper) for both: the in-loop estimate.csv equals
-  // `quadnav estimate` on the flight's own sensors.csv, byte for byte, resets included.
-  const Scenario s = with_faults(true, true);
-  const fs::path dir = fresh_dir("same_step");
+// One step function (replay::FullStepper) for both: the in-loop estimate.csv equals
+// `quadnav estimate` on the flight's own sensors.csv, byte for byte, resets included.
+// With `plausible_only` the IR plausibility range refuses the faulty readings instead, so there is
+// no reset: the UKF, reset at 7.29 s while the 9-m readings go on, is pulled out of the room again
+// inside the supervisor's quiet interval and the flight stops at 7.40 s (docs/reliability.md).
+void expect_in_loop_equals_offline(estimation::FilterEngine engine, bool plausible_only) {
+  Scenario s = with_faults(true, true);
+  s.estimator.engine = engine;
+  if (plausible_only) s.estimator.faults.ir_max_m = 5.5;
+  const fs::path dir = fresh_dir(engine == estimation::FilterEngine::kEkf ? "same_step" : "same_step_ukf");
   const FlightSummary sum = fly(s, dir.string());
-  ASSERT_FALSE(sum.estimate_faults.resets.empty()) << "the supervisor never acted: the test would prove little";
+  if (plausible_only) {
+    EXPECT_TRUE(sum.estimate_faults.resets.empty());
+    EXPECT_GT(sum.estimate_faults.ir_out_of_range, 20u);  // X1 and Y1 for 0.4 s
+  } else {
+    ASSERT_FALSE(sum.estimate_faults.resets.empty()) << "the supervisor never acted: the test would prove little";
+  }
   EXPECT_EQ(sum.estimate_faults.imu.gaps, 1u);
   EXPECT_NEAR(sum.estimate_faults.imu.max_gap_s, 0.2, 0.011);
   const replay::SensorLog log = replay::read_sensor_log((dir / "sensors.csv").string());
   replay::EstimateConfig cfg;
   cfg.faults = s.estimator.faults;
+  cfg.full_tuning.engine = engine;
   // The in-loop filter averages the samples before the release (t < 1 s) and starts at the last.
   const std::uint64_t t0 = log.rows.front().time_us;
   cfg.init_window_s = static_cast<double>(999'999 - t0) * 1e-6;
@@ -328,6 +339,14 @@ TEST(FlyOnEstimate, InLoopFilterStepsAsQuadnavEstimateBitForBit) {
   EXPECT_NE(summary.find("\"reset_count\": " + std::to_string(sum.estimate_faults.resets.size())), std::string::npos)
       << summary;
   fs::remove_all(dir);
+}
+
+TEST(FlyOnEstimate, InLoopFilterStepsAsQuadnavEstimateBitForBit) {
+  expect_in_loop_equals_offline(estimation::FilterEngine::kEkf, false);
+}
+
+TEST(FlyOnEstimate, UnscentedInLoopFilterStepsAsQuadnavEstimateBitForBit) {
+  expect_in_loop_equals_offline(estimation::FilterEngine::kUkf, true);
 }
 
 TEST(FlyOnEstimate, SupervisorKeepsTheFlightGoingWhereTheUnsupervisedRunStops) {

@@ -278,6 +278,7 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
 
   EstimateSummary& s = run.summary;
   s.filter = full ? "full" : "ahrs";
+  s.engine = full && config.full_tuning.engine == estimation::FilterEngine::kUkf ? "ukf" : "ekf";
   s.sensors_file = log.file;
   if (reference) s.reference_file = reference->file;
   s.rows = run.rows.size();
@@ -316,6 +317,7 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
     ks.accepted = st.accepted;
     ks.rejected = st.rejected;
     ks.invalid = st.invalid;
+    ks.ambiguous = st.ambiguous;
     ks.mean_nis = st.mean_nis();
     ks.dof = st.last_dof;
     if (st.nis_count > 0 && st.last_dof > 0) {
@@ -346,6 +348,7 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
 io::JsonObject EstimateSummary::json() const {
   io::JsonObject j;
   j.add("filter", filter);
+  j.add("engine", engine);
   if (!sensors_file.empty()) j.add("sensors", sensors_file);
   if (!reference_file.empty()) j.add("reference", reference_file);
   j.add("rows", static_cast<unsigned long long>(rows));
@@ -369,6 +372,7 @@ io::JsonObject EstimateSummary::json() const {
     m.add("accepted", static_cast<unsigned long long>(k.accepted));
     m.add("rejected", static_cast<unsigned long long>(k.rejected));
     m.add("invalid", static_cast<unsigned long long>(k.invalid));
+    m.add("ambiguous", static_cast<unsigned long long>(k.ambiguous));
     m.add("downweighted", static_cast<unsigned long long>(k.downweighted));
     m.add("rejected_by_check", static_cast<unsigned long long>(k.rejected_by_check));
     m.add("mean_nis", k.mean_nis).add("dof", k.dof);

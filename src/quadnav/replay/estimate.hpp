@@ -57,6 +57,9 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig base
 /// estimate config, read over the values already in `f` / `g`. A scenario's `estimator` block
 /// reads the same keys for the in-loop filter.
 void read_fault_handling(const io::ConfigNode& node, FaultHandlingConfig& f);
+/// The full filter's engine: key `engine` (ekf, ukf) and child `ukf` (alpha, beta, kappa,
+/// skip_ambiguous); shared by the estimate config's `full` and the scenario's `estimator`.
+void read_filter_engine(const io::ConfigNode& node, estimation::FilterEngine& engine, estimation::UkfOptions& ukf);
 void read_imu_guard(const io::ConfigNode& node, estimation::ImuGuardConfig& g);
 
 struct StateScore {
@@ -68,6 +71,7 @@ struct StateScore {
 struct KindStats {
   std::string name;
   std::uint64_t accepted{0}, rejected{0}, invalid{0};
+  std::uint64_t ambiguous{0};  // UKF engine: skipped, the sigma points' rays meet different walls
   // AHRS real-data options: samples whose R was inflated (downweighted), samples not used by the
   // motion / disturbance checks before the gate (rejected_by_check; not in `rejected`).
   std::uint64_t downweighted{0}, rejected_by_check{0};
@@ -78,6 +82,7 @@ struct KindStats {
 
 struct EstimateSummary {
   std::string filter;
+  std::string engine;  // full filter: "ekf" or "ukf" (FullTuning::engine); AHRS: "ekf"
   // The input files (SensorLog::file, ReferenceLog::file; "" if none), for `quadnav report`.
   std::string sensors_file, reference_file;
   std::uint64_t rows{0};          // estimate.csv rows

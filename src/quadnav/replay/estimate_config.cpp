@@ -28,6 +28,18 @@ void read_ekf(const ConfigNode& n, estimation::EkfOptions& o) {
 
 }  // namespace
 
+void read_filter_engine(const ConfigNode& n, estimation::FilterEngine& engine, estimation::UkfOptions& ukf) {
+  std::string name = engine == estimation::FilterEngine::kEkf ? "ekf" : "ukf";
+  n.read_choice("engine", name, {"ekf", "ukf"});
+  engine = name == "ekf" ? estimation::FilterEngine::kEkf : estimation::FilterEngine::kUkf;
+  if (const auto u = n.optional_child("ukf")) {
+    u->read_double("alpha", ukf.alpha, Range::between(1e-4, 1.0));
+    u->read_double("beta", ukf.beta, Range::non_negative());
+    u->read_double("kappa", ukf.kappa, Range::between(-14.0, 100.0));  // n + kappa > 0 (n = 15)
+    u->read_bool("skip_ambiguous", ukf.skip_ambiguous_association);
+  }
+}
+
 // FullTuning::imu_guard (docs/reliability.md, "Faults"): clipping flags, gaps, non-finite samples.
 void read_imu_guard(const ConfigNode& n, estimation::ImuGuardConfig& g) {
   n.read_bool("enabled", g.enabled);
@@ -175,6 +187,7 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
     t.mag_gate.probability = p;
     for (auto& g : t.ir_gates) g.probability = p;
     if (const auto e = f->optional_child("ekf")) read_ekf(*e, t.ekf);
+    read_filter_engine(*f, t.engine, t.ukf);
     if (const auto g = f->optional_child("imu_guard")) read_imu_guard(*g, t.imu_guard);
   }
   if (const auto fh = root.optional_child("faults")) read_fault_handling(*fh, c.faults);

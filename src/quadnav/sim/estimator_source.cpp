@@ -39,6 +39,8 @@ EstimatorSourceConfig estimator_source_config(const Scenario& scenario) {
   c.ir = scenario.estimator.ir_mask;
   c.faults = scenario.estimator.faults;
   c.tuning.imu_guard = scenario.estimator.imu_guard;
+  c.tuning.engine = scenario.estimator.engine;
+  c.tuning.ukf = scenario.estimator.ukf;
   if (c.tuning.imu_guard.nominal_period_s <= 0.0) c.tuning.imu_guard.nominal_period_s = 1.0 / scenario.sensors.gyro.rate_hz;
   c.init_window_us = static_cast<std::uint64_t>(std::llround(scenario.estimator.init_window_s * 1e6));
   return c;

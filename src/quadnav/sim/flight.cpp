@@ -210,6 +210,7 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
         const auto& st = estimator->filter().stats(static_cast<estimation::FullMeasurementKind>(k));
         io::JsonObject m;
         m.add("accepted", static_cast<unsigned long long>(st.accepted)).add("rejected", static_cast<unsigned long long>(st.rejected));
+        m.add("ambiguous", static_cast<unsigned long long>(st.ambiguous));
         m.add("mean_nis", st.mean_nis());
         rejected.add(kinds[k], m);
       }

@@ -66,6 +66,9 @@ struct InLoopEstimatorOptions {
   // default), IMU clipping/gap guard (on; its nominal period is the gyro's sample period).
   replay::FaultHandlingConfig faults{};
   estimation::ImuGuardConfig imu_guard{};
+  // Keys `estimator.engine`, `estimator.ukf.*`: the full filter's engine (EKF by default).
+  estimation::FilterEngine engine{estimation::FilterEngine::kEkf};
+  estimation::UkfOptions ukf{};
 };
 
 struct Scenario {
