@@ -46,10 +46,20 @@ inline FullFilter::State truth_state(const replay::ReferenceRow& ref) {
   return t;
 }
 
+/// The filter after one step (all of a sample's updates), and the IMU sample held over the
+/// prediction into it (for a smoother's backward pass).
+struct StepRecord {
+  std::uint64_t time_us{0};
+  FullFilter::State x;
+  FullFilter::Covariance P;
+  Eigen::Matrix<double, 6, 1> imu_held;  // gyro, acc
+};
+
 /// The full filter over `log` with `config` (its full_setup, full_tuning, ir mask and
-/// init_window_s), recording errors and P at every `stride`-th row of `truth` it meets.
+/// init_window_s), recording errors and P at every `stride`-th row of `truth` it meets, and, with
+/// `steps`, the filter after the initialisation and after every step.
 inline FullRun run_full(const replay::SensorLog& log, const replay::EstimateConfig& config,
-                        const replay::ReferenceLog& truth, int stride) {
+                        const replay::ReferenceLog& truth, int stride, std::vector<StepRecord>* steps = nullptr) {
   // Initialisation window as in run_estimate (rows until t0 + window, at least one acc and mag).
   const std::uint64_t t0 = log.rows.front().time_us;
   const std::uint64_t end =
@@ -83,9 +93,17 @@ inline FullRun run_full(const replay::SensorLog& log, const replay::EstimateConf
 
   FullRun run;
   std::size_t next_truth = 0;
+  if (steps != nullptr) {
+    steps->push_back({init_us, filter.state(), filter.covariance(), Eigen::Matrix<double, 6, 1>::Zero()});
+  }
   for (; k < log.rows.size(); ++k) {
     const replay::SensorRow& r = log.rows[k];
-    stepper.step(r);
+    Eigen::Matrix<double, 6, 1> held = Eigen::Matrix<double, 6, 1>::Zero();
+    if (stepper.last_gyro() && stepper.last_acc()) held << *stepper.last_gyro(), *stepper.last_acc();
+    const bool used = stepper.step(r).used;
+    if (steps != nullptr && used && r.time_us > steps->back().time_us) {
+      steps->push_back({r.time_us, filter.state(), filter.covariance(), held});
+    }
     // Truth rows at or before this time that were not met exactly are skipped.
     while (next_truth < truth.rows.size() && truth.rows[next_truth].time_us < r.time_us) {
       next_truth += static_cast<std::size_t>(stride);
