@@ -60,43 +60,21 @@ struct StepRecord {
 /// `steps`, the filter after the initialisation and after every step.
 inline FullRun run_full(const replay::SensorLog& log, const replay::EstimateConfig& config,
                         const replay::ReferenceLog& truth, int stride, std::vector<StepRecord>* steps = nullptr) {
-  // Initialisation window as in run_estimate (rows until t0 + window, at least one acc and mag).
-  const std::uint64_t t0 = log.rows.front().time_us;
-  const std::uint64_t end =
-      t0 + static_cast<std::uint64_t>(std::llround(config.init_window_s * 1e6));
-  Eigen::Vector3d acc = Eigen::Vector3d::Zero(), mag = Eigen::Vector3d::Zero();
-  int n_acc = 0, n_mag = 0;
-  std::array<double, 6> ir_sum{};
-  std::array<int, 6> ir_n{};
-  std::uint64_t init_us = t0;
-  std::size_t k = 0;
-  for (; k < log.rows.size() && (log.rows[k].time_us <= end || n_acc == 0 || n_mag == 0); ++k) {
-    const replay::SensorRow& r = log.rows[k];
-    if (r.acc_m_s2) { acc += *r.acc_m_s2; ++n_acc; }
-    if (r.mag) { mag += r.mag->normalized(); ++n_mag; }
-    for (std::size_t i = 0; i < 6; ++i) {
-      if (r.ir_m[i]) { ir_sum[i] += *r.ir_m[i]; ++ir_n[i]; }
-    }
-    init_us = r.time_us;
-  }
-  acc /= n_acc;
-  mag /= n_mag;
-  FullFilter filter(config.full_setup, config.full_tuning);
-  FullFilter::Ranges ranges{};
-  for (std::size_t i = 0; i < 6; ++i) {
-    if (ir_n[i] > 0 && ((config.ir >> i) & 1u)) ranges[i] = ir_sum[i] / ir_n[i];
-  }
-  filter.initialise_from_samples(init_us, acc, mag, ranges, n_acc);
+  // Started as run_estimate starts it (init window, reference field, IMU period).
+  replay::StartedFullFilter started = replay::start_full_filter(log, config);
+  FullFilter& filter = started.filter;
+  const std::size_t k0 = started.next_row;
+  const std::uint64_t init_us = *filter.time_us();
   // The step of run_estimate itself (replay::FullStepper).
   replay::FullStepper stepper(filter, config.faults, config.ir);
-  for (std::size_t j = 0; j < k; ++j) stepper.hold(log.rows[j]);
+  for (std::size_t j = 0; j < k0; ++j) stepper.hold(log.rows[j]);
 
   FullRun run;
   std::size_t next_truth = 0;
   if (steps != nullptr) {
     steps->push_back({init_us, filter.state(), filter.covariance(), Eigen::Matrix<double, 6, 1>::Zero()});
   }
-  for (; k < log.rows.size(); ++k) {
+  for (std::size_t k = k0; k < log.rows.size(); ++k) {
     const replay::SensorRow& r = log.rows[k];
     Eigen::Matrix<double, 6, 1> held = Eigen::Matrix<double, 6, 1>::Zero();
     if (stepper.last_gyro() && stepper.last_acc()) held << *stepper.last_gyro(), *stepper.last_acc();

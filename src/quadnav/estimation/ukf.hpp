@@ -20,6 +20,8 @@
 
 #include <array>
 #include <cmath>
+#include <concepts>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <utility>

@@ -140,6 +140,27 @@ std::vector<std::string> estimate_csv_columns(FilterKind filter, bool ahrs_rest)
   return columns;
 }
 
+namespace {
+
+estimation::FullFilter started_full_filter(const SensorLog& log, const EstimateConfig& config, const InitSamples& init) {
+  estimation::FullSetup full_setup = config.full_setup;
+  if (config.estimate_mag_reference) full_setup.mag_reference_ned = reference_from_still(init);
+  estimation::FullFilter nav(full_setup, with_imu_period(config.full_tuning, log, init.next_row));
+  estimation::FullFilter::Ranges ranges{};
+  for (std::size_t i = 0; i < 6; ++i) {
+    if (init.ir_n[i] > 0 && (config.ir >> i) & 1u) ranges[i] = init.ir_sum[i] / init.ir_n[i];
+  }
+  nav.initialise_from_samples(init.time_us, init.acc, init.mag, ranges, init.n_acc);
+  return nav;
+}
+
+}  // namespace
+
+StartedFullFilter start_full_filter(const SensorLog& log, const EstimateConfig& config) {
+  const InitSamples init = collect_init(log, config.init_window_s);
+  return {started_full_filter(log, config, init), init.next_row};
+}
+
 EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, const ReferenceLog* reference) {
   EstimateRun run;
   const InitSamples init = collect_init(log, config.init_window_s);
@@ -163,21 +184,14 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
   // run.columns = t_s, the n_states state names, their sigmas, the NIS per kind.
 
   estimation::AhrsSetup ahrs_setup = config.ahrs_setup;
-  estimation::FullSetup full_setup = config.full_setup;
   if (config.estimate_mag_reference) {
     ahrs_setup.mag_reference_ned = reference_from_still(init);
-    full_setup.mag_reference_ned = reference_from_still(init);
     ahrs_setup.mag_reference_norm = init.mag_norm;
   }
   std::optional<estimation::AhrsFilter> ahrs;
   std::optional<estimation::FullFilter> nav;
   if (full) {
-    nav.emplace(full_setup, with_imu_period(config.full_tuning, log, init.next_row));
-    estimation::FullFilter::Ranges ranges{};
-    for (std::size_t i = 0; i < 6; ++i) {
-      if (init.ir_n[i] > 0 && (config.ir >> i) & 1u) ranges[i] = init.ir_sum[i] / init.ir_n[i];
-    }
-    nav->initialise_from_samples(init.time_us, init.acc, init.mag, ranges, init.n_acc);
+    nav.emplace(started_full_filter(log, config, init));
     run.summary.mag_reference_ned = nav->mag_reference_ned();
   } else {
     ahrs.emplace(ahrs_setup, config.ahrs_tuning);

@@ -122,6 +122,16 @@ std::vector<std::string> estimate_csv_columns(FilterKind filter, bool ahrs_rest 
 
 /// Throws io::InputError when the log cannot initialise the filter (no accelerometer or
 /// magnetometer samples in the init window, ...).
+/// The full filter as run_estimate starts it on `log`: initialised from the averaged init window
+/// (config.init_window_s; the reference field from that window if estimate_mag_reference), the IMU
+/// guard's nominal period taken from the log. The rows before next_row made up the window (hold them
+/// with FullStepper::hold before stepping from next_row). Throws io::InputError as run_estimate.
+struct StartedFullFilter {
+  estimation::FullFilter filter;
+  std::size_t next_row{0};
+};
+StartedFullFilter start_full_filter(const SensorLog& log, const EstimateConfig& config);
+
 EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, const ReferenceLog* reference = nullptr);
 
 /// estimate.csv and summary.json in out_dir, atomically.
