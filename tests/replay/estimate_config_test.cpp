@@ -174,6 +174,10 @@ TEST(EstimateConfig, FilterEngineKeysAreReadAndCheckedWithTheirKey) {
   EXPECT_EQ(d.full_tuning.ukf.beta, estimation::UkfOptions{}.beta);
   EXPECT_EQ(d.full_tuning.ukf.kappa, estimation::UkfOptions{}.kappa);
   EXPECT_EQ(d.full_tuning.ukf.skip_ambiguous_association, estimation::UkfOptions{}.skip_ambiguous_association);
+  const EstimateConfig u = load_estimate_config(kConfigs + "full-ukf.yaml");  // scripts/demo's
+  EXPECT_EQ(u.full_tuning.engine, estimation::FilterEngine::kUkf);
+  EXPECT_EQ(u.full_tuning.ukf.alpha, estimation::UkfOptions{}.alpha);
+  EXPECT_TRUE(u.full_tuning.ukf.skip_ambiguous_association);
   const EstimateConfig c = load_estimate_config(write_temp(
       "quadnav_cfg_ukf.yaml", "full:\n  engine: ukf\n  ukf: {alpha: 0.5, beta: 0.0, kappa: -12, skip_ambiguous: false}\n"));
   EXPECT_EQ(c.full_tuning.engine, estimation::FilterEngine::kUkf);
