@@ -36,6 +36,13 @@ struct FullRun {
   FullFilter::State final_state;
 };
 
+/// An estimate - truth difference with phi and psi wrapped to [-pi, pi).
+inline FullFilter::State wrapped_error(FullFilter::State d) {
+  d(estimation::kNavPhi) = math::wrap_pi(d(estimation::kNavPhi));
+  d(estimation::kNavPsi) = math::wrap_pi(d(estimation::kNavPsi));
+  return d;
+}
+
 inline FullFilter::State truth_state(const replay::ReferenceRow& ref) {
   FullFilter::State t = FullFilter::State::Zero();
   t.segment<3>(estimation::kNavX) = *ref.position_ned_m;
@@ -90,10 +97,8 @@ inline FullRun run_full(const replay::SensorLog& log, const replay::EstimateConf
       FullSnapshot snap;
       snap.time_us = r.time_us;
       snap.truth = truth_state(truth.rows[next_truth]);
-      snap.error = filter.state() - snap.truth;
+      snap.error = wrapped_error(filter.state() - snap.truth);
       if (stepper.last_gyro() && stepper.last_acc()) snap.imu << *stepper.last_gyro(), *stepper.last_acc();
-      snap.error(estimation::kNavPhi) = math::wrap_pi(snap.error(estimation::kNavPhi));
-      snap.error(estimation::kNavPsi) = math::wrap_pi(snap.error(estimation::kNavPsi));
       snap.P = filter.covariance();
       run.snapshots.push_back(snap);
       next_truth += static_cast<std::size_t>(stride);

@@ -25,16 +25,9 @@ namespace quadnav::integration {
 namespace {
 
 using estimation::kNavPhi;
-using estimation::kNavPsi;
 using estimation::NavModel;
 using State = FullFilter::State;
 using Covariance = FullFilter::Covariance;
-
-State wrapped(State d) {
-  d(kNavPhi) = math::wrap_pi(d(kNavPhi));
-  d(kNavPsi) = math::wrap_pi(d(kNavPsi));
-  return d;
-}
 
 struct Smoothed {
   std::vector<State> x;
@@ -59,7 +52,7 @@ Smoothed rts(const std::vector<StepRecord>& f, const NavModel& model) {
     const Covariance P_prior = d.A * f[i].P * d.A.transpose() + d.Qd;
     // Smoother gain G_k = P_k A^T (P_prior)^-1.
     const Covariance gain = P_prior.ldlt().solve(d.A * f[i].P).transpose();
-    s.x[i] = f[i].x + gain * wrapped(s.x[i + 1] - x_prior);
+    s.x[i] = f[i].x + gain * wrapped_error(s.x[i + 1] - x_prior);
     model.normalise(s.x[i]);
     s.P[i] = f[i].P + gain * (s.P[i + 1] - P_prior) * gain.transpose();
     s.P[i] = (0.5 * (s.P[i] + s.P[i].transpose())).eval();
@@ -90,8 +83,8 @@ TEST(SmootherBound, A2WalksPitchStaysAboveOneDegreeEvenWithTheFuture) {
       while (tr < flight.truth.rows.size() && flight.truth.rows[tr].time_us < steps[i].time_us) ++tr;
       if (tr >= flight.truth.rows.size() || flight.truth.rows[tr].time_us != steps[i].time_us) continue;
       const State truth = truth_state(flight.truth.rows[tr]);
-      const State ef = wrapped(steps[i].x - truth);
-      const State es = wrapped(s.x[i] - truth);
+      const State ef = wrapped_error(steps[i].x - truth);
+      const State es = wrapped_error(s.x[i] - truth);
       for (int j = 0; j < 2; ++j) {
         filter_sq(j) += ef(kNavPhi + j) * ef(kNavPhi + j);
         smooth_sq(j) += es(kNavPhi + j) * es(kNavPhi + j);

@@ -242,6 +242,23 @@ class EngineCore {
   void clear_stats() { ledger_.clear_stats(); }
 
  protected:
+  // G diag(q) G^T using the sparsity of G's columns.
+  static StateMatrix gqgt(const typename Model::NoiseMatrix& G, const typename Model::NoiseVector& q) {
+    StateMatrix out = StateMatrix::Zero();
+    std::array<int, Model::kStates> idx{};
+    for (int l = 0; l < Model::kNoise; ++l) {
+      int n = 0;
+      for (int i = 0; i < Model::kStates; ++i) {
+        if (G(i, l) != 0.0) idx[n++] = i;
+      }
+      for (int a = 0; a < n; ++a) {
+        const double ga = q(l) * G(idx[a], l);
+        for (int b = 0; b < n; ++b) out(idx[a], idx[b]) += ga * G(idx[b], l);
+      }
+    }
+    return out;
+  }
+
   Model model_;
   EkfOptions options_;
   StateVector x_;
@@ -253,6 +270,7 @@ class EngineCore {
 template <ProcessModel Model, int Kinds>
 class Ekf : public EngineCore<Model, Kinds> {
   using Core = EngineCore<Model, Kinds>;
+  using Core::gqgt;
   using Core::ledger_;
   using Core::model_;
   using Core::options_;
@@ -389,22 +407,6 @@ class Ekf : public EngineCore<Model, Kinds> {
  private:
   void integrate(const InputVector& u, double dt) { detail::integrate_state(model_, options_.integrator, u, dt, x_); }
 
-  // G diag(q) G^T using the sparsity of G's columns.
-  static StateMatrix gqgt(const NoiseMatrix& G, const NoiseVector& q) {
-    StateMatrix out = StateMatrix::Zero();
-    std::array<int, N> idx{};
-    for (int l = 0; l < L; ++l) {
-      int n = 0;
-      for (int i = 0; i < N; ++i) {
-        if (G(i, l) != 0.0) idx[n++] = i;
-      }
-      for (int a = 0; a < n; ++a) {
-        const double ga = q(l) * G(idx[a], l);
-        for (int b = 0; b < n; ++b) out(idx[a], idx[b]) += ga * G(idx[b], l);
-      }
-    }
-    return out;
-  }
 
   void propagate(const StateMatrix& F, const NoiseMatrix& G, double dt) {
     const NoiseVector q = model_.noise_psd();

@@ -257,8 +257,8 @@ class Ukf : public EngineCore<Model, Kinds> {
     }
     if (options_.expm != ExpmMethod::kPade) {
       StateMatrix Qd = StateMatrix::Zero();
-      const StateMatrix gqgt = G * qc * G.transpose();
-      if (math::propagate_covariance_series<N>(Qd, F, gqgt, dt, options_.series_tolerance, options_.series_max_terms)
+      if (math::propagate_covariance_series<N>(Qd, F, Core::gqgt(G, q), dt, options_.series_tolerance,
+                                               options_.series_max_terms)
               .converged) {
         return Qd;
       }
