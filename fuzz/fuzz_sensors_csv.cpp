@@ -1,4 +1,4 @@
-// libFuzzer target: arbitrary bytes -> io::parse_csv (from memory, no disk) -> replay::parse_sensor_log.
+// libFuzzer target: arbitrary bytes -> io::parse_csv (from memory, no disk) -> records::parse_sensor_log.
 // An io::InputError is the expected answer to a bad file; anything else (another exception, a
 // crash, a sanitizer report, a broken invariant) is a finding:
 //  - the table: every kept row has one cell per column, each finite or NaN (empty); kept and
@@ -17,12 +17,13 @@
 #include "fuzz_check.hpp"
 #include "quadnav/io/csv.hpp"
 #include "quadnav/io/error.hpp"
-#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 
 namespace {
 
 using quadnav::io::CsvTable;
-using quadnav::replay::SensorLog;
+using quadnav::records::SensorLog;
 
 void check_table(const CsvTable& t, const std::string& text) {
   const std::size_t lines = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
@@ -91,7 +92,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   check_table(table, text);
   try {
-    const SensorLog log = quadnav::replay::parse_sensor_log(table);
+    const SensorLog log = quadnav::records::parse_sensor_log(table);
     check_log(log, table);
   } catch (const quadnav::io::InputError&) {
     return 0;

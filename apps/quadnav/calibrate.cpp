@@ -34,13 +34,13 @@ void add_calibrate(CLI::App& app, const GlobalOptions& global, Command& run) {
       const calibration::RawLog log = calibration::read_raw_csv(opt->raw);
       const calibration::CalibrationResult r = calibration::calibrate(log, config);
       make_output_dir(opt->out);
-      calibration::write_sensors_csv(opt->out + "/sensors.csv", r);
-      calibration::write_calibration_summary(opt->out + "/calibration.json", r);
+      calibration::write_calibration_outputs(opt->out, r, opt->raw, opt->calib);
       if (!global.quiet) {
         const calibration::CalibrationCounters& c = r.counters;
-        fmt::print("calibrated {} with {}: {} packs in, {} rows out ({} empty, {} time not increasing, {} unreadable)\n",
+        fmt::print("calibrated {} with {}: {} packs in, {} rows out ({} empty, {} time not increasing, {} time negative, "
+                   "{} unreadable)\n",
                    opt->raw, opt->calib.empty() ? std::string("the App. C defaults") : opt->calib, c.rows_in,
-                   c.rows_out, c.rows_empty, c.rows_time_not_increasing, c.rows_unreadable);
+                   c.rows_out, c.rows_empty, c.rows_time_not_increasing, c.rows_time_negative, c.rows_unreadable);
         if (r.segment) {
           fmt::print("static segment {:.3f} s to {:.3f} s ({}): gyro zeros {:.2f} {:.2f} {:.2f} counts\n",
                      static_cast<double>(r.segment->start_us) * 1e-6, static_cast<double>(r.segment->end_us) * 1e-6,
@@ -62,7 +62,7 @@ void add_calibrate(CLI::App& app, const GlobalOptions& global, Command& run) {
         fmt::print("IR ranges written/valid counts:{}\n", ir);
         for (const auto& col : log.missing_columns) fmt::print("  column {} missing: all absent\n", col);
         for (const auto& col : log.ignored_columns) fmt::print("  column {} ignored\n", col);
-        fmt::print("wrote {0}/sensors.csv {0}/calibration.json\n", opt->out);
+        fmt::print("wrote {0}/sensors.csv {0}/meta.yaml {0}/calibration.json\n", opt->out);
       }
       return 0;
     };

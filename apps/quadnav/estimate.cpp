@@ -34,9 +34,9 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
       } catch (const std::invalid_argument& e) {
         throw io::InputError("", 0, "--ir", e.what());
       }
-      const replay::SensorLog log = replay::read_sensor_log(opt->sensors);
-      std::optional<replay::ReferenceLog> ref;
-      if (!opt->reference.empty()) ref = replay::read_reference_log(opt->reference);
+      const records::SensorLog log = records::read_sensor_log(opt->sensors);
+      std::optional<records::ReferenceLog> ref;
+      if (!opt->reference.empty()) ref = records::read_reference_log(opt->reference);
       replay::EstimateRun result = replay::run_estimate(log, cfg, ref ? &*ref : nullptr);
       // summary.json names its inputs by absolute path, so `quadnav report` finds them from anywhere.
       result.summary.sensors_file = std::filesystem::absolute(opt->sensors).lexically_normal().string();

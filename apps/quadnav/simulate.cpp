@@ -53,7 +53,7 @@ void add_simulate(CLI::App& app, const GlobalOptions& global, Command& run) {
           }
         }
         fmt::print("wall time {:.3f} s ({:.0f}x real time)\n", s.wall_time_s, s.real_time_factor);
-        fmt::print("wrote {0}/truth.csv {0}/commands.csv {0}/sensors.csv {1}{0}/summary.json\n", opt->out,
+        fmt::print("wrote {0}/truth.csv {0}/commands.csv {0}/sensors.csv {0}/meta.yaml {1}{0}/summary.json\n", opt->out,
                    on_estimate ? opt->out + "/estimate.csv " : std::string());
       }
       return 0;

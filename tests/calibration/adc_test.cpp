@@ -255,20 +255,20 @@ TEST(CalibrationAdc, WholePackRoundTripsThroughTheCalibrator) {
     const RawCounts rc = to_raw_counts(si, cfg);
     ASSERT_EQ(rc.present_mask, telemetry::PackRecord::kFullMask);
     ASSERT_EQ(rc.clipped_mask, 0U);
-    const std::optional<SensorsRow> row = cal.push(test::raw_sample(test::pack_time_us(k), rc));
+    const std::optional<records::SensorSample> row = cal.push(test::raw_sample(test::pack_time_us(k), rc));
     ASSERT_TRUE(row.has_value());
     for (int a = 0; a < 3; ++a) {
       const auto i = static_cast<std::size_t>(a);
-      ASSERT_NEAR(row->value[kGyroXCol + i], (*si.rate_body_rad_s)(a), 0.5 * cfg.gyro.scale_rad_s_per_count[i] + 1e-12);
-      ASSERT_NEAR(row->value[kAccXCol + i], (*si.specific_force_body_m_s2)(a),
+      ASSERT_NEAR(test::cells(*row)[test::kGyroXCol + i], (*si.rate_body_rad_s)(a), 0.5 * cfg.gyro.scale_rad_s_per_count[i] + 1e-12);
+      ASSERT_NEAR(test::cells(*row)[test::kAccXCol + i], (*si.specific_force_body_m_s2)(a),
                   0.5 * cfg.accelerometer.scale_m_s2_per_count[i] + 1e-12);
-      ASSERT_NEAR(row->value[kMagXCol + i], (*si.mag_body)(a), 1e-3);
+      ASSERT_NEAR(test::cells(*row)[test::kMagXCol + i], (*si.mag_body)(a), 1e-3);
     }
     for (int c = 0; c < kIrChannelCount; ++c) {
       const auto i = static_cast<std::size_t>(c);
       const double d = *si.ir_distance_m[i];
       const double counts = cfg.ir.types[1].curve.a_count_m / (d - cfg.ir.types[1].curve.b_m);
-      ASSERT_NEAR(row->value[kIrX1Col + i], d, 905.65 / (2.0 * (counts - 0.5) * (counts - 0.5)));
+      ASSERT_NEAR(test::cells(*row)[test::kIrX1Col + i], d, 905.65 / (2.0 * (counts - 0.5) * (counts - 0.5)));
     }
   }
   EXPECT_EQ(cal.counters().faulty_samples(), 0U);

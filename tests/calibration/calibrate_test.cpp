@@ -15,6 +15,8 @@
 #include "helpers.hpp"
 #include "quadnav/calibration/adc.hpp"
 #include "quadnav/calibration/calibrate.hpp"
+#include "quadnav/math/time.hpp"
+#include "quadnav/records/metadata.hpp"
 #include "quadnav/calibration/ir_signal.hpp"
 #include "quadnav/io/csv.hpp"
 #include "quadnav/io/error.hpp"
@@ -168,8 +170,8 @@ TEST(CalibrationPipeline, RecoversZerosFromTheStaticSegmentAndScalesToSi) {
   for (std::size_t i = 0; i < r.rows.size(); ++i) {
     for (int a = 0; a < 3; ++a) {
       const auto ia = static_cast<std::size_t>(a);
-      const double eg = (r.rows[i].value[kGyroXCol + ia] - (*f.si[i].rate_body_rad_s)(a)) / r.applied.gyro.scale_rad_s_per_count[ia];
-      const double ea = (r.rows[i].value[kAccXCol + ia] - (*f.si[i].specific_force_body_m_s2)(a)) / 0.098065;
+      const double eg = (test::cells(r.rows[i])[test::kGyroXCol + ia] - (*f.si[i].rate_body_rad_s)(a)) / r.applied.gyro.scale_rad_s_per_count[ia];
+      const double ea = (test::cells(r.rows[i])[test::kAccXCol + ia] - (*f.si[i].specific_force_body_m_s2)(a)) / 0.098065;
       worst_gyro = std::max(worst_gyro, std::fabs(eg));
       worst_acc = std::max(worst_acc, std::fabs(ea));
     }
@@ -179,9 +181,9 @@ TEST(CalibrationPipeline, RecoversZerosFromTheStaticSegmentAndScalesToSi) {
   // At rest the accelerometer reads -g on z (8-1).
   double mean_z = 0.0;
   int n = 0;
-  for (const SensorsRow& row : r.rows) {
+  for (const records::SensorSample& row : r.rows) {
     if (row.time_us > 2'500'000) break;
-    mean_z += row.value[kAccZCol];
+    mean_z += test::cells(row)[test::kAccZCol];
     ++n;
   }
   EXPECT_NEAR(mean_z / n, -kG, 0.02);
@@ -229,8 +231,8 @@ TEST(CalibrationPipeline, ThrottleCorrectionRemovesTheMotorsField) {
     const CalibrationResult r = calibrate(log, c);
     EXPECT_EQ(r.counters.magnetometer.ok, static_cast<std::uint64_t>(packs));
     double worst = 0.0;
-    for (const SensorsRow& row : r.rows) {
-      const Eigen::Vector3d m(row.value[kMagXCol], row.value[kMagYCol], row.value[kMagZCol]);
+    for (const records::SensorSample& row : r.rows) {
+      const Eigen::Vector3d m(test::cells(row)[test::kMagXCol], test::cells(row)[test::kMagYCol], test::cells(row)[test::kMagZCol]);
       EXPECT_NEAR(m.norm(), 1.0, 1e-12);  // normalised every sample (9-1-3)
       worst = std::max(worst, std::acos(std::clamp(m.dot(field), -1.0, 1.0)));
     }
@@ -281,17 +283,17 @@ TEST(CalibrationPipeline, FusesTheTwoDownwardSensorsAtOneMetre) {
     log.samples.push_back(test::raw_sample(test::pack_time_us(k), to_raw_counts(si, cfg)));
   }
   const CalibrationResult r = calibrate(log, cfg);
-  const std::vector<std::string> cols = sensors_csv_columns(cfg);
+  const std::vector<std::string> cols = r.columns.names();
   EXPECT_EQ(std::count(cols.begin(), cols.end(), "ir_z2_m"), 0);
   EXPECT_EQ(std::count(cols.begin(), cols.end(), "ir_z1_m"), 1);
   EXPECT_GT(r.counters.fused_near, 1000U);
   EXPECT_GT(r.counters.fused_far, 1000U);
   std::size_t checked = 0;
-  for (const SensorsRow& row : r.rows) {
+  for (const records::SensorSample& row : r.rows) {
     const auto k = static_cast<std::size_t>(std::llround(static_cast<double>(row.time_us) * 1e-6 * test::kDownlinkHz));
     ASSERT_LT(k, truth.size());
-    const double z = row.value[kIrZ1Col];
-    EXPECT_TRUE(std::isnan(row.value[kIrZ2Col]));
+    const double z = test::cells(row)[test::kIrZ1Col];
+    EXPECT_TRUE(std::isnan(test::cells(row)[test::kIrZ2Col]));
     if (std::isnan(z)) continue;
     ++checked;
     // Quantisation of the sensor in use (a / c^2 per count) plus the windows' lag on the ramp.
@@ -311,10 +313,10 @@ TEST(CalibrationPipeline, FusesTheTwoDownwardSensorsAtOneMetre) {
   const CalibrationResult rb = calibrate(log, both);
   std::size_t near_used = 0;
   std::size_t far_used = 0;
-  for (const SensorsRow& row : rb.rows) {
+  for (const records::SensorSample& row : rb.rows) {
     const auto k = static_cast<std::size_t>(std::llround(static_cast<double>(row.time_us) * 1e-6 * test::kDownlinkHz));
     const double d = truth[k];
-    const double z = row.value[kIrZ1Col];
+    const double z = test::cells(row)[test::kIrZ1Col];
     if (std::isnan(z) || d < 0.9 || d > 1.4) continue;
     if (std::fabs(z - (d - 0.2)) < 0.02) {
       ++near_used;
@@ -347,8 +349,8 @@ TEST(CalibrationPipeline, LeverArmsAddTheAppendixCOffsets) {
   const double offsets[6] = {0.04, 0.04, 0.04, 0.04, 0.01, 0.01};  // App. C
   for (std::size_t i = 0; i < plain.rows.size(); ++i) {
     for (std::size_t c = 0; c < 6; ++c) {
-      if (std::isnan(plain.rows[i].value[kIrX1Col + c])) continue;
-      EXPECT_NEAR(cog.rows[i].value[kIrX1Col + c] - plain.rows[i].value[kIrX1Col + c], offsets[c], 1e-12);
+      if (std::isnan(test::cells(plain.rows[i])[test::kIrX1Col + c])) continue;
+      EXPECT_NEAR(test::cells(cog.rows[i])[test::kIrX1Col + c] - test::cells(plain.rows[i])[test::kIrX1Col + c], offsets[c], 1e-12);
     }
   }
 }
@@ -420,15 +422,15 @@ TEST(CalibrationPipeline, FaultySamplesAreRejectedCountedAndTheRunGoesOn) {
   EXPECT_EQ(c.magnetometer.rejected, 2U);
   // Every other row is written, and every other sensor of a faulty row is kept.
   EXPECT_EQ(r.rows.size(), static_cast<std::size_t>(rows - 3));
-  const std::int64_t t150 = test::pack_time_us(150);
-  const auto it = std::find_if(r.rows.begin(), r.rows.end(), [&](const SensorsRow& row) { return row.time_us == t150; });
+  const auto t150 = static_cast<std::uint64_t>(test::pack_time_us(150));
+  const auto it = std::find_if(r.rows.begin(), r.rows.end(), [&](const records::SensorSample& row) { return row.time_us == t150; });
   ASSERT_NE(it, r.rows.end());
-  EXPECT_TRUE(std::isnan(it->value[kAccXCol]) && std::isnan(it->value[kAccYCol]) && std::isnan(it->value[kAccZCol]));
-  EXPECT_FALSE(std::isnan(it->value[kGyroXCol]));
-  EXPECT_FALSE(std::isnan(it->value[kMagXCol]));
+  EXPECT_TRUE(std::isnan(test::cells(*it)[test::kAccXCol]) && std::isnan(test::cells(*it)[test::kAccYCol]) && std::isnan(test::cells(*it)[test::kAccZCol]));
+  EXPECT_FALSE(std::isnan(test::cells(*it)[test::kGyroXCol]));
+  EXPECT_FALSE(std::isnan(test::cells(*it)[test::kMagXCol]));
   // Rows after the faults are still calibrated.
-  EXPECT_FALSE(std::isnan(r.rows.back().value[kGyroZCol]));
-  EXPECT_FALSE(std::isnan(r.rows.back().value[kIrX1Col]));
+  EXPECT_FALSE(std::isnan(test::cells(r.rows.back())[test::kGyroZCol]));
+  EXPECT_FALSE(std::isnan(test::cells(r.rows.back())[test::kIrX1Col]));
   const std::string json = calibration_summary_json(r).str(2);
   EXPECT_NE(json.find("\"faulty_samples\": 6"), std::string::npos) << json;
   EXPECT_NE(json.find("\"rows_time_not_increasing\": 1"), std::string::npos);
@@ -505,14 +507,14 @@ TEST(CalibrationPipeline, IsDeterministicAndWritesSensorsCsvThatReadsBack) {
   EXPECT_EQ(ta, read_file(pb));
   // Reads back to the same doubles (shortest round-trip text), with the design's column names.
   const io::CsvTable t = io::read_csv(pa);
-  EXPECT_EQ(t.columns, a.columns);
+  EXPECT_EQ(t.columns, a.columns.names());
   EXPECT_EQ(t.columns.front(), "t_s");
   EXPECT_TRUE(t.skipped.empty());
   ASSERT_EQ(t.rows.size(), a.rows.size());
   for (std::size_t i = 0; i < a.rows.size(); i += 97) {
-    EXPECT_EQ(t.rows[i][0], static_cast<double>(a.rows[i].time_us) / 1e6);
-    for (std::size_t c = 0; c < kSensorsColumnCount; ++c) {
-      const double v = a.rows[i].value[c];
+    EXPECT_EQ(t.rows[i][0], math::to_seconds(a.rows[i].time_us));
+    for (std::size_t c = 0; c < test::kCellCount; ++c) {
+      const double v = test::cells(a.rows[i])[c];
       const double w = t.rows[i][c + 1];
       EXPECT_TRUE((std::isnan(v) && std::isnan(w)) || v == w);
     }
@@ -551,6 +553,17 @@ TEST(CalibrationPipeline, CalibrateFilesRunsTheWholeCommand) {
   EXPECT_TRUE(std::filesystem::exists(dir / "sensors.csv"));
   EXPECT_TRUE(std::filesystem::exists(dir / "calibration.json"));
   EXPECT_EQ(io::read_csv((dir / "sensors.csv").string()).columns.size(), 16U);
+  // The log's metadata: what calibrate knows of the setup (docs/log-format.md).
+  const records::LogMetadata meta = records::read_metadata((dir / "meta.yaml").string());
+  EXPECT_EQ(meta.source.tool, "quadnav calibrate");
+  ASSERT_EQ(meta.source.inputs.size(), 2u);
+  EXPECT_EQ(meta.source.inputs[0], raw);
+  ASSERT_TRUE(meta.room.has_value());
+  EXPECT_EQ(meta.room->x_room_m, app_c_room().x_room_m);  // the calibration's room
+  EXPECT_EQ(meta.ir_mask(), 0x3F);                        // no downward pair here: Z2 looks up
+  ASSERT_TRUE(meta.gyro.rate_hz.has_value());
+  EXPECT_NEAR(*meta.gyro.rate_hz, test::kDownlinkHz, 0.5);  // from the packs' times
+  EXPECT_EQ(meta.ir[5]->type, "GP2Y0A700K0F");
   EXPECT_THROW((void)calibrate_files((dir / "missing.csv").string(), "", dir.string()), io::InputError);
 }
 

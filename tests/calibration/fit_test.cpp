@@ -213,15 +213,14 @@ TEST(CalibrationFit, InclinationRecoveredFromAStaticSegment) {
     const double incl = math::deg_to_rad(incl_deg);
     const double phi = math::deg_to_rad(2.0);
     const double theta = math::deg_to_rad(-3.0);
-    std::vector<SensorsRow> rows;
+    std::vector<records::SensorSample> rows;
     for (int k = 0; k < 1000; ++k) {  // 10 s at 100 Hz
       Eigen::Vector3d m = body_field(room, incl, math::deg_to_rad(1.0), phi, theta, 0.7);
       for (int a = 0; a < 3; ++a) m(a) += sigma(a) * standard_normal(gen);
       m.normalize();  // as calibrate writes it (9-1-3)
-      SensorsRow r;
-      r.time_us = test::pack_time_us(k);
-      r.value.fill(std::nan(""));
-      for (int a = 0; a < 3; ++a) r.value[static_cast<std::size_t>(kMagXCol + a)] = m(a);
+      records::SensorSample r;
+      r.time_us = static_cast<std::uint64_t>(test::pack_time_us(k));
+      r.mag = m;
       rows.push_back(r);
     }
     const InclinationResult known_tilt = fit_inclination(rows, phi, theta);
@@ -233,7 +232,7 @@ TEST(CalibrationFit, InclinationRecoveredFromAStaticSegment) {
     EXPECT_LT(rel_err(known_tilt.inclination_rad, incl), 0.01);
     EXPECT_LT(std::fabs(known_tilt.inclination_rad - incl), std::fabs(level.inclination_rad - incl) + 1e-3);
   }
-  EXPECT_THROW((void)fit_inclination(std::vector<SensorsRow>{}), io::InputError);
+  EXPECT_THROW((void)fit_inclination(std::vector<records::SensorSample>{}), io::InputError);
 }
 
 // Range of a sensor from its App. C mounting point to the first wall its ray meets.
@@ -244,16 +243,15 @@ double sensors_free_range(const math::Room& room, math::IrSensor s, const Eigen:
 
 // One static sample of the six ranges (exact ray geometry, math::room), the accelerometer and
 // the magnetometer, for a vehicle at p with attitude (phi, theta, psi).
-SensorsRow room_sample(const math::Room& room, const Eigen::Vector3d& p, double phi, double theta, double psi,
-                       double decl, bool with_lever_arm, double ir_sigma, Generator& gen) {
+records::SensorSample room_sample(const math::Room& room, const Eigen::Vector3d& p, double phi, double theta,
+                                  double psi, double decl, bool with_lever_arm, double ir_sigma, Generator& gen) {
   const Eigen::Matrix3d R = math::dcm_from_euler(phi, theta, psi);
-  SensorsRow r;
-  r.value.fill(std::nan(""));
+  records::SensorSample r;
   for (int k = 0; k < kIrChannelCount; ++k) {
     const auto s = static_cast<math::IrSensor>(k);
     double d = sensors_free_range(room, s, p, R) + ir_sigma * standard_normal(gen);
     if (with_lever_arm) d += math::ir_default_offset_body_m(s).norm();
-    r.value[static_cast<std::size_t>(kIrX1Col + k)] = d;
+    r.ir_m[static_cast<std::size_t>(k)] = d;
   }
   Eigen::Vector3d f = static_specific_force(9.8065, phi, theta);
   Eigen::Vector3d m = body_field(room, math::deg_to_rad(60.0), decl, phi, theta, psi);
@@ -262,10 +260,8 @@ SensorsRow room_sample(const math::Room& room, const Eigen::Vector3d& p, double 
     m(a) += 0.006 * standard_normal(gen);
   }
   m.normalize();
-  for (int a = 0; a < 3; ++a) {
-    r.value[static_cast<std::size_t>(kAccXCol + a)] = f(a);
-    r.value[static_cast<std::size_t>(kMagXCol + a)] = m(a);
-  }
+  r.acc_m_s2 = f;
+  r.mag = m;
   return r;
 }
 
@@ -283,7 +279,7 @@ TEST(CalibrationFit, RoomSizeAndHeadingRecoveredFromAStaticMeasurement) {
     const double psi = math::deg_to_rad(c.psi_deg);
     const double decl = math::deg_to_rad(c.decl_deg);
     const Eigen::Vector3d p(1.7, 2.2, -1.1);
-    std::vector<SensorsRow> rows;
+    std::vector<records::SensorSample> rows;
     for (int k = 0; k < 700; ++k) {  // 10 s of a 70 Hz sensor, App. A-2 IR noise 0.1 m
       rows.push_back(room_sample(room, p, phi, theta, psi, decl, c.lever, 0.1, gen));
     }
@@ -304,11 +300,11 @@ TEST(CalibrationFit, RoomSizeAndHeadingRecoveredFromAStaticMeasurement) {
     EXPECT_NEAR(r.pitch_rad, theta, math::deg_to_rad(0.2));
   }
   // Not square to a wall, or no magnetometer: errors.
-  std::vector<SensorsRow> rows{room_sample(room, Eigen::Vector3d(1.7, 2.2, -1.1), 0, 0, 0, 0, false, 0.0, gen)};
+  std::vector<records::SensorSample> rows{room_sample(room, Eigen::Vector3d(1.7, 2.2, -1.1), 0, 0, 0, 0, false, 0.0, gen)};
   RoomFitOptions skew;
   skew.vehicle_psi_rad = math::deg_to_rad(45.0);
   EXPECT_THROW((void)fit_room(rows, skew), io::InputError);
-  for (auto& r : rows) r.value[kMagXCol] = std::nan("");
+  for (auto& r : rows) r.mag.reset();
   EXPECT_THROW((void)fit_room(rows), io::InputError);
 }
 

@@ -208,7 +208,7 @@ TEST(CalibrationIrSignal, BiasCorrectionShiftsEveryCalibratedRange) {
   ASSERT_FALSE(plain.rows.empty());
   for (std::size_t i = 0; i < plain.rows.size(); ++i) {
     for (std::size_t c = 0; c < 6; ++c) {
-      EXPECT_NEAR(shifted.rows[i].value[kIrX1Col + c] - plain.rows[i].value[kIrX1Col + c], 0.07, 1e-12);
+      EXPECT_NEAR(test::cells(shifted.rows[i])[test::kIrX1Col + c] - test::cells(plain.rows[i])[test::kIrX1Col + c], 0.07, 1e-12);
     }
   }
 }

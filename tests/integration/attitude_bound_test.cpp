@@ -78,8 +78,8 @@ struct Epoch {
 
 struct ExactFlight {
   std::vector<Epoch> epochs;
-  replay::SensorLog log;        // the same rows as a sensor log (for the filter cross-check)
-  replay::ReferenceLog truth;   // the truth at the IMU rows
+  records::SensorLog log;        // the same rows as a sensor log (for the filter cross-check)
+  records::ReferenceLog truth;   // the truth at the IMU rows
 };
 
 sim::Scenario noise_free(sim::Scenario sc) {
@@ -104,7 +104,8 @@ ExactFlight fly_exact() {
   sim::Simulator sim(sc);
   ExactFlight out;
   sim::SimObservers obs;
-  obs.sensors = [&](const sensors::SensorSample& s) {
+  obs.sensors = [&](const sensors::SimulatedSample& simulated) {
+    const records::SensorSample& s = simulated.measured;
     // Called before the physics step: sim.truth() is the state at s.time_us.
     const vehicle::VehicleState& x = sim.truth();
     EXPECT_EQ(s.time_us, sim.time_us());
@@ -115,21 +116,15 @@ ExactFlight fly_exact() {
     e.truth.segment<3>(kNavPhi) = vehicle::euler_rad(x);
     e.gyro_rad_s = s.gyro_rad_s;
     e.acc_m_s2 = s.acc_m_s2;
-    e.mag = s.mag_norm;
+    e.mag = s.mag;
     e.ir_m = s.ir_m;
     if (s.gyro_rad_s) {
       EXPECT_EQ(*s.gyro_rad_s, x.rate_body_rad_s);  // noise-free: exact
     }
     out.epochs.push_back(e);
-    replay::SensorRow r;
-    r.time_us = s.time_us;
-    r.gyro_rad_s = s.gyro_rad_s;
-    r.acc_m_s2 = s.acc_m_s2;
-    r.mag = s.mag_norm;
-    r.ir_m = s.ir_m;
-    out.log.rows.push_back(r);
+    out.log.rows.push_back(s);
     if (s.gyro_rad_s) {
-      replay::ReferenceRow ref;
+      records::ReferenceRow ref;
       ref.time_us = s.time_us;
       ref.position_ned_m = x.position_ned_m;
       ref.velocity_body_m_s = x.velocity_body_m_s;
@@ -141,8 +136,7 @@ ExactFlight fly_exact() {
     }
   };
   sim.run(obs);
-  out.log.mag_unit = "norm";
-  out.log.ir_columns.fill(true);
+  out.log.columns.ir.fill(true);
   return out;
 }
 
@@ -163,7 +157,7 @@ struct SigmaSeries {
 /// the MEASURED rate and specific force minus the true biases instead of the noise-free ones
 /// (what the approximation "noise-free rates in F" is worth).
 SigmaSeries pcrlb(const std::vector<Epoch>& ep, const replay::EstimateConfig& cfg,
-                  const replay::SensorLog* noisy = nullptr, const replay::ReferenceLog* noisy_truth = nullptr) {
+                  const records::SensorLog* noisy = nullptr, const records::ReferenceLog* noisy_truth = nullptr) {
   using Cov = FullFilter::Covariance;
   using State = FullFilter::State;
   if (noisy != nullptr && noisy->rows.size() != ep.size()) throw std::invalid_argument("noisy log: other rows");
@@ -262,7 +256,7 @@ SigmaSeries pcrlb(const std::vector<Epoch>& ep, const replay::EstimateConfig& cf
       x_hat += nav.derivative(x_hat, u, estimation::NavModel::NoiseVector::Zero()) * dt_s;
       nav.normalise(x_hat);
     }
-    const replay::SensorRow* r = noisy ? &noisy->rows[k] : nullptr;
+    const records::SensorSample* r = noisy ? &noisy->rows[k] : nullptr;
     if (r && r->time_us != e.time_us) throw std::invalid_argument("noisy log: other times");
     if (e.mag) {
       const Eigen::Vector3d zn = r ? Eigen::Vector3d(r->mag.value().normalized()) : Eigen::Vector3d::Zero();
@@ -278,7 +272,7 @@ SigmaSeries pcrlb(const std::vector<Epoch>& ep, const replay::EstimateConfig& cf
     if (e.gyro_rad_s) gyro = e.gyro_rad_s;
     if (e.acc_m_s2) force = e.acc_m_s2;
     if (noisy_truth != nullptr && r != nullptr && r->gyro_rad_s && r->acc_m_s2) {
-      const replay::ReferenceRow* ref = noisy_truth->at(e.time_us, 0);
+      const records::ReferenceRow* ref = noisy_truth->at(e.time_us, 0);
       if (ref == nullptr) throw std::invalid_argument("noisy truth: no row at an IMU time");
       gyro = *r->gyro_rad_s - *ref->gyro_bias_rad_s;
       force = *r->acc_m_s2 - *ref->acc_bias_m_s2;
@@ -365,7 +359,7 @@ TEST(AttitudeBound, ExactFlightIsTheDefaultFlightsTruthAndSampleTimes) {
   int mismatched = 0;
   for (std::size_t k = 0; k < exact.epochs.size(); ++k) {
     const Epoch& e = exact.epochs[k];
-    const replay::SensorRow& r = flight.sensors.rows[k];
+    const records::SensorSample& r = flight.sensors.rows[k];
     bool same = e.time_us == r.time_us && e.gyro_rad_s.has_value() == r.gyro_rad_s.has_value() &&
                 e.acc_m_s2.has_value() == r.acc_m_s2.has_value() && e.mag.has_value() == r.mag.has_value();
     for (std::size_t i = 0; i < 6; ++i) same = same && e.ir_m[i].has_value() == r.ir_m[i].has_value();
@@ -373,7 +367,7 @@ TEST(AttitudeBound, ExactFlightIsTheDefaultFlightsTruthAndSampleTimes) {
   }
   EXPECT_EQ(mismatched, 0);
   std::size_t j = 0, compared = 0;
-  for (const replay::ReferenceRow& ref : flight.truth.rows) {
+  for (const records::ReferenceRow& ref : flight.truth.rows) {
     while (j < exact.epochs.size() && exact.epochs[j].time_us < ref.time_us) ++j;
     if (j == exact.epochs.size() || exact.epochs[j].time_us != ref.time_us) continue;
     EXPECT_EQ(exact.epochs[j].truth.segment<3>(kNavX), *ref.position_ned_m) << ref.time_us;

@@ -12,6 +12,7 @@
 #include "flight_driver.hpp"
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/math/statistics.hpp"
+#include "quadnav/math/time.hpp"
 #include "quadnav/replay/estimate.hpp"
 #include "quadnav/sim/flight_log.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -88,12 +89,12 @@ McResult monte_carlo(Walks walks, bool with_ahrs, estimation::FilterEngine engin
   Eigen::Vector2d ahrs_mean(0, 0), full_mean(0, 0);
   double mean_n = 0.0;
   // Signed mean roll/pitch error of an estimate.csv after 5 s (column of phi given).
-  const auto add_mean = [](const replay::EstimateRun& e, const replay::ReferenceLog& truth,
+  const auto add_mean = [](const replay::EstimateRun& e, const records::ReferenceLog& truth,
                            std::size_t phi_col, Eigen::Vector2d& sum) {
     double n = 0.0;
     for (const auto& row : e.rows) {
       if (row[0] < 5.0) continue;
-      const replay::ReferenceRow* ref = truth.at(replay::seconds_to_us(row[0]));
+      const records::ReferenceRow* ref = truth.at(math::to_microseconds(row[0]));
       if (ref == nullptr) continue;
       for (int i = 0; i < 2; ++i) sum(i) += math::wrap_pi(row[phi_col + static_cast<std::size_t>(i)] - (*ref->euler_rad)(i));
       n += 1.0;

@@ -16,7 +16,8 @@
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/replay/estimate.hpp"
 #include "quadnav/replay/full_step.hpp"
-#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 
 namespace quadnav::integration {
 
@@ -43,7 +44,7 @@ inline FullFilter::State wrapped_error(FullFilter::State d) {
   return d;
 }
 
-inline FullFilter::State truth_state(const replay::ReferenceRow& ref) {
+inline FullFilter::State truth_state(const records::ReferenceRow& ref) {
   FullFilter::State t = FullFilter::State::Zero();
   t.segment<3>(estimation::kNavX) = *ref.position_ned_m;
   t.segment<3>(estimation::kNavU) = *ref.velocity_body_m_s;
@@ -65,8 +66,8 @@ struct StepRecord {
 /// The full filter over `log` with `config` (its full_setup, full_tuning, ir mask and
 /// init_window_s), recording errors and P at every `stride`-th row of `truth` it meets, and, with
 /// `steps`, the filter after the initialisation and after every step.
-inline FullRun run_full(const replay::SensorLog& log, const replay::EstimateConfig& config,
-                        const replay::ReferenceLog& truth, int stride, std::vector<StepRecord>* steps = nullptr) {
+inline FullRun run_full(const records::SensorLog& log, const replay::EstimateConfig& config,
+                        const records::ReferenceLog& truth, int stride, std::vector<StepRecord>* steps = nullptr) {
   // Started as run_estimate starts it (init window, reference field, IMU period).
   replay::StartedFullFilter started = replay::start_full_filter(log, config);
   FullFilter& filter = started.filter;
@@ -82,7 +83,7 @@ inline FullRun run_full(const replay::SensorLog& log, const replay::EstimateConf
     steps->push_back({init_us, filter.state(), filter.covariance(), Eigen::Matrix<double, 6, 1>::Zero()});
   }
   for (std::size_t k = k0; k < log.rows.size(); ++k) {
-    const replay::SensorRow& r = log.rows[k];
+    const records::SensorSample& r = log.rows[k];
     Eigen::Matrix<double, 6, 1> held = Eigen::Matrix<double, 6, 1>::Zero();
     if (stepper.last_gyro() && stepper.last_acc()) held << *stepper.last_gyro(), *stepper.last_acc();
     const bool used = stepper.step(r).used;

@@ -10,6 +10,10 @@
 #include "quadnav/replay/estimate.hpp"
 
 namespace quadnav::replay {
+using records::SensorLog;
+using records::ReferenceLog;
+using records::read_sensor_log;
+using records::read_reference_log;
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;

@@ -11,6 +11,10 @@
 #include "quadnav/sim/scenario.hpp"
 
 namespace quadnav::replay {
+using records::SensorLog;
+using records::ReferenceLog;
+using records::read_sensor_log;
+using records::read_reference_log;
 namespace {
 
 struct Flown {

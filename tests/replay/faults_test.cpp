@@ -15,6 +15,7 @@
 #include "quadnav/estimation/nav_model.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/math/time.hpp"
 #include "quadnav/replay/estimate.hpp"
 #include "quadnav/sim/flight_log.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -62,13 +63,13 @@ struct Outcome {
   Errors err;
 };
 
-Errors errors_of(const replay::EstimateRun& run, const replay::ReferenceLog& truth, double start_s, double end_s) {
+Errors errors_of(const replay::EstimateRun& run, const records::ReferenceLog& truth, double start_s, double end_s) {
   Errors e;
   using estimation::kNavPhi;
   using estimation::kNavX;
   for (const auto& row : run.rows) {
     const double t = row[0];
-    const replay::ReferenceRow* ref = truth.at(replay::seconds_to_us(t));
+    const records::ReferenceRow* ref = truth.at(math::to_microseconds(t));
     if (ref == nullptr) continue;
     const Eigen::Vector3d p(row[1 + kNavX], row[2 + kNavX], row[3 + kNavX]);
     const double pe = (p - *ref->position_ned_m).norm();

@@ -6,9 +6,12 @@
 #include <gtest/gtest.h>
 
 #include "quadnav/io/csv.hpp"
-#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 
 namespace quadnav::replay {
+using records::SensorLog;
+using records::parse_sensor_log;
 namespace {
 
 // fuzz/corpus/fuzz_sensors_csv/huge_time.csv: t_s * 1e6 beyond the range of llround gave

@@ -8,7 +8,8 @@
 
 #include <unistd.h>
 
-#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/sim/flight.hpp"
 #include "quadnav/sim/flight_log.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -31,15 +32,14 @@ TEST(FlightLog, EqualsTheCsvFilesReadBack) {
   const auto dir = std::filesystem::temp_directory_path() / ("quadnav_flight_log_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const FlightSummary files = fly(s, dir.string());
-  const replay::SensorLog csv = replay::read_sensor_log((dir / "sensors.csv").string());
-  const replay::ReferenceLog truth = replay::read_reference_log((dir / "truth.csv").string());
+  const records::SensorLog csv = records::read_sensor_log((dir / "sensors.csv").string());
+  const records::ReferenceLog truth = records::read_reference_log((dir / "truth.csv").string());
   std::filesystem::remove_all(dir);
 
   const FlightLog mem = fly_in_memory(s);
   EXPECT_EQ(mem.summary.tracking_rms_m, files.tracking_rms_m);
   EXPECT_EQ(mem.summary.sensor_rows, files.sensor_rows);
-  EXPECT_EQ(mem.sensors.mag_unit, csv.mag_unit);
-  EXPECT_EQ(mem.sensors.ir_columns, csv.ir_columns);
+  EXPECT_EQ(mem.sensors.columns, csv.columns);
   ASSERT_EQ(mem.sensors.rows.size(), csv.rows.size());
   for (std::size_t k = 0; k < csv.rows.size(); ++k) {
     const auto &a = mem.sensors.rows[k], &b = csv.rows[k];

@@ -17,7 +17,8 @@
 #include "quadnav/io/error.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/replay/estimate.hpp"
-#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/sim/estimator_source.hpp"
 #include "quadnav/sim/flight.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -52,15 +53,16 @@ fs::path fresh_dir(const std::string& name) {
 }
 
 // A StateSource in front of an EstimatorSource that changes what it is shown: `edit` may rewrite
-// the truth and the sample before they are passed on.
+// the truth and the sample before they are passed on. (The sample is the log's record: the
+// simulation's truth about it, true biases and walls, never reaches a StateSource.)
 class EditingSource final : public StateSource {
  public:
-  using Edit = std::function<void(std::uint64_t, vehicle::VehicleState&, sensors::SensorSample&)>;
+  using Edit = std::function<void(std::uint64_t, vehicle::VehicleState&, records::SensorSample&)>;
   EditingSource(const Scenario& s, Edit edit)
       : inner_(std::make_unique<EstimatorSource>(estimator_source_config(s))), edit_(std::move(edit)) {}
-  void observe(std::uint64_t time_us, const vehicle::VehicleState& truth, const sensors::SensorSample& sample) override {
+  void observe(std::uint64_t time_us, const vehicle::VehicleState& truth, const records::SensorSample& sample) override {
     vehicle::VehicleState t = truth;
-    sensors::SensorSample m = sample;
+    records::SensorSample m = sample;
     edit_(time_us, t, m);
     inner_->observe(time_us, t, m);
   }
@@ -184,19 +186,17 @@ TEST(FlyOnEstimate, TheEstimatorBlockDoesNotTouchATruthFlight) {
 }
 
 TEST(FlyOnEstimate, ControllerNeverReadsTheTruth) {
-  // Poison everything true the source is shown (the state, and the true biases and walls inside
-  // the sample): the flight is the same, bit for bit.
+  // Poison everything true the source is shown (the state; the sample's true biases and walls are
+  // not even passed, see EditingSource): the flight is the same, bit for bit.
   const Scenario s = on_estimate(8.0);
   Simulator clean(s, std::make_unique<EstimatorSource>(estimator_source_config(s)));
   Simulator poisoned(s, std::make_unique<EditingSource>(s, [](std::uint64_t, vehicle::VehicleState& t,
-                                                              sensors::SensorSample& m) {
+                                                              records::SensorSample& m) {
     t.position_ned_m.setConstant(kNaN);
     t.velocity_body_m_s.setConstant(kNaN);
     t.q_ned_body.coeffs().setConstant(kNaN);
     t.rate_body_rad_s.setConstant(kNaN);
-    m.gyro_bias_rad_s.setConstant(kNaN);
-    m.acc_bias_m_s2.setConstant(kNaN);
-    m.ir_wall.fill(std::nullopt);
+    m.line = 12345;  // not read either
   }));
   const Trace a = trace(clean), b = trace(poisoned);
   ASSERT_EQ(a.command.size(), b.command.size());
@@ -214,7 +214,7 @@ TEST(FlyOnEstimate, ACorruptedSensorChangesTheFlight) {
   const Scenario s = on_estimate(12.0);
   Simulator clean(s, std::make_unique<EstimatorSource>(estimator_source_config(s)));
   Simulator biased(s, std::make_unique<EditingSource>(s, [](std::uint64_t t_us, vehicle::VehicleState&,
-                                                            sensors::SensorSample& m) {
+                                                            records::SensorSample& m) {
     if (t_us >= 1'000'000u && m.ir_m[0]) *m.ir_m[0] += 0.15;
   }));
   const Trace a = trace(clean), b = trace(biased);
@@ -232,7 +232,7 @@ TEST(FlyOnEstimate, DivergenceStopsTheRunWithWhatAndWhen) {
   // From t = 4 s the forward and backward sensors claim a wall 30 m away and 0.2 m away: the
   // estimate is dragged out of the room.
   Simulator sim(s, std::make_unique<EditingSource>(s, [](std::uint64_t t_us, vehicle::VehicleState&,
-                                                         sensors::SensorSample& m) {
+                                                         records::SensorSample& m) {
     if (t_us < 4'000'000u) return;
     if (m.ir_m[0]) *m.ir_m[0] = 30.0;
     if (m.ir_m[1]) *m.ir_m[1] = 0.2;
@@ -258,7 +258,7 @@ TEST(FlyOnEstimate, FlyWritesEstimateCsvWithTheColumnsOfQuadnavEstimate) {
   EXPECT_EQ(est.rows.size(), sum.estimate_rows);
   EXPECT_TRUE(est.skipped.empty());
   // The same schema as `quadnav estimate --filter full` on this flight's sensors.csv.
-  const replay::SensorLog log = replay::read_sensor_log((dir / "sensors.csv").string());
+  const records::SensorLog log = records::read_sensor_log((dir / "sensors.csv").string());
   const replay::EstimateRun offline = replay::run_estimate(log, replay::EstimateConfig{});
   EXPECT_EQ(est.columns, offline.columns);
   EXPECT_EQ(estimate_csv_columns(), offline.columns);
@@ -317,7 +317,7 @@ void expect_in_loop_equals_offline(estimation::FilterEngine engine, bool plausib
   }
   EXPECT_EQ(sum.estimate_faults.imu.gaps, 1u);
   EXPECT_NEAR(sum.estimate_faults.imu.max_gap_s, 0.2, 0.011);
-  const replay::SensorLog log = replay::read_sensor_log((dir / "sensors.csv").string());
+  const records::SensorLog log = records::read_sensor_log((dir / "sensors.csv").string());
   replay::EstimateConfig cfg;
   cfg.faults = s.estimator.faults;
   cfg.full_tuning.engine = engine;
@@ -366,7 +366,7 @@ TEST(FlyOnEstimate, SupervisorKeepsTheFlightGoingWhereTheUnsupervisedRunStops) {
   double worst_late_m = 0.0;
   SimObservers obs;
   std::uint64_t last_reset_us = 0;
-  obs.sensors = [&](const sensors::SensorSample&) {
+  obs.sensors = [&](const sensors::SimulatedSample&) {
     const auto f = src.faults();
     if (!f.resets.empty()) last_reset_us = static_cast<std::uint64_t>(std::llround(f.resets.back().t_s * 1e6));
     if (!src.initialised() || last_reset_us == 0 || sim.time_us() < last_reset_us + 3'000'000u) return;

@@ -31,7 +31,7 @@ struct Recorded {
   RawStreamConfig config;
   std::vector<std::uint8_t> bytes;
   std::vector<RawPack> packs;
-  std::vector<sensors::SensorSample> samples;
+  std::vector<records::SensorSample> samples;
   std::vector<CommandRecord> commands;
   std::vector<double> true_z1_m;  // true downward distance at each sample (NaN if no wall)
   RawStreamCounters counters;
@@ -47,7 +47,8 @@ Recorded fly_raw(const Scenario& s) {
       [&rec](std::span<const std::uint8_t> b) { rec.bytes.insert(rec.bytes.end(), b.begin(), b.end()); },
       [&rec](const RawPack& p) { rec.packs.push_back(p); });
   SimObservers obs;
-  obs.sensors = [&](const sensors::SensorSample& sample) {
+  obs.sensors = [&](const sensors::SimulatedSample& simulated) {
+    const records::SensorSample& sample = simulated.measured;
     rec.samples.push_back(sample);
     const auto hit = sensors::ir_true_hit(s.sensors.room, math::IrSensor::kZ1, s.sensors.ir[4].offset_body_m,
                                           sim.truth().position_ned_m, sim.truth().q_ned_body.toRotationMatrix());
@@ -132,8 +133,8 @@ TEST(RawStream, EachPackCarriesTheLatestImuAndThrottleAsAppCCounts) {
       if (r.samples[j].gyro_rad_s) i = static_cast<long>(j);
     }
     ASSERT_GE(i, 0);
-    const sensors::SensorSample& s = r.samples[static_cast<std::size_t>(i)];
-    ASSERT_TRUE(s.acc_m_s2 && s.mag_norm);
+    const records::SensorSample& s = r.samples[static_cast<std::size_t>(i)];
+    ASSERT_TRUE(s.acc_m_s2 && s.mag);
     const long c = latest_before(r.commands, p.time_us, [](const CommandRecord& x) { return x.time_us; });
     ASSERT_GE(c, 0);
     const CommandRecord& cmd = r.commands[static_cast<std::size_t>(c)];
@@ -149,7 +150,7 @@ TEST(RawStream, EachPackCarriesTheLatestImuAndThrottleAsAppCCounts) {
     const double um = cm < 0 ? 0.0 : std::clamp(r.commands[static_cast<std::size_t>(cm)].motor_voltage_V.mean() / 12.0, 0.0, 1.0);
     const Eigen::Vector3d delta = calibration::throttle_effect_counts(cal.magnetometer, um);
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(p.counts[tl::kMagX + k], 2000.0 * (*s.mag_norm)(k) + delta(k), 0.5 + 1e-9);
+      EXPECT_NEAR(p.counts[tl::kMagX + k], 2000.0 * (*s.mag)(k) + delta(k), 0.5 + 1e-9);
     }
     ++checked;
   }
@@ -208,7 +209,7 @@ TEST(RawStream, DownwardSensorBelowItsRangeSendsCountsTheGroundDrops) {
   const double count_at_1m = far.a_count_m / (1.0 - far.b_m);
   std::size_t low = 0;
   for (const RawPack& p : r.packs) {
-    const long i = latest_before(r.samples, p.time_us, [](const sensors::SensorSample& s) { return s.time_us; });
+    const long i = latest_before(r.samples, p.time_us, [](const records::SensorSample& s) { return s.time_us; });
     if (i < 0 || !(r.true_z1_m[static_cast<std::size_t>(i)] < 0.8)) continue;
     if ((p.ir_interfered_mask & (1U << 4)) != 0) continue;  // another beam: a lower count, for the max filter
     ++low;

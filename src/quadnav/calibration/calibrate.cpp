@@ -7,6 +7,7 @@
 
 #include "quadnav/calibration/adc.hpp"
 #include "quadnav/io/error.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::calibration {
 namespace {
@@ -128,20 +129,6 @@ SampleFault classify_sample(std::uint8_t address, double v) {
   if (v < lo || v > hi) return SampleFault::kOutOfFormat;
   if (format != telemetry::DataFormat::kUnsigned16 && (v == lo || v == hi)) return SampleFault::kClipped;
   return SampleFault::kNone;
-}
-
-bool SensorsRow::any() const {
-  return std::any_of(value.begin(), value.end(), [](double v) { return !std::isnan(v); });
-}
-
-bool operator==(const SensorsRow& a, const SensorsRow& b) {
-  if (a.time_us != b.time_us) return false;
-  for (std::size_t k = 0; k < a.value.size(); ++k) {
-    const bool na = std::isnan(a.value[k]);
-    const bool nb = std::isnan(b.value[k]);
-    if (na != nb || (!na && a.value[k] != b.value[k])) return false;
-  }
-  return true;
 }
 
 std::uint64_t CalibrationCounters::faulty_samples() const {
@@ -320,9 +307,13 @@ double StreamCalibrator::ir_channel(int k, const RawSample& s, SampleFault fault
   return *d;
 }
 
-std::optional<SensorsRow> StreamCalibrator::push(const RawSample& s) {
+std::optional<records::SensorSample> StreamCalibrator::push(const RawSample& s) {
   using namespace telemetry;
   ++counters_.rows_in;
+  if (s.time_us < 0) {
+    ++counters_.rows_time_negative;
+    return std::nullopt;
+  }
   if (last_time_us_ && s.time_us <= *last_time_us_) {
     ++counters_.rows_time_not_increasing;
     return std::nullopt;
@@ -339,9 +330,9 @@ std::optional<SensorsRow> StreamCalibrator::push(const RawSample& s) {
     if (f[a] == SampleFault::kClipped) ++c.clipped;
   }
 
-  SensorsRow row;
-  row.time_us = s.time_us;
-  row.value.fill(kNaN);
+  records::SensorSample row;
+  row.time_us = static_cast<std::uint64_t>(s.time_us);
+  row.line = s.line;
 
   if (f[kRcThrottle] == SampleFault::kNone) {
     throttle_ = rc_ticks_to_throttle(config_.rc, s.value[kRcThrottle]);
@@ -350,15 +341,17 @@ std::optional<SensorsRow> StreamCalibrator::push(const RawSample& s) {
 
   // Gyro (9-1-1) and accelerometer (9-1-2): zero removed, App. C scale.
   if (triad_ok(f, kGyroX)) {
-    for (int k = 0; k < 3; ++k) row.value[sz(kGyroXCol + k)] = gyro_to_si(config_.gyro, k, s.value[sz(kGyroX + k)]);
+    Eigen::Vector3d w;
+    for (int k = 0; k < 3; ++k) w(k) = gyro_to_si(config_.gyro, k, s.value[sz(kGyroX + k)]);
+    row.gyro_rad_s = w;
     ++counters_.gyro.ok;
   } else if (triad_any(f, kGyroX)) {
     ++counters_.gyro.rejected;
   }
   if (triad_ok(f, kAccX)) {
-    for (int k = 0; k < 3; ++k) {
-      row.value[sz(kAccXCol + k)] = accel_to_si(config_.accelerometer, k, s.value[sz(kAccX + k)]);
-    }
+    Eigen::Vector3d acc;
+    for (int k = 0; k < 3; ++k) acc(k) = accel_to_si(config_.accelerometer, k, s.value[sz(kAccX + k)]);
+    row.acc_m_s2 = acc;
     ++counters_.accelerometer.ok;
   } else if (triad_any(f, kAccX)) {
     ++counters_.accelerometer.rejected;
@@ -376,7 +369,7 @@ std::optional<SensorsRow> StreamCalibrator::push(const RawSample& s) {
       const std::optional<Eigen::Vector3d> m =
           normalised(mag_corrected_counts(config_.magnetometer, counts, throttle_.value_or(0.0)));
       if (m) {
-        for (int k = 0; k < 3; ++k) row.value[sz(kMagXCol + k)] = (*m)(k);
+        row.mag = *m;
         ++counters_.magnetometer.ok;
       } else {
         ++counters_.mag_zero_norm;
@@ -412,7 +405,7 @@ std::optional<SensorsRow> StreamCalibrator::push(const RawSample& s) {
     if (!std::isnan(v) && config_.ir.lever_arm_correction) {
       v += ir_lever_arm_m(config_.ir, static_cast<IrChannel>(k));  // App. C: range from the CoG
     }
-    row.value[sz(kIrX1Col + k)] = v;
+    if (!std::isnan(v)) row.ir_m[sz(k)] = v;
   }
 
   if (row.any()) {
@@ -456,38 +449,20 @@ CalibrationResult calibrate(const RawLog& log, const CalibrationConfig& config) 
   StreamCalibrator cal(result.applied);
   result.rows.reserve(log.samples.size());
   for (const RawSample& s : log.samples) {
-    std::optional<SensorsRow> row = cal.push(s);
+    std::optional<records::SensorSample> row = cal.push(s);
     if (row && row->any()) result.rows.push_back(*row);
   }
   result.counters = cal.counters();
   result.counters.rows_unreadable = log.unreadable_rows.size();
-  result.columns = sensors_csv_columns(result.applied);
+  result.columns.mag_unit = "norm";
+  for (std::size_t k = 0; k < records::kIrCount; ++k) result.columns.ir[k] = true;
+  if (result.applied.ir.downward_pair) result.columns.ir[static_cast<std::size_t>(math::IrSensor::kZ2)] = false;  // fused into Z1 (9-1-4)
   return result;
 }
 
-std::vector<std::string> sensors_csv_columns(const CalibrationConfig& config) {
-  std::vector<std::string> c{"t_s"};
-  for (int k = 0; k < kSensorsColumnCount; ++k) {
-    if (k == kIrZ2Col && config.ir.downward_pair) continue;
-    c.emplace_back(kSensorsColumnNames[sz(k)]);
-  }
-  return c;
-}
-
 void write_sensors_csv(const std::string& path, const CalibrationResult& result) {
-  io::CsvWriter w(path, result.columns);
-  const bool skip_z2 = result.applied.ir.downward_pair;
-  std::vector<double> cells;
-  cells.reserve(result.columns.size());
-  for (const SensorsRow& r : result.rows) {
-    cells.clear();
-    cells.push_back(static_cast<double>(r.time_us) / 1e6);
-    for (int k = 0; k < kSensorsColumnCount; ++k) {
-      if (k == kIrZ2Col && skip_z2) continue;
-      cells.push_back(r.value[sz(k)]);
-    }
-    w.row(cells.data(), cells.size());
-  }
+  records::SensorCsvWriter w(path, result.columns);
+  for (const records::SensorSample& r : result.rows) w.write(r);
   w.commit();
 }
 
@@ -501,6 +476,7 @@ io::JsonObject calibration_summary_json(const CalibrationResult& r) {
   j.add("rows_out", static_cast<ull>(c.rows_out));
   j.add("rows_empty", static_cast<ull>(c.rows_empty));
   j.add("rows_time_not_increasing", static_cast<ull>(c.rows_time_not_increasing));
+  j.add("rows_time_negative", static_cast<ull>(c.rows_time_negative));
   j.add("rows_unreadable", static_cast<ull>(c.rows_unreadable));
   j.add("faulty_samples", static_cast<ull>(c.faulty_samples()));
 
@@ -573,24 +549,113 @@ void write_calibration_summary(const std::string& path, const CalibrationResult&
   io::write_text_file(path, calibration_summary_json(result).str(2) + "\n");
 }
 
+void write_calibration_outputs(const std::string& dir, const CalibrationResult& result, const std::string& raw_file,
+                               const std::string& calib_file) {
+  write_sensors_csv(dir + "/sensors.csv", result);
+  records::write_metadata(dir + "/meta.yaml", calibration_metadata(result, raw_file, calib_file));
+  write_calibration_summary(dir + "/calibration.json", result);
+}
+
 CalibrationResult calibrate_files(const std::string& raw_csv, const std::string& calib_yaml,
                                   const std::string& out_dir) {
   const CalibrationConfig config = calib_yaml.empty() ? CalibrationConfig{} : load_calibration_config_file(calib_yaml);
   const RawLog log = read_raw_csv(raw_csv);
   CalibrationResult result = calibrate(log, config);
-  const std::string dir = out_dir.empty() ? std::string(".") : out_dir;
-  write_sensors_csv(dir + "/sensors.csv", result);
-  write_calibration_summary(dir + "/calibration.json", result);
+  write_calibration_outputs(out_dir.empty() ? std::string(".") : out_dir, result, raw_csv, calib_yaml);
   return result;
 }
 
-std::vector<SensorsRow> rows_between(const std::vector<SensorsRow>& rows, std::int64_t start_us,
-                                     std::int64_t end_us) {
-  std::vector<SensorsRow> out;
-  for (const SensorsRow& r : rows) {
-    if (r.time_us >= start_us && r.time_us <= end_us) out.push_back(r);
+std::vector<records::SensorSample> rows_between(const std::vector<records::SensorSample>& rows, std::int64_t start_us,
+                                                std::int64_t end_us) {
+  std::vector<records::SensorSample> out;
+  for (const records::SensorSample& r : rows) {
+    const auto t = static_cast<std::int64_t>(r.time_us);
+    if (t >= start_us && t <= end_us) out.push_back(r);
   }
   return out;
+}
+
+namespace {
+
+// The median interval between the samples that have `has` [Hz as its inverse]; nullopt if fewer
+// than two.
+template <class Has>
+std::optional<double> median_rate_hz(const std::vector<records::SensorSample>& rows, Has has) {
+  std::vector<std::uint64_t> dt;
+  std::optional<std::uint64_t> last;
+  for (const records::SensorSample& r : rows) {
+    if (!has(r)) continue;
+    if (last) dt.push_back(r.time_us - *last);
+    last = r.time_us;
+  }
+  if (dt.empty()) return std::nullopt;
+  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+  const std::uint64_t mid = dt[dt.size() / 2];
+  return mid > 0 ? std::optional<double>(1.0 / math::to_seconds(mid)) : std::nullopt;
+}
+
+// |value| at the nearer rail of a 10-bit channel, the smallest over the three axes.
+template <class ToSi>
+double full_scale(ToSi to_si) {
+  double fs = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) fs = std::min({fs, std::abs(to_si(k, 0.0)), std::abs(to_si(k, 1023.0))});
+  return fs;
+}
+
+// The part name as printed on the sensor (table 7-2), e.g. "GP2Y0A700K0F".
+std::string part_name(IrType type) {
+  std::string s(ir_type_name(type));
+  for (char& c : s) {
+    if (c >= 'a' && c <= 'z') c = static_cast<char>(c - 'a' + 'A');
+  }
+  return s;
+}
+
+}  // namespace
+
+records::LogMetadata calibration_metadata(const CalibrationResult& result, const std::string& raw_file,
+                                          const std::string& calib_file) {
+  const CalibrationConfig& c = result.applied;
+  records::LogMetadata m;
+  m.source.tool = "quadnav calibrate";
+  m.source.version = records::quadnav_version();
+  m.source.description = "raw downlink counts calibrated to SI (9-1, App. C)";
+  m.source.inputs.push_back(raw_file);
+  if (!calib_file.empty()) m.source.inputs.push_back(calib_file);
+  m.room = c.room;  // the calibration's room (App. C test room unless measured, `quadnav fit room`)
+  records::MagnetometerMetadata mag;
+  mag.unit = "norm";
+  mag.normalised = true;  // 9-1-3
+  mag.rate_hz = median_rate_hz(result.rows, [](const records::SensorSample& r) { return r.mag.has_value(); });
+  m.magnetometer = mag;
+  m.gyro.rate_hz = median_rate_hz(result.rows, [](const records::SensorSample& r) { return r.gyro_rad_s.has_value(); });
+  m.gyro.full_scale = full_scale([&c](int k, double counts) { return gyro_to_si(c.gyro, k, counts); });
+  m.accelerometer.rate_hz =
+      median_rate_hz(result.rows, [](const records::SensorSample& r) { return r.acc_m_s2.has_value(); });
+  m.accelerometer.full_scale =
+      full_scale([&c](int k, double counts) { return accel_to_si(c.accelerometer, k, counts); });
+  for (std::size_t k = 0; k < records::kIrCount; ++k) {
+    if (!result.columns.ir[k]) continue;
+    const auto channel = static_cast<IrChannel>(k);
+    const IrTypeParams& p = c.ir.params(channel);
+    records::IrSensorMetadata d;
+    d.type = part_name(c.ir.channel_type[k]);
+    d.min_range_m = p.min_range_m;
+    d.max_range_m = p.max_range_m;
+    d.rate_hz = p.update_rate_hz;
+    if (k == static_cast<std::size_t>(math::IrSensor::kZ1) && c.ir.downward_pair) {  // 9-1-4: Z1 and Z2 fused
+      const IrTypeParams& q = c.ir.params(IrChannel::kZ2);
+      d.type += "+" + part_name(c.ir.channel_type[static_cast<std::size_t>(IrChannel::kZ2)]);
+      d.min_range_m = std::min(p.min_range_m, q.min_range_m);
+      d.max_range_m = std::max(p.max_range_m, q.max_range_m);
+      d.rate_hz = std::max(p.update_rate_hz, q.update_rate_hz);
+    }
+    // Ranges from the sensor's mounting point unless the lever arm was added (App. C).
+    const double arm = c.ir.lever_arm_correction ? 0.0 : ir_lever_arm_m(c.ir, channel);
+    d.offset_body_m = arm * math::ir_axis_body<double>(static_cast<math::IrSensor>(k));
+    m.ir[k] = d;
+  }
+  return m;
 }
 
 }  // namespace quadnav::calibration

@@ -26,6 +26,8 @@
 #include "quadnav/calibration/ir_signal.hpp"
 #include "quadnav/io/csv.hpp"
 #include "quadnav/io/output.hpp"
+#include "quadnav/records/metadata.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/telemetry/address_map.hpp"
 #include "quadnav/telemetry/pack_assembler.hpp"
 
@@ -64,26 +66,7 @@ enum class SampleFault { kNone, kAbsent, kOutOfFormat, kClipped };
 SampleFault classify_sample(std::uint8_t address, double value);
 
 // ---------------------------------------------------------------------------------------------
-// Output: sensors.csv rows.
-
-enum SensorsColumn : int {
-  kGyroXCol = 0, kGyroYCol, kGyroZCol,
-  kAccXCol, kAccYCol, kAccZCol,
-  kMagXCol, kMagYCol, kMagZCol,
-  kIrX1Col, kIrX2Col, kIrY1Col, kIrY2Col, kIrZ1Col, kIrZ2Col,
-  kSensorsColumnCount
-};
-inline constexpr std::array<std::string_view, kSensorsColumnCount> kSensorsColumnNames{
-    "gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s", "acc_x_m_s2", "acc_y_m_s2",
-    "acc_z_m_s2",   "mag_x_norm",   "mag_y_norm",   "mag_z_norm", "ir_x1_m",
-    "ir_x2_m",      "ir_y1_m",      "ir_y2_m",      "ir_z1_m",    "ir_z2_m"};
-
-struct SensorsRow {
-  std::int64_t time_us{0};
-  std::array<double, kSensorsColumnCount> value{};  // NaN = empty cell
-  bool any() const;
-  friend bool operator==(const SensorsRow& a, const SensorsRow& b);  // NaN equals NaN here
-};
+// Output: sensors.csv rows are records::SensorSample (the magnetometer normalised, unit "norm").
 
 // ---------------------------------------------------------------------------------------------
 // Static segment (9-1-1, 9-1-2: "measured at a stationary measurement").
@@ -145,6 +128,7 @@ struct CalibrationCounters {
   std::uint64_t rows_out{0};
   std::uint64_t rows_empty{0};               // no valid value: not written
   std::uint64_t rows_time_not_increasing{0}; // rejected whole
+  std::uint64_t rows_time_negative{0};       // rejected whole (a log's time starts at 0)
   std::uint64_t rows_unreadable{0};          // raw.csv rows the CSV reader skipped
   std::array<AddressCounters, kAddressCount> address{};
   TriadCounters gyro;
@@ -170,9 +154,9 @@ class StreamCalibrator {
   /// apply_static_segment). Throws std::invalid_argument if validate(config) fails.
   explicit StreamCalibrator(const CalibrationConfig& config);
 
-  /// One pack -> one row at the pack's time (cells NaN where nothing valid). nullopt if the
-  /// time does not increase (the sample is rejected and counted).
-  std::optional<SensorsRow> push(const RawSample& sample);
+  /// One pack -> one sample at the pack's time (groups empty where nothing valid). nullopt if the
+  /// time is negative or does not increase (the pack is rejected and counted).
+  std::optional<records::SensorSample> push(const RawSample& sample);
 
   const CalibrationCounters& counters() const { return counters_; }
   const CalibrationConfig& config() const { return config_; }
@@ -195,8 +179,8 @@ class StreamCalibrator {
 
 struct CalibrationResult {
   std::string source;
-  std::vector<SensorsRow> rows;            // rows with at least one value
-  std::vector<std::string> columns;        // sensors.csv header (t_s first)
+  std::vector<records::SensorSample> rows;  // samples with at least one value
+  records::SensorColumns columns;          // sensors.csv's groups
   std::optional<StaticSegment> segment;    // none in static_segment.mode none
   CalibrationConfig applied;               // the config with the zeros used
   CalibrationCounters counters;
@@ -206,22 +190,32 @@ struct CalibrationResult {
 /// Throws io::InputError if mode auto finds no static segment or a range holds too few samples.
 CalibrationResult calibrate(const RawLog& log, const CalibrationConfig& config);
 
-/// "t_s", then kSensorsColumnNames without ir_z2_m when ir.downward_pair.
-std::vector<std::string> sensors_csv_columns(const CalibrationConfig& config);
+/// The metadata of the calibrated log (docs/log-format.md): source (the raw file and the
+/// calibration file), the magnetometer (normalised), the gyro and accelerometer at the downlink
+/// rate with their App. C full scale, and the IR channels with their types and ranges (Z2 absent
+/// when ir.downward_pair: it is fused into Z1). The room and the field are not known here.
+records::LogMetadata calibration_metadata(const CalibrationResult& result, const std::string& raw_file,
+                                          const std::string& calib_file);
 
-/// sensors.csv (atomic: temporary name, renamed when complete).
+/// sensors.csv (atomic: temporary name, renamed when complete); its metadata is written by
+/// calibrate_files (meta.yaml beside it).
 void write_sensors_csv(const std::string& path, const CalibrationResult& result);
 /// The segment, zeros and every counter.
 io::JsonObject calibration_summary_json(const CalibrationResult& result);
 void write_calibration_summary(const std::string& path, const CalibrationResult& result);
 
+/// DIR/sensors.csv, DIR/meta.yaml (calibration_metadata) and DIR/calibration.json, each atomically.
+void write_calibration_outputs(const std::string& dir, const CalibrationResult& result, const std::string& raw_file,
+                               const std::string& calib_file);
+
 /// read_raw_csv, load the calibration file (defaults when calib_yaml is empty), calibrate, and
-/// write DIR/sensors.csv and DIR/calibration.json (DIR must exist). Throws io::InputError.
+/// write DIR/sensors.csv, DIR/meta.yaml and DIR/calibration.json (DIR must exist). Throws
+/// io::InputError.
 CalibrationResult calibrate_files(const std::string& raw_csv, const std::string& calib_yaml,
                                   const std::string& out_dir);
 
-/// Rows with start_us <= time_us <= end_us.
-std::vector<SensorsRow> rows_between(const std::vector<SensorsRow>& rows, std::int64_t start_us,
-                                     std::int64_t end_us);
+/// Samples with start_us <= time_us <= end_us.
+std::vector<records::SensorSample> rows_between(const std::vector<records::SensorSample>& rows, std::int64_t start_us,
+                                                std::int64_t end_us);
 
 }  // namespace quadnav::calibration

@@ -260,11 +260,10 @@ InclinationResult fit_inclination(std::span<const Eigen::Vector3d> mag_body, dou
   return r;
 }
 
-InclinationResult fit_inclination(const std::vector<SensorsRow>& rows, double roll_rad, double pitch_rad) {
+InclinationResult fit_inclination(const std::vector<records::SensorSample>& rows, double roll_rad, double pitch_rad) {
   std::vector<Eigen::Vector3d> mag;
-  for (const SensorsRow& r : rows) {
-    const Eigen::Vector3d m(r.value[kMagXCol], r.value[kMagYCol], r.value[kMagZCol]);
-    if (m.allFinite()) mag.push_back(m);
+  for (const records::SensorSample& r : rows) {
+    if (r.mag && r.mag->allFinite()) mag.push_back(*r.mag);
   }
   return fit_inclination(std::span<const Eigen::Vector3d>(mag), roll_rad, pitch_rad);
 }
@@ -281,7 +280,7 @@ RoomFitOptions room_fit_options(const CalibrationConfig& config) {
   return o;
 }
 
-RoomFitResult fit_room(const std::vector<SensorsRow>& rows, const RoomFitOptions& options) {
+RoomFitResult fit_room(const std::vector<records::SensorSample>& rows, const RoomFitOptions& options) {
   const double quarter = options.vehicle_psi_rad / (std::numbers::pi / 2.0);
   const double k_round = std::nearbyint(quarter);
   if (!std::isfinite(quarter) || std::fabs(quarter - k_round) > 1e-9) {
@@ -293,20 +292,18 @@ RoomFitResult fit_room(const std::vector<SensorsRow>& rows, const RoomFitOptions
   std::array<double, kIrChannelCount> sum{};
   Eigen::Vector3d acc_sum = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> mag;
-  for (const SensorsRow& row : rows) {
-    for (int k = 0; k < kIrChannelCount; ++k) {
-      const double v = row.value[static_cast<std::size_t>(kIrX1Col + k)];
-      if (std::isnan(v)) continue;
-      sum[static_cast<std::size_t>(k)] += v;
-      ++r.ir_samples[static_cast<std::size_t>(k)];
+  for (const records::SensorSample& row : rows) {
+    for (std::size_t k = 0; k < static_cast<std::size_t>(kIrChannelCount); ++k) {
+      const std::optional<double>& v = row.ir_m[k];
+      if (!v || std::isnan(*v)) continue;
+      sum[k] += *v;
+      ++r.ir_samples[k];
     }
-    const Eigen::Vector3d f(row.value[kAccXCol], row.value[kAccYCol], row.value[kAccZCol]);
-    if (f.allFinite()) {
-      acc_sum += f;
+    if (row.acc_m_s2 && row.acc_m_s2->allFinite()) {
+      acc_sum += *row.acc_m_s2;
       ++r.acc_samples;
     }
-    const Eigen::Vector3d m(row.value[kMagXCol], row.value[kMagYCol], row.value[kMagZCol]);
-    if (m.allFinite()) mag.push_back(m);
+    if (row.mag && row.mag->allFinite()) mag.push_back(*row.mag);
   }
   for (std::size_t k = 0; k < sum.size(); ++k) {
     r.ir_mean_m[k] = r.ir_samples[k] > 0 ? sum[k] / static_cast<double>(r.ir_samples[k]) : kNaN;
@@ -352,7 +349,7 @@ RoomFitResult fit_room(const std::vector<SensorsRow>& rows, const RoomFitOptions
 
 namespace {
 
-std::vector<SensorsRow> static_rows(const RawLog& log, const CalibrationConfig& config) {
+std::vector<records::SensorSample> static_rows(const RawLog& log, const CalibrationConfig& config) {
   const CalibrationResult r = calibrate(log, config);
   if (!r.segment) return r.rows;
   return rows_between(r.rows, r.segment->start_us, r.segment->end_us);

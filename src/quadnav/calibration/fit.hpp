@@ -118,7 +118,7 @@ struct InclinationResult {
 InclinationResult fit_inclination(std::span<const Eigen::Vector3d> mag_body, double roll_rad = 0.0,
                                   double pitch_rad = 0.0);
 /// The same from calibrated rows (their mag_*_norm cells).
-InclinationResult fit_inclination(const std::vector<SensorsRow>& rows, double roll_rad = 0.0, double pitch_rad = 0.0);
+InclinationResult fit_inclination(const std::vector<records::SensorSample>& rows, double roll_rad = 0.0, double pitch_rad = 0.0);
 
 // ---------------------------------------------------------------------------------------------
 // Room size and heading from a static measurement square to a wall (10-2).
@@ -158,7 +158,7 @@ struct RoomFitResult {
 /// tilt-compensated magnetic heading h of the body x axis: psi_room = h - psi_vehicle + d
 /// (docs/conventions: the magnetic heading is psi + psi_room - d). Throws io::InputError
 /// without magnetometer samples or for a vehicle heading that is not a multiple of 90 deg.
-RoomFitResult fit_room(const std::vector<SensorsRow>& rows, const RoomFitOptions& options = {});
+RoomFitResult fit_room(const std::vector<records::SensorSample>& rows, const RoomFitOptions& options = {});
 
 // ---------------------------------------------------------------------------------------------
 // From a raw log, for the command line: calibrate(log, config), then fit over the rows of the

@@ -58,6 +58,11 @@ std::size_t ConfigNode::line_of(const YAML::Node& n) const {
 
 std::size_t ConfigNode::line() const { return line_of(node_); }
 
+std::size_t ConfigNode::child_line(const std::string& key) const {
+  if (!node_.IsMap()) return 0;
+  return line_of(node_[key]);
+}
+
 std::string ConfigNode::key_path(const std::string& key) const {
   return path_.empty() ? key : path_ + "." + key;
 }
@@ -131,6 +136,11 @@ double ConfigNode::require_double(const std::string& key, Range range) const {
 }
 
 double ConfigNode::as_double(Range range) const { return parse_double(node_, "", range); }
+
+std::string ConfigNode::as_string() const {
+  if (!node_.IsScalar()) throw InputError(state_->file, line_of(node_), path_, "expected a string");
+  return node_.Scalar();
+}
 
 void ConfigNode::read_bool(const std::string& key, bool& target) const {
   YAML::Node n = lookup(key);

@@ -50,6 +50,8 @@ class ConfigNode {
 
   /// 1-based line of this node in its file (0 if unknown).
   std::size_t line() const;
+  /// 1-based line of the value of `key` (0 if absent or unknown); does not mark the key used.
+  std::size_t child_line(const std::string& key) const;
   const std::string& file() const { return state_->file; }
   /// Dotted path of this node, e.g. "vehicle.mass_kg" or "waypoints[2].t_s".
   const std::string& path() const { return path_; }
@@ -77,6 +79,8 @@ class ConfigNode {
 
   /// This node as a number (for sequence elements).
   double as_double(Range range = {}) const;
+  /// This node as a string (for sequence elements).
+  std::string as_string() const;
 
   /// Marks the key used without reading it (e.g. a documented but ignored key).
   void mark_used(const std::string& key) const;

@@ -28,13 +28,13 @@ struct InitSamples {
   std::array<int, 6> ir_n{};
 };
 
-InitSamples collect_init(const SensorLog& log, double window_s) {
+InitSamples collect_init(const records::SensorLog& log, double window_s) {
   InitSamples s;
   const std::uint64_t t0 = log.rows.front().time_us;
   const std::uint64_t end = t0 + static_cast<std::uint64_t>(std::llround(window_s * 1e6));
   std::size_t k = 0;
   for (; k < log.rows.size() && (log.rows[k].time_us <= end || s.n_acc == 0 || s.n_mag == 0); ++k) {
-    const SensorRow& r = log.rows[k];
+    const records::SensorSample& r = log.rows[k];
     if (r.acc_m_s2) { s.acc += *r.acc_m_s2; ++s.n_acc; }
     if (r.mag) { s.mag += r.mag->normalized(); s.mag_norm += r.mag->norm(); ++s.n_mag; }
     if (r.gyro_rad_s) { s.gyro += *r.gyro_rad_s; s.max_rate = std::max(s.max_rate, r.gyro_rad_s->norm()); ++s.n_gyro; }
@@ -98,7 +98,7 @@ struct Scorer {
 };
 
 // The IMU guard's nominal period, if not set: the median gyro interval of the init window.
-estimation::FullTuning with_imu_period(estimation::FullTuning t, const SensorLog& log, std::size_t init_rows) {
+estimation::FullTuning with_imu_period(estimation::FullTuning t, const records::SensorLog& log, std::size_t init_rows) {
   if (t.imu_guard.nominal_period_s > 0.0) return t;
   std::vector<std::uint64_t> dts;
   std::optional<std::uint64_t> prev;
@@ -142,7 +142,7 @@ std::vector<std::string> estimate_csv_columns(FilterKind filter, bool ahrs_rest)
 
 namespace {
 
-estimation::FullFilter started_full_filter(const SensorLog& log, const EstimateConfig& config, const InitSamples& init) {
+estimation::FullFilter started_full_filter(const records::SensorLog& log, const EstimateConfig& config, const InitSamples& init) {
   estimation::FullSetup full_setup = config.full_setup;
   if (config.estimate_mag_reference) full_setup.mag_reference_ned = reference_from_still(init);
   estimation::FullFilter nav(full_setup, with_imu_period(config.full_tuning, log, init.next_row));
@@ -156,12 +156,12 @@ estimation::FullFilter started_full_filter(const SensorLog& log, const EstimateC
 
 }  // namespace
 
-StartedFullFilter start_full_filter(const SensorLog& log, const EstimateConfig& config) {
+StartedFullFilter start_full_filter(const records::SensorLog& log, const EstimateConfig& config) {
   const InitSamples init = collect_init(log, config.init_window_s);
   return {started_full_filter(log, config, init), init.next_row};
 }
 
-EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, const ReferenceLog* reference) {
+EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference) {
   EstimateRun run;
   const InitSamples init = collect_init(log, config.init_window_s);
   const bool full = config.filter == FilterKind::kFull;
@@ -218,7 +218,7 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
   std::vector<double> row(run.columns.size(), kNaN);
   std::uint64_t ahrs_time_backwards = 0;
   for (std::size_t k = init.next_row; k < log.rows.size(); ++k) {
-    const SensorRow& r = log.rows[k];
+    const records::SensorSample& r = log.rows[k];
     std::fill(row.begin(), row.end(), kNaN);
     const std::size_t nis0 = 1 + 2 * n_states;
     if (full) {
@@ -255,7 +255,7 @@ EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, con
     run.rows.push_back(row);
 
     if (!reference || r.time_us < score_from_us) continue;
-    const ReferenceRow* ref = reference->at(r.time_us);
+    const records::ReferenceRow* ref = reference->at(r.time_us);
     if (ref == nullptr) continue;
     const int att = full ? int{estimation::kNavPhi} : int{estimation::kAhrsPhi};
     const Eigen::Vector3d euler = x.segment<3>(att);

@@ -14,7 +14,8 @@
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/output.hpp"
-#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/replay/supervisor.hpp"
 
 namespace quadnav::replay {
@@ -83,7 +84,7 @@ struct KindStats {
 struct EstimateSummary {
   std::string filter;
   std::string engine;  // full filter: "ekf" or "ukf" (FullTuning::engine); AHRS: "ekf"
-  // The input files (SensorLog::file, ReferenceLog::file; "" if none), for `quadnav report`.
+  // The input files (records::SensorLog::file, records::ReferenceLog::file; "" if none), for `quadnav report`.
   std::string sensors_file, reference_file;
   std::uint64_t rows{0};          // estimate.csv rows
   std::uint64_t scored_rows{0};   // rows compared with the reference
@@ -130,9 +131,9 @@ struct StartedFullFilter {
   estimation::FullFilter filter;
   std::size_t next_row{0};
 };
-StartedFullFilter start_full_filter(const SensorLog& log, const EstimateConfig& config);
+StartedFullFilter start_full_filter(const records::SensorLog& log, const EstimateConfig& config);
 
-EstimateRun run_estimate(const SensorLog& log, const EstimateConfig& config, const ReferenceLog* reference = nullptr);
+EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference = nullptr);
 
 /// estimate.csv and summary.json in out_dir, atomically.
 void write_estimate(const EstimateRun& run, const std::string& out_dir);

@@ -7,15 +7,15 @@ namespace quadnav::replay {
 FullStepper::FullStepper(estimation::FullFilter& filter, const FaultHandlingConfig& faults, estimation::IrMask ir)
     : filter_(filter), config_(faults), ir_(ir), supervisor_(faults.supervisor, filter.setup().room) {}
 
-void FullStepper::remember_imu(const SensorRow& sample) {
+void FullStepper::remember_imu(const records::SensorSample& sample) {
   if (sample.gyro_rad_s) last_gyro_ = sample.gyro_rad_s;
   if (sample.acc_m_s2) last_acc_ = sample.acc_m_s2;
   if (sample.gyro_rad_s || sample.acc_m_s2) last_imu_us_ = sample.time_us;
 }
 
-void FullStepper::hold(const SensorRow& sample) { remember_imu(sample); }
+void FullStepper::hold(const records::SensorSample& sample) { remember_imu(sample); }
 
-FullStepResult FullStepper::step(const SensorRow& r) {
+FullStepResult FullStepper::step(const records::SensorSample& r) {
   FullStepResult out;
   out.nis.fill(std::numeric_limits<double>::quiet_NaN());
   // A sample older than the filter (a time jump back in the log) cannot be used.

@@ -18,7 +18,8 @@
 
 #include "quadnav/estimation/full_filter.hpp"
 #include "quadnav/estimation/observability.hpp"
-#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/replay/supervisor.hpp"
 
 namespace quadnav::replay {
@@ -37,8 +38,8 @@ class FullStepper {
 
   /// Before the filter is initialised: only remember the sample's IMU values (held over the
   /// first prediction) and its time.
-  void hold(const SensorRow& sample);
-  FullStepResult step(const SensorRow& sample);
+  void hold(const records::SensorSample& sample);
+  FullStepResult step(const records::SensorSample& sample);
 
   /// The fault counts so far (IMU guard counters from the filter, out-of-range IR readings,
   /// samples back in time, the supervisor's resets).
@@ -48,7 +49,7 @@ class FullStepper {
   [[nodiscard]] const std::optional<Eigen::Vector3d>& last_acc() const { return last_acc_; }
 
  private:
-  void remember_imu(const SensorRow& sample);
+  void remember_imu(const records::SensorSample& sample);
 
   estimation::FullFilter& filter_;
   FaultHandlingConfig config_;

@@ -59,7 +59,8 @@ FaultStage::FaultStage(const FaultConfig& config, std::uint64_t seed)
   validate(config_);
 }
 
-void FaultStage::apply(double t_s, double throttle, bool normalise_mag, SensorSample& s) {
+void FaultStage::apply(double t_s, double throttle, bool normalise_mag, SimulatedSample& sim) {
+  records::SensorSample& s = sim.measured;
   // IMU: the physical limits, then the windows' lower limits; dropped samples last.
   double gyro_limit = config_.limits.enabled ? config_.limits.gyro_limit_rad_s : HUGE_VAL;
   double acc_limit = config_.limits.enabled ? config_.limits.acc_limit_m_s2 : HUGE_VAL;
@@ -90,7 +91,7 @@ void FaultStage::apply(double t_s, double throttle, bool normalise_mag, SensorSa
         ir_faulted[ir] = true;
         if (s.ir_m[ir]) {
           s.ir_m[ir].reset();
-          s.ir_wall[ir].reset();
+          sim.truth.ir_wall[ir].reset();
           ++counters_.ir_removed;
         }
         break;
@@ -136,10 +137,10 @@ void FaultStage::apply(double t_s, double throttle, bool normalise_mag, SensorSa
     s.acc_m_s2.reset();
     ++counters_.imu_dropped;
   }
-  if (mag_hit && s.mag_norm) {
-    Eigen::Vector3d m = *s.mag_norm + mag_add;
+  if (mag_hit && s.mag) {
+    Eigen::Vector3d m = *s.mag + mag_add;
     if (normalise_mag && m.norm() > 0.0) m.normalize();
-    *s.mag_norm = m;
+    *s.mag = m;
     ++counters_.mag_disturbed;
   }
 }

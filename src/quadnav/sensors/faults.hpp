@@ -1,6 +1,6 @@
 #pragma once
 // Sensor faults and sensor limits (docs/reliability.md, "Faults"): a stage after the sensor
-// models that the simulator applies to each SensorSample, with its own random stream, so that a
+// models that the simulator applies to each SimulatedSample, with its own random stream, so that a
 // fault-free scenario gives the same flight bit for bit with or without the stage.
 //
 // Sample faults change or remove values (IR dead / stuck / spikes / out of range, magnetometer
@@ -99,7 +99,7 @@ class FaultStage {
   /// Applies the limits and the faults active at t_s (time since release) to `sample` in place.
   /// throttle: commanded U1 / maximum total thrust (used by mag_throttle); normalise_mag: the
   /// magnetometer normalises its samples (5-3-3).
-  void apply(double t_s, double throttle, bool normalise_mag, SensorSample& sample);
+  void apply(double t_s, double throttle, bool normalise_mag, SimulatedSample& sample);
 
   /// The time stamp to log for a sample taken at time_us (t_s since release): shifted by the
   /// active time jumps, never below zero.

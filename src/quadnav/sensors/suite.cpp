@@ -83,11 +83,6 @@ void validate(const SensorConfig& c) {
   }
 }
 
-bool SensorSample::any() const {
-  return gyro_rad_s || acc_m_s2 || mag_norm ||
-         std::any_of(ir_m.begin(), ir_m.end(), [](const auto& v) { return v.has_value(); });
-}
-
 namespace {
 // Validation must run before the members are built (their constructors would throw less clearly).
 const SensorConfig& validated(const SensorConfig& c) {
@@ -111,8 +106,9 @@ SensorSuite::SensorSuite(const SensorConfig& config, std::uint64_t seed)
   }
 }
 
-void SensorSuite::sample(std::uint64_t time_us, const SensorTruth& truth, SensorSample& out) {
-  out = SensorSample{};
+void SensorSuite::sample(std::uint64_t time_us, const SensorTruth& truth, SimulatedSample& sim) {
+  sim = SimulatedSample{};
+  records::SensorSample& out = sim.measured;
   out.time_us = time_us;
   auto gen = [this](int index) -> Generator& { return streams_[static_cast<std::size_t>(index)]; };
   const Eigen::Matrix3d R_ned_body = truth.q_ned_body.normalized().toRotationMatrix();
@@ -123,7 +119,7 @@ void SensorSuite::sample(std::uint64_t time_us, const SensorTruth& truth, Sensor
   if (config_.accel.enabled) {
     out.acc_m_s2 = accel_.sample(time_us, truth.specific_force_body_m_s2, gen(stream(Stream::kAccel)));
   }
-  if (config_.mag.enabled) out.mag_norm = mag_.sample(time_us, R_ned_body, gen(stream(Stream::kMag)));
+  if (config_.mag.enabled) out.mag = mag_.sample(time_us, R_ned_body, gen(stream(Stream::kMag)));
   for (int i = 0; i < math::kIrSensorCount; ++i) {
     const auto k = static_cast<std::size_t>(i);
     if (!config_.ir[k].enabled) continue;
@@ -131,11 +127,11 @@ void SensorSuite::sample(std::uint64_t time_us, const SensorTruth& truth, Sensor
                                        gen(stream(Stream::kIrX1) + i), gen(stream(Stream::kIrNearX1) + i));
     if (reading) {
       out.ir_m[k] = reading->range_m;
-      out.ir_wall[k] = reading->wall;
+      sim.truth.ir_wall[k] = reading->wall;
     }
   }
-  out.gyro_bias_rad_s = gyro_.bias_rad_s();
-  out.acc_bias_m_s2 = accel_.bias_m_s2();
+  sim.truth.gyro_bias_rad_s = gyro_.bias_rad_s();
+  sim.truth.acc_bias_m_s2 = accel_.bias_m_s2();
 }
 
 std::uint64_t SensorSuite::next_sample_time_us() const {
@@ -156,46 +152,57 @@ std::uint64_t SensorSuite::ticks_missed() const {
   return n;
 }
 
-std::vector<std::string_view> sensors_csv_columns(const SensorConfig& config) {
-  std::vector<std::string_view> cols{kSensorCsvColumns[0]};
-  auto add = [&cols](std::size_t first, std::size_t n) {
-    for (std::size_t i = 0; i < n; ++i) cols.push_back(kSensorCsvColumns[first + i]);
+namespace {
+
+// The Sharp part a channel is (table 7-2), by its range; "custom" for any other.
+std::string ir_part(const IrChannel& c) {
+  struct Part {
+    const char* name;
+    IrChannel channel;
   };
-  if (config.gyro.enabled) add(1, 3);
-  if (config.accel.enabled) add(4, 3);
-  if (config.mag.enabled) add(7, 3);
-  for (std::size_t k = 0; k < config.ir.size(); ++k) {
-    if (config.ir[k].enabled) add(10 + k, 1);
+  static constexpr Part kParts[] = {{"GP2Y0A700K0F", kGp2y0a700k0f}, {"GP2Y0A02YK", kGp2y0a02yk}};
+  for (const Part& p : kParts) {
+    if (c.min_range_m == p.channel.min_range_m && c.max_range_m == p.channel.max_range_m) return p.name;
   }
-  return cols;
+  return "custom";
 }
 
-std::vector<CsvCell> sensors_csv_row(const SensorSample& s, const SensorConfig& config) {
-  std::vector<CsvCell> row;
-  row.reserve(kSensorCsvColumns.size());
-  row.push_back({kSensorCsvColumns[0], static_cast<double>(s.time_us) * 1e-6});
-  auto add_vec = [&row](std::size_t first, const std::optional<Eigen::Vector3d>& v) {
-    for (std::size_t i = 0; i < 3; ++i) {
-      row.push_back({kSensorCsvColumns[first + i],
-                     v ? std::optional<double>((*v)(static_cast<Eigen::Index>(i))) : std::nullopt});
+}  // namespace
+
+void describe(const SensorConfig& c, records::LogMetadata& meta) {
+  meta.room = c.room;
+  if (c.gyro.enabled) meta.gyro.rate_hz = c.gyro.rate_hz;
+  if (c.accel.enabled) meta.accelerometer.rate_hz = c.accel.rate_hz;
+  if (c.mag.enabled) {
+    records::MagnetometerMetadata m;
+    m.unit = "norm";  // units of the field's magnitude (5-3-3)
+    m.normalised = c.mag.normalise;
+    m.rate_hz = c.mag.rate_hz;
+    m.inclination_rad = c.mag.inclination_rad;
+    m.declination_rad = c.mag.declination_rad;
+    meta.magnetometer = m;
+  } else {
+    meta.magnetometer.reset();
+  }
+  for (std::size_t i = 0; i < c.ir.size(); ++i) {
+    const IrConfig& ir = c.ir[i];
+    if (!ir.enabled) {
+      meta.ir[i].reset();
+      continue;
     }
-  };
-  if (config.gyro.enabled) add_vec(1, s.gyro_rad_s);
-  if (config.accel.enabled) add_vec(4, s.acc_m_s2);
-  if (config.mag.enabled) add_vec(7, s.mag_norm);
-  for (std::size_t k = 0; k < config.ir.size(); ++k) {
-    if (config.ir[k].enabled) row.push_back({kSensorCsvColumns[10 + k], s.ir_m[k]});
+    records::IrSensorMetadata d;
+    d.type = ir_part(ir.channel);
+    d.min_range_m = ir.channel.min_range_m;
+    d.max_range_m = ir.channel.max_range_m;
+    if (ir.fused_pair) {  // 9-1-4: the near sensor below the switch distance
+      d.type = d.type + "+" + ir_part(ir.near_channel);
+      d.min_range_m = std::min(ir.near_channel.min_range_m, ir.switch_distance_m);
+    }
+    d.rate_hz = ir.channel.rate_hz;
+    d.offset_body_m = ir.offset_body_m;
+    d.noise_sigma_m = ir.channel.noise_sigma_m;
+    meta.ir[i] = d;
   }
-  return row;
-}
-
-std::array<CsvCell, 6> truth_bias_csv_row(const SensorSample& s) {
-  return {CsvCell{"gyro_bias_x_rad_s", s.gyro_bias_rad_s(0)},
-          CsvCell{"gyro_bias_y_rad_s", s.gyro_bias_rad_s(1)},
-          CsvCell{"gyro_bias_z_rad_s", s.gyro_bias_rad_s(2)},
-          CsvCell{"acc_bias_x_m_s2", s.acc_bias_m_s2(0)},
-          CsvCell{"acc_bias_y_m_s2", s.acc_bias_m_s2(1)},
-          CsvCell{"acc_bias_z_m_s2", s.acc_bias_m_s2(2)}};
 }
 
 }  // namespace quadnav::sensors

@@ -5,13 +5,14 @@
 #include <array>
 #include <cstdint>
 #include <optional>
-#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include "quadnav/math/room.hpp"
+#include "quadnav/records/metadata.hpp"
+#include "quadnav/records/sensor_sample.hpp"
 #include "quadnav/sensors/imu.hpp"
 #include "quadnav/sensors/ir_range.hpp"
 #include "quadnav/sensors/magnetometer.hpp"
@@ -42,20 +43,19 @@ struct SensorTruth {
   Eigen::Vector3d specific_force_body_m_s2{0.0, 0.0, -kGravity_m_s2};  // (5-4), see specific_force_body_m_s2
 };
 
-/// The sensors' output at one instant: a group is empty when it did not sample (or, for an IR
-/// range, when it was out of range). The true biases are always filled (for truth.csv).
-struct SensorSample {
-  std::uint64_t time_us{0};
-  std::optional<Eigen::Vector3d> gyro_rad_s;
-  std::optional<Eigen::Vector3d> acc_m_s2;
-  std::optional<Eigen::Vector3d> mag_norm;  // unit-less, unit length when normalising
-  std::array<std::optional<double>, math::kIrSensorCount> ir_m{};
-  std::array<std::optional<math::Wall>, math::kIrSensorCount> ir_wall{};  // truth: wall hit
-  Eigen::Vector3d gyro_bias_rad_s{0.0, 0.0, 0.0};  // true bias at the latest gyro sample
-  Eigen::Vector3d acc_bias_m_s2{0.0, 0.0, 0.0};    // true bias at the latest accelerometer sample
+/// What only a simulation knows of a sample: the wall each IR ray really hit, and the sensors'
+/// true biases at the latest sample (for truth.csv).
+struct SampleTruth {
+  std::array<std::optional<math::Wall>, math::kIrSensorCount> ir_wall{};
+  Eigen::Vector3d gyro_bias_rad_s{0.0, 0.0, 0.0};
+  Eigen::Vector3d acc_bias_m_s2{0.0, 0.0, 0.0};
+};
 
-  /// True if any sensor produced a value (a sensors.csv row is written only then).
-  bool any() const;
+/// A simulated sample: the record a log holds (records::SensorSample; the magnetometer in units
+/// of the field's magnitude, unit length when normalising) and the truth beside it.
+struct SimulatedSample {
+  records::SensorSample measured;
+  SampleTruth truth;
 };
 
 /// Random stream index of each model: stream i of the suite is make_generator(seed, i).
@@ -72,7 +72,7 @@ class SensorSuite {
   SensorSuite(const SensorConfig& config, std::uint64_t seed);
 
   /// Samples every enabled sensor that is due at time_us (time must not decrease). Overwrites `out`.
-  void sample(std::uint64_t time_us, const SensorTruth& truth, SensorSample& out);
+  void sample(std::uint64_t time_us, const SensorTruth& truth, SimulatedSample& out);
 
   /// Earliest time at which some enabled sensor is due next (call sample() then for exact timing).
   std::uint64_t next_sample_time_us() const;
@@ -93,28 +93,9 @@ class SensorSuite {
   std::array<Generator, static_cast<int>(Stream::kCount)> streams_;
 };
 
-// ---------------------------------------------------------------------------------------------
-// sensors.csv (docs/sensors.md, design "Files"): t_s, gyro_{x,y,z}_rad_s, acc_{x,y,z}_m_s2,
-// mag_{x,y,z}_norm, ir_{x1,x2,y1,y2,z1,z2}_m; an empty optional is an empty cell.
-
-struct CsvCell {
-  std::string_view column;
-  std::optional<double> value;
-};
-
-inline constexpr std::array<std::string_view, 16> kSensorCsvColumns{
-    "t_s",          "gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s", "acc_x_m_s2",
-    "acc_y_m_s2",   "acc_z_m_s2",   "mag_x_norm",   "mag_y_norm",   "mag_z_norm",
-    "ir_x1_m",      "ir_x2_m",      "ir_y1_m",      "ir_y2_m",      "ir_z1_m",
-    "ir_z2_m"};
-
-/// The columns of the enabled sensors, in kSensorCsvColumns order (t_s first).
-std::vector<std::string_view> sensors_csv_columns(const SensorConfig& config);
-
-/// One sensors.csv row with exactly the columns of sensors_csv_columns(config).
-std::vector<CsvCell> sensors_csv_row(const SensorSample& sample, const SensorConfig& config);
-
-/// The true biases for truth.csv: gyro_bias_{x,y,z}_rad_s, acc_bias_{x,y,z}_m_s2.
-std::array<CsvCell, 6> truth_bias_csv_row(const SensorSample& sample);
+/// The sensors' part of a log's metadata (docs/log-format.md): the room, the magnetometer (unit
+/// "norm", its reference field), the gyro and accelerometer rates, and each enabled IR ranger's
+/// type, range, rate, mounting point and noise.
+void describe(const SensorConfig& config, records::LogMetadata& meta);
 
 }  // namespace quadnav::sensors

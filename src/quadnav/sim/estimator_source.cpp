@@ -82,20 +82,17 @@ void EstimatorSource::check(std::uint64_t time_us) const {
 }
 
 void EstimatorSource::observe(std::uint64_t time_us, const vehicle::VehicleState& /*truth: never read*/,
-                              const sensors::SensorSample& s) {
+                              const records::SensorSample& s) {
   if (!s.any()) return;
-  // Only what a log row would hold: the true biases and walls of the sample stay unread.
-  replay::SensorRow sample;
+  // What a log row holds (the simulator's truth about the sample is not passed in), at the
+  // simulator's time (a logged time jump does not reach the loop).
+  records::SensorSample sample = s;
   sample.time_us = time_us;
-  sample.gyro_rad_s = s.gyro_rad_s;
-  sample.acc_m_s2 = s.acc_m_s2;
-  sample.mag = s.mag_norm;
-  sample.ir_m = s.ir_m;
   if (!filter_.initialised()) {
     if (time_us < config_.init_window_us) {
       // Held still: average what the sensors see.
       if (s.acc_m_s2) { acc_sum_ += *s.acc_m_s2; ++n_acc_; }
-      if (s.mag_norm) { mag_sum_ += s.mag_norm->normalized(); ++n_mag_; }
+      if (s.mag) { mag_sum_ += s.mag->normalized(); ++n_mag_; }
       for (std::size_t i = 0; i < 6; ++i) {
         if (s.ir_m[i]) { ir_sum_[i] += *s.ir_m[i]; ++ir_n_[i]; }
       }

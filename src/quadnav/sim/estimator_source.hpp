@@ -74,7 +74,7 @@ class EstimatorSource final : public StateSource {
   EstimatorSource& operator=(const EstimatorSource&) = delete;
 
   void observe(std::uint64_t time_us, const vehicle::VehicleState& truth,
-               const sensors::SensorSample& sample) override;
+               const records::SensorSample& sample) override;
   /// Position, NED velocity (the body velocity rotated by the estimated attitude), Euler angles,
   /// and body rates = the latest gyro sample minus the estimated gyro bias. Throws
   /// std::logic_error before the initialisation (the Simulator does not ask then).

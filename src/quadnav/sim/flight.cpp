@@ -10,20 +10,28 @@
 
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/math/time.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/sim/estimator_source.hpp"
 #include "quadnav/sim/raw_stream.hpp"
 #include "quadnav/sim/simulator.hpp"
 
 namespace quadnav::sim {
 
-const std::vector<std::string>& truth_csv_columns() {
-  static const std::vector<std::string> cols = {
-      "t_s",     "x_m",     "y_m",     "z_m",     "u_m_s",   "v_m_s",    "w_m_s",   "phi_rad",
-      "theta_rad", "psi_rad", "p_rad_s", "q_rad_s", "r_rad_s", "qw",     "qx",      "qy",
-      "qz",      "vn_m_s",  "ve_m_s",  "vd_m_s",  "gyro_bias_x_rad_s", "gyro_bias_y_rad_s",
-      "gyro_bias_z_rad_s", "acc_bias_x_m_s2", "acc_bias_y_m_s2", "acc_bias_z_m_s2",
-      "omega_1_rad_s", "omega_2_rad_s", "omega_3_rad_s", "omega_4_rad_s"};
-  return cols;
+records::ReferenceRow truth_row(std::uint64_t time_us, const vehicle::VehicleState& x, const sensors::SampleTruth& t) {
+  records::ReferenceRow r;
+  r.time_us = time_us;
+  r.position_ned_m = x.position_ned_m;
+  r.velocity_body_m_s = x.velocity_body_m_s;
+  r.euler_rad = vehicle::euler_rad(x);
+  r.rate_body_rad_s = x.rate_body_rad_s;
+  r.q_ned_body = x.q_ned_body;
+  r.velocity_ned_m_s = x.q_ned_body * x.velocity_body_m_s;  // (3-4)
+  r.gyro_bias_rad_s = t.gyro_bias_rad_s;
+  r.acc_bias_m_s2 = t.acc_bias_m_s2;
+  r.rotor_speed_rad_s = x.rotor_speed_rad_s;
+  return r;
 }
 
 const std::vector<std::string>& commands_csv_columns() {
@@ -46,13 +54,14 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
   Simulator sim(scenario, std::move(owned_source));
   const bool write = !out_dir.empty();
 
-  std::unique_ptr<io::CsvWriter> truth_csv, commands_csv, sensors_csv;
-  std::vector<std::string> sensor_cols;
+  const records::LogMetadata meta = log_metadata(scenario);
+  std::unique_ptr<io::CsvWriter> commands_csv;
+  std::unique_ptr<records::ReferenceCsvWriter> truth_csv;
+  std::unique_ptr<records::SensorCsvWriter> sensors_csv;
   if (write) {
-    truth_csv = std::make_unique<io::CsvWriter>(out_dir + "/truth.csv", truth_csv_columns());
+    truth_csv = std::make_unique<records::ReferenceCsvWriter>(out_dir + "/truth.csv");
     commands_csv = std::make_unique<io::CsvWriter>(out_dir + "/commands.csv", commands_csv_columns());
-    for (const auto& c : sensors::sensors_csv_columns(scenario.sensors)) sensor_cols.emplace_back(c);
-    sensors_csv = std::make_unique<io::CsvWriter>(out_dir + "/sensors.csv", sensor_cols);
+    sensors_csv = std::make_unique<records::SensorCsvWriter>(out_dir + "/sensors.csv", records::sensor_columns(meta));
   }
   std::unique_ptr<io::AtomicFile> raw_bin;
   std::unique_ptr<RawStream> raw;
@@ -71,7 +80,6 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
   std::uint64_t tracked = 0;
   double est_pos_sq = 0.0, est_att_sq = 0.0;
   std::vector<double> row;
-  std::vector<std::optional<double>> cells;
   std::unique_ptr<io::CsvWriter> estimate_csv;
   std::vector<double> estimate_row;
   if (estimator) {
@@ -84,8 +92,8 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
     });
   }
   SimObservers obs;
-  obs.truth = [&](std::uint64_t time_us, const vehicle::VehicleState& x, const sensors::SensorSample& sample) {
-    const double t = static_cast<double>(time_us) * 1e-6;
+  obs.truth = [&](std::uint64_t time_us, const vehicle::VehicleState& x, const sensors::SampleTruth& sample) {
+    const double t = math::to_seconds(time_us);
     ++sum.truth_rows;
     if (time_us >= sum.hold_us) {  // held still before: nothing to track
       const control::Reference ref = sim.trajectory().sample(t);
@@ -107,20 +115,7 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
         ++sum.estimate_scored_rows;
       }
     }
-    if (!truth_csv) return;
-    const Eigen::Vector3d eul = vehicle::euler_rad(x);
-    const Eigen::Vector3d v_ned = x.q_ned_body * x.velocity_body_m_s;
-    row = {t,
-           x.position_ned_m(0), x.position_ned_m(1), x.position_ned_m(2),
-           x.velocity_body_m_s(0), x.velocity_body_m_s(1), x.velocity_body_m_s(2),
-           eul(0), eul(1), eul(2),
-           x.rate_body_rad_s(0), x.rate_body_rad_s(1), x.rate_body_rad_s(2),
-           x.q_ned_body.w(), x.q_ned_body.x(), x.q_ned_body.y(), x.q_ned_body.z(),
-           v_ned(0), v_ned(1), v_ned(2),
-           sample.gyro_bias_rad_s(0), sample.gyro_bias_rad_s(1), sample.gyro_bias_rad_s(2),
-           sample.acc_bias_m_s2(0), sample.acc_bias_m_s2(1), sample.acc_bias_m_s2(2),
-           x.rotor_speed_rad_s(0), x.rotor_speed_rad_s(1), x.rotor_speed_rad_s(2), x.rotor_speed_rad_s(3)};
-    truth_csv->row(row.data(), row.size());
+    if (truth_csv) truth_csv->write(truth_row(time_us, x, sample));
   };
   if (write) {
     obs.command = [&](const CommandRecord& r) {
@@ -136,13 +131,11 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
       commands_csv->row(row.data(), row.size());
       if (raw) raw->on_command(r);
     };
-    obs.sensors = [&](const sensors::SensorSample& s) {
-      cells.clear();
-      for (const auto& c : sensors::sensors_csv_row(s, scenario.sensors)) cells.push_back(c.value);
-      sensors_csv->row(cells);
+    obs.sensors = [&](const sensors::SimulatedSample& s) {
+      sensors_csv->write(s.measured);
       ++sum.sensor_rows;
       // Observers run before the step advances the state: truth() is the pose at s.time_us.
-      if (raw) raw->on_sensors(s, sim.truth().position_ned_m, sim.truth().q_ned_body);
+      if (raw) raw->on_sensors(s.measured, sim.truth().position_ned_m, sim.truth().q_ned_body);
     };
   }
   sim.run(obs);
@@ -165,6 +158,7 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
     truth_csv->commit();
     commands_csv->commit();
     sensors_csv->commit();
+    records::write_metadata(out_dir + "/meta.yaml", meta);
     if (estimate_csv) estimate_csv->commit();
   }
   if (raw) {

@@ -5,7 +5,10 @@
 #include <cstdint>
 #include <string>
 
+#include "quadnav/records/reference.hpp"
 #include "quadnav/replay/supervisor.hpp"
+#include "quadnav/sensors/suite.hpp"
+#include "quadnav/vehicle/dynamics.hpp"
 #include "quadnav/sim/scenario.hpp"
 
 namespace quadnav::sim {
@@ -42,6 +45,7 @@ struct FlightSummary {
 };
 
 /// Flies the scenario. With an empty out_dir nothing is written (the summary is still computed).
+/// The logs' metadata (log_metadata(scenario)) goes to out_dir/meta.yaml.
 /// Files are written atomically: none appears until it is complete. With telemetry.raw_bin the
 /// downlink byte stream goes to out_dir/raw.bin (sim/raw_stream.hpp). With fly_on: estimate the
 /// controller flies on sim::EstimatorSource and out_dir/estimate.csv is written too; the tracking
@@ -49,8 +53,11 @@ struct FlightSummary {
 /// written) when the in-loop filter fails.
 FlightSummary fly(const Scenario& scenario, const std::string& out_dir);
 
-/// Column names of truth.csv and commands.csv (design "Files").
-const std::vector<std::string>& truth_csv_columns();
+/// The truth.csv record of a state and its sample's truth (the sensors' true biases).
+records::ReferenceRow truth_row(std::uint64_t time_us, const vehicle::VehicleState& state,
+                                const sensors::SampleTruth& sample_truth);
+
+/// Column names of commands.csv (design "Files").
 const std::vector<std::string>& commands_csv_columns();
 
 }  // namespace quadnav::sim

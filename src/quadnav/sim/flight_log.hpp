@@ -1,18 +1,20 @@
 #pragma once
-// One simulated flight kept in memory as the logs the offline estimator reads (replay::SensorLog
-// and a truth replay::ReferenceLog), without the CSV round trip: what Monte Carlo tests and the
+// One simulated flight kept in memory as the logs the offline estimator reads (records::SensorLog
+// and a truth records::ReferenceLog), without the CSV round trip: what Monte Carlo tests and the
 // sensor-set sweep run thousands of times. The values are the simulator's doubles; a log written
 // by `quadnav simulate` and read back differs from these only by the CSV's 17 significant digits.
 
-#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/sim/flight.hpp"
 #include "quadnav/sim/scenario.hpp"
 
 namespace quadnav::sim {
 
 struct FlightLog {
-  replay::SensorLog sensors;   // one row per time at which any sensor sampled (sensors.csv)
-  replay::ReferenceLog truth;  // at the scenario's log rate, with the true sensor biases (truth.csv)
+  records::SensorLog sensors;   // one row per time at which any sensor sampled (sensors.csv)
+  records::ReferenceLog truth;  // at the scenario's log rate, with the true sensor biases (truth.csv)
+  records::LogMetadata metadata;  // what `fly` writes to meta.yaml
   FlightSummary summary;       // tracking figures as `fly` computes them (no files, no wall time)
 };
 

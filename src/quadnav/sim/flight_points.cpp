@@ -13,7 +13,7 @@ std::vector<FlightPoint> sample_flight(const Scenario& scenario, double period_s
   std::uint64_t next_us = period_us;
   Eigen::Vector3d gyro_bias(0, 0, 0), acc_bias(0, 0, 0);
   SimObservers obs;
-  obs.truth = [&](std::uint64_t, const vehicle::VehicleState&, const sensors::SensorSample& s) {
+  obs.truth = [&](std::uint64_t, const vehicle::VehicleState&, const sensors::SampleTruth& s) {
     gyro_bias = s.gyro_bias_rad_s;
     acc_bias = s.acc_bias_m_s2;
   };

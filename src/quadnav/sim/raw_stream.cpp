@@ -136,14 +136,14 @@ void RawStream::ir_update(int channel, double distance_m) {
   if (interfered) ++counters_.ir_interfered[k];
 }
 
-void RawStream::on_sensors(const sensors::SensorSample& s, const Eigen::Vector3d& position_ned_m,
+void RawStream::on_sensors(const records::SensorSample& s, const Eigen::Vector3d& position_ned_m,
                            const Eigen::Quaterniond& q_ned_body) {
   advance_to(s.time_us);
   const auto& cal = config_.calibration;
   calibration::SiSample si;
   si.rate_body_rad_s = s.gyro_rad_s;
   si.specific_force_body_m_s2 = s.acc_m_s2;
-  si.mag_body = s.mag_norm;
+  si.mag_body = s.mag;
   si.throttle = throttle_;  // the motors' field at this sample (9-1-3); rc_throttle is overwritten below
   const calibration::RawCounts rc = calibration::to_raw_counts(si, cal);
   for (std::uint8_t a = 0; a < kAddressCount; ++a) {

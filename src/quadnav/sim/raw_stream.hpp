@@ -105,7 +105,7 @@ class RawStream {
   /// A simulator sensor sample, with the true pose at its time (for IR sensors that were due but
   /// gave no reading: the count of the true distance, which the ground's range gate drops).
   /// Packs due before sample.time_us are sent first, with the values before this sample.
-  void on_sensors(const sensors::SensorSample& sample, const Eigen::Vector3d& position_ned_m,
+  void on_sensors(const records::SensorSample& sample, const Eigen::Vector3d& position_ned_m,
                   const Eigen::Quaterniond& q_ned_body);
   /// A controller tick: the commanded throttle and sticks.
   void on_command(const CommandRecord& record);

@@ -447,4 +447,20 @@ Scenario load_scenario_string(const std::string& yaml, const std::string& source
   return parse(ConfigNode::load_string(yaml, source_name), source_name);
 }
 
+records::LogMetadata log_metadata(const Scenario& scenario, const std::string& tool) {
+  records::LogMetadata m;
+  m.source.tool = tool;
+  m.source.version = records::quadnav_version();
+  m.source.description = scenario.name;
+  if (scenario.source != "built-in") m.source.inputs.push_back(scenario.source);
+  m.source.seed = scenario.seed;
+  m.gravity_m_s2 = scenario.vehicle.gravity_m_s2;
+  sensors::describe(scenario.sensors, m);
+  if (scenario.faults.limits.enabled) {
+    if (m.gyro.rate_hz) m.gyro.full_scale = scenario.faults.limits.gyro_limit_rad_s;
+    if (m.accelerometer.rate_hz) m.accelerometer.full_scale = scenario.faults.limits.acc_limit_m_s2;
+  }
+  return m;
+}
+
 }  // namespace quadnav::sim

@@ -11,6 +11,7 @@
 #include "quadnav/control/controller.hpp"
 #include "quadnav/control/trajectory.hpp"
 #include "quadnav/math/room.hpp"
+#include "quadnav/records/metadata.hpp"
 #include "quadnav/replay/supervisor.hpp"
 #include "quadnav/sensors/faults.hpp"
 #include "quadnav/sensors/suite.hpp"
@@ -111,6 +112,11 @@ Scenario load_scenario_string(const std::string& yaml, const std::string& source
 /// Checks the cross-field rules (rates, waypoints inside the room, initial state inside the room)
 /// and the parameter structs' own validate(); throws std::invalid_argument.
 void validate(const Scenario& scenario);
+
+/// The metadata of the logs a flight of this scenario writes (docs/log-format.md): the sensors'
+/// setup (sensors::describe), gravity, the IMU's full scale when the sensor limits are on, and
+/// where it came from (tool, version, scenario name and file, seed).
+records::LogMetadata log_metadata(const Scenario& scenario, const std::string& tool = "quadnav simulate");
 
 /// Period in whole microseconds of the k-th tick of a rate: t_k = floor(k 1e6 / f).
 std::uint64_t tick_time_us(double rate_hz, std::uint64_t k);

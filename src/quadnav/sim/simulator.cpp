@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/math/time.hpp"
 #include "quadnav/vehicle/motor.hpp"
 #include "quadnav/vehicle/rotor.hpp"
 
@@ -139,28 +140,29 @@ void Simulator::step(const SimObservers& observers) {
     sample_empty_ = false;
     next_sensor_us_ = sensors_.next_sample_time_us();
     // Fault times count from the release, as the disturbances'.
-    const double t_fault_s = time_us_ < hold_us_ ? -1.0 : static_cast<double>(time_us_ - hold_us_) * 1e-6;
+    const double t_fault_s = time_us_ < hold_us_ ? -1.0 : math::to_seconds(time_us_ - hold_us_);
     if (faults_.any()) faults_.apply(t_fault_s, throttle_, scenario_.sensors.mag.normalise, sample_);
-    const std::uint64_t log_us = sample_.any() ? faults_.log_time_us(t_fault_s, time_us_) : time_us_;
-    if (observers.sensors && sample_.any()) {
+    const bool any = sample_.measured.any();
+    const std::uint64_t log_us = any ? faults_.log_time_us(t_fault_s, time_us_) : time_us_;
+    if (observers.sensors && any) {
       if (log_us == time_us_) {
         observers.sensors(sample_);
       } else {  // a time jump: only the logged stamp moves
-        sensors::SensorSample shifted = sample_;
-        shifted.time_us = log_us;
+        sensors::SimulatedSample shifted = sample_;
+        shifted.measured.time_us = log_us;
         observers.sensors(shifted);
       }
     }
   } else {
     if (!sample_empty_) {  // clearing the whole sample at every physics step is costly
-      sample_ = sensors::SensorSample{};
+      sample_ = sensors::SimulatedSample{};
       sample_empty_ = true;
     }
-    sample_.time_us = time_us_;
-    sample_.gyro_bias_rad_s = sensors_.gyro_bias_rad_s();
-    sample_.acc_bias_m_s2 = sensors_.acc_bias_m_s2();
+    sample_.measured.time_us = time_us_;
+    sample_.truth.gyro_bias_rad_s = sensors_.gyro_bias_rad_s();
+    sample_.truth.acc_bias_m_s2 = sensors_.acc_bias_m_s2();
   }
-  source_->observe(time_us_, truth_, sample_);
+  source_->observe(time_us_, truth_, sample_.measured);
 
   if (time_us_ >= next_controller_us_) {
     const double dt_ctrl_s = 1.0 / scenario_.rates.controller_hz;
@@ -187,7 +189,7 @@ void Simulator::step(const SimObservers& observers) {
   }
 
   if (time_us_ >= next_log_us_) {
-    if (observers.truth) observers.truth(time_us_, truth_, sample_);
+    if (observers.truth) observers.truth(time_us_, truth_, sample_.truth);
     ++log_tick_index_;
     next_log_us_ = tick_time_us(scenario_.rates.log_hz, log_tick_index_);
   }
@@ -201,7 +203,7 @@ void Simulator::step(const SimObservers& observers) {
 
 void Simulator::run(const SimObservers& observers) {
   while (time_us_ < end_time_us_) step(observers);
-  if (observers.truth && time_us_ >= next_log_us_) observers.truth(time_us_, truth_, sample_);
+  if (observers.truth && time_us_ >= next_log_us_) observers.truth(time_us_, truth_, sample_.truth);
 }
 
 }  // namespace quadnav::sim

@@ -31,7 +31,7 @@ class StateSource {
   /// Called at every physics step with the sensors that sampled at that step (possibly none),
   /// before the controller (if it ticks at this step) asks for nav_state().
   virtual void observe(std::uint64_t time_us, const vehicle::VehicleState& truth,
-                       const sensors::SensorSample& sample) = 0;
+                       const records::SensorSample& sample) = 0;
   virtual control::NavState nav_state(std::uint64_t time_us) const = 0;
   /// How long the vehicle must be held still at its initial state before it flies (e.g. while an
   /// estimator averages its first samples). The Simulator holds it until then (no physics, no
@@ -43,7 +43,7 @@ class StateSource {
 /// The truth, unchanged (the thesis flew its controller on the true state).
 class TruthSource final : public StateSource {
  public:
-  void observe(std::uint64_t, const vehicle::VehicleState& truth, const sensors::SensorSample&) override {
+  void observe(std::uint64_t, const vehicle::VehicleState& truth, const records::SensorSample&) override {
     truth_ = truth;  // converted only when the controller asks (it ticks 10x less often)
   }
   control::NavState nav_state(std::uint64_t) const override { return nav_state_from_truth(truth_); }
@@ -62,11 +62,11 @@ struct CommandRecord {
 };
 
 /// Observers the loop calls; each is optional. Sensor samples are reported only when some sensor
-/// sampled.
+/// sampled; the truth observer gets the latest sample's truth (the sensors' true biases).
 struct SimObservers {
-  std::function<void(std::uint64_t time_us, const vehicle::VehicleState&, const sensors::SensorSample&)> truth;
+  std::function<void(std::uint64_t time_us, const vehicle::VehicleState&, const sensors::SampleTruth&)> truth;
   std::function<void(const CommandRecord&)> command;
-  std::function<void(const sensors::SensorSample&)> sensors;
+  std::function<void(const sensors::SimulatedSample&)> sensors;
 };
 
 class Simulator {
@@ -112,7 +112,7 @@ class Simulator {
   std::unique_ptr<StateSource> source_;
   vehicle::VehicleState truth_{};
   Eigen::Vector4d voltage_V_{0, 0, 0, 0};
-  sensors::SensorSample sample_{};
+  sensors::SimulatedSample sample_{};
   bool sample_empty_{false};             // sample_ holds no sensor value (only time and biases)
   std::uint64_t next_sensor_us_{0};      // sensors_.next_sample_time_us(), which only sample() moves
   std::uint64_t physics_period_us_{0};   // exact physics period, or 0: see physics_time_us()

@@ -1,12 +1,13 @@
 // Reading sensors.csv: faulty rows are skipped, counted and reported; nothing usable is an error.
 
-#include "quadnav/replay/sensor_log.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/records/sensors_csv.hpp"
 
 #include <gtest/gtest.h>
 
 #include "quadnav/io/error.hpp"
 
-namespace quadnav::replay {
+namespace quadnav::records {
 namespace {
 
 const char* kHeader = "t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,mag_x_uT,mag_y_uT,mag_z_uT,ir_x1_m\n";
@@ -29,7 +30,7 @@ TEST(SensorLog, SkipsAndCountsBadRowsAndKeepsTheRest) {
   EXPECT_FALSE(log.rows[2].acc_m_s2.has_value());  // the partial group is dropped, not guessed
   EXPECT_TRUE(log.rows[2].gyro_rad_s.has_value());
   EXPECT_EQ(log.partial_groups, 1u);
-  EXPECT_EQ(log.mag_unit, "uT");
+  EXPECT_EQ(log.columns.mag_unit, "uT");
   ASSERT_EQ(log.skipped.size(), 4u);
   EXPECT_EQ(log.skipped[0].line, 4u);
   EXPECT_EQ(log.skipped[1].line, 5u);

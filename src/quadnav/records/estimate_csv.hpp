@@ -1,0 +1,76 @@
+#pragma once
+// estimate.csv (design "Files", docs/log-format.md): one row per filter step, written by
+// `quadnav estimate` and by a flight on the estimate alike.
+//
+//   t_s, <state>..., sigma_<state>..., nis_<kind>..., innov_<kind>[_<c>]..., innov_var_<kind>[_<c>]...
+//
+// The states are the filter's (their names come from its model, e.g. x_m ... gyro_bias_z_rad_s);
+// each measurement kind has its NIS and, per component, the innovation y = z - h(x) and its
+// variance S_ii (the filter's own prediction of the measurement). Cells of a kind that did not
+// update at that step are empty.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "quadnav/io/output.hpp"
+
+namespace quadnav::records {
+
+/// A measurement kind's columns: scalar (no components) or one column per component.
+struct MeasurementColumns {
+  std::string name;                     // e.g. "mag", "ir_x1"
+  std::vector<std::string> components;  // e.g. {"x", "y", "z"}; empty: a scalar measurement
+  int dim() const { return components.empty() ? 1 : static_cast<int>(components.size()); }
+};
+
+struct EstimateSchema {
+  std::vector<std::string> states;
+  std::vector<MeasurementColumns> kinds;
+  /// The columns in file order.
+  std::vector<std::string> columns() const;
+  /// Offsets of the groups in a row of columns().
+  std::size_t sigma_offset() const { return 1 + states.size(); }
+  std::size_t nis_offset() const { return 1 + 2 * states.size(); }
+  std::size_t innovation_offset() const { return nis_offset() + kinds.size(); }
+  std::size_t innovation_count() const;  // total components over the kinds
+  std::size_t innovation_variance_offset() const { return innovation_offset() + innovation_count(); }
+  /// First component of kind k within the innovation block.
+  std::size_t component_offset(std::size_t kind) const;
+  std::size_t width() const { return innovation_variance_offset() + innovation_count(); }
+};
+
+/// One estimate.csv row as a flat vector (schema.columns() order; NaN = empty cell), filled by the
+/// filter's runner: time, state, sigma, then per kind NIS, innovation and its variance.
+class EstimateRow {
+ public:
+  explicit EstimateRow(const EstimateSchema& schema);
+  /// Clears every cell (NaN) and sets the time.
+  void start(std::uint64_t time_us);
+  void set_state(const Eigen::VectorXd& x, const Eigen::MatrixXd& P);
+  /// Kind k's NIS, innovation y and diagonal of S (y.size() == the kind's dim()).
+  void set_measurement(std::size_t kind, double nis, const Eigen::VectorXd& y, const Eigen::VectorXd& s_diag);
+  void set_nis(std::size_t kind, double nis);
+  const std::vector<double>& cells() const { return cells_; }
+  const EstimateSchema& schema() const { return *schema_; }
+
+ private:
+  const EstimateSchema* schema_;
+  std::vector<double> cells_;
+};
+
+/// Writes estimate.csv atomically.
+class EstimateCsvWriter {
+ public:
+  EstimateCsvWriter(const std::string& path, const EstimateSchema& schema);
+  void write(const EstimateRow& row);
+  void write(const std::vector<double>& cells);
+  void commit() { csv_.commit(); }
+
+ private:
+  io::CsvWriter csv_;
+};
+
+}  // namespace quadnav::records
