@@ -1,6 +1,6 @@
 #pragma once
 // Runs the full filter over a simulated flight exactly as replay::run_estimate does (same
-// initialisation window, the same step: replay::FullStepper), but keeps the full
+// initialisation window, the same step: estimation::FullStepper), but keeps the full
 // covariance at the truth times so that NEES can be averaged over runs per time. The tests check
 // that the final state equals run_estimate's last row bit for bit, so this is the same pipeline.
 
@@ -15,7 +15,7 @@
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/replay/estimate.hpp"
-#include "quadnav/replay/full_step.hpp"
+#include "quadnav/estimation/full_step.hpp"
 #include "quadnav/records/reference.hpp"
 #include "quadnav/records/sensors_csv.hpp"
 
@@ -73,8 +73,8 @@ inline FullRun run_full(const records::SensorLog& log, const replay::EstimateCon
   FullFilter& filter = started.filter;
   const std::size_t k0 = started.next_row;
   const std::uint64_t init_us = *filter.time_us();
-  // The step of run_estimate itself (replay::FullStepper).
-  replay::FullStepper stepper(filter, config.faults, config.ir);
+  // The step of run_estimate itself (estimation::FullStepper).
+  estimation::FullStepper stepper(filter, config.faults, config.ir);
   for (std::size_t j = 0; j < k0; ++j) stepper.hold(log.rows[j]);
 
   FullRun run;

@@ -112,7 +112,7 @@ TEST(EstimateConfig, TemplateEqualsTheBuiltInDefaultsFieldByField) {
   EXPECT_EQ(ig.gap_q_scale, jg.gap_q_scale);
   EXPECT_EQ(c.faults.ir_min_m, d.faults.ir_min_m);
   EXPECT_EQ(c.faults.ir_max_m, d.faults.ir_max_m);
-  const SupervisorConfig &s = c.faults.supervisor, &t = d.faults.supervisor;
+  const estimation::SupervisorConfig &s = c.faults.supervisor, &t = d.faults.supervisor;
   EXPECT_EQ(s.enabled, t.enabled);
   EXPECT_EQ(s.room_margin_m, t.room_margin_m);
   EXPECT_EQ(s.nis_window_s, t.nis_window_s);

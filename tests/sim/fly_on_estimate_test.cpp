@@ -260,8 +260,8 @@ TEST(FlyOnEstimate, FlyWritesEstimateCsvWithTheColumnsOfQuadnavEstimate) {
   // The same schema as `quadnav estimate --filter full` on this flight's sensors.csv.
   const records::SensorLog log = records::read_sensor_log((dir / "sensors.csv").string());
   const replay::EstimateRun offline = replay::run_estimate(log, replay::EstimateConfig{});
-  EXPECT_EQ(est.columns, offline.columns);
-  EXPECT_EQ(estimate_csv_columns(), offline.columns);
+  EXPECT_EQ(est.columns, offline.schema.columns());
+  EXPECT_EQ(estimation::full_filter_schema().columns(), offline.schema.columns());
   // Rows start at the release and sigmas are positive.
   const auto t = est.column("t_s");
   ASSERT_TRUE(t.has_value());
@@ -298,7 +298,7 @@ Scenario with_faults(bool supervisor, bool imu_gap = false) {
   return s;
 }
 
-// One step function (replay::FullStepper) for both: the in-loop estimate.csv equals
+// One step function (estimation::FullStepper) for both: the in-loop estimate.csv equals
 // `quadnav estimate` on the flight's own sensors.csv, byte for byte, resets included.
 // With `plausible_only` the IR plausibility range refuses the faulty readings instead, so there is
 // no reset: the UKF, reset at 7.29 s while the 9-m readings go on, is pulled out of the room again

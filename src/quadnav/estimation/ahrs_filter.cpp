@@ -111,6 +111,18 @@ void AhrsFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_
   last_gyro_rad_s_ = gyro_rad_s;
 }
 
+namespace {
+
+// A sample a real-data check kept from the update (before the gate): no NIS, no innovation.
+UpdateResult rejected_by_check(int dof) {
+  UpdateResult r;
+  r.status = UpdateStatus::kRejected;
+  r.dof = dof;
+  return r;
+}
+
+}  // namespace
+
 UpdateResult AhrsFilter::update_accel(const Eigen::Vector3d& acc_m_s2) {
   const AccelMotionConfig& am = tuning_.accel_motion;
   if (!am.enabled) {
@@ -120,7 +132,7 @@ UpdateResult AhrsFilter::update_accel(const Eigen::Vector3d& acc_m_s2) {
   const double deviation = std::abs(acc_m_s2.norm() - setup_.gravity_m_s2);
   if (deviation > am.reject_norm_m_s2) {
     ++counters_.acc_rejected_motion;
-    return UpdateResult{UpdateStatus::kRejected, std::nan(""), 3};
+    return rejected_by_check(3);
   }
   // Motion-adaptive R (AccelMotionConfig): the lower bound of the unmodelled acceleration and the
   // rate's share, as standard deviations added in quadrature.
@@ -152,11 +164,11 @@ UpdateResult AhrsFilter::update_mag(const Eigen::Vector3d& mag_body) {
     }
     if (disturbed) {
       mag_disturbed_us_ = now;
-      return UpdateResult{UpdateStatus::kRejected, std::nan(""), md.heading_only ? 1 : 3};
+      return rejected_by_check(md.heading_only ? 1 : 3);
     }
     if (mag_disturbed_us_ && static_cast<double>(now - *mag_disturbed_us_) * 1e-6 < md.recovery_s) {
       ++counters_.mag_rejected_recovery;
-      return UpdateResult{UpdateStatus::kRejected, std::nan(""), md.heading_only ? 1 : 3};
+      return rejected_by_check(md.heading_only ? 1 : 3);
     }
   }
   // A zero or non-finite sample is counted as invalid by either update.
@@ -191,6 +203,8 @@ UpdateResult AhrsFilter::update_heading(const Eigen::Vector3d& mag_body) {
   const double s = H.dot(pht) + r;
   const double nis = y * y / s;
   result.nis = nis;
+  result.innovation = Eigen::Matrix<double, 1, 1>::Constant(y);
+  result.innovation_variance = Eigen::Matrix<double, 1, 1>::Constant(s);
   st.last_innovation = Eigen::Matrix<double, 1, 1>::Constant(y);
   st.last_nis = nis;
   st.last_dof = 1;

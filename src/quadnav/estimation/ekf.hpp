@@ -111,10 +111,15 @@ struct MeasurementStats {
   }
 };
 
+/// What one update did, with its aid-source record (PX4 EKF2's estimator_aid_source): the
+/// innovation y = z - h(x) and the diagonal of its covariance S, set whenever the update got as
+/// far as computing them (accepted or rejected by the gate), empty otherwise.
 struct UpdateResult {
   UpdateStatus status{UpdateStatus::kInvalid};
   double nis{std::numeric_limits<double>::quiet_NaN()};
   int dof{0};
+  InnovationVector innovation;
+  InnovationVector innovation_variance;  // diag(S)
 };
 
 /// Gates, thresholds and counters of `Kinds` measurement kinds: the bookkeeping shared by the
@@ -364,6 +369,8 @@ class Ekf : public EngineCore<Model, Kinds> {
       nis_value = y.dot(ldlt.solve(y));
     }
     result.nis = nis_value;
+    result.innovation = y;
+    result.innovation_variance = S.diagonal();
     if (ledger_.record_innovation(kind, y, nis_value)) {
       result.status = UpdateStatus::kRejected;
       return result;

@@ -24,39 +24,48 @@ NavModel::NoiseVector FullTuning::noise_psd() const {
   return q * q_sample_period_s;
 }
 
-FullFilter::FullFilter(const FullSetup& setup, const FullTuning& tuning)
-    : setup_(setup), tuning_(tuning), m_ned_(setup.reference_ned()),
-      ekf_(NavModel(tuning.noise_psd(), setup.gravity_m_s2), tuning.ekf) {
+namespace {
+
+std::variant<FullFilter::Engine, FullFilter::UnscentedEngine> make_engine(const FullSetup& setup,
+                                                                          const FullTuning& tuning) {
+  NavModel model(tuning.noise_psd(), setup.gravity_m_s2);
   if (tuning.engine == FilterEngine::kUkf) {
-    ukf_.emplace(NavModel(tuning.noise_psd(), setup.gravity_m_s2), tuning.ekf, tuning.ukf);
+    return FullFilter::UnscentedEngine(std::move(model), tuning.ekf, tuning.ukf);
   }
-  const auto gates = [&](auto& engine) {
-    engine.set_gate(kFullMag, tuning.mag_gate);
-    for (int s = 0; s < 6; ++s) engine.set_gate(ir_kind(s), tuning.ir_gates[static_cast<std::size_t>(s)]);
-  };
-  if (ukf_) {
-    gates(*ukf_);
-  } else {
-    gates(ekf_);
-  }
+  return FullFilter::Engine(std::move(model), tuning.ekf);
+}
+
+}  // namespace
+
+FullFilter::FullFilter(const FullSetup& setup, const FullTuning& tuning)
+    : setup_(setup), tuning_(tuning), m_ned_(setup.reference_ned()), engine_(make_engine(setup, tuning)) {
+  EngineCore<NavModel, kFullKinds>& core = mutable_core();
+  core.set_gate(kFullMag, tuning.mag_gate);
+  for (int s = 0; s < 6; ++s) core.set_gate(ir_kind(s), tuning.ir_gates[static_cast<std::size_t>(s)]);
+}
+
+const EngineCore<NavModel, kFullKinds>& FullFilter::core() const {
+  return std::visit([](const auto& e) -> const EngineCore<NavModel, kFullKinds>& { return e; }, engine_);
+}
+
+EngineCore<NavModel, kFullKinds>& FullFilter::mutable_core() {
+  return std::visit([](auto& e) -> EngineCore<NavModel, kFullKinds>& { return e; }, engine_);
 }
 
 const FullFilter::Engine& FullFilter::engine() const {
-  if (ukf_) throw std::logic_error("FullFilter::engine: this filter runs the unscented engine");
-  return ekf_;
+  const Engine* e = std::get_if<Engine>(&engine_);
+  if (e == nullptr) throw std::logic_error("FullFilter::engine: this filter runs the unscented engine");
+  return *e;
 }
 
 const FullFilter::UnscentedEngine& FullFilter::unscented_engine() const {
-  if (!ukf_) throw std::logic_error("FullFilter::unscented_engine: this filter runs the EKF engine");
-  return *ukf_;
+  const UnscentedEngine* e = std::get_if<UnscentedEngine>(&engine_);
+  if (e == nullptr) throw std::logic_error("FullFilter::unscented_engine: this filter runs the EKF engine");
+  return *e;
 }
 
 void FullFilter::initialise(std::uint64_t time_us, const State& x, const Covariance& P) {
-  if (ukf_) {
-    ukf_->reset(x, P);
-  } else {
-    ekf_.reset(x, P);
-  }
+  mutable_core().reset(x, P);
   last_time_us_ = time_us;
 }
 
@@ -155,11 +164,7 @@ void FullFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_
   const double dt = static_cast<double>(time_us - *last_time_us_) * 1e-6;
   NavModel::InputVector u;
   u << gyro_rad_s, acc_m_s2;  // (6-31)
-  if (ukf_) {
-    ukf_->predict(u, dt);
-  } else {
-    ekf_.predict(u, dt);
-  }
+  std::visit([&](auto& e) { e.predict(u, dt); }, engine_);
   last_time_us_ = time_us;
 }
 
@@ -168,7 +173,7 @@ UpdateResult FullFilter::update_mag(const Eigen::Vector3d& mag_body) {
   const double n = mag_body.norm();
   const Eigen::Vector3d z = n > 0.0 ? Eigen::Vector3d(mag_body / n)
                                     : Eigen::Vector3d::Constant(std::nan(""));
-  return ukf_ ? ukf_->update(meas, z) : ekf_.update(meas, z);
+  return std::visit([&](auto& e) { return e.update(meas, z); }, engine_);
 }
 
 IrRangeMeasurement<15, kNavX, kNavPhi> FullFilter::ir_measurement(int sensor_index) const {
@@ -184,7 +189,7 @@ IrRangeMeasurement<15, kNavX, kNavPhi> FullFilter::ir_measurement(int sensor_ind
 UpdateResult FullFilter::update_ir(int sensor_index, double range_m) {
   const auto meas = ir_measurement(sensor_index);
   const Eigen::Matrix<double, 1, 1> z(range_m);
-  return ukf_ ? ukf_->update(meas, z) : ekf_.update(meas, z);
+  return std::visit([&](auto& e) { return e.update(meas, z); }, engine_);
 }
 
 void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_us, const Eigen::Vector3d& gyro_rad_s,
@@ -231,7 +236,7 @@ void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_u
     predict(time_us, *good_gyro_, *good_acc_);
     return;
   }
-  NavModel& model = ukf_ ? ukf_->mutable_model() : ekf_.mutable_model();
+  NavModel& model = mutable_core().mutable_model();
   const NavModel::NoiseVector base = model.noise_psd();
   NavModel::NoiseVector q = base;
   for (int k = 0; k < 3; ++k) {

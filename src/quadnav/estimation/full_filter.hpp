@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <variant>
 
 #include <Eigen/Core>
 
@@ -132,26 +133,26 @@ class FullFilter {
   /// The measurement model of one IR sensor with this filter's setup and tuning.
   IrRangeMeasurement<15, kNavX, kNavPhi> ir_measurement(int sensor_index) const;
 
-  const State& state() const { return ukf_ ? ukf_->state() : ekf_.state(); }
-  const Covariance& covariance() const { return ukf_ ? ukf_->covariance() : ekf_.covariance(); }
-  const MeasurementStats& stats(FullMeasurementKind kind) const {
-    return ukf_ ? ukf_->stats(kind) : ekf_.stats(kind);
-  }
+  const State& state() const { return core().state(); }
+  const Covariance& covariance() const { return core().covariance(); }
+  const MeasurementStats& stats(FullMeasurementKind kind) const { return core().stats(kind); }
   std::optional<std::uint64_t> time_us() const { return last_time_us_; }
   const FullSetup& setup() const { return setup_; }
   const FullTuning& tuning() const { return tuning_; }
-  /// The EKF engine (tuning().engine == kEkf; throws otherwise).
+  /// The EKF engine (tuning().engine == kEkf; throws std::logic_error otherwise).
   const Engine& engine() const;
-  /// The unscented engine (tuning().engine == kUkf; throws otherwise).
+  /// The unscented engine (tuning().engine == kUkf; throws std::logic_error otherwise).
   const UnscentedEngine& unscented_engine() const;
+  /// What both engines share (x, P, the model, gates and counters).
+  const EngineCore<NavModel, kFullKinds>& core() const;
   const Eigen::Vector3d& mag_reference_ned() const { return m_ned_; }
 
  private:
   FullSetup setup_;
   FullTuning tuning_;
   Eigen::Vector3d m_ned_;
-  Engine ekf_;                           // idle when ukf_ is set
-  std::optional<UnscentedEngine> ukf_;   // set when tuning.engine == kUkf
+  std::variant<Engine, UnscentedEngine> engine_;  // the one tuning.engine names
+  EngineCore<NavModel, kFullKinds>& mutable_core();
   std::optional<std::uint64_t> last_time_us_;
   // predict_guarded's state.
   ImuGuardCounters imu_counters_{};

@@ -180,6 +180,8 @@ class Ukf : public EngineCore<Model, Kinds> {
       K = Kt.transpose();
     }
     result.nis = nis_value;
+    result.innovation = y;
+    result.innovation_variance = S.diagonal();
     if (ledger_.record_innovation(kind, y, nis_value)) {
       result.status = UpdateStatus::kRejected;
       return result;

@@ -3,19 +3,19 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
 
 #include "quadnav/estimation/initialisation.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
-#include "quadnav/replay/full_step.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::replay {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr const char* kIrNames[6] = {"x1", "x2", "y1", "y2", "z1", "z2"};
 
 struct InitSamples {
   std::uint64_t time_us{0};
@@ -65,9 +65,9 @@ Eigen::Vector3d reference_from_still(const InitSamples& s) {
 
 double wrap(double a) { return math::wrap_pi(a); }
 
-// Running sums of the scores.
+// Running sums of the scores, indexed by the filter's state (StateGroup::first + axis).
 struct Scorer {
-  std::vector<std::string> names;
+  explicit Scorer(std::size_t n_states) : sq(n_states, 0.0), n(n_states, 0) {}
   std::vector<double> sq;
   std::vector<std::uint64_t> n;
   double q_total{0}, q_heading{0}, q_incl{0};
@@ -76,16 +76,9 @@ struct Scorer {
   std::uint64_t nees_n{0};
   int nees_dof{0};
   std::uint64_t rows{0};
-  void add(std::size_t i, double e) {
-    sq[i] += e * e;
-    ++n[i];
-  }
-  std::size_t index(const std::string& s) {
-    for (std::size_t i = 0; i < names.size(); ++i) if (names[i] == s) return i;
-    names.push_back(s);
-    sq.push_back(0);
-    n.push_back(0);
-    return names.size() - 1;
+  void add(Eigen::Index i, double e) {
+    sq[static_cast<std::size_t>(i)] += e * e;
+    ++n[static_cast<std::size_t>(i)];
   }
   void add_attitude(const Eigen::Quaterniond& est, const Eigen::Quaterniond& ref) {
     const Eigen::Quaterniond e = est * ref.conjugate();  // earth-frame error (BROAD metric)
@@ -95,7 +88,30 @@ struct Scorer {
     q_incl += std::pow(2.0 * std::acos(std::min(1.0, std::sqrt(e.w() * e.w() + e.z() * e.z()))), 2);
     ++q_n;
   }
+  /// The RMS over the group's three components from `first` times sqrt(per): per 3 gives the RMS
+  /// of the 3-D error norm, per 1 the RMS over the components (NaN if it was never scored).
+  double group_rmse(int first, double per) const {
+    double sum = 0.0;
+    std::uint64_t count = 0;
+    for (int k = 0; k < 3; ++k) {
+      sum += sq[static_cast<std::size_t>(first + k)];
+      count += n[static_cast<std::size_t>(first + k)];
+    }
+    return count ? std::sqrt(per * sum / static_cast<double>(count)) : kNaN;
+  }
 };
+
+// The reference's value of a quantity, if it has it.
+const std::optional<Eigen::Vector3d>& reference_value(const records::ReferenceRow& ref, estimation::Quantity q) {
+  switch (q) {
+    case estimation::Quantity::kPosition: return ref.position_ned_m;
+    case estimation::Quantity::kVelocityBody: return ref.velocity_body_m_s;
+    case estimation::Quantity::kAccBias: return ref.acc_bias_m_s2;
+    case estimation::Quantity::kEuler: return ref.euler_rad;
+    case estimation::Quantity::kGyroBias: return ref.gyro_bias_rad_s;
+  }
+  return ref.position_ned_m;
+}
 
 // The IMU guard's nominal period, if not set: the median gyro interval of the init window.
 estimation::FullTuning with_imu_period(estimation::FullTuning t, const records::SensorLog& log, std::size_t init_rows) {
@@ -115,30 +131,6 @@ estimation::FullTuning with_imu_period(estimation::FullTuning t, const records::
 }
 
 }  // namespace
-
-std::vector<std::string> estimate_csv_columns(FilterKind filter, bool ahrs_rest) {
-  const bool full = filter == FilterKind::kFull;
-  static const std::vector<std::string> full_states = {"x_m", "y_m", "z_m", "u_m_s", "v_m_s", "w_m_s",
-                                                       "acc_bias_x_m_s2", "acc_bias_y_m_s2", "acc_bias_z_m_s2",
-                                                       "phi_rad", "theta_rad", "psi_rad",
-                                                       "gyro_bias_x_rad_s", "gyro_bias_y_rad_s", "gyro_bias_z_rad_s"};
-  static const std::vector<std::string> ahrs_states = {"phi_rad", "theta_rad", "psi_rad",
-                                                       "gyro_bias_x_rad_s", "gyro_bias_y_rad_s", "gyro_bias_z_rad_s"};
-  const auto& states = full ? full_states : ahrs_states;
-  std::vector<std::string> columns{"t_s"};
-  for (const auto& s : states) columns.push_back(s);
-  for (const auto& s : states) columns.push_back("sigma_" + s);
-  std::vector<std::string> kinds;
-  if (full) {
-    kinds = {"mag"};
-    for (int i = 0; i < 6; ++i) kinds.push_back(std::string("ir_") + kIrNames[i]);
-  } else {
-    kinds = {"acc", "mag"};
-    if (ahrs_rest) kinds.push_back("rest");
-  }
-  for (const auto& k : kinds) columns.push_back("nis_" + k);
-  return columns;
-}
 
 namespace {
 
@@ -174,110 +166,72 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   if (config.init_gyro_bias_from_window && init.n_gyro == 0) {
     throw io::InputError(log.file, 0, "gyro_x_rad_s", "init_gyro_bias_from_window: no gyro sample in the init window");
   }
-  const bool rest = !full && config.ahrs_tuning.rest.enabled;
-  Scorer score;
-  score.nees_dof = 0;
+  EstimateSummary& s = run.summary;
 
-  run.columns = estimate_csv_columns(config.filter, rest);
-  const std::size_t n_states = full ? static_cast<std::size_t>(estimation::NavModel::StateVector::RowsAtCompileTime)
-                                    : static_cast<std::size_t>(estimation::AhrsModel::StateVector::RowsAtCompileTime);
-  // run.columns = t_s, the n_states state names, their sigmas, the NIS per kind.
-
-  estimation::AhrsSetup ahrs_setup = config.ahrs_setup;
-  if (config.estimate_mag_reference) {
-    ahrs_setup.mag_reference_ned = reference_from_still(init);
-    ahrs_setup.mag_reference_norm = init.mag_norm;
-  }
+  // The filter, initialised from the init window, behind its runner.
   std::optional<estimation::AhrsFilter> ahrs;
   std::optional<estimation::FullFilter> nav;
+  std::unique_ptr<estimation::FilterRunner> runner;
   if (full) {
     nav.emplace(started_full_filter(log, config, init));
-    run.summary.mag_reference_ned = nav->mag_reference_ned();
+    s.mag_reference_ned = nav->mag_reference_ned();
+    runner = std::make_unique<estimation::FullRunner>(*nav, config.faults, config.ir);
   } else {
+    estimation::AhrsSetup ahrs_setup = config.ahrs_setup;
+    if (config.estimate_mag_reference) {
+      ahrs_setup.mag_reference_ned = reference_from_still(init);
+      ahrs_setup.mag_reference_norm = init.mag_norm;
+    }
     ahrs.emplace(ahrs_setup, config.ahrs_tuning);
     std::optional<Eigen::Vector3d> bias;
     if (config.init_gyro_bias_from_window) bias = init.gyro;
     ahrs->initialise_from_samples(init.time_us, init.acc, init.mag, init.n_acc, bias);
-    run.summary.mag_reference_ned = ahrs_setup.reference_ned();
-    if (ahrs_setup.mag_reference_norm) run.summary.mag_reference_norm = *ahrs_setup.mag_reference_norm;
+    s.mag_reference_ned = ahrs_setup.reference_ned();
+    if (ahrs_setup.mag_reference_norm) s.mag_reference_norm = *ahrs_setup.mag_reference_norm;
+    runner = std::make_unique<estimation::AhrsRunner>(*ahrs, config.gyro_hold);
   }
+  run.schema = runner->schema();
+  const auto n_states = static_cast<Eigen::Index>(run.schema.states.size());
+  for (std::size_t k = 0; k < init.next_row; ++k) runner->hold(log.rows[k]);
+  const std::uint64_t score_from_us = init.time_us + math::duration_us(config.score_after_s);
+  s.init_max_rate_rad_s = init.max_rate;
+  s.init_gyro_mean_rad_s = init.gyro;
 
-  // AHRS: the gyro sample held over the next prediction. Full filter: the shared step (full_step.hpp).
-  std::optional<Eigen::Vector3d> last_gyro;
-  std::optional<FullStepper> stepper;
-  if (full) stepper.emplace(*nav, config.faults, config.ir);
-  for (std::size_t k = 0; k < init.next_row; ++k) {
-    if (stepper) stepper->hold(log.rows[k]);
-    if (log.rows[k].gyro_rad_s) last_gyro = log.rows[k].gyro_rad_s;
-  }
-  const std::uint64_t score_from_us = init.time_us + static_cast<std::uint64_t>(std::llround(config.score_after_s * 1e6));
-
-  run.summary.init_max_rate_rad_s = init.max_rate;
-  run.summary.init_gyro_mean_rad_s = init.gyro;
-  const bool hold_current = config.gyro_hold == GyroHold::kCurrent;
-  std::vector<double> row(run.columns.size(), kNaN);
-  std::uint64_t ahrs_time_backwards = 0;
+  Scorer score(run.schema.states.size());
+  records::EstimateRow row(run.schema);
   for (std::size_t k = init.next_row; k < log.rows.size(); ++k) {
     const records::SensorSample& r = log.rows[k];
-    std::fill(row.begin(), row.end(), kNaN);
-    const std::size_t nis0 = 1 + 2 * n_states;
-    if (full) {
-      const FullStepResult step = stepper->step(r);
-      if (!step.used) continue;
-      std::copy(step.nis.begin(), step.nis.end(), row.begin() + static_cast<std::ptrdiff_t>(nis0));
-    } else {
-      // A row older than the filter (a time jump back in the log) cannot be used.
-      if (const auto t = ahrs->time_us(); t && r.time_us < *t) {
-        ++ahrs_time_backwards;
-        continue;
-      }
-      // Propagate to this sample's time with the last gyro sample held (6-10), or this row's own.
-      if (hold_current && r.gyro_rad_s) {
-        ahrs->predict(r.time_us, *r.gyro_rad_s);
-      } else if (last_gyro) {
-        ahrs->predict(r.time_us, *last_gyro);
-      }
-      if (r.acc_m_s2) row[nis0] = ahrs->update_accel(*r.acc_m_s2).nis;
-      if (r.mag) row[nis0 + 1] = ahrs->update_mag(*r.mag).nis;
-      if (rest && r.gyro_rad_s && r.acc_m_s2) {
-        if (const auto res = ahrs->update_rest(*r.gyro_rad_s, *r.acc_m_s2)) row[nis0 + 2] = res->nis;
-      }
-      if (r.gyro_rad_s) last_gyro = r.gyro_rad_s;
-    }
-
-    const Eigen::VectorXd x = full ? Eigen::VectorXd(nav->state()) : Eigen::VectorXd(ahrs->state());
-    const Eigen::MatrixXd P = full ? Eigen::MatrixXd(nav->covariance()) : Eigen::MatrixXd(ahrs->covariance());
-    row[0] = static_cast<double>(r.time_us) * 1e-6;
-    for (std::size_t i = 0; i < n_states; ++i) {
-      row[1 + i] = x(static_cast<Eigen::Index>(i));
-      row[1 + n_states + i] = std::sqrt(std::max(0.0, P(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i))));
-    }
-    run.rows.push_back(row);
+    if (!runner->step(r, row)) continue;
+    run.rows.push_back(row.cells());
 
     if (!reference || r.time_us < score_from_us) continue;
     const records::ReferenceRow* ref = reference->at(r.time_us);
     if (ref == nullptr) continue;
-    const int att = full ? int{estimation::kNavPhi} : int{estimation::kAhrsPhi};
-    const Eigen::Vector3d euler = x.segment<3>(att);
     if (ref->moving && !*ref->moving) continue;
     ++score.rows;
-    // Error vector over the states the reference has, for RMSE and NEES.
-    Eigen::VectorXd e = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(n_states), kNaN);
-    auto put = [&](int index, double err) {
-      e(index) = err;
-      score.add(score.index(run.columns[1 + static_cast<std::size_t>(index)]), err);
-    };
-    if (full && ref->position_ned_m) for (int i = 0; i < 3; ++i) put(estimation::kNavX + i, x(estimation::kNavX + i) - (*ref->position_ned_m)(i));
-    if (full && ref->velocity_body_m_s) for (int i = 0; i < 3; ++i) put(estimation::kNavU + i, x(estimation::kNavU + i) - (*ref->velocity_body_m_s)(i));
-    if (full && ref->acc_bias_m_s2) for (int i = 0; i < 3; ++i) put(estimation::kNavBiasAx + i, x(estimation::kNavBiasAx + i) - (*ref->acc_bias_m_s2)(i));
-    if (ref->euler_rad) for (int i = 0; i < 3; ++i) put(att + i, wrap(euler(i) - (*ref->euler_rad)(i)));
-    const int gb = full ? int{estimation::kNavBiasP} : int{estimation::kAhrsBiasP};
-    if (ref->gyro_bias_rad_s) for (int i = 0; i < 3; ++i) put(gb + i, x(gb + i) - (*ref->gyro_bias_rad_s)(i));
-    if (ref->q_ned_body) score.add_attitude(math::quat_from_euler(Eigen::Vector3d(euler)), *ref->q_ned_body);
+    const Eigen::VectorXd x = runner->state();
+    // Error over the states the reference has, for RMSE and NEES.
+    Eigen::VectorXd e = Eigen::VectorXd::Constant(n_states, kNaN);
+    for (const estimation::StateGroup& g : runner->groups()) {
+      const std::optional<Eigen::Vector3d>& want = reference_value(*ref, g.quantity);
+      if (!want) continue;
+      for (int i = 0; i < 3; ++i) {
+        const double err = x(g.first + i) - (*want)(i);
+        e(g.first + i) = g.quantity == estimation::Quantity::kEuler ? wrap(err) : err;
+        score.add(g.first + i, e(g.first + i));
+      }
+    }
+    // The BROAD attitude metric wherever the reference has an attitude.
+    for (const estimation::StateGroup& g : runner->groups()) {
+      if (g.quantity == estimation::Quantity::kEuler && ref->q_ned_body) {
+        score.add_attitude(math::quat_from_euler(Eigen::Vector3d(x.segment<3>(g.first))), *ref->q_ned_body);
+      }
+    }
     // NEES over the states the reference has.
     std::vector<Eigen::Index> have;
     for (Eigen::Index i = 0; i < e.size(); ++i) if (!std::isnan(e(i))) have.push_back(i);
     if (!have.empty()) {
+      const Eigen::MatrixXd P = runner->covariance();
       Eigen::VectorXd es(static_cast<Eigen::Index>(have.size()));
       Eigen::MatrixXd Ps(es.size(), es.size());
       for (std::size_t a = 0; a < have.size(); ++a) {
@@ -290,7 +244,6 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
     }
   }
 
-  EstimateSummary& s = run.summary;
   s.filter = full ? "full" : "ahrs";
   s.engine = full && config.full_tuning.engine == estimation::FilterEngine::kUkf ? "ukf" : "ekf";
   s.sensors_file = log.file;
@@ -298,18 +251,24 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   s.rows = run.rows.size();
   s.scored_rows = score.rows;
   s.skipped_rows = log.skipped.size();
-  double pos_sq = 0, att_sq = 0;
-  std::uint64_t pos_n = 0, att_n = 0;
-  for (std::size_t i = 0; i < score.names.size(); ++i) {
-    const double r = score.n[i] ? std::sqrt(score.sq[i] / static_cast<double>(score.n[i])) : kNaN;
-    s.rmse.push_back({score.names[i], r, score.n[i]});
-    const std::string& nm = score.names[i];
-    if (nm == "x_m" || nm == "y_m" || nm == "z_m") { pos_sq += score.sq[i]; pos_n += score.n[i]; }
-    if (nm == "phi_rad" || nm == "theta_rad" || nm == "psi_rad") { att_sq += score.sq[i]; att_n += score.n[i]; }
+  for (std::size_t i = 0; i < score.sq.size(); ++i) {
+    if (score.n[i] == 0) continue;
+    s.rmse.push_back({run.schema.states[i], static_cast<int>(i), std::sqrt(score.sq[i] / static_cast<double>(score.n[i])),
+                      score.n[i]});
   }
-  // Position RMSE = RMS of the 3-D error norm; attitude RMSE = RMS over the three angles.
-  s.position_rmse_m = pos_n ? std::sqrt(3.0 * pos_sq / static_cast<double>(pos_n)) : kNaN;
-  s.attitude_rmse_rad = att_n ? std::sqrt(att_sq / static_cast<double>(att_n)) : kNaN;
+  // Position (and every other group) RMSE = RMS of the 3-D error norm; attitude RMSE = RMS over
+  // the three angles.
+  s.position_rmse_m = s.velocity_rmse_m_s = s.acc_bias_rmse_m_s2 = s.gyro_bias_rmse_rad_s = s.attitude_rmse_rad = kNaN;
+  for (const estimation::StateGroup& g : runner->groups()) {
+    const double r = score.group_rmse(g.first, 3.0);
+    switch (g.quantity) {
+      case estimation::Quantity::kPosition: s.position_rmse_m = r; break;
+      case estimation::Quantity::kVelocityBody: s.velocity_rmse_m_s = r; break;
+      case estimation::Quantity::kAccBias: s.acc_bias_rmse_m_s2 = r; break;
+      case estimation::Quantity::kGyroBias: s.gyro_bias_rmse_rad_s = r; break;
+      case estimation::Quantity::kEuler: s.attitude_rmse_rad = score.group_rmse(g.first, 1.0); break;
+    }
+  }
   if (score.q_n) {
     const double n = static_cast<double>(score.q_n);
     s.attitude_total_rmse_rad = std::sqrt(score.q_total / n);
@@ -325,37 +284,24 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   } else {
     s.mean_nees = kNaN;
   }
-  auto add_kind = [&](const std::string& name, const estimation::MeasurementStats& st) {
+  for (const estimation::KindReport& k : runner->kinds()) {
     KindStats ks;
-    ks.name = name;
-    ks.accepted = st.accepted;
-    ks.rejected = st.rejected;
-    ks.invalid = st.invalid;
-    ks.ambiguous = st.ambiguous;
-    ks.mean_nis = st.mean_nis();
-    ks.dof = st.last_dof;
-    if (st.nis_count > 0 && st.last_dof > 0) {
-      ks.nis_bounds = math::chi2_average_interval(0.95, st.last_dof, static_cast<int>(st.nis_count));
+    ks.name = k.name;
+    ks.accepted = k.stats.accepted;
+    ks.rejected = k.stats.rejected;
+    ks.invalid = k.stats.invalid;
+    ks.ambiguous = k.stats.ambiguous;
+    ks.downweighted = k.downweighted;
+    ks.rejected_by_check = k.rejected_by_check;
+    ks.mean_nis = k.stats.mean_nis();
+    ks.dof = k.stats.last_dof;
+    if (k.stats.nis_count > 0 && k.stats.last_dof > 0) {
+      ks.nis_bounds = math::chi2_average_interval(0.95, k.stats.last_dof, static_cast<int>(k.stats.nis_count));
     }
     s.measurements.push_back(ks);
-  };
-  if (full) {
-    s.faults = stepper->faults();
-    add_kind("mag", nav->stats(estimation::kFullMag));
-    for (int i = 0; i < 6; ++i) {
-      add_kind(std::string("ir_") + kIrNames[i], nav->stats(static_cast<estimation::FullMeasurementKind>(estimation::ir_kind(i))));
-    }
-  } else {
-    s.faults.time_backwards_rows = ahrs_time_backwards;
-    const estimation::AhrsCounters& c = ahrs->counters();
-    s.ahrs_counters = c;
-    add_kind("acc", ahrs->stats(estimation::kAhrsAccel));
-    s.measurements.back().downweighted = c.acc_downweighted;
-    s.measurements.back().rejected_by_check = c.acc_rejected_motion;
-    add_kind("mag", ahrs->stats(estimation::kAhrsMag));
-    s.measurements.back().rejected_by_check = c.mag_rejected_norm + c.mag_rejected_dip + c.mag_rejected_recovery;
-    if (rest) add_kind("rest", ahrs->stats(estimation::kAhrsRest));
   }
+  s.faults = runner->faults();
+  if (ahrs) s.ahrs_counters = ahrs->counters();
   return run;
 }
 
@@ -416,8 +362,8 @@ io::JsonObject EstimateSummary::json() const {
 }
 
 void write_estimate(const EstimateRun& run, const std::string& out_dir) {
-  io::CsvWriter csv(out_dir + "/estimate.csv", run.columns);
-  for (const auto& r : run.rows) csv.row(r.data(), r.size());
+  records::EstimateCsvWriter csv(out_dir + "/estimate.csv", run.schema);
+  for (const auto& r : run.rows) csv.write(r);
   csv.commit();
   io::write_text_file(out_dir + "/summary.json", run.summary.json().str() + "\n");
 }

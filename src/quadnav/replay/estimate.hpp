@@ -11,20 +11,18 @@
 
 #include "quadnav/estimation/ahrs_filter.hpp"
 #include "quadnav/estimation/full_filter.hpp"
+#include "quadnav/estimation/runner.hpp"
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/records/reference.hpp"
 #include "quadnav/records/sensors_csv.hpp"
-#include "quadnav/replay/supervisor.hpp"
+#include "quadnav/estimation/supervisor.hpp"
 
 namespace quadnav::replay {
 
 enum class FilterKind { kAhrs, kFull };
-/// Which gyro sample drives the AHRS prediction from row k-1 to row k: the previous row's (held,
-/// (6-10) as the thesis's loop) or row k's own (a sensor whose sample at t_k is the rate over the
-/// interval ending at t_k, e.g. BROAD).
-enum class GyroHold { kPrevious, kCurrent };
+using estimation::GyroHold;
 
 struct EstimateConfig {
   FilterKind filter{FilterKind::kFull};
@@ -47,24 +45,18 @@ struct EstimateConfig {
   double init_max_rate_rad_s{std::numeric_limits<double>::infinity()};
   GyroHold gyro_hold{GyroHold::kPrevious};
   // Full filter: IR plausibility range and the divergence supervisor (supervisor.hpp).
-  FaultHandlingConfig faults{};
+  estimation::FaultHandlingConfig faults{};
 };
 
 /// Loads an estimation config (YAML; unknown keys are errors, see docs/configuration.md) over the
 /// defaults of `base`.
 EstimateConfig load_estimate_config(const std::string& path, EstimateConfig base = {});
 
-/// The `faults` block (IR plausibility range, `supervisor`) and the `full.imu_guard` block of an
-/// estimate config, read over the values already in `f` / `g`. A scenario's `estimator` block
-/// reads the same keys for the in-loop filter.
-void read_fault_handling(const io::ConfigNode& node, FaultHandlingConfig& f);
-/// The full filter's engine: key `engine` (ekf, ukf) and child `ukf` (alpha, beta, kappa,
-/// skip_ambiguous); shared by the estimate config's `full` and the scenario's `estimator`.
-void read_filter_engine(const io::ConfigNode& node, estimation::FilterEngine& engine, estimation::UkfOptions& ukf);
-void read_imu_guard(const io::ConfigNode& node, estimation::ImuGuardConfig& g);
+
 
 struct StateScore {
   std::string name;
+  int state{0};  // index into the filter's state vector (NavIndex / AhrsIndex)
   double rmse{0.0};
   std::uint64_t samples{0};
 };
@@ -88,7 +80,12 @@ struct EstimateSummary {
   std::string sensors_file, reference_file;
   std::uint64_t rows{0};          // estimate.csv rows
   std::uint64_t scored_rows{0};   // rows compared with the reference
-  std::vector<StateScore> rmse;   // per state present in the reference
+  std::vector<StateScore> rmse;   // per state present in the reference, in state order
+  // RMS of the 3-D error norm of each group the reference has (NaN where it has none): position
+  // (= position_rmse_m), body velocity, accelerometer bias, gyro bias.
+  double velocity_rmse_m_s{0.0};
+  double acc_bias_rmse_m_s2{0.0};
+  double gyro_bias_rmse_rad_s{0.0};
   // Attitude error of the BROAD metric (error quaternion in the earth frame), over the scored rows
   // (the `moving` rows if the reference marks them) [rad].
   double attitude_total_rmse_rad{0.0};
@@ -107,26 +104,22 @@ struct EstimateSummary {
   double init_max_rate_rad_s{0.0};      // largest gyro norm in the init window
   Eigen::Vector3d init_gyro_mean_rad_s{0, 0, 0};
   std::optional<estimation::AhrsCounters> ahrs_counters;  // AHRS runs: the real-data checks
-  FaultSummary faults{};  // full filter: clipping, gaps, out-of-range readings, resets
+  estimation::FaultSummary faults{};  // full filter: clipping, gaps, out-of-range readings, resets
   io::JsonObject json() const;
 };
 
 struct EstimateRun {
-  std::vector<std::string> columns;
-  std::vector<std::vector<double>> rows;  // NaN = empty cell
+  records::EstimateSchema schema;         // the filter's (FilterRunner::schema)
+  std::vector<std::vector<double>> rows;  // schema.columns() order; NaN = empty cell
   EstimateSummary summary;
 };
-
-/// Columns of estimate.csv: t_s, the states, sigma_<state>, nis_<measurement kind> (the AHRS's
-/// rest measurement only when `ahrs_rest`). The in-loop estimator writes the same file.
-std::vector<std::string> estimate_csv_columns(FilterKind filter, bool ahrs_rest = false);
 
 /// Throws io::InputError when the log cannot initialise the filter (no accelerometer or
 /// magnetometer samples in the init window, ...).
 /// The full filter as run_estimate starts it on `log`: initialised from the averaged init window
 /// (config.init_window_s; the reference field from that window if estimate_mag_reference), the IMU
 /// guard's nominal period taken from the log. The rows before next_row made up the window (hold them
-/// with FullStepper::hold before stepping from next_row). Throws io::InputError as run_estimate.
+/// with FullRunner::hold before stepping from next_row). Throws io::InputError as run_estimate.
 struct StartedFullFilter {
   estimation::FullFilter filter;
   std::size_t next_row{0};

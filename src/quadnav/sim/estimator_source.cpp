@@ -7,12 +7,9 @@
 
 #include "quadnav/math/room.hpp"
 #include "quadnav/math/rotation.hpp"
-#include "quadnav/replay/estimate.hpp"
 
 namespace quadnav::sim {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::string at_time(std::uint64_t time_us) {
   char buf[64];
@@ -47,7 +44,7 @@ EstimatorSourceConfig estimator_source_config(const Scenario& scenario) {
 }
 
 EstimatorSource::EstimatorSource(const EstimatorSourceConfig& config)
-    : config_(config), filter_(config.setup, config.tuning), stepper_(filter_, config.faults, config.ir) {
+    : config_(config), filter_(config.setup, config.tuning), runner_(filter_, config.faults, config.ir) {
   if ((config_.ir & estimation::kAllIr) == 0) throw std::invalid_argument("EstimatorSource: empty IR set");
   if (config_.init_window_us == 0) throw std::invalid_argument("EstimatorSource: init_window_us must be > 0");
   if (!(config_.room_margin_m >= 0.0)) throw std::invalid_argument("EstimatorSource: room_margin_m must be >= 0");
@@ -96,7 +93,7 @@ void EstimatorSource::observe(std::uint64_t time_us, const vehicle::VehicleState
       for (std::size_t i = 0; i < 6; ++i) {
         if (s.ir_m[i]) { ir_sum_[i] += *s.ir_m[i]; ++ir_n_[i]; }
       }
-      stepper_.hold(sample);
+      runner_.hold(sample);
       last_sample_us_ = time_us;
       return;
     }
@@ -112,9 +109,8 @@ void EstimatorSource::observe(std::uint64_t time_us, const vehicle::VehicleState
   step.time_us = time_us;
   try {
     // The step `quadnav estimate` runs on a log row.
-    replay::FullStepResult r = stepper_.step(sample);
-    step.nis = r.nis;
-    step.reset = std::move(r.reset);
+    if (runner_.step(sample, row_)) step.row = &row_;
+    step.reset = runner_.last_reset();
   } catch (const std::exception& e) {
     throw EstimatorDiverged(time_us, std::string("the filter threw: ") + e.what());
   }
@@ -132,28 +128,9 @@ control::NavState EstimatorSource::nav_state(std::uint64_t /*time_us*/) const {
   n.velocity_ned_m_s = math::dcm_from_euler(n.euler_rad(0), n.euler_rad(1), n.euler_rad(2)) * v_body;  // (3-4)
   // The gyro is an input of the model (6-29), not a state: its latest sample less the estimated
   // bias is the filter's own best rate (what it integrates the attitude with).
-  const Eigen::Vector3d gyro = stepper_.last_gyro() ? *stepper_.last_gyro() : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d gyro = runner_.stepper().last_gyro() ? *runner_.stepper().last_gyro() : Eigen::Vector3d::Zero();
   n.rate_body_rad_s = gyro - x.segment<3>(estimation::kNavBiasP);
   return n;
-}
-
-const std::vector<std::string>& estimate_csv_columns() {
-  static const std::vector<std::string> cols = replay::estimate_csv_columns(replay::FilterKind::kFull);
-  return cols;
-}
-
-void estimate_csv_row(const EstimatorSource& source, const EstimatorStep& step, std::vector<double>& row) {
-  constexpr std::size_t n = estimation::NavModel::StateVector::RowsAtCompileTime;
-  row.assign(estimate_csv_columns().size(), kNaN);
-  const auto& x = source.filter().state();
-  const auto& P = source.filter().covariance();
-  row[0] = static_cast<double>(step.time_us) * 1e-6;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto k = static_cast<Eigen::Index>(i);
-    row[1 + i] = x(k);
-    row[1 + n + i] = std::sqrt(std::max(0.0, P(k, k)));
-  }
-  for (std::size_t k = 0; k < step.nis.size(); ++k) row[1 + 2 * n + k] = step.nis[k];
 }
 
 }  // namespace quadnav::sim

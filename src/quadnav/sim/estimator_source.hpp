@@ -7,7 +7,7 @@
 //
 //   hold [0, init_window): the vehicle sits still; acc, mag and the IR ranges are averaged
 //   release:               initialise_from_samples(averages), then per sample time the step
-//                          `quadnav estimate` runs on a log (replay::FullStepper): predict with the
+//                          `quadnav estimate` runs on a log (estimation::FullRunner): predict with the
 //                          IMU guard (last IMU sample held) -> mag -> the chosen IR ranges inside
 //                          the plausibility range -> divergence supervisor (reset if enabled)
 //   controller tick:       NavState from the estimate, rates = last gyro - estimated gyro bias
@@ -24,7 +24,7 @@
 
 #include "quadnav/estimation/full_filter.hpp"
 #include "quadnav/estimation/observability.hpp"
-#include "quadnav/replay/full_step.hpp"
+#include "quadnav/estimation/runner.hpp"
 #include "quadnav/sim/scenario.hpp"
 #include "quadnav/sim/simulator.hpp"
 
@@ -49,7 +49,7 @@ struct EstimatorSourceConfig {
   // The estimate may lie this far outside the room before the run is stopped (noise near a wall);
   // with the supervisor enabled, this far beyond the supervisor's own margin (it resets first) [m].
   double room_margin_m{0.25};
-  replay::FaultHandlingConfig faults{};  // IR plausibility range, divergence supervisor
+  estimation::FaultHandlingConfig faults{};  // IR plausibility range, divergence supervisor
 };
 
 /// The filter's setup from what the flight software would know of this scenario: gravity, the
@@ -58,12 +58,12 @@ struct EstimatorSourceConfig {
 /// nominal period is the gyro's sample period).
 EstimatorSourceConfig estimator_source_config(const Scenario& scenario);
 
-/// One filter step (a sample time after the initialisation): NIS per measurement kind
-/// (estimation::FullMeasurementKind order), NaN where that kind did not update.
+/// One filter step (a sample time after the initialisation): the estimate.csv row the runner
+/// filled (estimation::full_filter_schema()), and the supervisor's reset if it made one.
 struct EstimatorStep {
   std::uint64_t time_us{0};
-  std::array<double, estimation::kFullKinds> nis{};
-  std::optional<replay::ResetEvent> reset;  // the supervisor re-initialised the filter at this step
+  const records::EstimateRow* row{nullptr};
+  std::optional<estimation::ResetEvent> reset;  // the supervisor re-initialised the filter at this step
 };
 
 class EstimatorSource final : public StateSource {
@@ -90,7 +90,7 @@ class EstimatorSource final : public StateSource {
   /// Samples averaged for the initialisation (accelerometer).
   [[nodiscard]] int init_samples() const { return n_acc_; }
   /// IMU clipping and gaps, IR readings out of range, supervisor resets so far (summary.json).
-  [[nodiscard]] replay::FaultSummary faults() const { return stepper_.faults(); }
+  [[nodiscard]] estimation::FaultSummary faults() const { return runner_.faults(); }
 
  private:
   void initialise();
@@ -98,7 +98,8 @@ class EstimatorSource final : public StateSource {
 
   EstimatorSourceConfig config_;
   estimation::FullFilter filter_;
-  replay::FullStepper stepper_;  // after filter_, which it steps
+  estimation::FullRunner runner_;  // after filter_, which it steps
+  records::EstimateRow row_{estimation::full_filter_schema()};
   std::function<void(const EstimatorStep&)> step_observer_;
   // Averages over the hold.
   Eigen::Vector3d acc_sum_{0, 0, 0}, mag_sum_{0, 0, 0};
@@ -107,11 +108,5 @@ class EstimatorSource final : public StateSource {
   std::array<int, 6> ir_n_{};
   std::uint64_t last_sample_us_{0};
 };
-
-/// estimate.csv of a flight on the estimate: the columns `quadnav estimate --filter full` writes
-/// (t_s, the 15 states, sigma_<state>, nis_mag, nis_ir_x1 ... nis_ir_z2).
-const std::vector<std::string>& estimate_csv_columns();
-/// One row of estimate.csv after `step` (size of estimate_csv_columns(); NaN = empty cell).
-void estimate_csv_row(const EstimatorSource& source, const EstimatorStep& step, std::vector<double>& row);
 
 }  // namespace quadnav::sim

@@ -11,6 +11,7 @@
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/time.hpp"
+#include "quadnav/records/estimate_csv.hpp"
 #include "quadnav/records/reference.hpp"
 #include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/sim/estimator_source.hpp"
@@ -80,15 +81,16 @@ FlightSummary fly(const Scenario& scenario, const std::string& out_dir) {
   std::uint64_t tracked = 0;
   double est_pos_sq = 0.0, est_att_sq = 0.0;
   std::vector<double> row;
-  std::unique_ptr<io::CsvWriter> estimate_csv;
-  std::vector<double> estimate_row;
+  std::unique_ptr<records::EstimateCsvWriter> estimate_csv;
   if (estimator) {
-    if (write) estimate_csv = std::make_unique<io::CsvWriter>(out_dir + "/estimate.csv", estimate_csv_columns());
+    if (write) {
+      estimate_csv = std::make_unique<records::EstimateCsvWriter>(out_dir + "/estimate.csv",
+                                                                  estimation::full_filter_schema());
+    }
     estimator->set_step_observer([&](const EstimatorStep& step) {
+      if (step.row == nullptr) return;
       ++sum.estimate_rows;
-      if (!estimate_csv) return;
-      estimate_csv_row(*estimator, step, estimate_row);
-      estimate_csv->row(estimate_row.data(), estimate_row.size());
+      if (estimate_csv) estimate_csv->write(*step.row);
     });
   }
   SimObservers obs;

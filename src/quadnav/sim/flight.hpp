@@ -6,7 +6,7 @@
 #include <string>
 
 #include "quadnav/records/reference.hpp"
-#include "quadnav/replay/supervisor.hpp"
+#include "quadnav/estimation/supervisor.hpp"
 #include "quadnav/sensors/suite.hpp"
 #include "quadnav/vehicle/dynamics.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -39,7 +39,7 @@ struct FlightSummary {
   double estimate_position_max_m{0.0};
   double estimate_attitude_rmse_rad{0.0};
   double estimate_attitude_max_rad{0.0};
-  replay::FaultSummary estimate_faults{};  // the in-loop filter's fault counts and supervisor resets
+  estimation::FaultSummary estimate_faults{};  // the in-loop filter's fault counts and supervisor resets
   double wall_time_s{0.0};
   double real_time_factor{0.0};  // simulated seconds per wall second (including file output)
 };

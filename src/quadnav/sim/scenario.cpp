@@ -8,7 +8,7 @@
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/error.hpp"
-#include "quadnav/replay/estimate.hpp"
+#include "quadnav/estimation/config_keys.hpp"
 
 namespace quadnav::sim {
 namespace {
@@ -210,9 +210,9 @@ void read_estimator(const ConfigNode& n, InLoopEstimatorOptions& e) {
   }
   n.read_bool("gate", e.gate);
   n.read_double("init_window_s", e.init_window_s, {0.0, 60.0, true, false});
-  if (const auto f = n.optional_child("faults")) replay::read_fault_handling(*f, e.faults);
-  if (const auto g = n.optional_child("imu_guard")) replay::read_imu_guard(*g, e.imu_guard);
-  replay::read_filter_engine(n, e.engine, e.ukf);
+  if (const auto f = n.optional_child("faults")) estimation::read_fault_handling(*f, e.faults);
+  if (const auto g = n.optional_child("imu_guard")) estimation::read_imu_guard(*g, e.imu_guard);
+  estimation::read_filter_engine(n, e.engine, e.ukf);
 }
 
 sensors::FaultType read_fault_type(const ConfigNode& el) {

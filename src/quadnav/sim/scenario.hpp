@@ -12,7 +12,7 @@
 #include "quadnav/control/trajectory.hpp"
 #include "quadnav/math/room.hpp"
 #include "quadnav/records/metadata.hpp"
-#include "quadnav/replay/supervisor.hpp"
+#include "quadnav/estimation/supervisor.hpp"
 #include "quadnav/sensors/faults.hpp"
 #include "quadnav/sensors/suite.hpp"
 #include "quadnav/vehicle/params.hpp"
@@ -65,7 +65,7 @@ struct InLoopEstimatorOptions {
   // Fault handling as `quadnav estimate`'s (keys `estimator.faults`, `estimator.imu_guard`,
   // docs/reliability.md "Faults"): IR plausibility range and divergence supervisor (off by
   // default), IMU clipping/gap guard (on; its nominal period is the gyro's sample period).
-  replay::FaultHandlingConfig faults{};
+  estimation::FaultHandlingConfig faults{};
   estimation::ImuGuardConfig imu_guard{};
   // Keys `estimator.engine`, `estimator.ukf.*`: the full filter's engine (EKF by default).
   estimation::FilterEngine engine{estimation::FilterEngine::kEkf};

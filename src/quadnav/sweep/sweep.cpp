@@ -29,22 +29,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Sum of squares of the per-component RMSE of `names` = mean square of the 3-D error norm
-// (every component is scored on the same rows).
-double norm_rmse(const replay::EstimateSummary& s, const char* const (&names)[3]) {
-  double sum = 0.0;
-  int found = 0;
-  for (const auto& sc : s.rmse) {
-    for (const char* n : names) {
-      if (sc.name == n) {
-        sum += sc.rmse * sc.rmse;
-        ++found;
-      }
-    }
-  }
-  return found == 3 ? std::sqrt(sum) : kNaN;
-}
-
 RunResult estimate_item(const SweepConfig& config, const sim::FlightLog& flight, estimation::IrMask mask,
                         std::uint64_t run) {
   RunResult r;
@@ -58,14 +42,11 @@ RunResult estimate_item(const SweepConfig& config, const sim::FlightLog& flight,
   try {
     const replay::EstimateRun est = replay::run_estimate(flight.sensors, cfg, &flight.truth);
     const auto& s = est.summary;
-    static constexpr const char* kVel[3] = {"u_m_s", "v_m_s", "w_m_s"};
-    static constexpr const char* kGyro[3] = {"gyro_bias_x_rad_s", "gyro_bias_y_rad_s", "gyro_bias_z_rad_s"};
-    static constexpr const char* kAcc[3] = {"acc_bias_x_m_s2", "acc_bias_y_m_s2", "acc_bias_z_m_s2"};
     r.position_rmse_m = s.position_rmse_m;
-    r.velocity_rmse_m_s = norm_rmse(s, kVel);
+    r.velocity_rmse_m_s = s.velocity_rmse_m_s;
     r.attitude_rmse_rad = s.attitude_total_rmse_rad;
-    r.gyro_bias_rmse_rad_s = norm_rmse(s, kGyro);
-    r.acc_bias_rmse_m_s2 = norm_rmse(s, kAcc);
+    r.gyro_bias_rmse_rad_s = s.gyro_bias_rmse_rad_s;
+    r.acc_bias_rmse_m_s2 = s.acc_bias_rmse_m_s2;
     r.mean_nees = s.mean_nees;
     r.nees_dof = s.nees_dof;
     for (const double v : {r.position_rmse_m, r.velocity_rmse_m_s, r.attitude_rmse_rad, r.gyro_bias_rmse_rad_s,

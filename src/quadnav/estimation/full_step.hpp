@@ -1,6 +1,6 @@
 #pragma once
 // One step of the full navigation filter at a sensor sample, with its fault handling: the one
-// loop body shared by `quadnav estimate` (replay::run_estimate) and the in-loop estimator
+// loop body shared by `quadnav estimate` (replay::run_estimate, through FullRunner) and the in-loop estimator
 // (sim::EstimatorSource), so a log and a live flight are filtered alike.
 //
 //   step(sample):  a sample older than the filter: not used (counted)
@@ -18,23 +18,23 @@
 
 #include "quadnav/estimation/full_filter.hpp"
 #include "quadnav/estimation/observability.hpp"
-#include "quadnav/records/reference.hpp"
-#include "quadnav/records/sensors_csv.hpp"
-#include "quadnav/replay/supervisor.hpp"
+#include "quadnav/estimation/supervisor.hpp"
+#include "quadnav/records/sensor_sample.hpp"
 
-namespace quadnav::replay {
+namespace quadnav::estimation {
 
-/// What one step did. nis: per estimation::FullMeasurementKind, NaN where that kind did not update.
+/// What one step did: per FullMeasurementKind the update's result (empty where that kind did
+/// not update), and the supervisor's reset if it made one.
 struct FullStepResult {
   bool used{false};  // false: the sample was older than the filter and skipped
-  std::array<double, estimation::kFullKinds> nis{};
+  std::array<std::optional<UpdateResult>, kFullKinds> updates{};
   std::optional<ResetEvent> reset;
 };
 
 class FullStepper {
  public:
   /// `filter` must outlive the stepper; it is initialised by the caller before the first step().
-  FullStepper(estimation::FullFilter& filter, const FaultHandlingConfig& faults, estimation::IrMask ir);
+  FullStepper(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir);
 
   /// Before the filter is initialised: only remember the sample's IMU values (held over the
   /// first prediction) and its time.
@@ -51,9 +51,9 @@ class FullStepper {
  private:
   void remember_imu(const records::SensorSample& sample);
 
-  estimation::FullFilter& filter_;
+  FullFilter& filter_;
   FaultHandlingConfig config_;
-  estimation::IrMask ir_;
+  IrMask ir_;
   DivergenceSupervisor supervisor_;
   std::optional<Eigen::Vector3d> last_gyro_, last_acc_;
   std::uint64_t last_imu_us_{0};
@@ -61,4 +61,4 @@ class FullStepper {
   std::uint64_t time_backwards_{0};
 };
 
-}  // namespace quadnav::replay
+}  // namespace quadnav::estimation

@@ -23,7 +23,7 @@
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/room.hpp"
 
-namespace quadnav::replay {
+namespace quadnav::estimation {
 
 struct SupervisorConfig {
   bool enabled{false};             // off by default (the thesis reproduction has none)
@@ -56,7 +56,7 @@ struct ResetEvent {
 
 /// What the replay did about faults (summary.json "faults").
 struct FaultSummary {
-  estimation::ImuGuardCounters imu{};
+  ImuGuardCounters imu{};
   std::uint64_t ir_out_of_range{0};    // not applied by the plausibility check
   std::uint64_t time_backwards_rows{0};  // rows older than the filter's time: not used
   bool supervisor_enabled{false};
@@ -72,13 +72,13 @@ class DivergenceSupervisor {
   void add_measurements(std::uint64_t time_us, const std::optional<Eigen::Vector3d>& acc_m_s2,
                         const std::optional<Eigen::Vector3d>& mag,
                         const std::array<std::optional<double>, 6>& ir_m);
-  /// The NIS of one update (kind as estimation::FullMeasurementKind); NaN (invalid) is ignored.
+  /// The NIS of one update (kind as FullMeasurementKind); NaN (invalid) is ignored.
   void add_nis(int kind, std::uint64_t time_us, double nis, int dof);
 
   /// Checks the criteria at time_us (the filter's current time) and, if one holds, re-initialises
   /// `filter` from the recent samples (IR ranges in `ir_mask` only, and only those inside the room's
   /// diagonal). Returns the reset, if one was made.
-  std::optional<ResetEvent> check_and_reset(std::uint64_t time_us, estimation::FullFilter& filter,
+  std::optional<ResetEvent> check_and_reset(std::uint64_t time_us, FullFilter& filter,
                                             std::uint8_t ir_mask = 0x3F);
 
   const std::vector<ResetEvent>& resets() const { return resets_; }
@@ -99,7 +99,7 @@ class DivergenceSupervisor {
 
   SupervisorConfig config_;
   math::Room room_;
-  std::array<Window, estimation::kFullKinds> nis_{};
+  std::array<Window, kFullKinds> nis_{};
   std::optional<std::uint64_t> ir_above_since_us_, mag_above_since_us_;
   std::optional<std::uint64_t> last_reset_us_;
   struct Meas {
@@ -111,4 +111,4 @@ class DivergenceSupervisor {
   std::vector<ResetEvent> resets_;
 };
 
-}  // namespace quadnav::replay
+}  // namespace quadnav::estimation

@@ -1,4 +1,4 @@
-#include "quadnav/replay/supervisor.hpp"
+#include "quadnav/estimation/supervisor.hpp"
 
 #include <cmath>
 #include <limits>
@@ -6,7 +6,7 @@
 
 #include "quadnav/math/statistics.hpp"
 
-namespace quadnav::replay {
+namespace quadnav::estimation {
 namespace {
 
 std::uint64_t to_us(double s) { return static_cast<std::uint64_t>(std::llround(s * 1e6)); }
@@ -50,7 +50,7 @@ void DivergenceSupervisor::add_measurements(std::uint64_t time_us, const std::op
 }
 
 void DivergenceSupervisor::add_nis(int kind, std::uint64_t time_us, double nis, int dof) {
-  if (!config_.enabled || kind < 0 || kind >= estimation::kFullKinds || !std::isfinite(nis) || dof <= 0) return;
+  if (!config_.enabled || kind < 0 || kind >= kFullKinds || !std::isfinite(nis) || dof <= 0) return;
   Window& w = nis_[static_cast<std::size_t>(kind)];
   w.samples.push_back({time_us, nis});
   w.sum += nis;
@@ -77,7 +77,7 @@ bool DivergenceSupervisor::window_above(const Window& w) const {
 }
 
 std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t time_us,
-                                                                estimation::FullFilter& filter,
+                                                                FullFilter& filter,
                                                                 std::uint8_t ir_mask) {
   if (!config_.enabled || !filter.initialised()) return std::nullopt;
   trim(time_us);
@@ -86,14 +86,14 @@ std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t ti
   // Criterion 1: the position left the room by the margin.
   const auto& x = filter.state();
   const double mg = config_.room_margin_m;
-  const bool outside = !(x(estimation::kNavX) > -mg && x(estimation::kNavX) < room_.x_room_m + mg &&
-                         x(estimation::kNavY) > -mg && x(estimation::kNavY) < room_.y_room_m + mg &&
-                         x(estimation::kNavZ) > -room_.z_room_m - mg && x(estimation::kNavZ) < mg);
+  const bool outside = !(x(kNavX) > -mg && x(kNavX) < room_.x_room_m + mg &&
+                         x(kNavY) > -mg && x(kNavY) < room_.y_room_m + mg &&
+                         x(kNavZ) > -room_.z_room_m - mg && x(kNavZ) < mg);
   // Criterion 2: most IR kinds that report have their window mean NIS above the bound (one faulty
   // sensor is its gate's business, not a divergence), held for nis_hold_s.
   int reporting = 0, above = 0;
   for (int s = 0; s < 6; ++s) {
-    const Window& w = nis_[static_cast<std::size_t>(estimation::ir_kind(s))];
+    const Window& w = nis_[static_cast<std::size_t>(ir_kind(s))];
     if (w.samples.size() < 3) continue;
     ++reporting;
     if (window_above(w)) ++above;
@@ -101,7 +101,7 @@ std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t ti
   const bool ir_bad = reporting >= 2 && 2 * above > reporting;
   if (!ir_bad) ir_above_since_us_.reset();
   else if (!ir_above_since_us_) ir_above_since_us_ = time_us;
-  const bool mag_bad = config_.mag_nis && window_above(nis_[estimation::kFullMag]);
+  const bool mag_bad = config_.mag_nis && window_above(nis_[kFullMag]);
   if (!mag_bad) mag_above_since_us_.reset();
   else if (!mag_above_since_us_) mag_above_since_us_ = time_us;
 
@@ -131,7 +131,7 @@ std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t ti
     }
   }
   if (n_acc == 0 || n_mag == 0 || mag.norm() == 0.0) return std::nullopt;  // nothing to start from
-  estimation::FullFilter::Ranges ranges{};
+  FullFilter::Ranges ranges{};
   for (std::size_t i = 0; i < 6; ++i) {
     if (ir_n[i] > 0) ranges[i] = ir_sum[i] / ir_n[i];
   }
@@ -167,4 +167,4 @@ io::JsonObject FaultSummary::json() const {
   return j;
 }
 
-}  // namespace quadnav::replay
+}  // namespace quadnav::estimation
