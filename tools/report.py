@@ -104,52 +104,6 @@ def read_json(path):
 
 
 # --------------------------------------------------------------------------------------------
-# Geometry (docs/conventions.md: NED room frame, FRD body, Euler 3-2-1)
-
-
-def dcm_from_euler(phi, theta, psi):
-    """R_ned_body (3-5) for arrays of angles: shape (n, 3, 3)."""
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
-    R = np.empty((len(phi), 3, 3))
-    R[:, 0, 0] = ct * cp
-    R[:, 0, 1] = sf * st * cp - cf * sp
-    R[:, 0, 2] = cf * st * cp + sf * sp
-    R[:, 1, 0] = ct * sp
-    R[:, 1, 1] = sf * st * sp + cf * cp
-    R[:, 1, 2] = cf * st * sp - sf * cp
-    R[:, 2, 0] = -st
-    R[:, 2, 1] = sf * ct
-    R[:, 2, 2] = cf * ct
-    return R
-
-
-IR_NAMES = ["x1", "x2", "y1", "y2", "z1", "z2"]
-IR_AXIS = {"x1": (0, 1.0), "x2": (0, -1.0), "y1": (1, 1.0), "y2": (1, -1.0), "z1": (2, 1.0), "z2": (2, -1.0)}
-IR_OFFSET_M = {"x1": 0.04, "x2": 0.04, "y1": 0.04, "y2": 0.04, "z1": 0.01, "z2": 0.01}  # App. C
-
-
-def ir_predicted_range(name, pos, R, room):
-    """Range of an IR sensor to the first wall its ray meets (the exact model of math/room.hpp:
-    mounting point p + R r_s, direction R e_axis; slab exit of the box)."""
-    axis, sign = IR_AXIS[name]
-    e = np.zeros(3)
-    e[axis] = sign
-    origin = pos + np.einsum("nij,j->ni", R, IR_OFFSET_M[name] * e)
-    d = np.einsum("nij,j->ni", R, e)
-    best = np.full(len(pos), np.inf)
-    high = [room[0], room[1], 0.0]        # x far, y far, floor (z = 0)
-    low = [0.0, 0.0, -room[2]]            # x near, y near, ceiling
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for k in range(3):
-            plane = np.where(d[:, k] > 0, high[k], low[k])
-            t = np.where(d[:, k] != 0, (plane - origin[:, k]) / d[:, k], np.inf)
-            best = np.minimum(best, t)
-    return best
-
-
-# --------------------------------------------------------------------------------------------
 # Output
 
 
@@ -295,9 +249,42 @@ def plot_errors(w, est, ref, kind, score_from_s):
     w.figure(fig, "errors", f"Estimation error with ±σ/±3σ bands and running RMSE (thesis {thesis})")
 
 
-def plot_measurements(w, est, sensors, summary, kind, room):
-    """Measurements (blue dots) against the filter's prediction h(x̂) at the same row (red), as
-    the thesis's "original and corrected measurement"; samples over the gate marked."""
+# The sensors.csv columns of each component of a measurement kind of estimate.csv: what the filter
+# was given (the magnetometer triad is normalised first, as the filters do, 5-3-3).
+def measured_columns(sensors, kind, comps):
+    if kind == "acc":
+        return [f"acc_{c}_m_s2" for c in comps], False
+    if kind == "rest":
+        return [f"gyro_{c}_rad_s" for c in comps], False
+    if kind == "mag" and comps:
+        mag_cols = [c for c in sensors.columns if c.startswith("mag_x_")]
+        if mag_cols:
+            unit = mag_cols[0][len("mag_x_"):]
+            return [f"mag_{c}_{unit}" for c in comps], True
+    if kind.startswith("ir_") and not comps:
+        return [f"{kind}_m"], False
+    return None, False
+
+
+def measurement_kinds(est):
+    """(kind, components) of every measurement with innovations in estimate.csv, in column order."""
+    kinds = []
+    for col in est.columns:
+        if not col.startswith("nis_"):
+            continue
+        k = col[len("nis_"):]
+        comps = [c[len(f"innov_{k}_"):] for c in est.columns if c.startswith(f"innov_{k}_")]
+        if comps or est.has(f"innov_{k}"):
+            kinds.append((k, comps))
+    return kinds
+
+
+def plot_measurements(w, est, sensors, summary, kind):
+    """Measurements (blue dots) against the filter's own prediction h(x̂) = z - y at the same row
+    (red), y the innovation estimate.csv records for each update, as the thesis's "original and
+    corrected measurement"; samples over the gate marked. A measurement whose z is not a sensors.csv
+    column (the heading of heading-only magnetometer updates) is drawn as its innovation with ±σ
+    (σ² = S, the innovation variance)."""
     thesis = "H-3" if kind == "full" else "F-3"
     t_est = est["t_s"]
     # Match sensor rows to estimate rows by time (both come from the same clock; 0.5 ms tolerance).
@@ -307,51 +294,42 @@ def plot_measurements(w, est, sensors, summary, kind, room):
     prev = np.clip(idx - 1, 0, len(t_sen) - 1)
     idx = np.where(np.abs(t_sen[prev] - t_est) < np.abs(t_sen[idx] - t_est), prev, idx)
     matched = np.abs(t_sen[idx] - t_est) < 5e-4
-    R = dcm_from_euler(est["phi_rad"], est["theta_rad"], est["psi_rad"])
     meas = summary.get("measurements", {}) if summary else {}
-    panels = []  # (title, unit, t, measured, predicted, nis column, dof, kind name)
-    if kind == "ahrs":
-        g = 9.81
-        f_pred = -R[:, 2, :] * g  # -R^T g_ned (6-27a..c): the third row of R
-        for i, a in enumerate("xyz"):
-            col = f"acc_{a}_m_s2"
-            if sensors.has(col):
-                panels.append((f"acc {a}", "m/s²", col, f_pred[:, i], "nis_acc", 3, "acc"))
-    mag_cols = [c for c in sensors.columns if c.startswith("mag_x_")]
-    if mag_cols and summary and "mag_reference_ned" in summary:
-        unit_sfx = mag_cols[0][len("mag_x_"):]
-        m_ref = np.array(summary["mag_reference_ned"], dtype=float)
-        m_pred = np.einsum("nji,j->ni", R, m_ref)  # R^T m_ned (5-6)
-        for i, a in enumerate("xyz"):
-            col = f"mag_{a}_{unit_sfx}"
-            if sensors.has(col):
-                panels.append((f"mag {a} (normalised)", "-", col, m_pred[:, i], "nis_mag", 3, "mag"))
-    if kind == "full" and est.has("x_m", "y_m", "z_m"):
-        pos = np.stack([est["x_m"], est["y_m"], est["z_m"]], axis=1)
-        for name in IR_NAMES:
-            col = f"ir_{name}_m"
-            if sensors.has(col) and est.has(f"nis_ir_{name}"):
-                panels.append((f"IR {name.upper()}", "m", col, ir_predicted_range(name, pos, R, room),
-                               f"nis_ir_{name}", 1, f"ir_{name}"))
+    units = {"acc": "m/s²", "rest": "rad/s", "mag": "-"}
+    panels = []  # (title, unit, measured, predicted or None, innovation, sigma, nis column, dof, kind name)
+    for k, comps in measurement_kinds(est):
+        cols, normalise = measured_columns(sensors, k, comps)
+        dof = max(1, len(comps))
+        unit = units.get(k, "m" if k.startswith("ir_") else "-")
+        if cols is None or not all(sensors.has(c) for c in cols):
+            y = est[f"innov_{k}"]
+            panels.append((f"{k} innovation", "rad" if k == "mag" else unit, None, None, y,
+                           np.sqrt(est[f"innov_var_{k}"]), f"nis_{k}", dof, k))
+            continue
+        z = np.stack([np.where(matched, sensors[c][idx], np.nan) for c in cols], axis=1)
+        if normalise:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                z = z / np.linalg.norm(z, axis=1, keepdims=True)
+        for i, c in enumerate(comps or [""]):
+            y = est[f"innov_{k}_{c}"] if c else est[f"innov_{k}"]
+            title = f"{k} {c}".strip() if not k.startswith("ir_") else f"IR {k[3:].upper()}"
+            if k == "mag":
+                title += " (normalised)"
+            panels.append((title, unit, z[:, i], z[:, i] - y, y, None, f"nis_{k}", dof, k))
     if not panels:
         return
     rows, cols = grid_for(len(panels))
     fig, axes = new_figure(rows, cols, f"{kind} filter: measurement (blue) and prediction h(x̂) (red); × over the χ² gate (as thesis {thesis})")
-    for i, (title, unit, col, pred, nis_col, dof, mkind) in enumerate(panels):
+    for i, (title, unit, m, pred, y, sigma, nis_col, dof, mkind) in enumerate(panels):
         ax = axes.flat[i]
-        m = np.where(matched, sensors[col][idx], np.nan)
-        # The magnetometer filters use the normalised field.
-        if col.startswith("mag_"):
-            trip = np.stack([np.where(matched, sensors[c][idx], np.nan) for c in
-                             (col[:4] + a + col[5:] for a in "xyz")], axis=1)
-            norm = np.linalg.norm(trip, axis=1)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                m = m / norm
-        have = ~np.isnan(m)
-        if est.has(nis_col):
-            have &= ~np.isnan(est[nis_col])
-        ax.plot(t_est[have], m[have], ".", color="tab:blue", ms=1.5, label="measured")
-        ax.plot(t_est[have], pred[have], color="tab:red", lw=0.7, label="predicted")
+        shown = y if m is None else m
+        have = ~np.isnan(shown) & ~np.isnan(y)
+        if m is None:
+            ax.plot(t_est[have], y[have], ".", color="tab:blue", ms=1.5, label="innovation y")
+            ax.fill_between(t_est, -sigma, sigma, color="tab:red", alpha=0.2, lw=0, label="±σ (√S)")
+        else:
+            ax.plot(t_est[have], m[have], ".", color="tab:blue", ms=1.5, label="measured")
+            ax.plot(t_est[have], pred[have], color="tab:red", lw=0.7, label="predicted")
         n_over = 0
         if est.has(nis_col):
             over = have & (est[nis_col] > CHI2_999[dof])
@@ -359,7 +337,7 @@ def plot_measurements(w, est, sensors, summary, kind, room):
             if n_over:
                 rejected = meas.get(mkind, {}).get("rejected", 0)
                 lab = "rejected by the gate" if rejected else "NIS > χ²(0.999) (gate off)"
-                ax.plot(t_est[over], m[over], "x", color="k", ms=4, label=lab)
+                ax.plot(t_est[over], shown[over], "x", color="k", ms=4, label=lab)
         ax.set_ylabel(f"{title} [{unit}]")
         ax.set_title(f"{title}: {int(have.sum())} samples, {n_over} over the gate", fontsize=9)
         ax.grid(True, alpha=0.3)
@@ -535,7 +513,7 @@ def plot_raw(w, raw):
         ("gyro", ["gyro_x", "gyro_y", "gyro_z"]),
         ("accelerometer", ["acc_x", "acc_y", "acc_z"]),
         ("magnetometer", ["mag_x", "mag_y", "mag_z"]),
-        ("IR", [f"ir_{n}" for n in IR_NAMES]),
+        ("IR", [c for c in raw.columns if c.startswith("ir_")]),
         ("battery and RC", ["battery", "rc_throttle", "rc_roll", "rc_pitch", "rc_yaw"]),
     ]
     groups = [(g, [c for c in cols if raw.has(c)]) for g, cols in groups]
@@ -660,6 +638,8 @@ def main():
     ap.add_argument("--reference", help="truth.csv or reference.csv the estimate is compared with")
     ap.add_argument("--sensors", help="sensors.csv the estimate was run on (for the measurement figure)")
     ap.add_argument("--room", default="4,4,4", help="room size x,y,z [m] (default 4,4,4, App. A-2)")
+    ap.add_argument("--room-source", default="the App. A-2 default",
+                    help="where the room came from, for report.md (quadnav report passes the log's metadata)")
     ap.add_argument("--dpi", type=int, default=FIG_DPI, help=f"pixels per inch of the {FIG_SIZE_IN[0]:g} x "
                     f"{FIG_SIZE_IN[1]:g} in figures (default {FIG_DPI})")
     ap.add_argument("--no-pdf", action="store_true", help="PNG only")
@@ -764,7 +744,7 @@ def main():
             # RMSE starts at the first row the summary could have scored.
             plot_errors(w, est, ref, kind, float(est["t_s"][0]))
         if sensors is not None:
-            plot_measurements(w, est, sensors, est_summary, kind, room)
+            plot_measurements(w, est, sensors, est_summary, kind)
     elif truth is not None:
         fig_states_truth(w, truth)
     if obs_p:
@@ -787,6 +767,7 @@ def main():
     md = [f"# quadnav report: `{d}`\n"]
     md.append("Inputs: " + ", ".join(f"`{p}`" for p in known) +
               (f"; reference `{ref_p}` ({ref_how})" if ref_p else "") + ".\n")
+    md.append(f"Room {room[0]:g} × {room[1]:g} × {room[2]:g} m ({a.room_source}).\n")
     md.append(f"Figures are {int(FIG_SIZE_IN[0] * FIG_DPI)} × {int(FIG_SIZE_IN[1] * FIG_DPI)} px PNG"
               + ("" if a.no_pdf else " (with a PDF of each alongside)") + "; angles in degrees, everything else SI. "
               "Frames: NED room frame, FRD body, Euler 3-2-1 (docs/conventions.md).\n")

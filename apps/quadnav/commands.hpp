@@ -3,6 +3,7 @@
 // that runs it; the function returns the process exit code (0 ok, 2 bad input, 1 internal).
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,9 @@ void add_sweep(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_merge(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_report(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_export(CLI::App& app, const GlobalOptions& global, Command& run);
+
+/// The string a summary.json holds under `key` (e.g. "sensors": the log an estimate ran on), if any.
+std::optional<std::string> path_in_summary(const std::string& summary_json, const std::string& key);
 
 /// Creates the output directory (and parents). Throws io::InputError if it cannot.
 void make_output_dir(const std::string& dir);

@@ -9,35 +9,50 @@
 #include "commands.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/replay/estimate.hpp"
+#include "quadnav/replay/setup.hpp"
 
 namespace quadnav::app {
 
 void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
   struct Options {
-    std::string sensors, reference, filter{"full"}, ir{"X1,X2,Y1,Y2,Z1,Z2"}, config, out;
+    std::string sensors, reference, filter{"full"}, ir, config, meta, out;
+    bool override_metadata{false};
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand("estimate", "Run the AHRS or the full navigation filter over a sensors.csv");
   sub->add_option("sensors", opt->sensors, "sensors.csv (design schema)")->required();
   sub->add_option("--reference", opt->reference, "truth.csv or reference.csv to score against");
   sub->add_option("--filter", opt->filter, "ahrs | full")->check(CLI::IsMember({"ahrs", "full"}));
-  sub->add_option("--ir", opt->ir, "IR sensors the full filter uses, e.g. X1,Y1,Z1");
+  sub->add_option("--ir", opt->ir, "IR sensors the full filter uses, e.g. X1,Y1,Z1 (default: every IR sensor the log has)");
   sub->add_option("--config", opt->config, "estimation config YAML (configs/estimate.yaml)");
+  sub->add_option("--meta", opt->meta,
+                  "the log's metadata (default: beside the log, e.g. meta.yaml for sensors.csv; docs/log-format.md)");
+  sub->add_flag("--override-metadata", opt->override_metadata,
+                "use the config's room / field / IMU limits where they contradict the log's metadata (reported)");
   sub->add_option("--out", opt->out, "Output directory")->required();
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
       replay::EstimateConfig cfg;
       if (!opt->config.empty()) cfg = replay::load_estimate_config(opt->config);
       cfg.filter = opt->filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull;
-      try {
-        cfg.ir = estimation::parse_ir_mask(opt->ir);
-      } catch (const std::invalid_argument& e) {
-        throw io::InputError("", 0, "--ir", e.what());
+      replay::IrRequest ir;
+      if (!opt->ir.empty()) {
+        try {
+          ir.mask = estimation::parse_ir_mask(opt->ir);
+        } catch (const std::invalid_argument& e) {
+          throw io::InputError("", 0, "--ir", e.what());
+        }
+        ir.given = true;
       }
       const records::SensorLog log = records::read_sensor_log(opt->sensors);
+      const std::optional<records::LogMetadata> meta =
+          opt->meta.empty() ? records::find_metadata(opt->sensors) : records::read_metadata(opt->meta);
+      const replay::SetupReport setup =
+          replay::resolve_setup(cfg, meta ? &*meta : nullptr, &log, ir, opt->override_metadata);
       std::optional<records::ReferenceLog> ref;
       if (!opt->reference.empty()) ref = records::read_reference_log(opt->reference);
       replay::EstimateRun result = replay::run_estimate(log, cfg, ref ? &*ref : nullptr);
+      result.summary.setup = setup.json(cfg);
       // summary.json names its inputs by absolute path, so `quadnav report` finds them from anywhere.
       result.summary.sensors_file = std::filesystem::absolute(opt->sensors).lexically_normal().string();
       if (ref) result.summary.reference_file = std::filesystem::absolute(opt->reference).lexically_normal().string();
@@ -47,6 +62,9 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
         const auto& s = result.summary;
         constexpr double kDeg = 180.0 / std::numbers::pi;
         fmt::print("{} filter over {}: {} rows ({} input rows skipped)\n", s.filter, opt->sensors, s.rows, s.skipped_rows);
+        if (!setup.metadata_file.empty()) fmt::print("setup from the log's metadata {}\n", setup.metadata_file);
+        for (const auto& o : setup.overrides) fmt::print("override: {}\n", o);
+        for (const auto& n : setup.notes) fmt::print("note: {}\n", n);
         for (const auto& sk : log.skipped) {
           fmt::print("  skipped {}:{}: {}\n", log.file, sk.line, sk.reason);
           if (&sk - log.skipped.data() >= 4) {

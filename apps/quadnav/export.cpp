@@ -4,11 +4,12 @@
 // quaternion is that of R_ned_body (body FRD to the NED room frame, docs/conventions.md); the
 // position is the NED room position. An AHRS estimate has no position: it is written as 0.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <regex>
 #include <sstream>
 #include <string>
 
@@ -19,68 +20,48 @@
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/records/metadata.hpp"
+#include "quadnav/records/reference.hpp"
 
 namespace quadnav::app {
 namespace {
 
 namespace fs = std::filesystem;
 
-// The path a summary.json names as its reference ("reference": "..."), if any.
-std::optional<std::string> reference_in_summary(const fs::path& summary) {
-  std::ifstream in(summary);
-  if (!in) return std::nullopt;
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  static const std::regex kKey(R"re("reference"\s*:\s*"((?:[^"\\]|\\.)*)")re");
-  std::smatch m;
-  if (!std::regex_search(text, m, kKey)) return std::nullopt;
-  return m[1].str();
-}
-
 struct TumStats {
   std::size_t rows{0};
   bool has_position{false};
 };
 
-// One TUM file from a CSV with t_s, optionally x_m/y_m/z_m, and qw..qz or phi/theta/psi_rad.
-// Rows without an attitude are skipped (and counted in the header).
-TumStats write_tum(const std::string& csv_path, const std::string& tum_path, const std::string& what) {
-  const io::CsvTable t = io::read_csv(csv_path);
-  const auto ct = t.column("t_s");
-  if (!ct) throw io::InputError(csv_path, 1, "t_s", "column missing");
-  const auto cx = t.column("x_m"), cy = t.column("y_m"), cz = t.column("z_m");
-  const auto cqw = t.column("qw"), cqx = t.column("qx"), cqy = t.column("qy"), cqz = t.column("qz");
-  const auto cphi = t.column("phi_rad"), ctheta = t.column("theta_rad"), cpsi = t.column("psi_rad");
-  const bool has_q = cqw && cqx && cqy && cqz;
-  const bool has_euler = cphi && ctheta && cpsi;
-  if (!has_q && !has_euler) {
+// Seconds of an integer microsecond time, exactly: "<s>.<us, 6 digits>" (evo and the TUM tools
+// read the timestamp as a decimal; a double's shortest text of t_us / 1e6 would not be exact).
+std::string exact_seconds(std::uint64_t time_us) {
+  return fmt::format("{}.{:06d}", time_us / 1'000'000, time_us % 1'000'000);
+}
+
+// One TUM file from a CSV with t_s, optionally x_m/y_m/z_m, and qw..qz or phi/theta/psi_rad (read
+// as a reference: records::read_reference_log). Rows without a complete pose are skipped (and
+// counted in the header).
+TumStats write_tum(const std::string& csv_path, const std::string& tum_path, const std::string& what,
+                   const std::optional<records::LogMetadata>& meta) {
+  const io::CsvTable table = io::read_csv(csv_path);
+  if (!table.column("qw") && !table.column("phi_rad")) {
     throw io::InputError(csv_path, 1, "phi_rad", "no attitude columns (phi_rad, theta_rad, psi_rad or qw, qx, qy, qz)");
   }
-  const bool has_pos = cx && cy && cz;
-  std::string body;
+  const records::ReferenceLog log = records::read_reference_log(csv_path);
   TumStats st;
-  st.has_position = has_pos;
-  std::size_t skipped = 0;
-  for (const auto& r : t.rows) {
-    Eigen::Quaterniond q;
-    if (has_q && !std::isnan(r[*cqw]) && !std::isnan(r[*cqx]) && !std::isnan(r[*cqy]) && !std::isnan(r[*cqz])) {
-      q = Eigen::Quaterniond(r[*cqw], r[*cqx], r[*cqy], r[*cqz]).normalized();
-    } else if (has_euler && !std::isnan(r[*cphi]) && !std::isnan(r[*ctheta]) && !std::isnan(r[*cpsi])) {
-      q = math::quat_from_euler(Eigen::Vector3d(r[*cphi], r[*ctheta], r[*cpsi]));
-    } else {
+  st.has_position = std::any_of(log.rows.begin(), log.rows.end(),
+                                [](const records::ReferenceRow& r) { return r.position_ned_m.has_value(); });
+  std::string body;
+  std::size_t skipped = log.skipped.size();
+  for (const records::ReferenceRow& r : log.rows) {
+    if (!r.q_ned_body || (st.has_position && !r.position_ned_m)) {
       ++skipped;
       continue;
     }
-    Eigen::Vector3d p(0, 0, 0);
-    if (has_pos) {
-      p = Eigen::Vector3d(r[*cx], r[*cy], r[*cz]);
-      if (p.hasNaN()) {
-        ++skipped;
-        continue;
-      }
-    }
-    body += fmt::format("{} {} {} {} {} {} {} {}\n", io::format_double(r[*ct]), io::format_double(p.x()),
+    const Eigen::Quaterniond& q = *r.q_ned_body;
+    const Eigen::Vector3d p = r.position_ned_m.value_or(Eigen::Vector3d::Zero());
+    body += fmt::format("{} {} {} {} {} {} {} {}\n", exact_seconds(r.time_us), io::format_double(p.x()),
                         io::format_double(p.y()), io::format_double(p.z()), io::format_double(q.x()),
                         io::format_double(q.y()), io::format_double(q.z()), io::format_double(q.w()));
     ++st.rows;
@@ -88,8 +69,17 @@ TumStats write_tum(const std::string& csv_path, const std::string& tum_path, con
   std::string head;
   head += fmt::format("# {} from {} (quadnav export --tum)\n", what, csv_path);
   head += "# t x y z qx qy qz qw: t [s]; position of the CoG in the NED room frame [m]";
-  head += has_pos ? "\n" : " (none in the source: written as 0)\n";
+  head += st.has_position ? "\n" : " (none in the source: written as 0)\n";
   head += "# quaternion of R_ned_body (body FRD -> NED), Hamilton, scalar last\n";
+  if (meta && meta->room) {
+    const math::Room& room = *meta->room;
+    head += fmt::format("# room {} x {} x {} m, heading of its x axis {} deg (the log's metadata {})\n",
+                        io::format_double(room.x_room_m), io::format_double(room.y_room_m),
+                        io::format_double(room.z_room_m), io::format_double(math::rad_to_deg(room.psi_room_rad)),
+                        meta->file);
+  } else if (!meta) {
+    head += "# no log metadata found: the room frame of the log is not known here\n";
+  }
   if (skipped > 0) head += fmt::format("# {} rows without a complete pose skipped\n", skipped);
   io::AtomicFile out(tum_path);
   out.write(head);
@@ -129,7 +119,7 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run) {
         }
       }
       if (reference.empty()) {
-        if (const auto r = reference_in_summary(dir / "summary.json")) reference = *r;
+        if (const auto r = path_in_summary((dir / "summary.json").string(), "reference")) reference = *r;
       }
       if (!reference.empty() && !fs::exists(reference)) {
         throw io::InputError(reference, 0, "--reference", "file not found");
@@ -138,17 +128,25 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run) {
       if (!has_estimate && reference.empty()) {
         throw io::InputError(opt->dir, 0, "dir", "nothing to export: no estimate.csv, truth.csv or reference.csv");
       }
+      // The log's metadata: DIR/meta.yaml (simulate), else beside the sensors the estimate ran on.
+      std::optional<records::LogMetadata> meta;
+      if (fs::exists(dir / "meta.yaml")) {
+        meta = records::read_metadata((dir / "meta.yaml").string());
+      } else if (const auto sensors = path_in_summary((dir / "summary.json").string(), "sensors")) {
+        meta = records::find_metadata(*sensors);
+      }
+      if (!meta && !reference.empty()) meta = records::find_metadata(reference);
       const std::string out = opt->out.empty() ? opt->dir : opt->out;
       make_output_dir(out);
       if (has_estimate) {
-        const TumStats st = write_tum(estimate.string(), out + "/estimate.tum", "estimate");
+        const TumStats st = write_tum(estimate.string(), out + "/estimate.tum", "estimate", meta);
         if (!global.quiet) {
           fmt::print("wrote {}/estimate.tum ({} poses{})\n", out, st.rows,
                      st.has_position ? "" : ", attitude only: position 0");
         }
       }
       if (!reference.empty()) {
-        const TumStats st = write_tum(reference, out + "/truth.tum", "truth/reference");
+        const TumStats st = write_tum(reference, out + "/truth.tum", "truth/reference", meta);
         if (!global.quiet) {
           fmt::print("wrote {}/truth.tum ({} poses{}) from {}\n", out, st.rows,
                      st.has_position ? "" : ", attitude only: position 0", reference);

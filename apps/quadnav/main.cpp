@@ -13,6 +13,9 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -49,6 +52,18 @@ extern "C" void on_signal(int sig) {
 }  // namespace
 
 namespace quadnav::app {
+
+std::optional<std::string> path_in_summary(const std::string& summary_json, const std::string& key) {
+  std::ifstream in(summary_json);
+  if (!in) return std::nullopt;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  const std::regex re("\"" + key + R"re("\s*:\s*"((?:[^"\\]|\\.)*)")re");
+  std::smatch m;
+  if (!std::regex_search(text, m, re)) return std::nullopt;
+  return m[1].str();
+}
 
 void make_output_dir(const std::string& dir) {
   std::error_code ec;

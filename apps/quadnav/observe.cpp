@@ -22,7 +22,11 @@
 #include "quadnav/io/csv.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
+#include "quadnav/estimation/log_setup.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/math/time.hpp"
+#include "quadnav/records/reference.hpp"
+#include "quadnav/replay/setup.hpp"
 #include "quadnav/sim/flight_points.hpp"
 #include "quadnav/sim/scenario.hpp"
 
@@ -72,66 +76,50 @@ struct TimedPoint {
   Linearisation l;
 };
 
-// The linearisation points of a truth.csv (or a reference.csv with the same columns): every
-// n-th row. Biases default to zero when the file has none.
-// every_n == 0: about 10 Hz from the mean row spacing (set to the value used).
-std::vector<TimedPoint> points_from_truth(const std::string& file, std::size_t& every_n, double gravity_m_s2) {
-  const io::CsvTable t = io::read_csv(file);
-  auto need = [&](const char* name) {
-    const auto c = t.column(name);
-    if (!c) throw io::InputError(file, 1, name, "column missing (the trajectory needs position, body velocity and Euler angles)");
-    return *c;
-  };
-  auto maybe = [&](const char* name) { return t.column(name); };
-  const std::size_t ct = need("t_s");
-  const std::size_t cx[3] = {need("x_m"), need("y_m"), need("z_m")};
-  const std::size_t cv[3] = {need("u_m_s"), need("v_m_s"), need("w_m_s")};
-  const std::size_t ce[3] = {need("phi_rad"), need("theta_rad"), need("psi_rad")};
-  const std::size_t cw[3] = {need("p_rad_s"), need("q_rad_s"), need("r_rad_s")};
-  const std::optional<std::size_t> cbg[3] = {maybe("gyro_bias_x_rad_s"), maybe("gyro_bias_y_rad_s"), maybe("gyro_bias_z_rad_s")};
-  const std::optional<std::size_t> cba[3] = {maybe("acc_bias_x_m_s2"), maybe("acc_bias_y_m_s2"), maybe("acc_bias_z_m_s2")};
-  const std::size_t n = t.rows.size();
-  if (n < 3) throw io::InputError(file, 0, "t_s", "the trajectory needs at least 3 rows, has " + std::to_string(n));
-  for (std::size_t k = 0; k < n; ++k) {
-    for (std::size_t c : {ct, cx[0], cx[1], cx[2], cv[0], cv[1], cv[2], ce[0], ce[1], ce[2], cw[0], cw[1], cw[2]}) {
-      if (std::isnan(t.rows[k][c])) throw io::InputError(file, t.row_lines[k], t.columns[c], "empty cell");
-    }
-    if (k > 0 && !(t.rows[k][ct] > t.rows[k - 1][ct])) {
-      throw io::InputError(file, t.row_lines[k], "t_s", "time not increasing");
-    }
+// The linearisation points of a truth.csv (or a reference.csv with the same groups): every n-th
+// row. Biases default to zero when the file has none. every_n == 0: about 10 Hz from the mean row
+// spacing (set to the value used). Rows the reader skips (records::read_reference_log) are counted
+// in `skipped`.
+std::vector<TimedPoint> points_from_truth(const records::ReferenceLog& log, std::size_t& every_n,
+                                          double gravity_m_s2) {
+  const std::size_t n = log.rows.size();
+  if (n < 3) throw io::InputError(log.file, 0, "t_s", "the trajectory needs at least 3 rows, has " + std::to_string(n));
+  for (const records::ReferenceRow& r : log.rows) {
+    const auto need = [&](bool has, const char* columns) {
+      if (!has) {
+        throw io::InputError(log.file, r.line, columns,
+                             std::string("missing or incomplete: the trajectory needs position (x_m, y_m, z_m), body "
+                                         "velocity (u_m_s, v_m_s, w_m_s), Euler angles (phi_rad, theta_rad, psi_rad) "
+                                         "and body rates (p_rad_s, q_rad_s, r_rad_s) on every row; this row lacks ") +
+                                 columns);
+      }
+    };
+    need(r.position_ned_m.has_value(), "x_m, y_m, z_m");
+    need(r.velocity_body_m_s.has_value(), "u_m_s, v_m_s, w_m_s");
+    need(r.euler_rad.has_value(), "phi_rad, theta_rad, psi_rad");
+    need(r.rate_body_rad_s.has_value(), "p_rad_s, q_rad_s, r_rad_s");
   }
   if (every_n == 0) {
-    const double dt = (t.rows.back()[ct] - t.rows.front()[ct]) / static_cast<double>(n - 1);
+    const double dt = math::to_seconds(log.rows.back().time_us - log.rows.front().time_us) / static_cast<double>(n - 1);
     every_n = static_cast<std::size_t>(std::max(1.0, std::round(0.1 / dt)));
   }
-  auto vec = [&](std::size_t k, const std::size_t (&c)[3]) {
-    return Eigen::Vector3d(t.rows[k][c[0]], t.rows[k][c[1]], t.rows[k][c[2]]);
-  };
-  auto opt_vec = [&](std::size_t k, const std::optional<std::size_t> (&c)[3]) {
-    Eigen::Vector3d v(0, 0, 0);
-    for (int i = 0; i < 3; ++i) {
-      if (c[i] && !std::isnan(t.rows[k][*c[i]])) v(i) = t.rows[k][*c[i]];
-    }
-    return v;
-  };
-  auto rot = [&](std::size_t k) {
-    const Eigen::Vector3d e = vec(k, ce);
-    return Eigen::Matrix3d(math::dcm_from_euler(e(0), e(1), e(2)));
-  };
-  auto v_ned = [&](std::size_t k) { return Eigen::Vector3d(rot(k) * vec(k, cv)); };  // (3-4)
+  const auto rot = [&](std::size_t k) { return Eigen::Matrix3d(math::dcm_from_euler(*log.rows[k].euler_rad)); };
+  const auto v_ned = [&](std::size_t k) { return Eigen::Vector3d(rot(k) * *log.rows[k].velocity_body_m_s); };  // (3-4)
   std::vector<TimedPoint> pts;
   for (std::size_t k = 0; k < n; k += every_n) {
+    const records::ReferenceRow& r = log.rows[k];
     // Central difference inside, one-sided at the ends.
     const std::size_t a = k == 0 ? 0 : k - 1;
     const std::size_t b = k + 1 < n ? k + 1 : k;
-    const double dt = t.rows[b][ct] - t.rows[a][ct];
+    const double dt = math::to_seconds(log.rows[b].time_us - log.rows[a].time_us);
     const Eigen::Vector3d acc_ned = (v_ned(b) - v_ned(a)) / dt;
     const Eigen::Vector3d f_body = rot(k).transpose() * (acc_ned - Eigen::Vector3d(0, 0, gravity_m_s2));  // (5-4)
-    const Eigen::Vector3d bg = opt_vec(k, cbg), ba = opt_vec(k, cba);
+    const Eigen::Vector3d bg = r.gyro_bias_rad_s.value_or(Eigen::Vector3d::Zero());
+    const Eigen::Vector3d ba = r.acc_bias_m_s2.value_or(Eigen::Vector3d::Zero());
     TimedPoint p;
-    p.t_s = t.rows[k][ct];
-    p.l.x << vec(k, cx), vec(k, cv), ba, vec(k, ce), bg;
-    p.l.u << vec(k, cw) + bg, f_body + ba;  // (5-2), (5-5)
+    p.t_s = math::to_seconds(r.time_us);
+    p.l.x << *r.position_ned_m, *r.velocity_body_m_s, ba, *r.euler_rad, bg;
+    p.l.u << *r.rate_body_rad_s + bg, f_body + ba;  // (5-2), (5-5)
     pts.push_back(p);
   }
   return pts;
@@ -154,7 +142,7 @@ void write_observability_csv(const std::string& dir, const std::vector<double>& 
 
 void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
   struct Options {
-    std::string filter{"full"}, ir{"X1,X2,Y1,Y2,Z1,Z2"}, scenario, trajectory, out;
+    std::string filter{"full"}, ir, scenario, trajectory, meta, out;
     bool all{false};
     double every_s{1.0};
     std::size_t every_n{0};  // 0: about 10 Hz
@@ -162,12 +150,13 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand("observe", "Observability rank and condition number along a flight");
   sub->add_option("--filter", opt->filter, "ahrs | full")->check(CLI::IsMember({"ahrs", "full"}));
-  sub->add_option("--ir", opt->ir, "IR sensors of the full filter, e.g. X1,Y1,Z1");
+  sub->add_option("--ir", opt->ir, "IR sensors of the full filter, e.g. X1,Y1,Z1 (default: every IR sensor of the flight)");
   sub->add_flag("--all", opt->all, "The table of all 63 IR subsets");
   sub->add_option("--scenario", opt->scenario, "Scenario to fly (default: the built-in default flight)");
   sub->add_option("--every", opt->every_s, "Seconds between evaluated points of the flight")->check(CLI::PositiveNumber);
   sub->add_option("--trajectory", opt->trajectory,
                   "truth.csv whose rows are the states (full filter; instead of flying the scenario)");
+  sub->add_option("--meta", opt->meta, "With --trajectory: the log's metadata (default: beside it, docs/log-format.md)");
   sub->add_option("--every-n", opt->every_n, "With --trajectory: every N-th row (default: about 10 Hz)")
       ->check(CLI::PositiveNumber);
   sub->add_option("--out", opt->out, "Write DIR/observability.csv (t_s, rank, states, condition) per point");
@@ -180,21 +169,40 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
       if (!opt->out.empty() && (opt->filter != "full" || opt->all)) {
         throw io::InputError("", 0, "--out", "works with --filter full and one --ir set (not --all)");
       }
-      estimation::FullSetup setup;
-      setup.room = s.room;
-      setup.gravity_m_s2 = s.vehicle.gravity_m_s2;
-      setup.mag_inclination_rad = s.sensors.mag.inclination_rad;
-      setup.mag_declination_rad = s.sensors.mag.declination_rad;
-      for (int i = 0; i < 6; ++i) setup.ir_offsets_body_m[static_cast<std::size_t>(i)] = s.sensors.ir[static_cast<std::size_t>(i)].offset_body_m;
+      if (!opt->meta.empty() && opt->trajectory.empty()) {
+        throw io::InputError("", 0, "--meta", "goes with --trajectory (a flown scenario's setup is the scenario's)");
+      }
+      // The flight's world: a logged flight's metadata, or what the scenario's logs would carry.
+      std::optional<records::LogMetadata> meta;
       if (!opt->trajectory.empty()) {
-        estimation::IrMask mask = 0;
+        meta = opt->meta.empty() ? records::find_metadata(opt->trajectory) : records::read_metadata(opt->meta);
+        if (!meta && !global.quiet) {
+          fmt::print("note: no metadata beside {} (looked for {}): the room and IR mounting are the scenario's\n",
+                     opt->trajectory, records::metadata_path_for(opt->trajectory));
+        }
+      }
+      if (!meta) meta = sim::log_metadata(s);
+      estimation::FullSetup setup;
+      estimation::apply_metadata(*meta, setup);
+      replay::IrRequest request;
+      if (!opt->ir.empty()) {
         try {
-          mask = estimation::parse_ir_mask(opt->ir);
+          request.mask = estimation::parse_ir_mask(opt->ir);
         } catch (const std::invalid_argument& e) {
           throw io::InputError("", 0, "--ir", e.what());
         }
+        request.given = true;
+      }
+      const std::string flight = opt->trajectory.empty() ? "the flight '" + s.name + "'" : "the log " + meta->file;
+      if (!opt->trajectory.empty()) {
+        const estimation::IrMask mask = replay::requested_ir(request, meta->ir_mask(), flight);
         std::size_t every_n = opt->every_n;
-        const auto tp = points_from_truth(opt->trajectory, every_n, setup.gravity_m_s2);
+        const records::ReferenceLog truth = records::read_reference_log(opt->trajectory);
+        if (!truth.skipped.empty() && !global.quiet) {
+          fmt::print("skipped {} rows of {} (first: line {}, {})\n", truth.skipped.size(), opt->trajectory,
+                     truth.skipped.front().line, truth.skipped.front().reason);
+        }
+        const auto tp = points_from_truth(truth, every_n, setup.gravity_m_s2);
         std::vector<estimation::NavModel::StateVector> xs;
         std::vector<estimation::NavModel::InputVector> us;
         std::vector<double> ts;
@@ -226,10 +234,7 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
                  s.source, pts.size(), opt->every_s);
       if (opt->filter == "ahrs") {
         estimation::AhrsSetup as;
-        as.room = setup.room;
-        as.gravity_m_s2 = setup.gravity_m_s2;
-        as.mag_inclination_rad = setup.mag_inclination_rad;
-        as.mag_declination_rad = setup.mag_declination_rad;
+        estimation::apply_metadata(*meta, as);
         int min_rank = 100, max_rank = 0;
         double max_cond = 0;
         for (const auto& p : pts) {
@@ -254,12 +259,7 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
         }
         return 0;
       }
-      estimation::IrMask mask = 0;
-      try {
-        mask = estimation::parse_ir_mask(opt->ir);
-      } catch (const std::invalid_argument& e) {
-        throw io::InputError("", 0, "--ir", e.what());
-      }
+      const estimation::IrMask mask = replay::requested_ir(request, meta->ir_mask(), flight);
       const Along a = along_flight(pts, setup, mask);
       fmt::print("full, IR {}: rank {} (min) .. {} (max) of 15, condition number median {:.3g}, max {:.3g}\n",
                  estimation::ir_mask_name(mask), a.min_rank, a.max_rank, a.median_condition, a.max_condition);

@@ -59,6 +59,7 @@ ReferenceLog read_reference_log(const std::string& path) {
     }
     ReferenceRow r;
     r.time_us = math::to_microseconds(ts);
+    r.line = t.row_lines[k];
     r.position_ned_m = detail::group(row, pos, partial);
     r.velocity_body_m_s = detail::group(row, vel, partial);
     r.euler_rad = detail::group(row, eul, partial);

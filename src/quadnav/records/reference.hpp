@@ -22,6 +22,7 @@ namespace quadnav::records {
 
 struct ReferenceRow {
   std::uint64_t time_us{0};
+  std::size_t line{0};  // 1-based file line it was read from; 0 when not read from a file
   std::optional<Eigen::Vector3d> position_ned_m;
   std::optional<Eigen::Vector3d> velocity_body_m_s;
   std::optional<Eigen::Vector3d> euler_rad;          // phi, theta, psi (3-2-1)

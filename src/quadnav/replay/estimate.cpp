@@ -311,6 +311,7 @@ io::JsonObject EstimateSummary::json() const {
   j.add("engine", engine);
   if (!sensors_file.empty()) j.add("sensors", sensors_file);
   if (!reference_file.empty()) j.add("reference", reference_file);
+  if (setup) j.add("setup", *setup);
   j.add("rows", static_cast<unsigned long long>(rows));
   j.add("scored_rows", static_cast<unsigned long long>(scored_rows));
   j.add("skipped_input_rows", static_cast<unsigned long long>(skipped_rows));

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +24,12 @@ namespace quadnav::replay {
 
 enum class FilterKind { kAhrs, kFull };
 using estimation::GyroHold;
+
+/// Where a config key was given (file, 1-based line).
+struct KeyOrigin {
+  std::string file;
+  std::size_t line{0};
+};
 
 struct EstimateConfig {
   FilterKind filter{FilterKind::kFull};
@@ -46,6 +53,10 @@ struct EstimateConfig {
   GyroHold gyro_hold{GyroHold::kPrevious};
   // Full filter: IR plausibility range and the divergence supervisor (supervisor.hpp).
   estimation::FaultHandlingConfig faults{};
+  // The keys of the config file that describe the log's world (room.*, magnetometer.*, the IMU
+  // guard's limits), by dotted name, with where they were given: resolve_setup compares them
+  // with the log's metadata (replay/setup.hpp).
+  std::map<std::string, KeyOrigin> setup_keys;
 };
 
 /// Loads an estimation config (YAML; unknown keys are errors, see docs/configuration.md) over the
@@ -105,6 +116,7 @@ struct EstimateSummary {
   Eigen::Vector3d init_gyro_mean_rad_s{0, 0, 0};
   std::optional<estimation::AhrsCounters> ahrs_counters;  // AHRS runs: the real-data checks
   estimation::FaultSummary faults{};  // full filter: clipping, gaps, out-of-range readings, resets
+  std::optional<io::JsonObject> setup;  // where the setup came from (SetupReport::json), when resolved
   io::JsonObject json() const;
 };
 

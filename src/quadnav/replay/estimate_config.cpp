@@ -27,6 +27,13 @@ void read_ekf(const ConfigNode& n, estimation::EkfOptions& o) {
   o.discretisation = disc == "van_loan" ? estimation::Discretisation::kVanLoan : estimation::Discretisation::kThesis;
 }
 
+// Where the config gave the setup keys a log's metadata also describes (replay/setup.hpp).
+void remember_keys(const ConfigNode& n, std::initializer_list<const char*> keys, EstimateConfig& c) {
+  for (const char* k : keys) {
+    if (n.has(k)) c.setup_keys[n.path() + "." + k] = KeyOrigin{n.file(), n.child_line(k)};
+  }
+}
+
 }  // namespace
 
 EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
@@ -40,6 +47,7 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
     r->read_double("psi_room_deg", psi, Range::between(-360, 360));
     room.psi_room_rad = psi * kDeg;
     c.ahrs_setup.room = room;
+    remember_keys(*r, {"x_room_m", "y_room_m", "z_room_m", "psi_room_deg"}, c);
   }
   if (const auto m = root.optional_child("magnetometer")) {
     double inc = c.full_setup.mag_inclination_rad / kDeg, dec = c.full_setup.mag_declination_rad / kDeg;
@@ -55,6 +63,7 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
     } else {
       m->mark_used("reference_ned");
     }
+    remember_keys(*m, {"inclination_deg", "declination_deg", "reference_ned"}, c);
     m->read_bool("estimate_reference", c.estimate_mag_reference);
     if (m->has("reference_norm")) {
       double norm = 0.0;
@@ -143,7 +152,10 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
     for (auto& g : t.ir_gates) g.probability = p;
     if (const auto e = f->optional_child("ekf")) read_ekf(*e, t.ekf);
     estimation::read_filter_engine(*f, t.engine, t.ukf);
-    if (const auto g = f->optional_child("imu_guard")) estimation::read_imu_guard(*g, t.imu_guard);
+    if (const auto g = f->optional_child("imu_guard")) {
+      estimation::read_imu_guard(*g, t.imu_guard);
+      remember_keys(*g, {"gyro_limit_deg_s", "acc_limit_m_s2"}, c);
+    }
   }
   if (const auto fh = root.optional_child("faults")) estimation::read_fault_handling(*fh, c.faults);
   root.check_unknown_keys();

@@ -5,8 +5,10 @@
 #include <cstdio>
 #include <limits>
 
+#include "quadnav/estimation/log_setup.hpp"
 #include "quadnav/math/room.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::sim {
 namespace {
@@ -26,11 +28,9 @@ EstimatorDiverged::EstimatorDiverged(std::uint64_t time_us, const std::string& w
 
 EstimatorSourceConfig estimator_source_config(const Scenario& scenario) {
   EstimatorSourceConfig c;
-  c.setup.gravity_m_s2 = scenario.vehicle.gravity_m_s2;
-  c.setup.room = scenario.sensors.room;
-  c.setup.mag_inclination_rad = scenario.sensors.mag.inclination_rad;
-  c.setup.mag_declination_rad = scenario.sensors.mag.declination_rad;
-  for (std::size_t i = 0; i < 6; ++i) c.setup.ir_offsets_body_m[i] = scenario.sensors.ir[i].offset_body_m;
+  // What the flight software knows of its world is what the flight's log will carry (meta.yaml).
+  const records::LogMetadata meta = log_metadata(scenario);
+  estimation::apply_metadata(meta, c.setup);
   c.tuning.mag_gate.enabled = scenario.estimator.gate;
   for (auto& g : c.tuning.ir_gates) g.enabled = scenario.estimator.gate;
   c.ir = scenario.estimator.ir_mask;
@@ -38,8 +38,8 @@ EstimatorSourceConfig estimator_source_config(const Scenario& scenario) {
   c.tuning.imu_guard = scenario.estimator.imu_guard;
   c.tuning.engine = scenario.estimator.engine;
   c.tuning.ukf = scenario.estimator.ukf;
-  if (c.tuning.imu_guard.nominal_period_s <= 0.0) c.tuning.imu_guard.nominal_period_s = 1.0 / scenario.sensors.gyro.rate_hz;
-  c.init_window_us = static_cast<std::uint64_t>(std::llround(scenario.estimator.init_window_s * 1e6));
+  if (c.tuning.imu_guard.nominal_period_s <= 0.0) estimation::apply_metadata(meta, c.tuning.imu_guard, false);
+  c.init_window_us = math::duration_us(scenario.estimator.init_window_s);
   return c;
 }
 

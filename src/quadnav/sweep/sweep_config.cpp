@@ -10,6 +10,7 @@
 
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/error.hpp"
+#include "quadnav/replay/setup.hpp"
 
 namespace quadnav::sweep {
 namespace {
@@ -41,16 +42,6 @@ std::vector<estimation::IrMask> all_sets() {
 
 }  // namespace
 
-estimation::FullSetup full_setup_from_scenario(const sim::Scenario& s) {
-  estimation::FullSetup setup;
-  setup.room = s.room;
-  setup.gravity_m_s2 = s.vehicle.gravity_m_s2;
-  setup.mag_inclination_rad = s.sensors.mag.inclination_rad;
-  setup.mag_declination_rad = s.sensors.mag.declination_rad;
-  for (std::size_t i = 0; i < 6; ++i) setup.ir_offsets_body_m[i] = s.sensors.ir[i].offset_body_m;
-  return setup;
-}
-
 std::string fnv1a_hex(const std::string& bytes) {
   std::uint64_t h = 0xcbf29ce484222325ULL;
   for (const char c : bytes) {
@@ -64,7 +55,8 @@ std::string fnv1a_hex(const std::string& bytes) {
 
 SweepConfig default_sweep_config() {
   SweepConfig c;
-  c.estimate.full_setup = full_setup_from_scenario(c.scenario);
+  const records::LogMetadata meta = sim::log_metadata(c.scenario);
+  replay::resolve_setup(c.estimate, &meta, nullptr, replay::IrRequest{}, false);
   c.estimate.filter = replay::FilterKind::kFull;
   c.sets = all_sets();
   c.estimate.score_after_s = c.score_after_s;
@@ -104,19 +96,20 @@ SweepConfig load_sweep_config_string(const std::string& yaml, const std::string&
     root.fail("scenario", e.what());
   }
 
-  replay::EstimateConfig base;
-  base.full_setup = full_setup_from_scenario(c.scenario);
   root.read_string("estimator", c.estimator_path);
   if (!c.estimator_path.empty()) {
     const std::string p = resolve(c.estimator_path, base_dir);
     const std::string text = read_text(p, source_name, key_line(raw, "estimator"), "estimator");
-    c.estimate = replay::load_estimate_config(p, base);
+    c.estimate = replay::load_estimate_config(p);
     c.estimator_path = p;
     hash_input += std::string("\0estimator:", 11) + text;
   } else {
-    c.estimate = base;
     hash_input += std::string("\0estimator:defaults", 19);
   }
+  // The flights' world is the scenario's, as their logs' metadata says: an estimator config that
+  // contradicts it (room, field, IMU limits) is an input error naming both.
+  const records::LogMetadata meta = sim::log_metadata(c.scenario);
+  replay::resolve_setup(c.estimate, &meta, nullptr, replay::IrRequest{}, false);
   c.estimate.filter = replay::FilterKind::kFull;
 
   if (root.has("ir_sets") && raw["ir_sets"].IsSequence()) {

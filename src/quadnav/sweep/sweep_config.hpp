@@ -43,9 +43,6 @@ SweepConfig load_sweep_config(const std::string& path);
 SweepConfig load_sweep_config_string(const std::string& yaml, const std::string& source_name,
                                      const std::string& base_dir);
 
-/// The full filter's world as the scenario flies it (the same as `quadnav observe` builds).
-estimation::FullSetup full_setup_from_scenario(const sim::Scenario& scenario);
-
 /// 64-bit FNV-1a as 16 lower-case hex digits.
 std::string fnv1a_hex(const std::string& bytes);
 
