@@ -240,13 +240,15 @@ TEST(Controller, ResetRestoresFreshBehaviour) {
 
 TEST(Controller, UpdateDoesNotAllocate) {
   CascadedController c;
-  const Trajectory traj({{0.0, {0, 0, -1}, 0.0}, {5.0, {1, 1, -1}, 1.0}});
+  CascadedController e(with_loops({}, EstimateLoops{}));  // with the velocity observer and feed-forwards
+  const Trajectory traj({{0.0, {0, 0, -1}, 0.0}, {5.0, {1, 1, -1}, 1.0}}, TrajectoryMode::kMinimumJerk);
   NavState s = at({0.1, 0.2, -0.9}, 0.01, 0.02, 0.03);
   const long before = g_allocations.load();
   double sink = 0.0;
   for (int k = 0; k < 1000; ++k) {
     const Reference ref = traj.sample(k * kDt);
     sink += c.update(s, ref, kDt).rotor_speed_cmd_rad_s.sum();
+    sink += e.update(s, ref, kDt).rotor_speed_cmd_rad_s.sum();
   }
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_TRUE(std::isfinite(sink));

@@ -39,6 +39,7 @@ void validate(const ControllerParams& p) {
   validate(p.x, "controller.x");
   validate(p.y, "controller.y");
   validate(p.z, "controller.z");
+  validate(p.velocity_observer, "controller.velocity_observer");
   validate(p.mixer);
   const double weight_N = p.mass_kg * p.gravity_m_s2;
   if (!(Mixer(p.mixer).max_thrust_N() > weight_N)) {
@@ -62,7 +63,24 @@ CascadedController::CascadedController(const ControllerParams& params)
       z_(altitude_params(params_)),
       roll_(params_.roll),
       pitch_(params_.pitch),
-      yaw_(params_.yaw) {}
+      yaw_(params_.yaw),
+      observer_(params_.velocity_observer, params_.mass_kg, params_.gravity_m_s2) {}
+
+ControllerParams with_loops(const ControllerParams& base, const EstimateLoops& loops) {
+  ControllerParams c = base;
+  c.roll = loops.roll;
+  c.pitch = loops.pitch;
+  c.yaw = loops.yaw;
+  c.x = loops.x;
+  c.y = loops.y;
+  c.z = loops.z;
+  c.x.output_min = c.y.output_min = -base.tilt_limit_rad;
+  c.x.output_max = c.y.output_max = base.tilt_limit_rad;
+  c.velocity_observer = loops.velocity_observer;
+  c.acceleration_feedforward = loops.acceleration_feedforward;
+  c.disturbance_feedforward = loops.disturbance_feedforward;
+  return c;
+}
 
 ControllerOutput CascadedController::update(const NavState& state, const Reference& reference,
                                             double dt_s) {
@@ -77,19 +95,37 @@ ControllerOutput CascadedController::update(const NavState& state, const Referen
   if (!(dt_s > 0.0) || !std::isfinite(dt_s)) {
     throw std::invalid_argument("CascadedController::update: dt_s must be finite and > 0");
   }
+  if (params_.acceleration_feedforward && !reference.acceleration_ned_m_s2.allFinite()) {
+    throw std::invalid_argument("CascadedController::update: Reference acceleration is not finite");
+  }
 
   const double phi = state.euler_rad(math::kPhi);
   const double theta = state.euler_rad(math::kTheta);
   const double psi = state.euler_rad(math::kPsi);
   const Eigen::Vector3d euler_rate = math::euler_rate_matrix(phi, theta) * state.rate_body_rad_s;
   const Eigen::Vector3d pos_err = state.position_ned_m - reference.position_ned_m;
-  const Eigen::Vector3d vel_err = state.velocity_ned_m_s - reference.velocity_ned_m_s;
+  // The D terms' velocity: the NavState's, or the observer's (docs/control.md, "Flying on the estimate").
+  const Eigen::Vector3d& velocity = observer_.enabled()
+                                        ? observer_.update(state.position_ned_m, state.velocity_ned_m_s, dt_s)
+                                        : state.velocity_ned_m_s;
+  const Eigen::Vector3d vel_err = velocity - reference.velocity_ned_m_s;
+  const bool feedforward = params_.acceleration_feedforward;
+  const Eigen::Vector3d& a_ref = reference.acceleration_ned_m_s2;
 
   ControllerOutput out;
 
   // Altitude (4-9) with Table 4-1's positive gains in height h = -z: e_h = -(z - z_d).
   // Vehicle below the target (z > z_d) gives e_h < 0 and r1 > 0: more thrust.
   out.r1_N = z_.update(-pos_err(2), -vel_err(2), dt_s, last_input_saturation_[kU1]);
+  // z_dd = -r1 / m from (4-10) in (3-31): the reference's z_dd needs r1 = -m z_dd.
+  const bool dff = params_.disturbance_feedforward && observer_.enabled();
+  const Eigen::Vector3d& d_obs = observer_.disturbance_ned_m_s2();
+  if (feedforward || dff) {
+    double r1 = out.r1_N;
+    if (feedforward) r1 -= params_.mass_kg * a_ref(2);
+    if (dff) r1 += params_.mass_kg * d_obs(2);
+    out.r1_N = std::clamp(r1, z_.params().output_min, z_.params().output_max);
+  }
   const double cos_tilt = std::max(std::cos(phi) * std::cos(theta), params_.min_cos_tilt);
   const double weight_N = params_.mass_kg * params_.gravity_m_s2;
   out.U(kU1) = (out.r1_N + weight_N) / cos_tilt;  // (4-10), floored denominator
@@ -98,6 +134,14 @@ ControllerOutput CascadedController::update(const NavState& state, const Referen
   // a_north = -g U_x and a_east = g U_y.
   out.u_x = x_.update(pos_err(0), vel_err(0), dt_s);
   out.u_y = y_.update(pos_err(1), vel_err(1), dt_s);
+  if (feedforward) {  // a_n = -g U_x, a_e = g U_y
+    out.u_x -= a_ref(0) / params_.gravity_m_s2;
+    out.u_y += a_ref(1) / params_.gravity_m_s2;
+  }
+  if (dff) {
+    out.u_x += d_obs(0) / params_.gravity_m_s2;
+    out.u_y -= d_obs(1) / params_.gravity_m_s2;
+  }
   // (4-7), (4-8) corrected (the thesis has both sine terms with the wrong sign):
   // a_n = -g (theta cos psi + phi sin psi), a_e = -g (theta sin psi - phi cos psi).
   const double c_psi = std::cos(psi);
@@ -136,6 +180,8 @@ ControllerOutput CascadedController::update(const NavState& state, const Referen
   out.saturated = mixed.saturated;
   out.input_saturation = mixed.input_saturation;
   last_input_saturation_ = mixed.input_saturation;
+  // The thrust the rotors are asked for now drives the observer's prediction to the next tick.
+  if (observer_.enabled()) observer_.set_thrust(out.U_achieved(kU1), state.euler_rad);
   return out;
 }
 
@@ -146,6 +192,7 @@ void CascadedController::reset() {
   roll_.reset();
   pitch_.reset();
   yaw_.reset();
+  observer_.reset();
   last_input_saturation_.fill(Saturation::kNone);
   have_last_attitude_cmd_ = false;
 }

@@ -11,6 +11,7 @@
 #include "quadnav/control/nav_state.hpp"
 #include "quadnav/control/pid.hpp"
 #include "quadnav/control/trajectory.hpp"
+#include "quadnav/control/velocity_observer.hpp"
 #include "quadnav/math/rotation.hpp"
 
 namespace quadnav::control {
@@ -44,8 +45,46 @@ struct ControllerParams {
   double tilt_limit_rad{math::deg_to_rad(20.0)};  // |(phi_d, theta_d)| <= this
   double min_cos_tilt{0.5};  // floor on cos(phi) cos(theta) in (4-10), in (0, 1]
 
+  // Not in the thesis, off here (the Table 4-1 controller flown on the truth); the design for
+  // flying on an estimate (EstimateLoops) turns them on. docs/control.md, "Flying on the estimate".
+  // The velocity of the x, y and z loops' D terms: off = the NavState's velocity.
+  VelocityObserverParams velocity_observer{};
+  // Add the reference's acceleration: U_x += -a_n / g, U_y += a_e / g, r1 += -m a_d (the inverse of
+  // the small-angle maps of (4-5)...(4-10)); non-zero only for minimum-jerk trajectories.
+  bool acceleration_feedforward{false};
+  // Cancel the observer's disturbance acceleration d (needs the observer): U_x += d_n / g,
+  // U_y -= d_e / g, r1 += m d_d.
+  bool disturbance_feedforward{false};
+
   MixerParams mixer{};
 };
+
+/// The loops of the cascade as designed for flying on the in-loop estimate (docs/control.md,
+/// "Flying on the estimate", where the numbers are derived; not in the thesis):
+///   x, y:  PD on the estimated position and the observer's velocity, a critically damped double
+///          pole at -2 rad/s with an ideal inner loop (g Kp = w^2, g Kd = 2 w); no Ki: the
+///          observer's disturbance (the estimate's tilt error times g, 0.1...0.5 Hz) is cancelled
+///          instead, at the observer's 6 rad/s (3 w) rather than at an integrator's slow mode;
+///   roll, pitch: Table 4-1 with Kd doubled and Kp, Ki by 4/3 (Ki/Kp kept at 1/3): 24 deg of
+///          phase lag at 2 rad/s instead of 36, and damping left for the simplified model;
+///   yaw, z: Table 4-1 (z with the observer's velocity and disturbance);
+///   the reference's acceleration fed forward.
+struct EstimateLoops {
+  static constexpr double kAttitudeBand = ControllerParams::kAttitudeBand;
+  PidParams roll{.kp = 1.2, .ki = 0.4, .kd = 0.4, .integral_limit = 0.5, .integral_band = kAttitudeBand};
+  PidParams pitch{.kp = 1.2, .ki = 0.4, .kd = 0.4, .integral_limit = 0.5, .integral_band = kAttitudeBand};
+  PidParams yaw{.kp = 0.06, .ki = 0.01, .kd = 0.02, .integral_limit = 1.0, .integral_band = kAttitudeBand};
+  PidParams x{.kp = -0.408, .ki = 0.0, .kd = -0.408, .integral_limit = 1.0};
+  PidParams y{.kp = 0.408, .ki = 0.0, .kd = 0.408, .integral_limit = 1.0};
+  PidParams z{.kp = 8.0, .ki = 0.5, .kd = 10.0, .integral_limit = 2.0, .integral_band = 0.1};
+  VelocityObserverParams velocity_observer{.bandwidth_rad_s = 6.0};
+  bool acceleration_feedforward{true};
+  bool disturbance_feedforward{true};
+};
+
+/// `base` (its vehicle numbers, limits and mixer) with the loops of `loops`; the x and y output
+/// limits are base's tilt limit, as for the Table 4-1 loops.
+ControllerParams with_loops(const ControllerParams& base, const EstimateLoops& loops);
 
 /// Throws std::invalid_argument naming the field.
 void validate(const ControllerParams& params);
@@ -82,11 +121,13 @@ class CascadedController {
   [[nodiscard]] const Pid& pid(Loop loop) const;
   [[nodiscard]] const ControllerParams& params() const { return params_; }
   [[nodiscard]] const Mixer& mixer() const { return mixer_; }
+  [[nodiscard]] const VelocityObserver& velocity_observer() const { return observer_; }
 
  private:
   ControllerParams params_;
   Mixer mixer_;
   Pid x_, y_, z_, roll_, pitch_, yaw_;
+  VelocityObserver observer_;
   // The mixer's cuts of the last step, fed back to the attitude and altitude integrators.
   double last_phi_d_{0.0};
   double last_theta_d_{0.0};
