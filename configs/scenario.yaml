@@ -79,6 +79,21 @@ controller:                   # Table 4-1; e = x - x_d, u = -kp e - ki int(e) - 
   rotor_speed_max_rad_s: 600.0
   use_model_hover_factors: true  # mixer b, d = the flown model's hover thrust/drag factors (complete
                                  # model: 1.5 % above A-1's b); false = A-1's b and d as printed
+  on_estimate:                # the loops flown with fly_on: estimate instead of the Table 4-1 ones above (not in
+                              # the thesis; docs/control.md "Flying on the estimate"); vehicle numbers, tilt limit,
+                              # min_cos_tilt and rotor limits are the ones above. Every key optional.
+    enabled: true             # false: fly the Table 4-1 loops above on the estimate too (0.41 m RMS on the default flight)
+    roll:  {kp: 1.2,    ki: 0.4,  kd: 0.4,    integral_limit: 0.5, integral_band: 0.017453292519943295}  # Table 4-1, Kd x2
+    pitch: {kp: 1.2,    ki: 0.4,  kd: 0.4,    integral_limit: 0.5, integral_band: 0.017453292519943295}
+    yaw:   {kp: 0.06,   ki: 0.01, kd: 0.02,   integral_limit: 1.0, integral_band: 0.017453292519943295}  # Table 4-1
+    x:     {kp: -0.408, ki: 0.0,  kd: -0.408, integral_limit: 1.0, integral_band: .inf}  # double pole at -2 rad/s
+    y:     {kp: 0.408,  ki: 0.0,  kd: 0.408,  integral_limit: 1.0, integral_band: .inf}
+    z:     {kp: 8.0,    ki: 0.5,  kd: 10.0,   integral_limit: 2.0, integral_band: 0.1}   # Table 4-1
+    velocity_observer:
+      bandwidth_rad_s: 6.0    # >= 0 [rad/s]: the D terms' velocity from the estimated position and the commanded
+                              # thrust (triple pole at exp(-6 dt)); 0 = the estimate's velocity as it is
+    acceleration_feedforward: true  # add the trajectory's acceleration (minimum_jerk) to U_x, U_y, r1
+    disturbance_feedforward: true   # cancel the observer's disturbance (the estimate's tilt error times g, ...)
 
 initial:
   position_ned_m: [1.5, 1.5, -0.3]   # [m] inside the room

@@ -92,6 +92,9 @@ Trace trace(Simulator& sim) {
 TEST(FlyOnEstimate, DefaultFlightCompletesWithinTheMeasuredBounds) {
   const FlightSummary truth_flown = fly(default_scenario(), "");
   const FlightSummary est = fly(on_estimate(), "");
+  Scenario table41 = on_estimate();
+  table41.controller_on_estimate.enabled = false;  // the Table 4-1 loops on the estimate (the first version)
+  const FlightSummary old = fly(table41, "");
   RecordProperty("truth_flown_tracking_rms_m", std::to_string(truth_flown.tracking_rms_m));
   RecordProperty("truth_flown_tracking_max_m", std::to_string(truth_flown.tracking_max_m));
   RecordProperty("estimate_flown_tracking_rms_m", std::to_string(est.tracking_rms_m));
@@ -101,25 +104,36 @@ TEST(FlyOnEstimate, DefaultFlightCompletesWithinTheMeasuredBounds) {
   RecordProperty("estimate_attitude_rmse_deg", std::to_string(math::rad_to_deg(est.estimate_attitude_rmse_rad)));
   RecordProperty("estimate_attitude_max_deg", std::to_string(math::rad_to_deg(est.estimate_attitude_max_rad)));
   RecordProperty("final_error_m", std::to_string(est.final_error_m));
-  std::printf("figure: truth-flown tracking rms %.4f m max %.4f m | estimate-flown tracking rms %.4f m max %.4f m, "
-              "final %.4f m | estimate rmse %.4f m (max %.4f m), %.3f deg (max %.3f deg) | saturated %llu\n",
-              truth_flown.tracking_rms_m, truth_flown.tracking_max_m, est.tracking_rms_m, est.tracking_max_m,
-              est.final_error_m, est.estimate_position_rmse_m, est.estimate_position_max_m,
+  std::printf("figure: truth-flown tracking rms %.4f m max %.4f m final %.4f m | estimate-flown tracking rms %.4f m max "
+              "%.4f m, final %.4f m | estimate rmse %.4f m (max %.4f m), %.3f deg (max %.3f deg) | saturated %llu\n",
+              truth_flown.tracking_rms_m, truth_flown.tracking_max_m, truth_flown.final_error_m, est.tracking_rms_m,
+              est.tracking_max_m, est.final_error_m, est.estimate_position_rmse_m, est.estimate_position_max_m,
               math::rad_to_deg(est.estimate_attitude_rmse_rad), math::rad_to_deg(est.estimate_attitude_max_rad),
               static_cast<unsigned long long>(est.saturated_ticks));
+  std::printf("figure: Table 4-1 loops on the estimate (controller.on_estimate.enabled: false): tracking rms %.4f m max "
+              "%.4f m final %.4f m | estimate rmse %.4f m, %.3f deg | saturated %llu\n",
+              old.tracking_rms_m, old.tracking_max_m, old.final_error_m, old.estimate_position_rmse_m,
+              math::rad_to_deg(old.estimate_attitude_rmse_rad), static_cast<unsigned long long>(old.saturated_ticks));
   EXPECT_EQ(est.hold_us, 1'000'000u);
   EXPECT_EQ(est.controller_ticks, truth_flown.controller_ticks);  // the same 60 s flown after the hold
   EXPECT_EQ(est.estimate_scored_rows, 6001u);
   EXPECT_GT(est.estimate_rows, 6000u);
-  // Measured (seed 1): tracking rms 0.409 m, max 0.938 m, final 0.082 m; estimate 0.038 m, 1.23 deg.
-  // The truth-flown flight: 0.047 m, 0.107 m. docs/control.md, "Flying on the estimate", says why.
-  EXPECT_LT(est.tracking_rms_m, 0.6);
-  EXPECT_LT(est.tracking_max_m, 1.3);
-  EXPECT_LT(est.final_error_m, 0.2);
+  // The thesis reproduction, untouched: 0.047 m, 0.107 m, 0.017 m.
+  EXPECT_NEAR(truth_flown.tracking_rms_m, 0.047, 0.0005);
+  EXPECT_NEAR(truth_flown.tracking_max_m, 0.107, 0.0005);
+  EXPECT_NEAR(truth_flown.final_error_m, 0.017, 0.0005);
+  // Issue 16 item 1: <= 0.10 m RMS on the estimate (measured 0.074 m, max 0.216 m, final 0.020 m;
+  // estimate 0.038 m, 1.03 deg); the Table 4-1 loops lose 0.409 m. docs/control.md says why.
+  EXPECT_LE(est.tracking_rms_m, 0.10);
+  EXPECT_LT(est.tracking_max_m, 0.30);
+  EXPECT_LT(est.final_error_m, 0.10);
   EXPECT_LT(est.estimate_position_rmse_m, 0.06);
   EXPECT_LT(est.estimate_position_max_m, 0.15);
   EXPECT_LT(math::rad_to_deg(est.estimate_attitude_rmse_rad), 1.6);
   EXPECT_GT(est.tracking_rms_m, truth_flown.tracking_rms_m);  // the estimate's error is flown too
+  EXPECT_NEAR(old.tracking_rms_m, 0.409, 0.002);
+  EXPECT_NEAR(old.tracking_max_m, 0.938, 0.002);
+  EXPECT_LT(est.tracking_rms_m, 0.25 * old.tracking_rms_m);
 }
 
 TEST(FlyOnEstimate, HoldKeepsTheVehicleStillAndDelaysTheFlight) {
@@ -180,6 +194,57 @@ TEST(FlyOnEstimate, TheEstimatorBlockDoesNotTouchATruthFlight) {
   fly(b, (base / "b").string());
   for (const char* f : {"truth.csv", "commands.csv", "sensors.csv"}) EXPECT_EQ(slurp(base / "a" / f), slurp(base / "b" / f)) << f;
   EXPECT_FALSE(fs::exists(base / "a" / "estimate.csv"));
+  fs::remove_all(base);
+}
+
+TEST(FlyOnEstimate, TheOnEstimateLoopsDoNotTouchATruthFlight) {
+  Scenario a = default_scenario();
+  a.duration_s = 5.0;
+  Scenario b = a;
+  b.controller_on_estimate.loops.x.kp = -3.0;
+  b.controller_on_estimate.loops.velocity_observer.bandwidth_rad_s = 20.0;
+  b.controller_on_estimate.loops.disturbance_feedforward = false;
+  const fs::path base = fresh_dir("truth_loops_untouched");
+  fs::create_directories(base / "a");
+  fs::create_directories(base / "b");
+  fly(a, (base / "a").string());
+  fly(b, (base / "b").string());
+  for (const char* f : {"truth.csv", "commands.csv", "sensors.csv"}) EXPECT_EQ(slurp(base / "a" / f), slurp(base / "b" / f)) << f;
+  fs::remove_all(base);
+}
+
+TEST(FlyOnEstimate, OnEstimateLoopsAreFlownAndCanBeSwitchedOff) {
+  // The same sensors (seed), different loops: the flights differ from the first controller tick on.
+  Scenario a = on_estimate(3.0);
+  Scenario b = a;
+  b.controller_on_estimate.enabled = false;
+  Scenario c = b;
+  c.controller_on_estimate.loops.x.kp = -3.0;  // not flown while disabled
+  Simulator sa(a, std::make_unique<EstimatorSource>(estimator_source_config(a)));
+  Simulator sb(b, std::make_unique<EstimatorSource>(estimator_source_config(b)));
+  Simulator sc(c, std::make_unique<EstimatorSource>(estimator_source_config(c)));
+  const Trace ta = trace(sa), tb = trace(sb), tc = trace(sc);
+  ASSERT_EQ(ta.command.size(), tb.command.size());
+  EXPECT_NE(ta.command[1], tb.command[1]);
+  ASSERT_EQ(tb.command.size(), tc.command.size());
+  for (std::size_t i = 0; i < tb.command.size(); ++i) ASSERT_EQ(tb.command[i], tc.command[i]) << i;
+}
+
+TEST(FlyOnEstimate, TemplateFlownOnTheEstimateIsTheBuiltInDefault) {
+  // configs/scenario.yaml's controller.on_estimate block holds the design's numbers: flown on the
+  // estimate, the template and the built-in default fly the same flight, bit for bit.
+  Scenario f = load_scenario(std::string(QUADNAV_SOURCE_DIR) + "/configs/scenario.yaml");
+  Scenario b = default_scenario();
+  f.fly_on = b.fly_on = FlyOn::kEstimate;
+  f.duration_s = b.duration_s = 10.0;
+  const fs::path base = fresh_dir("template_on_estimate");
+  fs::create_directories(base / "file");
+  fs::create_directories(base / "builtin");
+  fly(f, (base / "file").string());
+  fly(b, (base / "builtin").string());
+  for (const char* name : {"truth.csv", "commands.csv", "estimate.csv"}) {
+    EXPECT_EQ(slurp(base / "file" / name), slurp(base / "builtin" / name)) << name;
+  }
   fs::remove_all(base);
 }
 
@@ -276,8 +341,14 @@ TEST(FlyOnEstimate, FlyWritesEstimateCsvWithTheColumnsOfQuadnavEstimate) {
 // The fault handling of `quadnav estimate` runs in the loop too: X1 and Y1 read 9 m (outside the
 // 4 m room) for 0.4 s from 5 s after the release; with `imu_gap` the IMU also drops out for 0.2 s
 // from 9 s (a gap for the IMU guard).
+// Flown with the Table 4-1 loops (controller.on_estimate.enabled: false), the loops the figures of
+// docs/reliability.md were measured with: whether the estimate, reset while the 9-m readings go on,
+// stays inside the room until they end depends on when the reset falls, not on the vehicle (it
+// moves by centimetres); with the estimate loops the reset falls 43 ms earlier and the estimate is
+// dragged out again (FlyOnEstimateDesign.SupervisedFaultsEndOnTheEstimateNotTheVehicle).
 Scenario with_faults(bool supervisor, bool imu_gap = false) {
   Scenario s = on_estimate(14.0);
+  s.controller_on_estimate.enabled = false;
   sensors::Fault ir;
   ir.type = sensors::FaultType::kIrOutOfRange;
   ir.start_s = 5.0;
@@ -424,6 +495,32 @@ TEST(FlyOnEstimateScenario, KeysAreRead) {
   EXPECT_TRUE(c.tuning.ir_gates[5].enabled);
   EXPECT_FALSE(c.faults.supervisor.enabled);
   EXPECT_DOUBLE_EQ(c.tuning.imu_guard.nominal_period_s, 0.01);  // the gyro's 100 Hz
+  EXPECT_TRUE(d.controller_on_estimate.enabled);
+  EXPECT_EQ(d.controller_on_estimate.loops.velocity_observer.bandwidth_rad_s, 6.0);
+  const Scenario l = load_scenario_string(std::string(kMinimal) +
+                                              "controller:\n"
+                                              "  tilt_limit_deg: 15\n"
+                                              "  on_estimate:\n"
+                                              "    enabled: false\n"
+                                              "    x: {kp: -0.5, kd: -0.3}\n"
+                                              "    pitch: {kp: 1.5, ki: 0.5, kd: 0.45, integral_band: .inf}\n"
+                                              "    velocity_observer: {bandwidth_rad_s: 4.5}\n"
+                                              "    acceleration_feedforward: false\n"
+                                              "    disturbance_feedforward: false\n",
+                                          "loops.yaml");
+  const EstimateControllerOptions& e = l.controller_on_estimate;
+  EXPECT_FALSE(e.enabled);
+  EXPECT_EQ(e.loops.x.kp, -0.5);
+  EXPECT_EQ(e.loops.x.kd, -0.3);
+  EXPECT_EQ(e.loops.x.ki, 0.0);
+  EXPECT_EQ(e.loops.y.kp, control::EstimateLoops{}.y.kp);  // untouched keys keep the design
+  EXPECT_EQ(e.loops.pitch.kd, 0.45);
+  EXPECT_TRUE(std::isinf(e.loops.pitch.integral_band));
+  EXPECT_EQ(e.loops.velocity_observer.bandwidth_rad_s, 4.5);
+  EXPECT_FALSE(e.loops.acceleration_feedforward);
+  EXPECT_FALSE(e.loops.disturbance_feedforward);
+  const control::ControllerParams flown = control::with_loops(l.controller, e.loops);
+  EXPECT_EQ(flown.x.output_max, math::deg_to_rad(15.0));  // the shared tilt limit
   const Scenario f = load_scenario_string(std::string(kMinimal) +
                                               "estimator:\n"
                                               "  faults: {ir_max_m: 5.5, supervisor: {enabled: true, room_margin_m: 0.3}}\n"
@@ -476,7 +573,19 @@ INSTANTIATE_TEST_SUITE_P(
                              "estimator.faults.ir_max_m", 8},
                       BadKey{"supervisor_key", "estimator:\n  faults:\n    supervisor: {enable: true}\n",
                              "estimator.faults.supervisor.enable", 7},
-                      BadKey{"guard_type", "estimator:\n  imu_guard:\n    enabled: often\n", "estimator.imu_guard.enabled", 7}),
+                      BadKey{"guard_type", "estimator:\n  imu_guard:\n    enabled: often\n", "estimator.imu_guard.enabled", 7},
+                      BadKey{"loops_key", "controller:\n  on_estimate:\n    x: {kp: 1, kdd: 2}\n",
+                             "controller.on_estimate.x.kdd", 7},
+                      BadKey{"loops_enabled", "controller:\n  on_estimate:\n    enabled: sometimes\n",
+                             "controller.on_estimate.enabled", 7},
+                      BadKey{"loops_gain_nan", "controller:\n  on_estimate:\n    roll: {kd: .nan}\n",
+                             "controller.on_estimate.roll.kd", 7},
+                      BadKey{"observer_negative", "controller:\n  on_estimate:\n    velocity_observer: {bandwidth_rad_s: -1}\n",
+                             "controller.on_estimate.velocity_observer.bandwidth_rad_s", 7},
+                      BadKey{"observer_key", "controller:\n  on_estimate:\n    velocity_observer: {thrust_lag_s: 0.08}\n",
+                             "controller.on_estimate.velocity_observer.thrust_lag_s", 7},
+                      BadKey{"feedforward_type", "controller:\n  on_estimate:\n    disturbance_feedforward: 2\n",
+                             "controller.on_estimate.disturbance_feedforward", 7}),
     [](const ::testing::TestParamInfo<BadKey>& p) { return std::string(p.param.name); });
 
 }  // namespace

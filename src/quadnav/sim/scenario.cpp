@@ -111,6 +111,23 @@ void read_controller(const ConfigNode& n, control::ControllerParams& c) {
   c.x.output_max = c.y.output_max = c.tilt_limit_rad;
 }
 
+// controller.on_estimate: the loops flown with fly_on: estimate.
+void read_on_estimate(const ConfigNode& n, EstimateControllerOptions& e) {
+  n.read_bool("enabled", e.enabled);
+  control::EstimateLoops& l = e.loops;
+  read_pid(n, "roll", l.roll);
+  read_pid(n, "pitch", l.pitch);
+  read_pid(n, "yaw", l.yaw);
+  read_pid(n, "x", l.x);
+  read_pid(n, "y", l.y);
+  read_pid(n, "z", l.z);
+  if (const auto o = n.optional_child("velocity_observer")) {
+    o->read_double("bandwidth_rad_s", l.velocity_observer.bandwidth_rad_s, Range::non_negative());
+  }
+  n.read_bool("acceleration_feedforward", l.acceleration_feedforward);
+  n.read_bool("disturbance_feedforward", l.disturbance_feedforward);
+}
+
 void read_channel(const ConfigNode& n, sensors::IrChannel& ch) {
   n.read_double("rate_hz", ch.rate_hz, Range::positive());
   n.read_double("min_range_m", ch.min_range_m, Range::non_negative());
@@ -331,6 +348,7 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
   if (const auto c = root.optional_child("controller")) {
     read_controller(*c, s.controller);
     c->read_bool("use_model_hover_factors", s.controller_uses_model_hover_factors);
+    if (const auto e = c->optional_child("on_estimate")) read_on_estimate(*e, s.controller_on_estimate);
   }
   if (const auto i = root.optional_child("initial")) read_initial(*i, s.initial);
   if (const auto sn = root.optional_child("sensors")) read_sensors(*sn, s.sensors);
@@ -412,6 +430,7 @@ Scenario default_scenario() {
 void validate(const Scenario& s) {
   s.vehicle.validate();
   control::validate(s.controller);
+  control::validate(control::with_loops(s.controller, s.controller_on_estimate.loops));
   sensors::validate(s.sensors);
   if (!(s.duration_s > 0.0) || !std::isfinite(s.duration_s)) throw std::invalid_argument("duration_s must be > 0");
   if (!(s.rates.physics_hz > 0.0) || !(s.rates.controller_hz > 0.0) || !(s.rates.log_hz > 0.0)) {

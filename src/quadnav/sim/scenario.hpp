@@ -71,6 +71,14 @@ struct InLoopEstimatorOptions {
   estimation::UkfOptions ukf{};
 };
 
+/// The loops flown with FlyOn::kEstimate (scenario key `controller.on_estimate`, docs/control.md
+/// "Flying on the estimate"). The vehicle numbers, tilt limit, thrust floor and rotor limits are
+/// `controller`'s.
+struct EstimateControllerOptions {
+  bool enabled{true};              // false: the `controller` loops (Table 4-1) are flown on the estimate too
+  control::EstimateLoops loops{};  // the design for the estimate
+};
+
 struct Scenario {
   std::string name{"default-flight"};
   std::string source{"built-in"};  // file it came from
@@ -80,6 +88,7 @@ struct Scenario {
   math::Room room{};
   vehicle::VehicleParams vehicle{};
   control::ControllerParams controller{};
+  EstimateControllerOptions controller_on_estimate{};  // the loops flown when fly_on is kEstimate
   // The controller's thrust and drag factors b, d (3-35, 3-36) are the hover factors of the model
   // being flown (for the complete model T_BET(Omega_H)/Omega_H^2, 1.5 % above App. A-1's b), as a
   // thrust-stand identification would give; false: App. A-1's printed b and d.

@@ -11,7 +11,9 @@ namespace quadnav::sim {
 namespace {
 
 control::ControllerParams controller_params_for(const Scenario& s) {
-  control::ControllerParams c = s.controller;
+  // Flown on the estimate: the loops designed for it (docs/control.md, "Flying on the estimate").
+  const bool estimate_loops = s.fly_on == FlyOn::kEstimate && s.controller_on_estimate.enabled;
+  control::ControllerParams c = estimate_loops ? control::with_loops(s.controller, s.controller_on_estimate.loops) : s.controller;
   // The controller knows the vehicle only through these numbers (docs/architecture.md).
   c.mass_kg = s.vehicle.mass_kg;
   c.gravity_m_s2 = s.vehicle.gravity_m_s2;
