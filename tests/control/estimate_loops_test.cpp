@@ -229,9 +229,9 @@ TEST(EstimateLoops, PositionLoopIsACriticallyDampedDoublePoleAtTwoRadPerSecond) 
 }
 
 // Roll/pitch loop: plant J' s (s + c)(tau s + 1) theta = U, J' = I / (l k) with the rotor-speed
-// lag tau = 0.085 s (docs/model.md) and, for the complete model, the rotor damping c = 10.57 1/s
-// and effectiveness k = 0.927 identified from a flight (tools/flyon_analysis.py plant); the
-// simplified model has c = 0, k = 1. Closed loop with the PID on the error:
+// lag tau = 0.085 s (docs/model.md) and, for the complete model, the rotor damping c = 10.6 1/s
+// and effectiveness k = 0.946 identified on the default flight flown on the estimate with the
+// Table 4-1 loops (tools/flyon_analysis.py plant); the simplified model has c = 0, k = 1. Closed loop with the PID on the error:
 //   J' tau s^4 + J'(1 + c tau) s^3 + (J' c + Kd) s^2 + Kp s + Ki.
 struct InnerLoop {
   double min_damping;
@@ -261,7 +261,7 @@ InnerLoop inner_loop(const PidParams& pid, double c, double k) {
 
 TEST(EstimateLoops, InnerLoopLagsLessAtThePositionBandwidthAndStaysDampedWithoutRotorDamping) {
   const PidParams t41 = ControllerParams{}.pitch, est = EstimateLoops{}.pitch;
-  const InnerLoop t41_c = inner_loop(t41, 10.57, 0.927), est_c = inner_loop(est, 10.57, 0.927);
+  const InnerLoop t41_c = inner_loop(t41, 10.6, 0.946), est_c = inner_loop(est, 10.6, 0.946);
   const InnerLoop t41_s = inner_loop(t41, 0.0, 1.0), est_s = inner_loop(est, 0.0, 1.0);
   std::printf("figure: pitch loop, complete model: phase lag at 2 rad/s %.1f deg (Table 4-1) -> %.1f deg; "
               "least damping %.2f -> %.2f | simplified model: least damping %.2f -> %.2f\n",

@@ -236,9 +236,134 @@ TEST(FlyOnEstimateDesign, EachPartOfTheDesignTakenOut) {
   for (std::size_t i = 1; i < rms.size(); ++i) EXPECT_GT(rms[i], rms[0] * 1.05) << cases[i].name;
 }
 
+// Why the x/y pair is critically damped: with zeta = 0.8 (Kd = 2 0.8 w / g, otherwise the same) some
+// seeds meet an estimate transient that the less damped loop follows further (seed 6: a tilt error
+// of 5...7 deg near the floor at the end of the landing). Seeds 1-40.
+TEST(FlyOnEstimateDesign, CriticalDampingAgainstEstimateTransients) {
+  double worst[2] = {0.0, 0.0}, mean[2] = {0.0, 0.0}, worst_max[2] = {0.0, 0.0};
+  int over[2] = {0, 0};
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    for (int k = 0; k < 2; ++k) {
+      Scenario s = on_estimate(seed, true);
+      if (k == 1) {
+        s.controller_on_estimate.loops.x.kd = -2.0 * 0.8 * 2.0 / 9.806;
+        s.controller_on_estimate.loops.y.kd = 2.0 * 0.8 * 2.0 / 9.806;
+      }
+      const FlightSummary f = fly(s, "");
+      worst[k] = std::max(worst[k], f.tracking_rms_m);
+      worst_max[k] = std::max(worst_max[k], f.tracking_max_m);
+      mean[k] += f.tracking_rms_m / 40.0;
+      if (f.tracking_rms_m > 0.09) ++over[k];
+    }
+  }
+  for (int k = 0; k < 2; ++k) {
+    std::printf("figure: %s, seeds 1-40: tracking rms mean %.3f m, worst %.3f m, %d above 0.09 m; worst max %.3f m\n",
+                k == 0 ? "zeta 1 (the design)" : "zeta 0.8", mean[k], worst[k], over[k], worst_max[k]);
+  }
+  EXPECT_LE(worst[0], 0.09);
+  EXPECT_LT(worst_max[0], worst_max[1]);
+}
+
+// Control activity of a flight: the tilt command's change per tick, the differential inputs U2, U3,
+// the motor saturation; and its tracking.
+struct Activity {
+  double tilt_step_deg{0.0}, u23_N{0.0}, rms_m{0.0};
+  std::uint64_t saturated{0}, ticks{0};
+};
+
+Activity measure(const Scenario& s) {
+  std::unique_ptr<StateSource> src;
+  if (s.fly_on == FlyOn::kEstimate) src = std::make_unique<EstimatorSource>(estimator_source_config(s));
+  Simulator sim(s, std::move(src));
+  Activity a;
+  double last_phi = 0.0, last_theta = 0.0, sq_step = 0.0, sq_u = 0.0, sq_e = 0.0;
+  std::uint64_t tracked = 0;
+  SimObservers obs;
+  obs.command = [&](const CommandRecord& r) {
+    if (a.ticks > 0) {
+      const double dp = r.output.phi_d - last_phi, dt = r.output.theta_d - last_theta;
+      sq_step += dp * dp + dt * dt;
+    }
+    last_phi = r.output.phi_d;
+    last_theta = r.output.theta_d;
+    sq_u += r.output.U(1) * r.output.U(1) + r.output.U(2) * r.output.U(2);
+    ++a.ticks;
+  };
+  obs.truth = [&](std::uint64_t time_us, const vehicle::VehicleState& x, const sensors::SensorSample&) {
+    if (time_us < sim.hold_us()) return;
+    const double e = (x.position_ned_m - sim.trajectory().sample(static_cast<double>(time_us) * 1e-6).position_ned_m).norm();
+    sq_e += e * e;
+    ++tracked;
+  };
+  sim.run(obs);
+  a.tilt_step_deg = math::rad_to_deg(std::sqrt(sq_step / (2.0 * static_cast<double>(a.ticks - 1))));
+  a.u23_N = std::sqrt(sq_u / (2.0 * static_cast<double>(a.ticks)));
+  a.saturated = sim.saturated_ticks();
+  a.rms_m = std::sqrt(sq_e / static_cast<double>(tracked));
+  return a;
+}
+
+void add(Activity& sum, const Activity& a, double weight) {
+  sum.tilt_step_deg += a.tilt_step_deg * weight;
+  sum.u23_N += a.u23_N * weight;
+  sum.rms_m += a.rms_m * weight;
+  sum.saturated += a.saturated;
+  sum.ticks += a.ticks;
+}
+
+// What the design costs (seeds 1-4, default flight).
+TEST(FlyOnEstimateDesign, ControlActivity) {
+  Activity sum[3];
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    Scenario truth = on_estimate(seed, false);
+    truth.fly_on = FlyOn::kTruth;
+    add(sum[0], measure(truth), 0.25);
+    add(sum[1], measure(on_estimate(seed, false)), 0.25);
+    add(sum[2], measure(on_estimate(seed, true)), 0.25);
+  }
+  const char* names[3] = {"Table 4-1 loops on the truth", "Table 4-1 loops on the estimate", "estimate loops"};
+  for (int i = 0; i < 3; ++i) {
+    std::printf("figure: %-32s seeds 1-4: rms %.3f m; tilt command change per tick rms %.3f deg, U2/U3 rms %.3f N, "
+                "motor saturation %llu of %llu ticks\n",
+                names[i], sum[i].rms_m, sum[i].tilt_step_deg, sum[i].u23_N,
+                static_cast<unsigned long long>(sum[i].saturated), static_cast<unsigned long long>(sum[i].ticks));
+  }
+  EXPECT_LT(sum[2].saturated, sum[2].ticks / 1000);  // < 0.1 % of the ticks
+  EXPECT_LT(sum[2].u23_N, 0.5);
+}
+
+// The bandwidths: tracking against activity for the position pole w (zeta 1) and the observer's
+// bandwidth w_o around the design's 2 and 6 rad/s (seeds 1-2).
+TEST(FlyOnEstimateDesign, BandwidthTradeOff) {
+  for (const double w : {1.5, 2.0, 2.5}) {
+    for (const double wo : {4.0, 6.0, 8.0}) {
+      Activity sum;
+      for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+        Scenario s = on_estimate(seed, true);
+        control::EstimateLoops& l = s.controller_on_estimate.loops;
+        l.x.kp = -w * w / 9.806;
+        l.x.kd = -2.0 * w / 9.806;
+        l.y.kp = -l.x.kp;
+        l.y.kd = -l.x.kd;
+        l.velocity_observer.bandwidth_rad_s = wo;
+        add(sum, measure(s), 0.5);
+      }
+      std::printf("figure: w %.1f rad/s, w_o %.0f rad/s: seeds 1-2 rms %.3f m; tilt change per tick %.3f deg, U2/U3 rms "
+                  "%.3f N, saturation %llu ticks\n",
+                  w, wo, sum.rms_m, sum.tilt_step_deg, sum.u23_N, static_cast<unsigned long long>(sum.saturated));
+      if (w == 2.0 && wo == 6.0) {
+        EXPECT_LE(sum.rms_m, 0.075);
+      }
+      if (w == 1.5 && wo == 4.0) {
+        EXPECT_GT(sum.rms_m, 0.10);  // too slow for the tilt error
+      }
+    }
+  }
+}
+
 // Flights other than the default one, on the truth, with Table 4-1 on the estimate and with the
 // estimate loops (seeds 1-3): a faster tour, minimum-jerk waypoints (the acceleration feed-forward),
-// 90 and 180 deg headings, the simplified vehicle model (no rotor damping).
+// 90 and 180 deg headings, the simplified vehicle model (no rotor damping), the sigma-point filter.
 Scenario variant(const std::string& name, std::uint64_t seed, int design) {
   Scenario s = on_estimate(seed, design == 2);
   if (design == 0) s.fly_on = FlyOn::kTruth;
@@ -255,12 +380,14 @@ Scenario variant(const std::string& name, std::uint64_t seed, int design) {
                    {55, {2, 2, -1.0}, 0}};
   } else if (name == "simplified") {
     s.vehicle.fidelity = vehicle::ModelFidelity::kSimplified;
+  } else if (name == "ukf") {
+    s.estimator.engine = estimation::FilterEngine::kUkf;
   }
   return s;
 }
 
 TEST(FlyOnEstimateDesign, OtherFlights) {
-  for (const char* name : {"fast", "minimum_jerk", "headings", "simplified"}) {
+  for (const char* name : {"fast", "minimum_jerk", "headings", "simplified", "ukf"}) {
     double rms[3] = {0, 0, 0}, max[3] = {0, 0, 0};
     for (int design = 0; design < 3; ++design) {
       for (std::uint64_t seed = 1; seed <= 3; ++seed) {
