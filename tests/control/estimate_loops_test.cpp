@@ -264,9 +264,10 @@ TEST(EstimateLoops, InnerLoopLagsLessAtThePositionBandwidthAndStaysDampedWithout
   const InnerLoop t41_c = inner_loop(t41, 10.6, 0.946), est_c = inner_loop(est, 10.6, 0.946);
   const InnerLoop t41_s = inner_loop(t41, 0.0, 1.0), est_s = inner_loop(est, 0.0, 1.0);
   std::printf("figure: pitch loop, complete model: phase lag at 2 rad/s %.1f deg (Table 4-1) -> %.1f deg; "
-              "least damping %.2f -> %.2f | simplified model: least damping %.2f -> %.2f\n",
-              t41_c.phase_lag_deg_at_2, est_c.phase_lag_deg_at_2, t41_c.min_damping, est_c.min_damping,
-              t41_s.min_damping, est_s.min_damping);
+              "slowest pole above 1 rad/s %.2f -> %.2f 1/s; least damping %.2f -> %.2f | simplified model: least "
+              "damping %.2f -> %.2f\n",
+              t41_c.phase_lag_deg_at_2, est_c.phase_lag_deg_at_2, t41_c.slowest_fast_pole, est_c.slowest_fast_pole,
+              t41_c.min_damping, est_c.min_damping, t41_s.min_damping, est_s.min_damping);
   EXPECT_GT(t41_c.phase_lag_deg_at_2, 34.0);
   EXPECT_LT(est_c.phase_lag_deg_at_2, 25.0);
   EXPECT_GT(est_c.min_damping, 0.6);

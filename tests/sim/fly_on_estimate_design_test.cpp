@@ -417,6 +417,46 @@ TEST(FlyOnEstimateDesign, OtherFlights) {
   EXPECT_LT(with, 0.95 * without);
 }
 
+// Why the roll/pitch gains stop at 1.2 / 0.4 / 0.4: 2 / 0.6 / 0.4 flies the complete model no better
+// and, on the simplified model (no rotor damping, docs/model.md), oscillates until the estimate
+// leaves the room (seeds 1-2).
+TEST(FlyOnEstimateDesign, SimplifiedModelNeedsTheInnerLoopDamping) {
+  for (const bool simplified : {false, true}) {
+    double rms[2] = {0.0, 0.0};
+    int stopped[2] = {0, 0};
+    for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+      for (int k = 0; k < 2; ++k) {
+        Scenario s = on_estimate(seed, true);
+        if (simplified) s.vehicle.fidelity = vehicle::ModelFidelity::kSimplified;
+        if (k == 1) {
+          for (control::PidParams* p : {&s.controller_on_estimate.loops.roll, &s.controller_on_estimate.loops.pitch}) {
+            p->kp = 2.0;
+            p->ki = 0.6;
+            p->kd = 0.4;
+          }
+        }
+        try {
+          rms[k] += fly(s, "").tracking_rms_m;
+        } catch (const EstimatorDiverged&) {
+          ++stopped[k];
+        }
+      }
+    }
+    const double mean0 = rms[0] / 2.0;
+    const double mean1 = stopped[1] == 2 ? 0.0 : rms[1] / (2.0 - stopped[1]);
+    std::printf("figure: %s model, seeds 1-2: roll/pitch 1.2/0.4/0.4 (the design) rms %.3f m, %d stopped | 2/0.6/0.4 "
+                "rms %.3f m (of those completed), %d stopped\n",
+                simplified ? "simplified" : "complete", mean0, stopped[0], mean1, stopped[1]);
+    EXPECT_EQ(stopped[0], 0);
+    EXPECT_LE(mean0, 0.085);
+    if (simplified) {
+      EXPECT_EQ(stopped[1], 2);
+    } else {
+      EXPECT_GT(mean1, 0.95 * mean0);  // no better on the complete model
+    }
+  }
+}
+
 // X1 and Y1 read 9 m (outside the 4-m room) for 0.4 s at one of 8 start times; the supervisor
 // resets the filter while the readings go on. Per loop set: the flights that complete, and the
 // furthest the vehicle got from its reference before the run completed or stopped.

@@ -46,8 +46,7 @@ class VelocityObserver {
                                 double dt_s);
   /// The thrust commanded at this tick [N], along -z of the body at `euler_rad` [phi, theta, psi];
   /// it acts until the next update(). (The rotors deliver it with a lag, 0.085 s around hover,
-  /// docs/model.md; d absorbs that, and modelling the lag changed the default flight's tracking RMS
-  /// by less than 1 mm.)
+  /// docs/model.md; d absorbs that.)
   void set_thrust(double thrust_N, const Eigen::Vector3d& euler_rad);
   void reset();
 
