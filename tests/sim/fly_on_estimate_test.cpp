@@ -420,6 +420,25 @@ TEST(FlyOnEstimate, UnscentedInLoopFilterStepsAsQuadnavEstimateBitForBit) {
   expect_in_loop_equals_offline(estimation::FilterEngine::kUkf, true);
 }
 
+TEST(FlyOnEstimate, InLoopFilterUnderTheEstimateLoopsStepsAsQuadnavEstimateBitForBit) {
+  // The loops do not change the filter: on a clean flight flown with the estimate loops the in-loop
+  // estimate.csv is `quadnav estimate` on the flight's sensors.csv, byte for byte.
+  const Scenario s = on_estimate(14.0);
+  ASSERT_TRUE(s.controller_on_estimate.enabled);
+  const fs::path dir = fresh_dir("same_step_estimate_loops");
+  (void)fly(s, dir.string());
+  const replay::SensorLog log = replay::read_sensor_log((dir / "sensors.csv").string());
+  replay::EstimateConfig cfg;
+  const std::uint64_t t0 = log.rows.front().time_us;
+  cfg.init_window_s = static_cast<double>(999'999 - t0) * 1e-6;
+  const replay::EstimateRun offline = replay::run_estimate(log, cfg);
+  const fs::path off = dir / "offline";
+  fs::create_directories(off);
+  replay::write_estimate(offline, off.string());
+  EXPECT_EQ(slurp(dir / "estimate.csv"), slurp(off / "estimate.csv"));
+  fs::remove_all(dir);
+}
+
 TEST(FlyOnEstimate, SupervisorKeepsTheFlightGoingWhereTheUnsupervisedRunStops) {
   // Without the supervisor the out-of-room ranges drag the estimate out and the run stops.
   try {
