@@ -117,7 +117,8 @@ ControllerOutput CascadedController::update(const NavState& state, const Referen
   // Altitude (4-9) with Table 4-1's positive gains in height h = -z: e_h = -(z - z_d).
   // Vehicle below the target (z > z_d) gives e_h < 0 and r1 > 0: more thrust.
   out.r1_N = z_.update(-pos_err(2), -vel_err(2), dt_s, last_input_saturation_[kU1]);
-  // z_dd = -r1 / m from (4-10) in (3-31): the reference's z_dd needs r1 = -m z_dd.
+  // z_dd = -r1 / m from (4-10) in (3-31): the reference's z_dd needs r1 = -m z_dd, and an
+  // acceleration d_d the thrust model does not explain is cancelled by r1 = +m d_d.
   const bool dff = params_.disturbance_feedforward && observer_.enabled();
   const Eigen::Vector3d& d_obs = observer_.disturbance_ned_m_s2();
   if (feedforward || dff) {
@@ -138,7 +139,7 @@ ControllerOutput CascadedController::update(const NavState& state, const Referen
     out.u_x -= a_ref(0) / params_.gravity_m_s2;
     out.u_y += a_ref(1) / params_.gravity_m_s2;
   }
-  if (dff) {
+  if (dff) {  // the same maps: U_x = d_n / g, U_y = -d_e / g cancel d
     out.u_x += d_obs(0) / params_.gravity_m_s2;
     out.u_y -= d_obs(1) / params_.gravity_m_s2;
   }

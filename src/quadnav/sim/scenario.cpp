@@ -430,7 +430,11 @@ Scenario default_scenario() {
 void validate(const Scenario& s) {
   s.vehicle.validate();
   control::validate(s.controller);
-  control::validate(control::with_loops(s.controller, s.controller_on_estimate.loops));
+  try {
+    control::validate(control::with_loops(s.controller, s.controller_on_estimate.loops));
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("controller.on_estimate (flown with controller's limits): ") + e.what());
+  }
   sensors::validate(s.sensors);
   if (!(s.duration_s > 0.0) || !std::isfinite(s.duration_s)) throw std::invalid_argument("duration_s must be > 0");
   if (!(s.rates.physics_hz > 0.0) || !(s.rates.controller_hz > 0.0) || !(s.rates.log_hz > 0.0)) {
