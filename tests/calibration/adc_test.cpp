@@ -43,7 +43,7 @@ TEST(CalibrationAdc, GyroSiRoundTripsWithinHalfAStep) {
   for (int axis = 0; axis < 3; ++axis) {
     const double s = g.scale_rad_s_per_count[static_cast<std::size_t>(axis)];
     for (int i = 0; i < 20000; ++i) {
-      const double rate = (2.0 * uniform01(gen) - 1.0) * 480.0 * s;
+      const double rate = (2.0 * math::uniform01(gen) - 1.0) * 480.0 * s;
       const Counts c = gyro_to_counts(g, axis, rate);
       ASSERT_FALSE(c.clipped);
       ASSERT_LE(std::fabs(gyro_to_si(g, axis, c.value) - rate), 0.5 * s * (1.0 + 1e-12));
@@ -81,7 +81,7 @@ TEST(CalibrationAdc, EveryAccelerometerCountRoundTripsThroughSi) {
   Generator gen(12);
   for (int i = 0; i < 20000; ++i) {
     const int axis = i % 3;
-    const double f = (2.0 * uniform01(gen) - 1.0) * 45.0;
+    const double f = (2.0 * math::uniform01(gen) - 1.0) * 45.0;
     const Counts c = accel_to_counts(a, axis, f);
     ASSERT_LE(std::fabs(accel_to_si(a, axis, c.value) - f), 0.5 * a.scale_m_s2_per_count[0] * (1.0 + 1e-12));
   }
@@ -119,7 +119,7 @@ TEST(CalibrationAdc, IrDistanceRoundTripsWithinHalfACountOverTheSensorRange) {
   Generator gen(13);
   for (const IrTypeParams& t : ir.types) {
     for (int i = 0; i < 20000; ++i) {
-      const double d = t.min_range_m + (t.max_range_m - t.min_range_m) * uniform01(gen);
+      const double d = t.min_range_m + (t.max_range_m - t.min_range_m) * math::uniform01(gen);
       const Counts c = ir_distance_to_counts(t.curve, d);
       ASSERT_FALSE(c.clipped);
       ASSERT_GT(c.value, 100);  // the whole usable range lies well inside 10 bits
@@ -157,9 +157,9 @@ TEST(CalibrationAdc, MagnetometerRoundTripsWithTheThrottleEffect) {
   double worst_corrected = 0.0;
   double worst_uncorrected_at_full = 0.0;
   for (int i = 0; i < 5000; ++i) {
-    Eigen::Vector3d v(standard_normal(gen), standard_normal(gen), standard_normal(gen));
+    Eigen::Vector3d v(math::standard_normal(gen), math::standard_normal(gen), math::standard_normal(gen));
     v.normalize();
-    const double u = uniform01(gen);
+    const double u = math::uniform01(gen);
     const MagCounts c = mag_to_counts(m, v, u);
     ASSERT_FALSE(c.any_clipped());
     const Eigen::Vector3d counts(c.value[0], c.value[1], c.value[2]);
@@ -243,13 +243,13 @@ TEST(CalibrationAdc, WholePackRoundTripsThroughTheCalibrator) {
   Generator gen(15);
   for (int k = 0; k < 3000; ++k) {
     SiSample si;
-    si.rate_body_rad_s = Eigen::Vector3d(standard_normal(gen), standard_normal(gen), standard_normal(gen)) * 2.0;
+    si.rate_body_rad_s = Eigen::Vector3d(math::standard_normal(gen), math::standard_normal(gen), math::standard_normal(gen)) * 2.0;
     si.specific_force_body_m_s2 =
-        Eigen::Vector3d(standard_normal(gen), standard_normal(gen), -9.8 + standard_normal(gen)) * 1.0;
-    Eigen::Vector3d m(standard_normal(gen), standard_normal(gen), standard_normal(gen));
+        Eigen::Vector3d(math::standard_normal(gen), math::standard_normal(gen), -9.8 + math::standard_normal(gen)) * 1.0;
+    Eigen::Vector3d m(math::standard_normal(gen), math::standard_normal(gen), math::standard_normal(gen));
     si.mag_body = m.normalized();
-    for (auto& d : si.ir_distance_m) d = 1.2 + 4.0 * uniform01(gen);
-    si.throttle = uniform01(gen);
+    for (auto& d : si.ir_distance_m) d = 1.2 + 4.0 * math::uniform01(gen);
+    si.throttle = math::uniform01(gen);
     si.battery_v = 11.1;
     si.sticks = std::array<double, 3>{0.1, -0.2, 0.3};
     const RawCounts rc = to_raw_counts(si, cfg);

@@ -42,8 +42,8 @@ RawLog planted_log(double duration_s, double still_from_s, double still_to_s, st
       // Moving: at least 5 counts off the zero, so any window that touches motion is not still.
       const double motion = still ? 0.0 : 25.0 + 20.0 * std::sin(2.0 * std::numbers::pi * 0.7 * t + a);
       s.value[static_cast<std::size_t>(kGyroX + a)] =
-          std::nearbyint(gyro_zero[static_cast<std::size_t>(a)] + motion + 0.5 * standard_normal(gen));
-      s.value[static_cast<std::size_t>(kAccX + a)] = std::nearbyint((a == 2 ? 412.0 : 512.0) + 0.5 * standard_normal(gen));
+          std::nearbyint(gyro_zero[static_cast<std::size_t>(a)] + motion + 0.5 * math::standard_normal(gen));
+      s.value[static_cast<std::size_t>(kAccX + a)] = std::nearbyint((a == 2 ? 412.0 : 512.0) + 0.5 * math::standard_normal(gen));
     }
     log.samples.push_back(s);
   }
@@ -132,8 +132,8 @@ Flight make_flight(double duration_s, double still_s, std::uint64_t seed) {
     Eigen::Vector3d rate(w * 1.0 * std::sin(3.1 * t), w * 0.8 * std::cos(2.3 * t), w * 0.5 * std::sin(1.7 * t));
     Eigen::Vector3d force(w * 2.0 * std::sin(1.3 * t), -w * 1.0 * std::cos(0.9 * t), -kG + w * std::sin(2.1 * t));
     for (int a = 0; a < 3; ++a) {
-      rate(a) += 0.5 * s0 * standard_normal(gen);
-      force(a) += 0.5 * 0.098065 * standard_normal(gen);
+      rate(a) += 0.5 * s0 * math::standard_normal(gen);
+      force(a) += 0.5 * 0.098065 * math::standard_normal(gen);
     }
     si.rate_body_rad_s = rate;
     si.specific_force_body_m_s2 = force;
@@ -198,7 +198,7 @@ TEST(CalibrationPipeline, AStaticSegmentWithATiltRemovesItsSpecificForce) {
     SiSample si;
     si.rate_body_rad_s = Eigen::Vector3d::Zero();
     Eigen::Vector3d f = static_specific_force(kG, 0.0, theta);
-    for (int a = 0; a < 3; ++a) f(a) += 0.05 * standard_normal(gen);
+    for (int a = 0; a < 3; ++a) f(a) += 0.05 * math::standard_normal(gen);
     si.specific_force_body_m_s2 = f;
     log.samples.push_back(test::raw_sample(test::pack_time_us(k), to_raw_counts(si, truth)));
   }
@@ -376,8 +376,8 @@ TEST(CalibrationPipeline, FaultySamplesAreRejectedCountedAndTheRunGoesOn) {
     std::array<std::string, kAddressCount> cells;
     auto put = [&](int a, double v) { cells[static_cast<std::size_t>(a)] = std::to_string(static_cast<long long>(std::nearbyint(v))); };
     for (int a = 0; a < 3; ++a) {
-      put(kGyroX + a, 512.0 + 0.5 * standard_normal(gen));
-      put(kAccX + a, (a == 2 ? 412.0 : 512.0) + 0.5 * standard_normal(gen));
+      put(kGyroX + a, 512.0 + 0.5 * math::standard_normal(gen));
+      put(kAccX + a, (a == 2 ? 412.0 : 512.0) + 0.5 * math::standard_normal(gen));
       put(telemetry::kMagX + a, 1000.0 * (a + 1));
     }
     for (int c = 0; c < 6; ++c) put(telemetry::kIrX1 + c, c == 5 ? 300.0 : 400.0);
@@ -443,11 +443,11 @@ TEST(CalibrationPipeline, RawCsvWrittenByTelemetryReadsBackLikeTheRecords) {
     r.time_us = test::pack_time_us(static_cast<std::int64_t>(k));
     r.t_s = static_cast<double>(k) / test::kDownlinkHz;
     for (std::uint8_t a = 0; a < kAddressCount; ++a) {
-      if (uniform01(gen) < 0.05) continue;  // some addresses missing
+      if (math::uniform01(gen) < 0.05) continue;  // some addresses missing
       const telemetry::DataFormat fmt = telemetry::address_format(a);
       const double lo = telemetry::format_min(fmt);
       const double hi = telemetry::format_max(fmt);
-      r.values[a] = static_cast<std::int32_t>(lo + std::floor((hi - lo + 1.0) * uniform01(gen)));
+      r.values[a] = static_cast<std::int32_t>(lo + std::floor((hi - lo + 1.0) * math::uniform01(gen)));
       r.present_mask |= 1U << a;
     }
     records.push_back(r);

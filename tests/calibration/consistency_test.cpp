@@ -9,6 +9,7 @@
 #include "quadnav/calibration/adc.hpp"
 #include "quadnav/calibration/calibration_config.hpp"
 #include "quadnav/calibration/ir_signal.hpp"
+#include "quadnav/math/statistics.hpp"
 #include "quadnav/onboard/flight_slot.hpp"
 #include "quadnav/onboard/host_scaling.hpp"
 #include "quadnav/sensors/imu.hpp"
@@ -39,7 +40,7 @@ TEST(CalibrationConsistency, CountsEqualTheOnboardSiToAdcConversion) {
     const double s = i % 2 == 0 ? host.gyro_x_rad_s_per_count : host.acc_m_s2_per_count;
     const auto zero = static_cast<std::uint16_t>(400 + i % 200);
     // Includes values beyond both rails and exact half-count ties.
-    double v = (2.0 * uniform01(gen) - 1.0) * 700.0 * s;
+    double v = (2.0 * math::uniform01(gen) - 1.0) * 700.0 * s;
     if (i % 7 == 0) v = (std::floor(v / s) + 0.5) * s;
     const Counts mine = linear_to_counts(v, s, zero);
     ASSERT_EQ(mine.value, onboard::host::si_to_adc_counts(v, s, zero)) << v;

@@ -32,7 +32,7 @@ std::vector<IrPair> ir_lab_pairs(const IrTypeParams& t, int distances, int per_d
     const double d = t.min_range_m + (t.max_range_m - t.min_range_m) * i / (distances - 1.0);
     const double clean = t.curve.a_count_m / (d - t.curve.b_m);  // inverse of (9-1)
     for (int j = 0; j < per_distance; ++j) {
-      pairs.push_back({std::nearbyint(clean + noise_counts * standard_normal(gen)), d, 0});
+      pairs.push_back({std::nearbyint(clean + noise_counts * math::standard_normal(gen)), d, 0});
     }
   }
   return pairs;
@@ -75,8 +75,8 @@ TEST(CalibrationFit, IrCurveRecoveredWithinOnePercent) {
 TEST(CalibrationFit, IrCurveJacobianMatchesNumericalDifferentiation) {
   Generator gen(151);
   for (int i = 0; i < 200; ++i) {
-    const IrCurve c{100.0 + 900.0 * uniform01(gen), -0.1 + 0.1 * uniform01(gen)};
-    const double d = 0.15 + 5.0 * uniform01(gen);
+    const IrCurve c{100.0 + 900.0 * math::uniform01(gen), -0.1 + 0.1 * math::uniform01(gen)};
+    const double d = 0.15 + 5.0 * math::uniform01(gen);
     const Eigen::Vector2d J = ir_counts_jacobian(c, d);
     auto ir = [d](double a, double b) { return a / (d - b); };
     const double ha = 1e-6 * c.a_count_m;
@@ -128,7 +128,7 @@ Sweep throttle_sweep(const CalibrationConfig& cfg, double minutes, std::uint64_t
     SiSample si;
     si.throttle = 1.0 - std::fabs(2.0 * phase - 1.0);
     Eigen::Vector3d m = field;
-    for (int a = 0; a < 3; ++a) m(a) += sigma(a) * standard_normal(gen);
+    for (int a = 0; a < 3; ++a) m(a) += sigma(a) * math::standard_normal(gen);
     si.mag_body = m;
     s.log.samples.push_back(test::raw_sample(test::pack_time_us(k), to_raw_counts(si, cfg)));
   }
@@ -216,7 +216,7 @@ TEST(CalibrationFit, InclinationRecoveredFromAStaticSegment) {
     std::vector<SensorsRow> rows;
     for (int k = 0; k < 1000; ++k) {  // 10 s at 100 Hz
       Eigen::Vector3d m = body_field(room, incl, math::deg_to_rad(1.0), phi, theta, 0.7);
-      for (int a = 0; a < 3; ++a) m(a) += sigma(a) * standard_normal(gen);
+      for (int a = 0; a < 3; ++a) m(a) += sigma(a) * math::standard_normal(gen);
       m.normalize();  // as calibrate writes it (9-1-3)
       SensorsRow r;
       r.time_us = test::pack_time_us(k);
@@ -251,15 +251,15 @@ SensorsRow room_sample(const math::Room& room, const Eigen::Vector3d& p, double 
   r.value.fill(std::nan(""));
   for (int k = 0; k < kIrChannelCount; ++k) {
     const auto s = static_cast<math::IrSensor>(k);
-    double d = sensors_free_range(room, s, p, R) + ir_sigma * standard_normal(gen);
+    double d = sensors_free_range(room, s, p, R) + ir_sigma * math::standard_normal(gen);
     if (with_lever_arm) d += math::ir_default_offset_body_m(s).norm();
     r.value[static_cast<std::size_t>(kIrX1Col + k)] = d;
   }
   Eigen::Vector3d f = static_specific_force(9.8065, phi, theta);
   Eigen::Vector3d m = body_field(room, math::deg_to_rad(60.0), decl, phi, theta, psi);
   for (int a = 0; a < 3; ++a) {
-    f(a) += 0.3 * standard_normal(gen);
-    m(a) += 0.006 * standard_normal(gen);
+    f(a) += 0.3 * math::standard_normal(gen);
+    m(a) += 0.006 * math::standard_normal(gen);
   }
   m.normalize();
   for (int a = 0; a < 3; ++a) {
@@ -341,9 +341,9 @@ TEST(CalibrationFit, RoomFromRawCountsThroughThePipeline) {
     Eigen::Vector3d f = static_specific_force(9.8065, 0.0, 0.0);
     Eigen::Vector3d m = m_body;
     for (int a = 0; a < 3; ++a) {
-      w(a) += 0.01 * standard_normal(gen);
-      f(a) += 0.05 * standard_normal(gen);
-      m(a) += 0.003 * standard_normal(gen);
+      w(a) += 0.01 * math::standard_normal(gen);
+      f(a) += 0.05 * math::standard_normal(gen);
+      m(a) += 0.003 * math::standard_normal(gen);
     }
     si.rate_body_rad_s = w;
     si.specific_force_body_m_s2 = f;

@@ -25,7 +25,7 @@ TEST(CalibrationIrSignal, RunningMaxAndMedianMatchBruteForce) {
       std::vector<double> xs;
       for (int i = 0; i < 400; ++i) {
         // Many ties (integer counts), as the ADC gives.
-        const double x = std::floor(20.0 * uniform01(gen));
+        const double x = std::floor(20.0 * math::uniform01(gen));
         xs.push_back(x);
         const std::optional<double> got_max = rmax.push(x);
         const std::optional<double> got_med = rmed.push(x);
@@ -263,7 +263,7 @@ TEST(CalibrationIrSignal, SameSeedSameStreamOtherSeedOtherStream) {
   double s2 = 0.0;
   const int n = 200000;
   for (int i = 0; i < n; ++i) {
-    const double x = standard_normal(gen);
+    const double x = math::standard_normal(gen);
     s += x;
     s2 += x * x;
   }

@@ -27,15 +27,7 @@ constexpr std::uint64_t kImuPeriodUs = 1000;   // 1 kHz
 constexpr std::uint64_t kMagEvery = 10;        // 100 Hz
 constexpr double kIrPeriodUs = 1e6 / 70.0;     // 70 Hz
 
-double normal(std::mt19937_64& rng) {
-  // Marsaglia polar method (not std::normal_distribution: same seed, same numbers everywhere).
-  for (;;) {
-    const double u = 2.0 * math::uniform01(rng) - 1.0;
-    const double v = 2.0 * math::uniform01(rng) - 1.0;
-    const double s = u * u + v * v;
-    if (s > 0.0 && s < 1.0) return u * std::sqrt(-2.0 * std::log(s) / s);
-  }
-}
+double normal(std::mt19937_64& rng) { return math::standard_normal(rng); }
 
 /// A smooth random flight: each coordinate a sum of three sinusoids with random frequencies
 /// (position 0.02..0.3 Hz, attitude 0.02..1 Hz) and phases; tilt within +-0.5 rad, yaw spinning slowly, position inside the room.

@@ -121,5 +121,44 @@ TEST(NormalSampler, MomentsAndDeterminism) {
   EXPECT_LT(uniform01(a), 1.0);
 }
 
+// The numbers every seeded stream and golden output depends on, pinned: these are the values the
+// three samplers quadnav had before issue 13 (sensors::standard_normal, calibration's, and
+// math::NormalSampler) gave for mt19937_64(1). A change to the polar method, its rejection test
+// or the uniform's bits fails here before it silently moves a flight.
+TEST(StandardNormal, PinnedBitForBit) {
+  std::mt19937_64 rng(1);
+  EXPECT_EQ(standard_normal(rng), -0x1.42c3b2b722171p-5);
+  EXPECT_EQ(standard_normal(rng), -0x1.fdd85e535a47ap-3);
+  EXPECT_EQ(standard_normal(rng), -0x1.bfaac17196978p-5);
+  EXPECT_EQ(standard_normal(rng), 0x1.003e6b2410a3cp+0);
+  for (int i = 4; i < 999; ++i) (void)standard_normal(rng);
+  EXPECT_EQ(standard_normal(rng), -0x1.ccfd4543d1c82p-2);  // the 1000th
+  EXPECT_EQ(rng(), 2771164233239237212ULL);  // and the draws it consumed
+}
+
+TEST(NormalSampler, UsesBothValuesOfEachPolarPair) {
+  // Its first value is standard_normal's from the same generator state; its second is the
+  // pair's other value, which standard_normal discards; pinned as above.
+  std::mt19937_64 a(1), b(1);
+  NormalSampler normal;
+  const NormalPair pair = polar_normal_pair(a);
+  EXPECT_EQ(normal(b), pair.first);
+  EXPECT_EQ(normal(b), pair.second);
+  EXPECT_EQ(a, b);  // the second value drew nothing
+  std::mt19937_64 c(1);
+  NormalSampler pinned;
+  EXPECT_EQ(pinned(c), -0x1.42c3b2b722171p-5);
+  EXPECT_EQ(pinned(c), -0x1.8c1da014dda09p-2);
+  EXPECT_EQ(pinned(c), -0x1.fdd85e535a47ap-3);
+  EXPECT_EQ(pinned(c), 0x1.5fa75918ca312p-1);
+  // reset() forgets the spare: the next value starts a new pair.
+  std::mt19937_64 d(1), e(1);
+  NormalSampler r;
+  (void)r(d);
+  r.reset();
+  (void)standard_normal(e);
+  EXPECT_EQ(r(d), standard_normal(e));
+}
+
 }  // namespace
 }  // namespace quadnav::math

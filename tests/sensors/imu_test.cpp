@@ -144,7 +144,7 @@ TEST(Imu, BiasRandomWalkVarianceGrowsLinearlyHeldRate) {
 TEST(Imu, SpecificForceIsEquation5_4) {
   Generator gen = make_generator(5, 0);
   for (int trial = 0; trial < 200; ++trial) {
-    auto r = [&gen] { return 4.0 * quadnav::sensors::uniform01(gen) - 2.0; };
+    auto r = [&gen] { return 4.0 * quadnav::math::uniform01(gen) - 2.0; };
     const double phi = r(), theta = r() / 2.0, psi = 1.5 * r();
     const Vector3d V(r(), r(), r()), Vdot(r(), r(), r()), w(r(), r(), r());
     const double g = quadnav::sensors::kGravity_m_s2;

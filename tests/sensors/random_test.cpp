@@ -1,4 +1,4 @@
-// The seeded normal sampler (sensors/random.hpp).
+// The sensor models' seeded streams (sensors/random.hpp) and math's samplers drawn from them.
 
 #include "quadnav/sensors/random.hpp"
 
@@ -12,8 +12,8 @@ namespace {
 
 using quadnav::sensors::Generator;
 using quadnav::sensors::make_generator;
-using quadnav::sensors::standard_normal;
-using quadnav::sensors::uniform01;
+using quadnav::math::standard_normal;
+using quadnav::math::uniform01;
 
 TEST(Random, StandardNormalMoments) {
   Generator gen = make_generator(42, 0);

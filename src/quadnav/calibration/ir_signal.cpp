@@ -5,19 +5,9 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "quadnav/math/statistics.hpp"
+
 namespace quadnav::calibration {
-
-double uniform01(Generator& gen) { return static_cast<double>(gen() >> 11) * 0x1.0p-53; }
-
-double standard_normal(Generator& gen) {
-  // Marsaglia polar method.
-  for (;;) {
-    const double u = 2.0 * uniform01(gen) - 1.0;
-    const double v = 2.0 * uniform01(gen) - 1.0;
-    const double s = u * u + v * v;
-    if (s > 0.0 && s < 1.0) return u * std::sqrt(-2.0 * std::log(s) / s);
-  }
-}
 
 RunningMax::RunningMax(int n) : n_(n) {
   if (n < 1) throw std::invalid_argument("RunningMax: window must be >= 1");
@@ -86,9 +76,9 @@ std::int64_t IrRawSimulator::update_time_us(std::int64_t k) const {
 
 IrRawSimulator::Output IrRawSimulator::sample(std::int64_t time_us, double true_distance_m, Generator& gen) {
   auto update = [&]() {
-    const double noisy_m = true_distance_m + config_.range_noise_sigma_m * standard_normal(gen);
-    const double u_corrupt = uniform01(gen);
-    const double u_factor = uniform01(gen);
+    const double noisy_m = true_distance_m + config_.range_noise_sigma_m * math::standard_normal(gen);
+    const double u_corrupt = math::uniform01(gen);
+    const double u_factor = math::uniform01(gen);
     const double p = held_interfered_ ? config_.p_continue : config_.p_start;
     held_interfered_ = have_update_ && u_corrupt < p;
     const double denom = std::max(noisy_m - curve_.b_m, 1e-6);
@@ -102,7 +92,7 @@ IrRawSimulator::Output IrRawSimulator::sample(std::int64_t time_us, double true_
     ++next_update_index_;
   }
   if (!have_update_) update();  // before the first scheduled update: the power-on reading
-  const double read = held_counts_ + config_.adc_noise_sigma_counts * standard_normal(gen);
+  const double read = held_counts_ + config_.adc_noise_sigma_counts * math::standard_normal(gen);
   Output out;
   out.interfered = held_interfered_;
   const double r = std::nearbyint(read);

@@ -24,13 +24,11 @@
 namespace quadnav::calibration {
 
 // ---------------------------------------------------------------------------------------------
-// Seeded randomness (bit-exact across standard libraries: no std::normal_distribution).
+// Seeded randomness: the generator type of the IR streams; the samplers are math's
+// (math::uniform01, math::standard_normal in math/statistics.hpp, bit-exact across standard
+// libraries).
 
 using Generator = std::mt19937_64;
-/// Uniform on [0, 1) from the top 53 bits.
-double uniform01(Generator& gen);
-/// N(0, 1), Marsaglia's polar method; the second value of each pair is discarded.
-double standard_normal(Generator& gen);
 
 // ---------------------------------------------------------------------------------------------
 // Preprocessing.

@@ -138,11 +138,7 @@ double rmse(std::span<const double> errors) {
   return std::sqrt(s / static_cast<double>(errors.size()));
 }
 
-double NormalSampler::operator()(std::mt19937_64& rng) {
-  if (has_spare_) {
-    has_spare_ = false;
-    return spare_;
-  }
+NormalPair polar_normal_pair(std::mt19937_64& rng) {
   double u = 0.0;
   double v = 0.0;
   double s = 0.0;
@@ -152,9 +148,18 @@ double NormalSampler::operator()(std::mt19937_64& rng) {
     s = u * u + v * v;
   } while (s >= 1.0 || s == 0.0);
   const double m = std::sqrt(-2.0 * std::log(s) / s);
-  spare_ = v * m;
+  return {u * m, v * m};
+}
+
+double NormalSampler::operator()(std::mt19937_64& rng) {
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  const NormalPair pair = polar_normal_pair(rng);
+  spare_ = pair.second;
   has_spare_ = true;
-  return u * m;
+  return pair.first;
 }
 
 }  // namespace quadnav::math

@@ -55,13 +55,35 @@ double nis(const Eigen::MatrixBase<DerE>& innovation, const Eigen::MatrixBase<De
   return normalised_squared_error(innovation, S);
 }
 
-/// Uniform double in [0, 1) from the top 53 bits of one draw (portable, unlike
-/// std::uniform_real_distribution / generate_canonical across standard libraries).
+// ---------------------------------------------------------------------------------------------
+// Seeded randomness: the only uniform and normal samplers of quadnav (docs/conventions.md). Not
+// std::uniform_real_distribution / std::normal_distribution, whose algorithms are left to the
+// standard library: the same seed gives the same numbers bit for bit with every library (given
+// the same std::log and std::sqrt), and every seeded stream and golden output depends on it.
+
+/// Uniform double in [0, 1) from the top 53 bits of one draw.
 inline double uniform01(std::mt19937_64& rng) {
   return static_cast<double>(rng() >> 11) * 0x1.0p-53;
 }
 
-/// Standard normal sampler, Marsaglia polar method; bit-identical everywhere for one seed.
+/// One pair of independent N(0, 1) deviates by Marsaglia's polar method: u, v uniform on
+/// (-1, 1)^2 until 0 < s = u^2 + v^2 < 1 (two draws per try), then (u, v) sqrt(-2 ln s / s).
+/// The one implementation of the method; the two samplers below differ only in what they do
+/// with the second value.
+struct NormalPair {
+  double first;
+  double second;
+};
+NormalPair polar_normal_pair(std::mt19937_64& rng);
+
+/// N(0, 1), the first value of a polar pair; the second is discarded, so the generator is the
+/// only state. Every seeded stream of the simulator (sensor models, IR signal, raw stream,
+/// onboard flight) uses this one.
+inline double standard_normal(std::mt19937_64& rng) { return polar_normal_pair(rng).first; }
+
+/// N(0, 1) using both values of each pair (half the draws of standard_normal, a different
+/// sequence): the first call returns a pair's first value, equal to standard_normal's from the
+/// same generator state, the next its second. For the tests' Monte Carlo helpers.
 class NormalSampler {
  public:
   double operator()(std::mt19937_64& rng);

@@ -75,7 +75,7 @@ void FaultStage::apply(double t_s, double throttle, bool normalise_mag, SensorSa
       case FaultType::kAccClipping: acc_limit = std::min(acc_limit, f.limit); break;
       case FaultType::kImuDrop:
         if ((s.gyro_rad_s || s.acc_m_s2) && f.probability > 0.0) {
-          drop_imu = drop_imu || uniform01(gen_) < f.probability;
+          drop_imu = drop_imu || math::uniform01(gen_) < f.probability;
         }
         break;
       case FaultType::kMagThrottle:
@@ -115,8 +115,8 @@ void FaultStage::apply(double t_s, double throttle, bool normalise_mag, SensorSa
         ir_faulted[ir] = true;
         if (s.ir_m[ir] && f.probability > 0.0) {
           // Two draws per sample whatever the outcome, so the spikes do not depend on the path.
-          const double u = uniform01(gen_);
-          const double sign = uniform01(gen_) < 0.5 ? -1.0 : 1.0;
+          const double u = math::uniform01(gen_);
+          const double sign = math::uniform01(gen_) < 0.5 ? -1.0 : 1.0;
           if (u < f.probability) {
             *s.ir_m[ir] += sign * f.size_m;
             ++counters_.ir_spikes;

@@ -19,11 +19,11 @@ std::optional<Eigen::Vector3d> BiasedTriad::sample(std::uint64_t time_us,
   if (last_sample_us_) {
     const double dt_s = static_cast<double>(time_us - *last_sample_us_) * 1e-6;
     const double step = walk_model_ == BiasWalkModel::kRateDensity ? std::sqrt(dt_s) : dt_s;
-    for (int i = 0; i < 3; ++i) bias_(i) += bias_walk_sigma_(i) * step * standard_normal(gen);  // (5-3)
+    for (int i = 0; i < 3; ++i) bias_(i) += bias_walk_sigma_(i) * step * math::standard_normal(gen);  // (5-3)
   }
   last_sample_us_ = time_us;
   Eigen::Vector3d measured;
-  for (int i = 0; i < 3; ++i) measured(i) = truth(i) + bias_(i) + noise_sigma_(i) * standard_normal(gen);  // (5-2), (5-5)
+  for (int i = 0; i < 3; ++i) measured(i) = truth(i) + bias_(i) + noise_sigma_(i) * math::standard_normal(gen);  // (5-2), (5-5)
   return measured;
 }
 

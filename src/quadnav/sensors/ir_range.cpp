@@ -36,8 +36,8 @@ std::optional<IrRangeModel::Reading> IrRangeModel::sample(std::uint64_t time_us,
   const bool near_due = config_.fused_pair && near_schedule_.poll(time_us);
   if (!far_due && !near_due) return std::nullopt;
   // One draw per due tick, before any gating.
-  const double far_noise = far_due ? standard_normal(gen) : 0.0;
-  const double near_noise = near_due ? standard_normal(near_gen) : 0.0;
+  const double far_noise = far_due ? math::standard_normal(gen) : 0.0;
+  const double near_noise = near_due ? math::standard_normal(near_gen) : 0.0;
 
   const auto hit = ir_true_hit(room_, sensor_, config_.offset_body_m, position_ned_m, R_ned_body);
   if (!hit) return std::nullopt;

@@ -13,7 +13,7 @@ std::optional<Eigen::Vector3d> MagnetometerModel::sample(std::uint64_t time_us,
                                                          Generator& gen) {
   if (!schedule_.poll(time_us)) return std::nullopt;
   Eigen::Vector3d m = R_ned_body.transpose() * reference_ned_;                    // (5-6)
-  for (int i = 0; i < 3; ++i) m(i) += noise_sigma_(i) * standard_normal(gen);   // (5-8)
+  for (int i = 0; i < 3; ++i) m(i) += noise_sigma_(i) * math::standard_normal(gen);   // (5-8)
   const double norm = m.norm();
   if (normalise_ && norm > 0.0) m /= norm;
   return m;

@@ -1,10 +1,12 @@
 #pragma once
-// Seeded randomness of the sensor models. std::normal_distribution is not used: its algorithm
-// is left to the standard library, so the same seed would give different flights with libstdc++
-// and libc++. Everything here is specified bit for bit (given the same std::log and std::sqrt).
+// Seeded random streams of the sensor models: one generator per stream, seeded from the suite's
+// seed. The samplers drawn from them (math::uniform01, math::standard_normal) are math's
+// (statistics.hpp), specified bit for bit.
 
 #include <cstdint>
 #include <random>
+
+#include "quadnav/math/statistics.hpp"
 
 namespace quadnav::sensors {
 
@@ -28,12 +30,5 @@ constexpr std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t index) {
 
 /// The generator of stream `index`: mt19937_64(stream_seed(seed, index)).
 Generator make_generator(std::uint64_t seed, std::uint64_t index);
-
-/// Uniform on [0, 1) with 53 random bits.
-double uniform01(Generator& gen);
-
-/// Standard normal N(0, 1) by Marsaglia's polar method; the second value of each pair is
-/// discarded so that the sampler has no hidden state besides the generator.
-double standard_normal(Generator& gen);
 
 }  // namespace quadnav::sensors

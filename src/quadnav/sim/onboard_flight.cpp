@@ -6,6 +6,7 @@
 #include <string>
 
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/math/statistics.hpp"
 #include "quadnav/onboard/controller.hpp"
 #include "quadnav/sensors/imu.hpp"
 #include "quadnav/sensors/ir_range.hpp"
@@ -344,7 +345,7 @@ double OnboardFlight::walk(double& bias, std::uint64_t& last_us, double sigma,
                            std::uint64_t time_us, sensors::Generator& gen) const {
   // Rate-density random walk: Var grows as sigma^2 t, whatever the sampling.
   if (sigma > 0.0 && time_us > last_us) {
-    bias += sigma * std::sqrt(static_cast<double>(time_us - last_us) * 1e-6) * sensors::standard_normal(gen);
+    bias += sigma * std::sqrt(static_cast<double>(time_us - last_us) * 1e-6) * math::standard_normal(gen);
   }
   last_us = std::max(last_us, time_us);
   return bias;
@@ -367,7 +368,7 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
                                err.gyro_bias_walk_rad_s_sqrt_s(k), time_us, gyro_gen_);
       // (5-2): rate + bias + noise, then App. C counts, 10-bit clip.
       const double measured =
-          rate + bias + err.gyro_noise_sigma_rad_s(k) * sensors::standard_normal(gyro_gen_);
+          rate + bias + err.gyro_noise_sigma_rad_s(k) * math::standard_normal(gyro_gen_);
       const std::uint16_t c = host::si_to_adc_counts(measured, scale, config_.gyro_null_counts[ku]);
       if (on_rail(c)) ++clips_.gyro;
       return c;
@@ -388,7 +389,7 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
           v_dot, x.rate_body_rad_s, x.velocity_body_m_s, x.q_ned_body, config_.vehicle.gravity_m_s2);
       const double bias = walk(acc_bias_m_s2_(k), acc_walk_us_[ku],
                                err.acc_bias_walk_m_s2_sqrt_s(k), time_us, acc_gen_);
-      const double measured = f(k) + bias + err.acc_noise_sigma_m_s2(k) * sensors::standard_normal(acc_gen_);
+      const double measured = f(k) + bias + err.acc_noise_sigma_m_s2(k) * math::standard_normal(acc_gen_);
       const std::uint16_t c =
           host::si_to_adc_counts(measured, config_.scale.acc_m_s2_per_count, config_.acc_null_counts[ku]);
       if (on_rail(c)) ++clips_.acc;
@@ -409,7 +410,7 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
       const Eigen::Matrix3d R = x.q_ned_body.normalized().toRotationMatrix();
       const auto hit = sensors::ir_true_hit(config_.room, sensor, math::ir_default_offset_body_m(sensor),
                                             x.position_ned_m, R);
-      const double noise = config_.errors.ir_noise_sigma_m * sensors::standard_normal(ir_gen_);
+      const double noise = config_.errors.ir_noise_sigma_m * math::standard_normal(ir_gen_);
       if (!hit) return 0;  // mounting point outside the room: no reflection
       // (5-11) then the inverse of (9-1): counts = a / (d - b).
       const IrAdcCurve& curve = config_.ir_curves[static_cast<std::size_t>(k)];
@@ -429,7 +430,7 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
       // (5-6), (5-8): body components of the field plus noise, 16-bit counts.
       const Eigen::Vector3d m_body = x.q_ned_body.normalized().conjugate() * mag_ned_counts_;
       const double noise = err.mag_noise_sigma(k) * config_.mag.magnitude_counts *
-                           sensors::standard_normal(mag_gen_);
+                           math::standard_normal(mag_gen_);
       return sat16_from_double(m_body(k) + noise);
     }
     case Input::rc_throttle: return rc_at(time_us).throttle_ticks;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "quadnav/calibration/adc.hpp"
+#include "quadnav/math/statistics.hpp"
 #include "quadnav/sensors/ir_range.hpp"
 #include "quadnav/sensors/random.hpp"
 
@@ -120,8 +121,8 @@ void RawStream::ir_update(int channel, double distance_m) {
   const auto k = static_cast<std::size_t>(channel);
   calibration::Generator& gen = ir_gen_[k];
   IrHeld& h = ir_[k];
-  const double u_corrupt = calibration::uniform01(gen);
-  const double u_factor = calibration::uniform01(gen);
+  const double u_corrupt = math::uniform01(gen);
+  const double u_factor = math::uniform01(gen);
   const auto& in = config_.interference;
   const double p = h.interfered ? in.p_continue : in.p_start;
   const bool interfered = h.have && u_corrupt < p;  // the first (power-on) update is clean
@@ -195,7 +196,7 @@ void RawStream::send_pack() {
     std::int32_t c = 0;
     if (h.have) {
       // One ADC read of the held output.
-      const double read = h.counts + config_.interference.adc_noise_sigma_counts * calibration::standard_normal(ir_gen_[ks]);
+      const double read = h.counts + config_.interference.adc_noise_sigma_counts * math::standard_normal(ir_gen_[ks]);
       c = static_cast<std::int32_t>(std::clamp(std::nearbyint(read), 0.0, static_cast<double>(calibration::kAdcMaxCount)));
       if (h.interfered) p.ir_interfered_mask = static_cast<std::uint8_t>(p.ir_interfered_mask | (1U << k));
     }
@@ -212,9 +213,9 @@ void RawStream::send_pack() {
   }
   if (config_.byte_error_rate > 0.0) {
     for (std::size_t i = 0; i < p.bytes.size(); ++i) {
-      if (calibration::uniform01(damage_gen_) >= config_.byte_error_rate) continue;
+      if (math::uniform01(damage_gen_) >= config_.byte_error_rate) continue;
       // Uniform over the 255 other values.
-      const auto shift = static_cast<unsigned>(std::floor(calibration::uniform01(damage_gen_) * 255.0)) + 1U;
+      const auto shift = static_cast<unsigned>(std::floor(math::uniform01(damage_gen_) * 255.0)) + 1U;
       p.bytes[i] = static_cast<std::uint8_t>((p.bytes[i] + shift) & 0xFFU);
       p.corrupted_mask |= std::uint64_t{1} << i;
       ++counters_.corrupted_bytes;
