@@ -1,6 +1,5 @@
 // Cost of the vehicle model's inner loop: one derivative, one RK4 step (4 derivatives), one
-// rotor. The simulator steps a VehicleModel built once (BM_Model*); the free functions build a
-// temporary model at every call (BM_Derivative, BM_StepRk4), as the tests and one-off callers do.
+// rotor. The simulator steps a VehicleModel built once (BM_Model*).
 
 #include <limits>
 #include <string>
@@ -26,41 +25,6 @@ VehicleState flying_state(const VehicleParams& p) {
   s.rotor_speed_rad_s = Eigen::Vector4d(oh + 3.0, oh - 2.0, oh + 1.0, oh - 4.0);
   return s;
 }
-
-void BM_Derivative(benchmark::State& st) {
-  VehicleParams p;
-  p.fidelity = st.range(0) == 0 ? ModelFidelity::kComplete : ModelFidelity::kSimplified;
-  p.ground_effect = st.range(1) != 0;
-  VehicleState s = flying_state(p);
-  const Eigen::Vector4d u(4.9, 4.8, 4.85, 4.9);
-  for (auto _ : st) {
-    benchmark::DoNotOptimize(s);
-    VehicleStateDerivative d = vehicle_derivative(p, s, u);
-    benchmark::DoNotOptimize(d);
-  }
-  st.SetLabel(std::string(st.range(0) == 0 ? "complete" : "simplified") +
-              (st.range(1) != 0 ? "+ground" : ""));
-}
-BENCHMARK(BM_Derivative)->Args({0, 0})->Args({0, 1})->Args({1, 0});
-
-void BM_StepRk4(benchmark::State& st) {
-  VehicleParams p;
-  p.fidelity = st.range(0) == 0 ? ModelFidelity::kComplete : ModelFidelity::kSimplified;
-  VehicleState s = flying_state(p);
-  const Eigen::Vector4d u(4.9, 4.8, 4.85, 4.9);
-  const VehicleState s0 = s;
-  int k = 0;
-  for (auto _ : st) {
-    s = step_rk4(p, s, u, 1e-3);
-    benchmark::DoNotOptimize(s);
-    if (++k == 1000) {  // stay near hover
-      s = s0;
-      k = 0;
-    }
-  }
-  st.SetLabel(st.range(0) == 0 ? "complete" : "simplified");
-}
-BENCHMARK(BM_StepRk4)->Arg(0)->Arg(1);
 
 void BM_ModelDerivative(benchmark::State& st) {
   VehicleParams p;

@@ -363,6 +363,7 @@ TEST(OnboardFlight, PwmTakesEffectAtTheMicrosecondOfItsSlot) {
   ASSERT_EQ(grid.size(), 301u);
   EXPECT_GT(voltages.back().second(0), voltages.front().second(0) + 1.0);  // the step arrived
   std::size_t checked = 0;
+  const vehicle::VehicleModel model(c.vehicle);
   for (std::uint64_t k = c.release_us / 1000 + 1; k + 1 < grid.size(); ++k) {
     const std::uint64_t t0 = 1000 * k;
     const std::uint64_t t1 = t0 + 1000;
@@ -372,12 +373,12 @@ TEST(OnboardFlight, PwmTakesEffectAtTheMicrosecondOfItsSlot) {
     std::uint64_t t = t0;
     Eigen::Vector4d v = voltages[j].second;
     for (std::size_t i = j + 1; i < voltages.size() && voltages[i].first < t1; ++i) {
-      x = vehicle::step_rk4(c.vehicle, x, v, static_cast<double>(voltages[i].first - t) * 1e-6);
+      x = model.step_rk4(x, v, static_cast<double>(voltages[i].first - t) * 1e-6);
       t = voltages[i].first;
       v = voltages[i].second;
       ++checked;
     }
-    x = vehicle::step_rk4(c.vehicle, x, v, static_cast<double>(t1 - t) * 1e-6);
+    x = model.step_rk4(x, v, static_cast<double>(t1 - t) * 1e-6);
     ASSERT_TRUE(vehicle::to_vector(x) == vehicle::to_vector(grid[k + 1])) << "grid step " << k;
   }
   EXPECT_GT(checked, 50u);  // slots inside grid steps were exercised

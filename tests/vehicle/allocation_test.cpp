@@ -33,7 +33,7 @@ TEST(Allocation, CounterSeesAllocations) {
   EXPECT_EQ(g_allocations.load(), before + 1);
 }
 
-TEST(Allocation, DerivativeStepAndInversionDoNotAllocate) {
+TEST(Allocation, ModelConstructionDerivativeStepAndInversionDoNotAllocate) {
   for (ModelFidelity fidelity : {ModelFidelity::kComplete, ModelFidelity::kSimplified}) {
     VehicleParams p;
     p.fidelity = fidelity;
@@ -49,9 +49,10 @@ TEST(Allocation, DerivativeStepAndInversionDoNotAllocate) {
     const long before = g_allocations.load();
     double sink = 0.0;
     for (int k = 0; k < 100; ++k) {
-      sink += vehicle_derivative(p, s, u, wrench, env).rate_dot_body_rad_s2.sum();
-      s = step_rk4(p, s, u, 1e-3, wrench, env);
-      sink += rotor_forces(p, s, env)[0].thrust_N;
+      const VehicleModel model(p);  // built inside the window: the model holds no heap memory
+      sink += model.derivative(s, u, wrench, env).rate_dot_body_rad_s2.sum();
+      s = model.step_rk4(s, u, 1e-3, wrench, env);
+      sink += model.rotor_forces(s, env)[0].thrust_N;
       sink += motor_inversion(p, Eigen::Vector4d(5.0, 0.1, -0.1, 0.001)).voltage_V.sum();
     }
     EXPECT_EQ(g_allocations.load(), before);

@@ -54,6 +54,7 @@ double horizontal_speed(const VehicleState& s) {
 Flight fly(ModelFidelity fidelity, const VehicleState& start, double duration_s, const Gains& k) {
   VehicleParams p;
   p.fidelity = fidelity;
+  const VehicleModel model(p);
   VehicleState s = start;
   const double dt = 1e-3;
   const int steps = static_cast<int>(std::lround(duration_s / dt));
@@ -61,7 +62,7 @@ Flight fly(ModelFidelity fidelity, const VehicleState& start, double duration_s,
   Flight f;
   double phi_prev = euler_rad(s)(0);
   for (int i = 1; i <= steps; ++i) {
-    s = step_rk4(p, s, attitude_hold_voltages(p, s, k), dt);
+    s = model.step_rk4(s, attitude_hold_voltages(p, s, k), dt);
     const double t = i * dt;
     const double phi = euler_rad(s)(0);
     f.roll_total_variation_rad += std::abs(phi - phi_prev);

@@ -30,7 +30,7 @@ TEST(Dynamics, SimplifiedModelHoversAtOmegaH) {
   const double omega_h = p.hover_rotor_speed_rad_s();
   EXPECT_NEAR(p.thrust_factor_N_s2 * omega_h * omega_h, p.mass_kg * p.gravity_m_s2 / 4.0, 1e-12);
   const VehicleStateDerivative d =
-      vehicle_derivative(p, s, test::steady_voltages(p, s.rotor_speed_rad_s));
+      VehicleModel(p).derivative(s, test::steady_voltages(p, s.rotor_speed_rad_s));
   expect_vec_near(d.velocity_dot_body_m_s2, Vector3d::Zero(), 1e-12, "v_dot");
   expect_vec_near(d.rate_dot_body_rad_s2, Vector3d::Zero(), 1e-12, "w_dot");
   expect_vec_near(d.rotor_accel_rad_s2, Vector4d::Zero(), 1e-9, "Omega_dot");
@@ -48,8 +48,8 @@ TEST(Dynamics, CompleteModelReducesToSimplifiedAtRestWithTheSameRotorLoads) {
     s.q_ned_body = test::random_attitude(gen, 0.8);
     for (int i = 0; i < 4; ++i) s.rotor_speed_rad_s(i) = test::uniform(gen, 120.0, 300.0);
     const Vector4d u = test::steady_voltages(complete, s.rotor_speed_rad_s);
-    const VehicleStateDerivative d = vehicle_derivative(complete, s, u);
-    const std::array<RotorLoads, 4> loads = rotor_forces(complete, s);
+    const VehicleStateDerivative d = VehicleModel(complete).derivative(s, u);
+    const std::array<RotorLoads, 4> loads = VehicleModel(complete).rotor_forces(s);
     Vector4d thrust, torque;
     for (int i = 0; i < 4; ++i) {
       const RotorLoads& L = loads[static_cast<std::size_t>(i)];
@@ -60,14 +60,14 @@ TEST(Dynamics, CompleteModelReducesToSimplifiedAtRestWithTheSameRotorLoads) {
       thrust(i) = L.thrust_N;
       torque(i) = L.drag_torque_N_m;
     }
-    const BodyAccelerations a = simplified_accelerations(complete, s, thrust, torque);
+    const BodyAccelerations a = VehicleModel(complete).simplified_accelerations(s, thrust, torque);
     expect_vec_near(d.velocity_dot_body_m_s2, a.velocity_dot_body_m_s2, 1e-12, "v_dot");
     expect_vec_near(d.rate_dot_body_rad_s2, a.rate_dot_body_rad_s2, 1e-12, "w_dot");
     // And the simplified fidelity is simplified_accelerations with b Omega^2, d Omega^2.
     const Vector4d sq = s.rotor_speed_rad_s.cwiseProduct(s.rotor_speed_rad_s);
-    const BodyAccelerations b = simplified_accelerations(
-        simplified, s, simplified.thrust_factor_N_s2 * sq, simplified.drag_factor_N_m_s2 * sq);
-    const VehicleStateDerivative ds = vehicle_derivative(simplified, s, u);
+    const BodyAccelerations b = VehicleModel(simplified).simplified_accelerations(
+        s, simplified.thrust_factor_N_s2 * sq, simplified.drag_factor_N_m_s2 * sq);
+    const VehicleStateDerivative ds = VehicleModel(simplified).derivative(s, u);
     expect_vec_near(ds.velocity_dot_body_m_s2, b.velocity_dot_body_m_s2, 1e-15, "v_dot simpl");
     expect_vec_near(ds.rate_dot_body_rad_s2, b.rate_dot_body_rad_s2, 1e-15, "w_dot simpl");
   }
@@ -86,7 +86,7 @@ TEST(Dynamics, TranslationalEquationsAreNewtonInARotatingFrame) {
                                    test::uniform(gen, -3, 3));
     s.rate_body_rad_s = Vector3d(test::uniform(gen, -2, 2), test::uniform(gen, -2, 2),
                                  test::uniform(gen, -2, 2));
-    const VehicleStateDerivative d = vehicle_derivative(p, s, Vector4d::Zero());
+    const VehicleStateDerivative d = VehicleModel(p).derivative(s, Vector4d::Zero());
     const Matrix3d R = s.q_ned_body.toRotationMatrix();
     // d/dt (R V) = R (w x V) + R V_dot.
     const Vector3d a_ned = R * (s.rate_body_rad_s.cross(s.velocity_body_m_s) + d.velocity_dot_body_m_s2);
@@ -110,7 +110,7 @@ TEST(Dynamics, KinematicsFollowThreeFourAndTheEulerRates) {
   s.q_ned_body = math::quat_from_euler(0.3, -0.2, 1.1);
   s.velocity_body_m_s = Vector3d(1.0, -0.5, 0.2);
   s.rate_body_rad_s = Vector3d(0.4, -0.7, 0.9);
-  const VehicleStateDerivative d = vehicle_derivative(p, s, Vector4d::Constant(5.0));
+  const VehicleStateDerivative d = VehicleModel(p).derivative(s, Vector4d::Constant(5.0));
   expect_vec_near(d.position_dot_ned_m_s,
                   math::dcm_from_euler(0.3, -0.2, 1.1) * s.velocity_body_m_s, 1e-14, "(3-4)");
   // Euler rates from the quaternion derivative, by central differences, against (3-2).
@@ -137,14 +137,14 @@ TEST(Dynamics, GyroscopicTermsHaveTheDerivedSigns) {
   const double jr = with_jr.rotor_inertia_kg_m2;
 
   s.rate_body_rad_s = Vector3d(1.0, 0.0, 0.0);  // rolling right
-  double dq = vehicle_derivative(with_jr, s, u).rate_dot_body_rad_s2(1) -
-              vehicle_derivative(without_jr, s, u).rate_dot_body_rad_s2(1);
+  double dq = VehicleModel(with_jr).derivative(s, u).rate_dot_body_rad_s2(1) -
+              VehicleModel(without_jr).derivative(s, u).rate_dot_body_rad_s2(1);
   EXPECT_LT(dq, 0.0);  // (3-20): -J_r p Omega_r
   EXPECT_NEAR(dq, -jr * 1.0 * omega_r / with_jr.inertia_yy_kg_m2, 1e-12);
 
   s.rate_body_rad_s = Vector3d(0.0, 1.0, 0.0);  // pitching up
-  double dp = vehicle_derivative(with_jr, s, u).rate_dot_body_rad_s2(0) -
-              vehicle_derivative(without_jr, s, u).rate_dot_body_rad_s2(0);
+  double dp = VehicleModel(with_jr).derivative(s, u).rate_dot_body_rad_s2(0) -
+              VehicleModel(without_jr).derivative(s, u).rate_dot_body_rad_s2(0);
   EXPECT_GT(dp, 0.0);  // (3-19): +J_r q Omega_r
   EXPECT_NEAR(dp, jr * 1.0 * omega_r / with_jr.inertia_xx_kg_m2, 1e-12);
 
@@ -152,11 +152,11 @@ TEST(Dynamics, GyroscopicTermsHaveTheDerivedSigns) {
   // spin (they spin about -z, so the body is pushed about +z).
   s.rate_body_rad_s.setZero();
   const Vector4d u_step = u + Vector4d(0.0, 2.0, 0.0, 2.0);
-  const VehicleStateDerivative d = vehicle_derivative(with_jr, s, u_step);
+  const VehicleStateDerivative d = VehicleModel(with_jr).derivative(s, u_step);
   const double omega_r_dot = residual_rotor_speed(d.rotor_accel_rad_s2);
   EXPECT_GT(omega_r_dot, 0.0);
   const double dr = d.rate_dot_body_rad_s2(2) -
-                    vehicle_derivative(without_jr, s, u_step).rate_dot_body_rad_s2(2);
+                    VehicleModel(without_jr).derivative(s, u_step).rate_dot_body_rad_s2(2);
   EXPECT_GT(dr, 0.0);
   EXPECT_NEAR(dr, jr * omega_r_dot / with_jr.inertia_zz_kg_m2, 1e-12);
 }
@@ -168,8 +168,8 @@ TEST(Dynamics, HubForcesInForwardFlightPitchTheNoseUp) {
   VehicleState s = test::hover_state(p);
   s.velocity_body_m_s = Vector3d(2.0, 0.0, 0.0);
   const Vector4d u = test::steady_voltages(p, s.rotor_speed_rad_s);
-  const VehicleStateDerivative d = vehicle_derivative(p, s, u);
-  const std::array<RotorLoads, 4> loads = rotor_forces(p, s);
+  const VehicleStateDerivative d = VehicleModel(p).derivative(s, u);
+  const std::array<RotorLoads, 4> loads = VehicleModel(p).rotor_forces(s);
   double sum_hu = 0.0;
   for (const RotorLoads& L : loads) sum_hu += L.hub_force_u_N;
   EXPECT_GT(sum_hu, 0.0);
@@ -178,7 +178,7 @@ TEST(Dynamics, HubForcesInForwardFlightPitchTheNoseUp) {
   EXPECT_NEAR(d.rate_dot_body_rad_s2(1), p.rotor_height_m * sum_hu / p.inertia_yy_kg_m2, 1e-12);
   EXPECT_NEAR(d.rate_dot_body_rad_s2(0), 0.0, 1e-12);  // equal rotors: rolling moments cancel
   EXPECT_LT(d.velocity_dot_body_m_s2(0), -sum_hu / p.mass_kg + 1e-12);  // hub force + drag
-  const VehicleStateDerivative ds = vehicle_derivative(simplified, s, u);
+  const VehicleStateDerivative ds = VehicleModel(simplified).derivative(s, u);
   EXPECT_EQ(ds.rate_dot_body_rad_s2(1), 0.0);
   EXPECT_EQ(ds.velocity_dot_body_m_s2(0), 0.0);
 }
@@ -194,23 +194,23 @@ TEST(Dynamics, RollingMomentsFollowTheAdvancingBlade) {
   const Vector4d u = test::steady_voltages(p, s.rotor_speed_rad_s);
 
   s.velocity_body_m_s = Vector3d(2.0, 0.0, 0.0);
-  const std::array<RotorLoads, 4> fwd = rotor_forces(p, s);
+  const std::array<RotorLoads, 4> fwd = VehicleModel(p).rotor_forces(s);
   double roll = 0.0;
   for (int i = 0; i < 4; ++i) {
     roll += rotor_spin_sign(i) * fwd[static_cast<std::size_t>(i)].rolling_moment_u_N_m;
   }
   EXPECT_GT(roll, 0.0);
-  EXPECT_NEAR(vehicle_derivative(p, s, u).rate_dot_body_rad_s2(0), roll / p.inertia_xx_kg_m2, 1e-12);
+  EXPECT_NEAR(VehicleModel(p).derivative(s, u).rate_dot_body_rad_s2(0), roll / p.inertia_xx_kg_m2, 1e-12);
 
   s.velocity_body_m_s = Vector3d(0.0, 2.0, 0.0);
-  const std::array<RotorLoads, 4> side = rotor_forces(p, s);
+  const std::array<RotorLoads, 4> side = VehicleModel(p).rotor_forces(s);
   double pitch = 0.0, sum_hv = 0.0;
   for (int i = 0; i < 4; ++i) {
     pitch += rotor_spin_sign(i) * side[static_cast<std::size_t>(i)].rolling_moment_v_N_m;
     sum_hv += side[static_cast<std::size_t>(i)].hub_force_v_N;
   }
   EXPECT_GT(pitch, 0.0);
-  const VehicleStateDerivative d = vehicle_derivative(p, s, u);
+  const VehicleStateDerivative d = VehicleModel(p).derivative(s, u);
   EXPECT_NEAR(d.rate_dot_body_rad_s2(1), pitch / p.inertia_yy_kg_m2, 1e-12);
   // Sideways hub forces at z = -h roll the body left (3-19: -h sum H_v).
   EXPECT_GT(sum_hv, 0.0);
@@ -225,8 +225,8 @@ TEST(Dynamics, UnequalSpeedsYawTheBody) {
     VehicleState s = test::hover_state(p);
     s.rotor_speed_rad_s = Vector4d(oh - 10.0, oh + 10.0, oh - 10.0, oh + 10.0);
     const VehicleStateDerivative d =
-        vehicle_derivative(p, s, test::steady_voltages(p, s.rotor_speed_rad_s));
-    const std::array<RotorLoads, 4> loads = rotor_forces(p, s);
+        VehicleModel(p).derivative(s, test::steady_voltages(p, s.rotor_speed_rad_s));
+    const std::array<RotorLoads, 4> loads = VehicleModel(p).rotor_forces(s);
     Vector4d mq;
     for (int i = 0; i < 4; ++i) mq(i) = loads[static_cast<std::size_t>(i)].drag_torque_N_m;
     EXPECT_GT(d.rate_dot_body_rad_s2(2), 0.0);  // 2, 4 faster: nose right
@@ -255,7 +255,7 @@ TEST(Dynamics, InputsFromRotorSpeedsFollowCorrectedThreeThirtySeven) {
   s.fidelity = ModelFidelity::kSimplified;
   VehicleState st;
   st.rotor_speed_rad_s = o;
-  EXPECT_NEAR(vehicle_derivative(s, st, test::steady_voltages(s, o)).rate_dot_body_rad_s2(0),
+  EXPECT_NEAR(VehicleModel(s).derivative(st, test::steady_voltages(s, o)).rate_dot_body_rad_s2(0),
               p.arm_length_m * U(1) / p.inertia_xx_kg_m2, 1e-12);
 }
 
@@ -270,8 +270,8 @@ TEST(Dynamics, ExternalWrenchIsAddedInBothModels) {
     ExternalWrench wrench;
     wrench.force_body_N = Vector3d(0.1, -0.2, 0.3);
     wrench.torque_body_Nm = Vector3d(-0.01, 0.02, 0.005);
-    const VehicleStateDerivative d0 = vehicle_derivative(p, s, u);
-    const VehicleStateDerivative d1 = vehicle_derivative(p, s, u, wrench);
+    const VehicleStateDerivative d0 = VehicleModel(p).derivative(s, u);
+    const VehicleStateDerivative d1 = VehicleModel(p).derivative(s, u, wrench);
     expect_vec_near(d1.velocity_dot_body_m_s2 - d0.velocity_dot_body_m_s2,
                     wrench.force_body_N / p.mass_kg, 1e-12, "dv");
     const Vector3d J(p.inertia_xx_kg_m2, p.inertia_yy_kg_m2, p.inertia_zz_kg_m2);
@@ -290,8 +290,8 @@ TEST(Dynamics, WindActsLikeTheOppositeAirspeed) {
   VehicleEnvironment wind;
   wind.wind_ned_m_s = -(moving.q_ned_body.toRotationMatrix() * moving.velocity_body_m_s);
   const Vector4d u = test::steady_voltages(p, moving.rotor_speed_rad_s);
-  const VehicleStateDerivative a = vehicle_derivative(p, moving, u);
-  const VehicleStateDerivative b = vehicle_derivative(p, still, u, {}, wind);
+  const VehicleStateDerivative a = VehicleModel(p).derivative(moving, u);
+  const VehicleStateDerivative b = VehicleModel(p).derivative(still, u, {}, wind);
   // Same aerodynamic forces and moments; only the w x V term differs.
   expect_vec_near(a.rate_dot_body_rad_s2, b.rate_dot_body_rad_s2, 1e-12, "w_dot");
   expect_vec_near(a.velocity_dot_body_m_s2 + moving.rate_body_rad_s.cross(moving.velocity_body_m_s),
@@ -304,15 +304,15 @@ TEST(Dynamics, GroundEffectLiftsTheLowerRotorMore) {
   VehicleState s = test::hover_state(p);
   s.position_ned_m.z() = -0.15;  // CoG 0.15 m above the floor at z = 0
   s.q_ned_body = math::quat_from_euler(0.3, 0.0, 0.0);  // right side (rotor 2) down
-  const std::array<RotorLoads, 4> near_floor = rotor_forces(p, s);
+  const std::array<RotorLoads, 4> near_floor = VehicleModel(p).rotor_forces(s);
   EXPECT_GT(near_floor[1].thrust_N, near_floor[3].thrust_N);
   EXPECT_GT(near_floor[1].induced_velocity_change_m_s, 0.0);
   VehicleEnvironment high_floor;
   high_floor.floor_z_ned_m = 100.0;
-  const std::array<RotorLoads, 4> far = rotor_forces(p, s, high_floor);
+  const std::array<RotorLoads, 4> far = VehicleModel(p).rotor_forces(s, high_floor);
   EXPECT_NEAR(far[1].thrust_N / far[3].thrust_N, 1.0, 1e-5);
   p.ground_effect = false;
-  const std::array<RotorLoads, 4> off = rotor_forces(p, s);
+  const std::array<RotorLoads, 4> off = VehicleModel(p).rotor_forces(s);
   EXPECT_EQ(off[1].thrust_N, off[3].thrust_N);
 }
 
@@ -321,10 +321,10 @@ TEST(Dynamics, RejectsNaNVoltageAndBadStep) {
   const VehicleState s = test::hover_state(p);
   Vector4d u = Vector4d::Constant(5.0);
   u(2) = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THROW((void)vehicle_derivative(p, s, u), std::invalid_argument);
-  EXPECT_THROW((void)step_rk4(p, s, Vector4d::Constant(5.0), 0.0), std::invalid_argument);
-  EXPECT_THROW((void)step_rk4(p, s, Vector4d::Constant(5.0), -1e-3), std::invalid_argument);
-  EXPECT_THROW((void)step_rk4(p, s, Vector4d::Constant(5.0), std::numeric_limits<double>::infinity()),
+  EXPECT_THROW((void)VehicleModel(p).derivative(s, u), std::invalid_argument);
+  EXPECT_THROW((void)VehicleModel(p).step_rk4(s, Vector4d::Constant(5.0), 0.0), std::invalid_argument);
+  EXPECT_THROW((void)VehicleModel(p).step_rk4(s, Vector4d::Constant(5.0), -1e-3), std::invalid_argument);
+  EXPECT_THROW((void)VehicleModel(p).step_rk4(s, Vector4d::Constant(5.0), std::numeric_limits<double>::infinity()),
                std::invalid_argument);
 }
 
@@ -347,7 +347,7 @@ TEST(Dynamics, StepKeepsTheQuaternionUnitAndRotorsNonNegative) {
   VehicleState s = test::hover_state(p);
   s.rotor_speed_rad_s = Vector4d(1e-3, 0.0, 50.0, 0.0);
   s.rate_body_rad_s = Vector3d(3.0, -2.0, 5.0);
-  for (int k = 0; k < 200; ++k) s = step_rk4(p, s, Vector4d::Zero(), 0.01);
+  for (int k = 0; k < 200; ++k) s = VehicleModel(p).step_rk4(s, Vector4d::Zero(), 0.01);
   EXPECT_NEAR(s.q_ned_body.norm(), 1.0, 1e-15);
   EXPECT_GE(s.rotor_speed_rad_s.minCoeff(), 0.0);
 }

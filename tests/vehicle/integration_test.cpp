@@ -44,8 +44,9 @@ TEST(Integration, TorqueFreeBodyConservesAngularMomentumAndEnergy) {
   const double e0 = energy(s);
   const Vector3d w0 = s.rate_body_rad_s;
   double worst_h = 0.0, worst_e = 0.0;
+  const VehicleModel model(p);
   for (int k = 0; k < 10000; ++k) {  // 10 s at 1 kHz
-    s = step_rk4(p, s, Vector4d::Zero(), 1e-3);
+    s = model.step_rk4(s, Vector4d::Zero(), 1e-3);
     worst_h = std::max(worst_h, (momentum(s) - h0).norm() / h0.norm());
     worst_e = std::max(worst_e, std::abs(energy(s) - e0) / e0);
   }
@@ -63,7 +64,8 @@ TEST(Integration, FreeFallFromRestMatchesHalfGTSquared) {
        {Eigen::Quaterniond(1, 0, 0, 0), math::quat_from_euler(0.5, -0.7, 2.0)}) {
     VehicleState s;
     s.q_ned_body = q;
-    for (int k = 0; k < 2000; ++k) s = step_rk4(p, s, Vector4d::Zero(), 1e-3);
+    const VehicleModel model(p);
+    for (int k = 0; k < 2000; ++k) s = model.step_rk4(s, Vector4d::Zero(), 1e-3);
     const double t = 2.0;
     const double z = 0.5 * p.gravity_m_s2 * t * t;
     EXPECT_NEAR(s.position_ned_m.z() / z, 1.0, 1e-9);
@@ -88,10 +90,11 @@ TEST(Integration, RungeKuttaConvergesAtFourthOrder) {
     const Vector4d u = test::steady_voltages(p, Vector4d(oh + 8.0, oh - 6.0, oh, oh + 3.0));
     const double horizon = 0.4;
     double min_abs_velocity = 1e9;  // along the reference path
+    const VehicleModel model(p);
     auto run = [&](int steps) {
       VehicleState s = s0;
       for (int k = 0; k < steps; ++k) {
-        s = step_rk4(p, s, u, horizon / steps);
+        s = model.step_rk4(s, u, horizon / steps);
         if (steps > 1000) {
           min_abs_velocity = std::min(min_abs_velocity, s.velocity_body_m_s.cwiseAbs().minCoeff());
           for (int i = 0; i < 3; ++i) {

@@ -1,6 +1,6 @@
-// VehicleModel, the precomputed const model the simulator steps (issue 2, item 8): the same
-// results as the free functions, validation at construction, the four-rotor kernel equal to the
-// one-rotor one bit for bit, and the fused RK4 equal to RK4 written out from the derivative.
+// VehicleModel, the precomputed const model the simulator steps (issue 2, item 8): validation at
+// construction, the four-rotor kernel equal to the one-rotor one bit for bit, and the fused RK4
+// equal to RK4 written out from the derivative.
 
 #include <cmath>
 #include <cstdint>
@@ -115,36 +115,6 @@ TEST(VehicleModel, HoldsTheCoefficientsAndGeometryOfTheFreeFunctions) {
   EXPECT_EQ(model.motor_coefficients().gear_ratio, 3.5);
   for (int i = 0; i < 4; ++i) {
     EXPECT_EQ(model.rotor_position_body_m(i), rotor_position_body_m(p, i)) << i;
-  }
-}
-
-TEST(VehicleModel, DerivativeStepAndLoadsEqualTheFreeFunctionsBitForBit) {
-  std::mt19937_64 gen(31);
-  for (const Variant& variant : kVariants) {
-    const VehicleParams p = params_for(variant);
-    const VehicleModel model(p);
-    for (int k = 0; k < 40; ++k) {
-      const VehicleState s = random_state(gen, p);
-      const Vector4d u = random_voltages(gen);
-      ExternalWrench wrench;
-      VehicleEnvironment env;
-      inputs_for(variant, gen, wrench, env);
-      const StateVector d_free = to_vector(vehicle_derivative(p, s, u, wrench, env));
-      EXPECT_EQ(to_vector(model.derivative(s, u, wrench, env)), d_free) << k;
-      EXPECT_EQ(model.derivative(to_vector(s), u, wrench, env), d_free) << k;
-      EXPECT_EQ(to_vector(model.step_rk4(s, u, 1e-3, wrench, env)),
-                to_vector(step_rk4(p, s, u, 1e-3, wrench, env)))
-          << k;
-      const auto loads_model = model.rotor_forces(s, env);
-      const auto loads_free = rotor_forces(p, s, env);
-      for (std::size_t i = 0; i < 4; ++i) {
-        EXPECT_EQ(loads_model[i].thrust_N, loads_free[i].thrust_N);
-        EXPECT_EQ(loads_model[i].drag_torque_N_m, loads_free[i].drag_torque_N_m);
-        EXPECT_EQ(loads_model[i].hub_force_u_N, loads_free[i].hub_force_u_N);
-        EXPECT_EQ(loads_model[i].advance_ratio, loads_free[i].advance_ratio);
-      }
-      EXPECT_GT(d_free.norm(), 0.0);
-    }
   }
 }
 

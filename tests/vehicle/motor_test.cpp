@@ -183,7 +183,7 @@ TEST(Motor, PrecomputedCoefficientsGiveTheSameAcceleration) {
   VehicleState s;
   s.rotor_speed_rad_s = Eigen::Vector4d(0.0, 100.0, 200.0, 300.0);
   const Eigen::Vector4d u(0.0, 3.0, 6.0, 30.0);
-  const VehicleStateDerivative d = vehicle_derivative(p, s, u);
+  const VehicleStateDerivative d = VehicleModel(p).derivative(s, u);
   for (int i = 0; i < 4; ++i) {
     const double a = rotor_acceleration_rad_s2(p, s.rotor_speed_rad_s(i), u(i));
     EXPECT_NEAR(d.rotor_accel_rad_s2(i), a, 1e-12 * (1.0 + std::abs(a)));

@@ -381,8 +381,7 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
       const vehicle::VehicleState& x = state_at(time_us);
       Eigen::Vector3d v_dot = Eigen::Vector3d::Zero();  // held still before release
       if (time_us >= config_.release_us && !calibrating_) {
-        v_dot = vehicle::vehicle_derivative(config_.vehicle, x, voltage_V_, wrench_at(time_us))
-                    .velocity_dot_body_m_s2;
+        v_dot = model_.derivative(x, voltage_V_, wrench_at(time_us)).velocity_dot_body_m_s2;
       }
       // (5-4) specific force, (5-5) + bias + noise.
       const Eigen::Vector3d f = sensors::specific_force_body_m_s2(

@@ -61,10 +61,6 @@ struct VehicleModel::Accelerations {
   double p_dot{0.0}, q_dot{0.0}, r_dot{0.0};
 };
 
-VehicleModel unchecked_vehicle_model(const VehicleParams& params) {
-  return VehicleModel(params, VehicleModel::Unchecked{});
-}
-
 VehicleModel::VehicleModel(const VehicleParams& params)
     : VehicleModel((params.validate(), params), Unchecked{}) {}
 
@@ -355,7 +351,7 @@ StateVector VehicleModel::derivative(const StateVector& x, const Eigen::Vector4d
                                      const VehicleEnvironment& environment) const {
   StateVector d;
   DerivativeSink sink{d};
-  evaluate(x, clamped_voltages(motor_voltage_V, "vehicle_derivative"), wrench, environment, sink);
+  evaluate(x, clamped_voltages(motor_voltage_V, "VehicleModel::derivative"), wrench, environment, sink);
   return d;
 }
 
@@ -521,48 +517,6 @@ Eigen::Vector4d inputs_from_rotor_speeds(const VehicleParams& params,
   const Vector4d sq = rotor_speed_rad_s.cwiseProduct(rotor_speed_rad_s);
   // (3-35), (3-36) into (3-37); (3-37) prints U2 = b(-O2^2 - O4^2).
   return inputs_from_forces(params.thrust_factor_N_s2 * sq, params.drag_factor_N_m_s2 * sq);
-}
-
-std::array<RotorLoads, 4> rotor_forces(const VehicleParams& params, const VehicleState& state,
-                                       const VehicleEnvironment& environment) {
-  return unchecked_vehicle_model(params).rotor_forces(state, environment);
-}
-
-BodyAccelerations complete_accelerations(const VehicleParams& params, const VehicleState& state,
-                                         const std::array<RotorLoads, 4>& loads,
-                                         double residual_rotor_accel_rad_s2,
-                                         const ExternalWrench& wrench,
-                                         const VehicleEnvironment& environment) {
-  return unchecked_vehicle_model(params).complete_accelerations(
-      state, loads, residual_rotor_accel_rad_s2, wrench, environment);
-}
-
-BodyAccelerations simplified_accelerations(const VehicleParams& params, const VehicleState& state,
-                                           const Eigen::Vector4d& thrust_N,
-                                           const Eigen::Vector4d& drag_torque_N_m,
-                                           const ExternalWrench& wrench) {
-  return unchecked_vehicle_model(params).simplified_accelerations(state, thrust_N,
-                                                                  drag_torque_N_m, wrench);
-}
-
-VehicleStateDerivative vehicle_derivative(const VehicleParams& params, const VehicleState& state,
-                                          const Eigen::Vector4d& motor_voltage_V,
-                                          const ExternalWrench& wrench,
-                                          const VehicleEnvironment& environment) {
-  return unchecked_vehicle_model(params).derivative(state, motor_voltage_V, wrench, environment);
-}
-
-VehicleState step_rk4(const VehicleParams& params, const VehicleState& state,
-                      const Eigen::Vector4d& motor_voltage_V, double dt_s,
-                      const ExternalWrench& wrench) {
-  return step_rk4(params, state, motor_voltage_V, dt_s, wrench, VehicleEnvironment{});
-}
-
-VehicleState step_rk4(const VehicleParams& params, const VehicleState& state,
-                      const Eigen::Vector4d& motor_voltage_V, double dt_s,
-                      const ExternalWrench& wrench, const VehicleEnvironment& environment) {
-  return unchecked_vehicle_model(params).step_rk4(state, motor_voltage_V, dt_s, wrench,
-                                                  environment);
 }
 
 }  // namespace quadnav::vehicle

@@ -82,35 +82,17 @@ using StateVector = Eigen::Matrix<double, kStateSize, 1>;
 [[nodiscard]] Eigen::Vector4d inputs_from_forces(const Eigen::Vector4d& thrust_N,
                                                  const Eigen::Vector4d& drag_torque_N_m);
 
-/// Each rotor's loads in the current state, for logging. kSimplified: T = b O^2, M_Q = d O^2,
-/// nothing else. kComplete: rotor_loads() at each hub's own air-relative velocity V + w x r_i.
-[[nodiscard]] std::array<RotorLoads, 4> rotor_forces(const VehicleParams& params,
-                                                     const VehicleState& state,
-                                                     const VehicleEnvironment& environment = {});
-
-/// Translational and rotational accelerations of the complete model (3-15...3-21, corrected) for
-/// given rotor loads and residual-speed rate dOmega_r/dt. Exposed so that tests can compare the
-/// structure of the two models with the same loads.
+/// Translational and rotational accelerations of a state (VehicleModel::complete_accelerations,
+/// simplified_accelerations).
 struct BodyAccelerations {
   Eigen::Vector3d velocity_dot_body_m_s2{0, 0, 0};
   Eigen::Vector3d rate_dot_body_rad_s2{0, 0, 0};
 };
-[[nodiscard]] BodyAccelerations complete_accelerations(
-    const VehicleParams& params, const VehicleState& state, const std::array<RotorLoads, 4>& loads,
-    double residual_rotor_accel_rad_s2, const ExternalWrench& wrench = {},
-    const VehicleEnvironment& environment = {});
-/// (3-29...3-34), corrected, for given per-rotor T_i and M_Q,i (U from inputs_from_forces).
-[[nodiscard]] BodyAccelerations simplified_accelerations(const VehicleParams& params,
-                                                         const VehicleState& state,
-                                                         const Eigen::Vector4d& thrust_N,
-                                                         const Eigen::Vector4d& drag_torque_N_m,
-                                                         const ExternalWrench& wrench = {});
 
 /// The vehicle model: VehicleParams validated once, with everything the inner loop derives from
 /// them precomputed (rotor and motor coefficients, hub positions, inertias, drag constants). It is
 /// the const model of a Drake-style model/context split, the VehicleState being the context: build
-/// one per vehicle (the simulator owns one) and call derivative() and step_rk4() on it. The free
-/// functions below are thin wrappers that build a temporary model without validating. Holds no
+/// one per vehicle (the simulator owns one) and call derivative() and step_rk4() on it. Holds no
 /// heap memory; copyable.
 class VehicleModel {
  public:
@@ -120,10 +102,12 @@ class VehicleModel {
   [[nodiscard]] const VehicleParams& params() const { return params_; }
   [[nodiscard]] const RotorCoefficients& rotor_coefficients() const { return rotor_; }
   [[nodiscard]] const MotorCoefficients& motor_coefficients() const { return motor_; }
-  /// Rotor i (0-based) hub position in body axes, as the free rotor_position_body_m().
+  /// Rotor i (0-based) hub position in body axes (rotor_position_body_m() of the params).
   [[nodiscard]] const Eigen::Vector3d& rotor_position_body_m(int i) const;
 
-  /// As the free vehicle_derivative(): throws std::invalid_argument if a voltage is NaN.
+  /// The state derivative for motor voltages u_1..4 [V] (each clamped to [0, u_max]), with the
+  /// model chosen by params.fidelity. Throws std::invalid_argument if a voltage is NaN. No heap
+  /// allocation.
   [[nodiscard]] VehicleStateDerivative derivative(const VehicleState& state,
                                                   const Eigen::Vector4d& motor_voltage_V,
                                                   const ExternalWrench& wrench = {},
@@ -132,15 +116,22 @@ class VehicleModel {
   [[nodiscard]] StateVector derivative(const StateVector& x, const Eigen::Vector4d& motor_voltage_V,
                                        const ExternalWrench& wrench = {},
                                        const VehicleEnvironment& environment = {}) const;
-  /// As the free step_rk4(): throws std::invalid_argument for a bad dt_s or a NaN voltage.
+  /// One classical RK4 step of dt_s with the inputs held; the quaternion is renormalised and the
+  /// rotor speeds kept >= 0 after the step. Throws std::invalid_argument for a bad dt_s or a NaN
+  /// voltage.
   [[nodiscard]] VehicleState step_rk4(const VehicleState& state,
                                       const Eigen::Vector4d& motor_voltage_V, double dt_s,
                                       const ExternalWrench& wrench = {},
                                       const VehicleEnvironment& environment = {}) const;
-  /// As the free rotor_forces() (with the diagnostics).
+  /// Each rotor's loads in the current state, for logging. kSimplified: T = b O^2, M_Q = d O^2,
+  /// nothing else. kComplete: rotor_loads() (with the diagnostics) at each hub's own
+  /// air-relative velocity V + w x r_i, as the derivative sees them.
   [[nodiscard]] std::array<RotorLoads, 4> rotor_forces(
       const VehicleState& state, const VehicleEnvironment& environment = {}) const;
-  /// As the free complete_accelerations() and simplified_accelerations().
+  /// Accelerations of the complete model (3-15...3-21, corrected) for given rotor loads and
+  /// residual-speed rate dOmega_r/dt, and of the simplified one (3-29...3-34, corrected) for given
+  /// per-rotor T_i and M_Q,i (U from inputs_from_forces): the structure of the two models with
+  /// the same loads, for the tests.
   [[nodiscard]] BodyAccelerations complete_accelerations(
       const VehicleState& state, const std::array<RotorLoads, 4>& loads,
       double residual_rotor_accel_rad_s2, const ExternalWrench& wrench = {},
@@ -152,9 +143,7 @@ class VehicleModel {
 
  private:
   struct Unchecked {};
-  VehicleModel(const VehicleParams& params, Unchecked);
-  // For the free functions, whose contract is not to validate (dynamics.cpp).
-  friend VehicleModel unchecked_vehicle_model(const VehicleParams& params);
+  VehicleModel(const VehicleParams& params, Unchecked);  // after validate()
 
   // Helpers of dynamics.cpp: a state unpacked into scalars, the hubs' air-relative velocities,
   // the body accelerations as scalars, and the sinks that receive a derivative.
@@ -201,23 +190,5 @@ class VehicleModel {
   double motor_load_rotor_{0.0};  // d / (eta r^2 J_t), (3-38) on the rotor side [1/rad]
   double motor_gain_rotor_{0.0};  // 1 / (r k_m tau) [rad/(s^2 V)]
 };
-
-/// The state derivative for motor voltages u_1..4 [V] (each clamped to [0, u_max]), with the
-/// model chosen by params.fidelity. Throws std::invalid_argument if a voltage is NaN. No heap
-/// allocation. Does not validate params (call params.validate() once).
-[[nodiscard]] VehicleStateDerivative vehicle_derivative(
-    const VehicleParams& params, const VehicleState& state,
-    const Eigen::Vector4d& motor_voltage_V, const ExternalWrench& wrench = {},
-    const VehicleEnvironment& environment = {});
-
-/// One classical RK4 step of dt_s with the inputs held; the quaternion is renormalised and the
-/// rotor speeds kept >= 0 after the step.
-[[nodiscard]] VehicleState step_rk4(const VehicleParams& params, const VehicleState& state,
-                                    const Eigen::Vector4d& motor_voltage_V, double dt_s,
-                                    const ExternalWrench& wrench = {});
-[[nodiscard]] VehicleState step_rk4(const VehicleParams& params, const VehicleState& state,
-                                    const Eigen::Vector4d& motor_voltage_V, double dt_s,
-                                    const ExternalWrench& wrench,
-                                    const VehicleEnvironment& environment);
 
 }  // namespace quadnav::vehicle
