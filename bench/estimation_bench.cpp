@@ -15,6 +15,7 @@
 #include "quadnav/estimation/full_filter.hpp"
 #include "quadnav/estimation/measurements/mag.hpp"
 #include "quadnav/math/linalg.hpp"
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 
 namespace {
@@ -34,7 +35,7 @@ struct Scene {
     truth << 1.7, 2.2, -1.8, 0.0, 0.0, 0.0, 0.1, -0.05, 0.08, 0.12, -0.08, 0.25, 0.02, -0.03, 0.015;
     R = math::dcm_from_euler(truth(kNavPhi), truth(kNavTheta), truth(kNavPsi));
     gyro = truth.segment<3>(kNavBiasP);
-    acc = -R.transpose() * Eigen::Vector3d(0, 0, setup.gravity_m_s2) + truth.segment<3>(kNavBiasAx);
+    acc = math::specific_force_at_rest(R, setup.gravity_m_s2) + truth.segment<3>(kNavBiasAx);
     mag = R.transpose() * setup.reference_ned();
     for (int s = 0; s < 6; ++s) {
       const auto sensor = static_cast<math::IrSensor>(s);
@@ -101,7 +102,7 @@ void BM_AhrsStep(benchmark::State& state) {
   const AhrsSetup setup;
   AhrsFilter filter(setup);
   const Eigen::Matrix3d R = math::dcm_from_euler(0.12, -0.08, 0.25);
-  const Eigen::Vector3d acc = -R.transpose() * Eigen::Vector3d(0, 0, setup.gravity_m_s2);
+  const Eigen::Vector3d acc = math::specific_force_at_rest(R, setup.gravity_m_s2);
   const Eigen::Vector3d mag = R.transpose() * setup.reference_ned();
   AhrsModel::StateVector x;
   x << 0.12, -0.08, 0.25, 0.0, 0.0, 0.0;

@@ -22,6 +22,7 @@
 #include "quadnav/io/csv.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/sim/flight_points.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -126,7 +127,7 @@ std::vector<TimedPoint> points_from_truth(const std::string& file, std::size_t& 
     const std::size_t b = k + 1 < n ? k + 1 : k;
     const double dt = t.rows[b][ct] - t.rows[a][ct];
     const Eigen::Vector3d acc_ned = (v_ned(b) - v_ned(a)) / dt;
-    const Eigen::Vector3d f_body = rot(k).transpose() * (acc_ned - Eigen::Vector3d(0, 0, gravity_m_s2));  // (5-4)
+    const Eigen::Vector3d f_body = math::specific_force_body_from_ned(rot(k), acc_ned, gravity_m_s2);  // (5-4)
     const Eigen::Vector3d bg = opt_vec(k, cbg), ba = opt_vec(k, cba);
     TimedPoint p;
     p.t_s = t.rows[k][ct];

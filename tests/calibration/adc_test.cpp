@@ -90,12 +90,12 @@ TEST(CalibrationAdc, EveryAccelerometerCountRoundTripsThroughSi) {
 TEST(CalibrationAdc, RestAndLevelReadsMinusOneHundredCountsOnZ) {
   // App. C: 1 g = 100 counts; (8-1) at rest and level f = [0, 0, -g].
   const AccelCalibration a;
-  const Eigen::Vector3d f = static_specific_force(a.gravity_m_s2, 0.0, 0.0);
+  const Eigen::Vector3d f = math::specific_force_at_rest(0.0, 0.0, a.gravity_m_s2);
   EXPECT_EQ(accel_to_counts(a, 0, f(0)).value, 512);
   EXPECT_EQ(accel_to_counts(a, 1, f(1)).value, 512);
   EXPECT_EQ(accel_to_counts(a, 2, f(2)).value, 412);
   // Nose up 30 deg: A_x = g sin(theta) = +50 counts (8-1a).
-  const Eigen::Vector3d up = static_specific_force(a.gravity_m_s2, 0.0, std::asin(0.5));
+  const Eigen::Vector3d up = math::specific_force_at_rest(0.0, std::asin(0.5), a.gravity_m_s2);
   EXPECT_EQ(accel_to_counts(a, 0, up(0)).value, 562);
 }
 

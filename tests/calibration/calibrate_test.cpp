@@ -197,7 +197,7 @@ TEST(CalibrationPipeline, AStaticSegmentWithATiltRemovesItsSpecificForce) {
   for (int k = 0; k < 300; ++k) {
     SiSample si;
     si.rate_body_rad_s = Eigen::Vector3d::Zero();
-    Eigen::Vector3d f = static_specific_force(kG, 0.0, theta);
+    Eigen::Vector3d f = math::specific_force_at_rest(0.0, theta, kG);
     for (int a = 0; a < 3; ++a) f(a) += 0.05 * math::standard_normal(gen);
     si.specific_force_body_m_s2 = f;
     log.samples.push_back(test::raw_sample(test::pack_time_us(k), to_raw_counts(si, truth)));

@@ -255,7 +255,7 @@ SensorsRow room_sample(const math::Room& room, const Eigen::Vector3d& p, double 
     if (with_lever_arm) d += math::ir_default_offset_body_m(s).norm();
     r.value[static_cast<std::size_t>(kIrX1Col + k)] = d;
   }
-  Eigen::Vector3d f = static_specific_force(9.8065, phi, theta);
+  Eigen::Vector3d f = math::specific_force_at_rest(phi, theta, 9.8065);
   Eigen::Vector3d m = body_field(room, math::deg_to_rad(60.0), decl, phi, theta, psi);
   for (int a = 0; a < 3; ++a) {
     f(a) += 0.3 * math::standard_normal(gen);
@@ -338,7 +338,7 @@ TEST(CalibrationFit, RoomFromRawCountsThroughThePipeline) {
     const std::int64_t t = test::pack_time_us(k);
     SiSample si;
     Eigen::Vector3d w(0.0, 0.0, 0.0);
-    Eigen::Vector3d f = static_specific_force(9.8065, 0.0, 0.0);
+    Eigen::Vector3d f = math::specific_force_at_rest(0.0, 0.0, 9.8065);
     Eigen::Vector3d m = m_body;
     for (int a = 0; a < 3; ++a) {
       w(a) += 0.01 * math::standard_normal(gen);

@@ -7,6 +7,7 @@
 
 #include "quadnav/calibration/adc.hpp"
 #include "quadnav/calibration/calibrate.hpp"
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/statistics.hpp"
 
 namespace quadnav::calibration::test {

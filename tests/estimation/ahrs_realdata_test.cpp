@@ -12,6 +12,7 @@
 
 #include "quadnav/estimation/ahrs_filter.hpp"
 #include "quadnav/estimation/measurements/mag_heading.hpp"
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "test_support.hpp"
@@ -111,7 +112,7 @@ RunResult run(const Motion& m, const AhrsSetup& setup, const AhrsTuning& tuning,
     const Eigen::Matrix3d R = q.toRotationMatrix();  // R_ned_body
     Eigen::Vector3d gyro = w + m.gyro_bias;
     for (int i = 0; i < 3; ++i) gyro(i) += gyro_sigma * normal(rng);
-    Eigen::Vector3d acc = R.transpose() * (m.acc_ned(t) - Eigen::Vector3d(0, 0, kG));
+    Eigen::Vector3d acc = math::specific_force_body_from_ned(R, Eigen::Vector3d(m.acc_ned(t)), kG);  // (5-4)
     for (int i = 0; i < 3; ++i) acc(i) += acc_sigma * normal(rng);
     Eigen::Vector3d mag = R.transpose() * m_ned;
     if (m.mag_disturbance) mag += m.mag_disturbance(t, mag);

@@ -13,6 +13,7 @@
 #include "quadnav/estimation/full_filter.hpp"
 #include "quadnav/estimation/initialisation.hpp"
 #include "quadnav/estimation/observability.hpp"
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "test_support.hpp"
@@ -62,7 +63,7 @@ AhrsRunResult run_ahrs(const AhrsTuning& tuning, std::mt19937_64& rng, double du
     truth.head<3>() = now.euler_rad;
     filter.predict(static_cast<std::uint64_t>(k) * dt_us, gyro);
     if (k % 2 == 0) {
-      const Eigen::Vector3d acc = -now.R_ned_body.transpose() * Eigen::Vector3d(0, 0, kG) +
+      const Eigen::Vector3d acc = math::specific_force_at_rest(now.R_ned_body, kG) +
                                   test::draw3(tuning.acc_var, rng, normal);
       filter.update_accel(acc);
       const Eigen::Vector3d mag =
@@ -135,7 +136,7 @@ TEST(AhrsFilter, InitialisesFromSamplesAtRest) {
   AhrsFilter filter(setup);
   const double phi = 0.2, theta = -0.3, psi = 2.5;
   const Eigen::Matrix3d R = math::dcm_from_euler(phi, theta, psi);
-  filter.initialise_from_samples(1000, -R.transpose() * Eigen::Vector3d(0, 0, kG),
+  filter.initialise_from_samples(1000, math::specific_force_at_rest(R, kG),
                                  3.7 * (R.transpose() * setup.reference_ned()), 100);
   EXPECT_NEAR(filter.state()(kAhrsPhi), phi, 1e-12);
   EXPECT_NEAR(filter.state()(kAhrsTheta), theta, 1e-12);
@@ -299,7 +300,7 @@ TEST(FullFilter, InitialisesFromSamplesAtRest) {
     ranges[static_cast<std::size_t>(s)] =
         math::ir_range_to_wall(setup.room, ir_own_wall(sensor), sensor, p, R, off);
   }
-  filter.initialise_from_samples(0, -R.transpose() * Eigen::Vector3d(0, 0, kG),
+  filter.initialise_from_samples(0, math::specific_force_at_rest(R, kG),
                                  R.transpose() * setup.reference_ned(), ranges, 50);
   EXPECT_LT((filter.state().segment<3>(kNavPhi) - euler).norm(), 1e-12);
   EXPECT_LT((filter.state().segment<3>(kNavX) - p).norm(), 1e-12);
@@ -307,7 +308,7 @@ TEST(FullFilter, InitialisesFromSamplesAtRest) {
   // Without any z range: the room's centre with the room's spread.
   ranges[4].reset();
   ranges[5].reset();
-  filter.initialise_from_samples(0, -R.transpose() * Eigen::Vector3d(0, 0, kG),
+  filter.initialise_from_samples(0, math::specific_force_at_rest(R, kG),
                                  R.transpose() * setup.reference_ned(), ranges, 50);
   EXPECT_NEAR(filter.state()(kNavZ), -2.0, 1e-12);
   EXPECT_NEAR(std::sqrt(filter.covariance()(kNavZ, kNavZ)), 4.0 / std::sqrt(12.0), 1e-12);
@@ -322,7 +323,7 @@ TEST(FullFilter, WithX1Y1Z1TheUnobservableDirectionDoesNotShrink) {
   x << 1.7, 2.2, -1.8, 0, 0, 0, 0.1, -0.05, 0.08, 0.12, -0.08, 0.25, 0.02, -0.03, 0.015;
   const Eigen::Matrix3d R = math::dcm_from_euler(x(kNavPhi), x(kNavTheta), x(kNavPsi));
   NavModel::InputVector u;
-  u << x.segment<3>(kNavBiasP), -R.transpose() * Eigen::Vector3d(0, 0, kG) + x.segment<3>(kNavBiasAx);
+  u << x.segment<3>(kNavBiasP), math::specific_force_at_rest(R, kG) + x.segment<3>(kNavBiasAx);
   const ObservabilityReport three = full_observability(setup, x, u, parse_ir_mask("X1,Y1,Z1"));
   ASSERT_EQ(three.rank, 14);
   ASSERT_EQ(full_observability(setup, x, u, kAllIr).rank, 15);

@@ -274,16 +274,16 @@ TEST(IrModel, ExactMatchesTheRoomGeometryOfTheSensorsModule) {
   const double expected_thesis[6] = {3.0, 1.0, 2.5, 1.5, 0.7, 3.3};
   for (int s = 0; s < 6; ++s) {
     const auto sensor = static_cast<math::IrSensor>(s);
-    Eigen::Matrix<double, 1, 1> h;
+    Eigen::Matrix<double, 1, 1> h = Eigen::Matrix<double, 1, 1>::Zero();
     Eigen::Matrix<double, 1, 15> H;
-    IrRangeMeasurement<15, kNavX, kNavPhi>(setup.room, sensor,
-                                           setup.ir_offsets_body_m[static_cast<std::size_t>(s)],
-                                           IrModelForm::kExact, 0.01, 0)
-        .evaluate(x, h, H);
+    ASSERT_TRUE((IrRangeMeasurement<15, kNavX, kNavPhi>(setup.room, sensor,
+                                                       setup.ir_offsets_body_m[static_cast<std::size_t>(s)],
+                                                       IrModelForm::kExact, 0.01, 0)
+                    .evaluate(x, h, H)));
     EXPECT_NEAR(h(0), expected[s], 1e-12) << s;
-    IrRangeMeasurement<15, kNavX, kNavPhi>(setup.room, sensor, Eigen::Vector3d::Zero(),
-                                           IrModelForm::kSmallAngle, 0.01, 0)
-        .evaluate(x, h, H);
+    ASSERT_TRUE((IrRangeMeasurement<15, kNavX, kNavPhi>(setup.room, sensor, Eigen::Vector3d::Zero(),
+                                                       IrModelForm::kSmallAngle, 0.01, 0)
+                    .evaluate(x, h, H)));
     EXPECT_NEAR(h(0), expected_thesis[s], 1e-12) << s;
   }
 }
@@ -299,12 +299,12 @@ TEST(IrModel, SmallAngleFormIsExactForXAndZButNotY) {
   const math::Room room;
   for (int s = 0; s < 6; ++s) {
     const auto sensor = static_cast<math::IrSensor>(s);
-    Eigen::Matrix<double, 1, 1> he, hs;
+    Eigen::Matrix<double, 1, 1> he = Eigen::Matrix<double, 1, 1>::Zero(), hs = he;
     Eigen::Matrix<double, 1, 15> H;
-    IrRangeMeasurement<15, kNavX, kNavPhi>(room, sensor, Eigen::Vector3d::Zero(),
-                                           IrModelForm::kExact, 0.01, 0).evaluate(x, he, H);
-    IrRangeMeasurement<15, kNavX, kNavPhi>(room, sensor, Eigen::Vector3d::Zero(),
-                                           IrModelForm::kSmallAngle, 0.01, 0).evaluate(x, hs, H);
+    ASSERT_TRUE((IrRangeMeasurement<15, kNavX, kNavPhi>(room, sensor, Eigen::Vector3d::Zero(),
+                                                       IrModelForm::kExact, 0.01, 0).evaluate(x, he, H)));
+    ASSERT_TRUE((IrRangeMeasurement<15, kNavX, kNavPhi>(room, sensor, Eigen::Vector3d::Zero(),
+                                                       IrModelForm::kSmallAngle, 0.01, 0).evaluate(x, hs, H)));
     if (s == 2 || s == 3) {
       const double exact_den = std::cos(0.2) * std::cos(0.3) + std::sin(0.2) * std::sin(0.15) * std::sin(0.3);
       EXPECT_NEAR(he(0), 2.0 / exact_den, 1e-12);

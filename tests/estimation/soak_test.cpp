@@ -15,6 +15,7 @@
 
 #include "quadnav/estimation/ahrs_filter.hpp"
 #include "quadnav/estimation/full_filter.hpp"
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
 
@@ -91,7 +92,7 @@ Imu imu_at(const SyntheticTruth& truth, double t, const Eigen::Vector3d& m_ned, 
   };
   const Eigen::Vector3d V_dot = (vel(t + h) - vel(t - h)) / (2.0 * h);
   Imu out;
-  out.acc = V_dot + w.cross(V) - R.transpose() * Eigen::Vector3d(0, 0, kG);
+  out.acc = math::specific_force_body(V_dot, w, V, math::gravity_body(R, kG));  // (5-4)
   out.gyro = w;
   for (int k = 0; k < 3; ++k) {
     out.gyro(k) += 0.02 * normal(rng);

@@ -11,6 +11,7 @@
 
 #include "quadnav/estimation/ahrs_model.hpp"
 #include "quadnav/estimation/nav_model.hpp"
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/room.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
@@ -123,7 +124,7 @@ class SmoothFlight {
     s.R_ned_body = math::dcm_from_euler(s.euler_rad(0), s.euler_rad(1), s.euler_rad(2));
     s.velocity_body_m_s = s.R_ned_body.transpose() * pd;
     s.rate_body_rad_s = math::body_rate_matrix(s.euler_rad(0), s.euler_rad(1)) * ed;
-    s.specific_force_body_m_s2 = s.R_ned_body.transpose() * (pdd - Eigen::Vector3d(0.0, 0.0, g));
+    s.specific_force_body_m_s2 = math::specific_force_body_from_ned(s.R_ned_body, pdd, g);  // (5-4)
     return s;
   }
 

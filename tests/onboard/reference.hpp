@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "quadnav/onboard/flight_slot.hpp"
+#include "quadnav/math/kinematics.hpp"
+#include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/onboard/host_scaling.hpp"
 
@@ -128,9 +130,8 @@ inline std::vector<FlightSample> make_flight(const FlightSpec& spec, const Senso
     fs.pitch_rad = th;
     fs.yaw_rad = psi;
     // Body rates from Euler rates, inverse of (3-2).
-    const double p = phid - psid * std::sin(th);
-    const double q = thd * std::cos(phi) + psid * std::sin(phi) * std::cos(th);
-    const double r = -thd * std::sin(phi) + psid * std::cos(phi) * std::cos(th);
+    const Eigen::Vector3d rate = math::body_rate_matrix(phi, th) * Eigen::Vector3d(phid, thd, psid);
+    const double p = rate(0), q = rate(1), r = rate(2);
     SlotInput& in = fs.input;
     in.gyro_x = host::si_to_adc_counts(
         p + spec.gyro_bias_x_counts * sc.gyro_x_rad_s_per_count + spec.gyro_noise_x_rad_s * normal(rng),
@@ -141,17 +142,15 @@ inline std::vector<FlightSample> make_flight(const FlightSpec& spec, const Senso
     in.gyro_z = host::si_to_adc_counts(r + spec.gyro_noise_z_rad_s * normal(rng),
                                        sc.gyro_z_rad_s_per_count, zero.gyro_z);
     // (8-1) specific force at rest.
-    in.acc_x = host::si_to_adc_counts(g * std::sin(th) + spec.acc_noise_m_s2 * normal(rng),
+    const Eigen::Vector3d f = math::specific_force_at_rest(phi, th, g);
+    in.acc_x = host::si_to_adc_counts(f(0) + spec.acc_noise_m_s2 * normal(rng),
                                       sc.acc_m_s2_per_count, zero.acc_x);
-    in.acc_y = host::si_to_adc_counts(
-        -g * std::cos(th) * std::sin(phi) + spec.acc_noise_m_s2 * normal(rng),
-        sc.acc_m_s2_per_count, zero.acc_y);
-    // Field (north, 0, down) in NED rotated into the body: m_b = R(phi,theta,psi)^T m_ned.
-    const double cf = std::cos(phi), sf = std::sin(phi), ct = std::cos(th), st = std::sin(th);
-    const double cp = std::cos(psi), sp = std::sin(psi);
-    const double n0 = mn * cp, n1 = -mn * sp, n2 = md;  // Rz(psi)^T m_ned
-    const double a0 = ct * n0 - st * n2, a2 = st * n0 + ct * n2;  // Ry(theta)^T
-    const double b1 = cf * n1 + sf * a2, b2 = -sf * n1 + cf * a2;  // Rx(phi)^T
+    in.acc_y = host::si_to_adc_counts(f(1) + spec.acc_noise_m_s2 * normal(rng),
+                                      sc.acc_m_s2_per_count, zero.acc_y);
+    // Field (north, 0, down) in NED rotated into the body: m_b = R(phi,theta,psi)^T m_ned (5-6).
+    const Eigen::Vector3d m_body =
+        math::dcm_from_euler(phi, th, psi).transpose() * Eigen::Vector3d(mn, 0.0, md);
+    const double a0 = m_body(0), b1 = m_body(1), b2 = m_body(2);
     auto mag = [&](double v) {
       return static_cast<std::int16_t>(std::lround(v + spec.mag_noise_counts * normal(rng)));
     };

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/sensors/random.hpp"
 
@@ -141,39 +142,21 @@ TEST(Imu, BiasRandomWalkVarianceGrowsLinearlyHeldRate) {
   check_walk_variance(BiasWalkModel::kHeldRate, 100.0);
 }
 
-TEST(Imu, SpecificForceIsEquation5_4) {
-  Generator gen = make_generator(5, 0);
-  for (int trial = 0; trial < 200; ++trial) {
-    auto r = [&gen] { return 4.0 * quadnav::math::uniform01(gen) - 2.0; };
-    const double phi = r(), theta = r() / 2.0, psi = 1.5 * r();
-    const Vector3d V(r(), r(), r()), Vdot(r(), r(), r()), w(r(), r(), r());
-    const double g = quadnav::sensors::kGravity_m_s2;
-    const Vector3d f = quadnav::sensors::specific_force_body_m_s2(
-        Vdot, w, V, quadnav::math::quat_from_euler(phi, theta, psi));
-    const double u = V.x(), v = V.y(), ww = V.z(), p = w.x(), q = w.y(), rr = w.z();
-    // (5-4) written out.
-    EXPECT_NEAR(f.x(), Vdot.x() + q * ww - rr * v + g * std::sin(theta), 1e-12);
-    EXPECT_NEAR(f.y(), Vdot.y() + rr * u - p * ww - g * std::cos(theta) * std::sin(phi), 1e-12);
-    EXPECT_NEAR(f.z(), Vdot.z() + p * v - q * u - g * std::cos(theta) * std::cos(phi), 1e-12);
-  }
-}
-
 TEST(Imu, AccelerometerAtRestMeasuresMinusGPlusBias) {
   AccelConfig c;
   c.noise_sigma_m_s2.setZero();
   c.bias_walk_sigma.setZero();
   AccelModel acc(c);
   Generator gen = make_generator(3, 1);
-  const Vector3d f = quadnav::sensors::specific_force_body_m_s2(
-      Vector3d::Zero(), Vector3d::Zero(), Vector3d::Zero(), Eigen::Quaterniond::Identity());
+  // (5-4) at rest, as the simulator gives it to the accelerometer while the vehicle is held.
+  const Vector3d f = quadnav::math::specific_force_at_rest(Eigen::Quaterniond::Identity(), 9.806);
   EXPECT_EQ(f, Vector3d(0.0, 0.0, -9.806));
   const auto m = acc.sample(0, f, gen);
   ASSERT_TRUE(m);
   EXPECT_NEAR((*m - (Vector3d(0, 0, -9.806) + c.initial_bias_m_s2)).norm(), 0.0, 1e-15);
   // Tilted at rest: gravity only, resolved in body axes; the magnitude stays g.
   const Eigen::Quaterniond q = quadnav::math::quat_from_euler(0.3, -0.4, 2.0);
-  const Vector3d ft = quadnav::sensors::specific_force_body_m_s2(Vector3d::Zero(), Vector3d::Zero(),
-                                                                 Vector3d::Zero(), q);
+  const Vector3d ft = quadnav::math::specific_force_at_rest(q, 9.806);
   EXPECT_NEAR(ft.norm(), 9.806, 1e-12);
   EXPECT_NEAR(ft.x(), 9.806 * std::sin(-0.4), 1e-12);
 }

@@ -49,12 +49,6 @@ Counts battery_to_counts(const BatteryCalibration& cal, double volts) {
 
 double battery_to_volts(const BatteryCalibration& cal, double counts) { return counts * cal.volts_per_count; }
 
-Eigen::Vector3d static_specific_force(double gravity_m_s2, double roll_rad, double pitch_rad) {
-  // (8-1a..c) = -R^T [0, 0, g] at rest.
-  return {gravity_m_s2 * std::sin(pitch_rad), -gravity_m_s2 * std::cos(pitch_rad) * std::sin(roll_rad),
-          -gravity_m_s2 * std::cos(pitch_rad) * std::cos(roll_rad)};
-}
-
 Counts ir_distance_to_counts(const IrCurve& curve, double distance_m) {
   if (std::isnan(distance_m)) return {0, true};
   const double denom = distance_m - curve.b_m;

@@ -56,9 +56,6 @@ double accel_to_si(const AccelCalibration& cal, int axis, double counts);
 Counts battery_to_counts(const BatteryCalibration& cal, double volts);
 double battery_to_volts(const BatteryCalibration& cal, double counts);
 
-/// The specific force at rest (8-1): [g sin(theta), -g cos(theta) sin(phi), -g cos(theta) cos(phi)].
-Eigen::Vector3d static_specific_force(double gravity_m_s2, double roll_rad, double pitch_rad);
-
 // ---------------------------------------------------------------------------------------------
 // IR: (9-1) and its inverse.
 

@@ -7,6 +7,7 @@
 
 #include "quadnav/calibration/adc.hpp"
 #include "quadnav/io/error.hpp"
+#include "quadnav/math/kinematics.hpp"
 
 namespace quadnav::calibration {
 namespace {
@@ -265,8 +266,8 @@ CalibrationConfig apply_static_segment(const CalibrationConfig& config, const St
   CalibrationConfig c = config;
   c.gyro.zero_counts = segment.gyro_mean_counts;  // 9-1-1: rate zero at rest (earth rate < 0.01 count)
   if (segment.acc_samples > 0) {
-    const Eigen::Vector3d f = static_specific_force(config.accelerometer.gravity_m_s2,
-                                                    config.static_segment.roll_rad, config.static_segment.pitch_rad);
+    const Eigen::Vector3d f = math::specific_force_at_rest(config.static_segment.roll_rad, config.static_segment.pitch_rad,
+                                                           config.accelerometer.gravity_m_s2);  // (8-1)
     for (std::size_t k = 0; k < 3; ++k) {
       // 9-1-2: the reading at rest minus what the static specific force (8-1) explains.
       c.accelerometer.zero_counts[k] =

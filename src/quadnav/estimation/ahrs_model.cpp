@@ -10,11 +10,7 @@ namespace quadnav::estimation {
 
 AhrsModel::StateVector AhrsModel::derivative(const StateVector& x, const InputVector& gyro_rad_s,
                                              const NoiseVector& w) const {
-  const Eigen::Vector3d rate = gyro_rad_s - x.segment<3>(kAhrsBiasP) - w.segment<3>(kAhrsNoiseGyro);
-  StateVector xd;
-  xd.segment<3>(kAhrsPhi) = math::euler_rate_matrix(x(kAhrsPhi), x(kAhrsTheta)) * rate;  // (6-23a..c)
-  xd.segment<3>(kAhrsBiasP) = w.segment<3>(kAhrsNoiseGyroWalk);                        // (6-23d..f)
-  return xd;
+  return derivative<double>(x, gyro_rad_s, w);
 }
 
 void AhrsModel::jacobians(const StateVector& x, const InputVector& gyro_rad_s, StateMatrix& F,

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "quadnav/estimation/ekf.hpp"
+#include "quadnav/math/rotation.hpp"
 
 namespace quadnav::estimation {
 
@@ -24,6 +25,12 @@ class AhrsModel : public ModelTraits<6, 3, 6> {
   /// psd: diagonal of the continuous-time noise spectral density Qc, ordered as w (6-25).
   explicit AhrsModel(const NoiseVector& psd) : psd_(psd) {}
 
+  /// f(x, u, w) of (6-23) on any scalar: double for the filter, automatic differentiation for
+  /// the Jacobian suite (tests/estimation/jacobian_suite_test.cpp).
+  template <typename T>
+  Eigen::Matrix<T, 6, 1> derivative(const Eigen::Matrix<T, 6, 1>& x, const Eigen::Matrix<T, 3, 1>& gyro_rad_s,
+                                    const Eigen::Matrix<T, 6, 1>& w) const;
+  /// f(x, u, w) in double (the template above; arguments may be Eigen expressions).
   StateVector derivative(const StateVector& x, const InputVector& gyro_rad_s,
                          const NoiseVector& w) const;
   void jacobians(const StateVector& x, const InputVector& gyro_rad_s, StateMatrix& F,
@@ -36,6 +43,18 @@ class AhrsModel : public ModelTraits<6, 3, 6> {
  private:
   NoiseVector psd_;
 };
+
+template <typename T>
+Eigen::Matrix<T, 6, 1> AhrsModel::derivative(const Eigen::Matrix<T, 6, 1>& x,
+                                             const Eigen::Matrix<T, 3, 1>& gyro_rad_s,
+                                             const Eigen::Matrix<T, 6, 1>& w) const {
+  const math::Vec3<T> rate =
+      gyro_rad_s - x.template segment<3>(kAhrsBiasP) - w.template segment<3>(kAhrsNoiseGyro);  // (5-2)
+  Eigen::Matrix<T, 6, 1> xd;
+  xd.template segment<3>(kAhrsPhi) = math::euler_rate_matrix(x(kAhrsPhi), x(kAhrsTheta)) * rate;  // (6-23a..c)
+  xd.template segment<3>(kAhrsBiasP) = w.template segment<3>(kAhrsNoiseGyroWalk);                // (6-23d..f)
+  return xd;
+}
 
 static_assert(ProcessModel<AhrsModel>);
 

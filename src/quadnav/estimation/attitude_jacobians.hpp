@@ -2,30 +2,22 @@
 // Analytic partial derivatives of the Euler 3-2-1 kinematics shared by both filter models:
 // dR/dphi, dR/dtheta, dR/dpsi of R_ned_body (3-5), and d(E w)/d(phi, theta) of the Euler-rate
 // relation [phi_dot, theta_dot, psi_dot] = E(phi, theta) w (6-23a..c, 6-30j..l, corrected).
+// R and E themselves are math::dcm_from_euler and math::euler_rate_matrix; these hand-written
+// partials are checked against automatic differentiation of those (tests/estimation/
+// jacobian_suite_test.cpp).
 
 #include <array>
 #include <cmath>
 
 #include <Eigen/Core>
 
+#include "quadnav/math/rotation.hpp"
+
 namespace quadnav::estimation {
 
-/// Sines and cosines of the three Euler angles, computed once per evaluation.
-struct EulerTrig {
-  double cph, sph, cth, sth, cps, sps;
-  EulerTrig(double phi, double theta, double psi)
-      : cph(std::cos(phi)), sph(std::sin(phi)), cth(std::cos(theta)), sth(std::sin(theta)),
-        cps(std::cos(psi)), sps(std::sin(psi)) {}
-};
-
-/// R_ned_body (3-5) from precomputed trig.
-inline Eigen::Matrix3d dcm(const EulerTrig& t) {
-  Eigen::Matrix3d R;
-  R << t.cth * t.cps, t.sph * t.sth * t.cps - t.cph * t.sps, t.cph * t.sth * t.cps + t.sph * t.sps,
-      t.cth * t.sps, t.sph * t.sth * t.sps + t.cph * t.cps, t.cph * t.sth * t.sps - t.sph * t.cps,
-      -t.sth, t.sph * t.cth, t.cph * t.cth;
-  return R;
-}
+/// The trig of the Euler angles, computed once per evaluation (math/rotation.hpp, which also
+/// builds R_ned_body (3-5) and E (3-2) from it).
+using EulerTrig = math::EulerTrig<double>;
 
 /// {dR/dphi, dR/dtheta, dR/dpsi} of R_ned_body (3-5), in closed form.
 inline std::array<Eigen::Matrix3d, 3> dcm_partials(const EulerTrig& t) {
@@ -44,16 +36,6 @@ inline std::array<Eigen::Matrix3d, 3> dcm_partials(const EulerTrig& t) {
 
 inline std::array<Eigen::Matrix3d, 3> dcm_partials(double phi, double theta, double psi) {
   return dcm_partials(EulerTrig(phi, theta, psi));
-}
-
-/// E(phi, theta) of (3-2) (= math::euler_rate_matrix) from precomputed trig.
-inline Eigen::Matrix3d euler_rate_matrix(const EulerTrig& t) {
-  const double tth = t.sth / t.cth;
-  Eigen::Matrix3d E;
-  E << 1.0, t.sph * tth, t.cph * tth,
-      0.0, t.cph, -t.sph,
-      0.0, t.sph / t.cth, t.cph / t.cth;
-  return E;
 }
 
 /// d(E(phi, theta) w)/d[phi, theta, psi] (3 x 3; the psi column is zero), with

@@ -10,32 +10,17 @@ namespace quadnav::estimation {
 
 NavModel::StateVector NavModel::derivative(const StateVector& x, const InputVector& u,
                                            const NoiseVector& w) const {
-  const EulerTrig trig(x(kNavPhi), x(kNavTheta), x(kNavPsi));
-  const Eigen::Matrix3d R = dcm(trig);
-  const Eigen::Vector3d V = x.segment<3>(kNavU);
-  const Eigen::Vector3d rate =
-      u.segment<3>(kNavInputGyro) - x.segment<3>(kNavBiasP) - w.segment<3>(kNavNoiseGyro);
-  const Eigen::Vector3d force =
-      u.segment<3>(kNavInputAcc) - x.segment<3>(kNavBiasAx) - w.segment<3>(kNavNoiseAcc);
-  // R^T g_ned = g [-sin(theta), sin(phi) cos(theta), cos(phi) cos(theta)]
-  const Eigen::Vector3d gravity_body = gravity_m_s2_ * R.row(2).transpose();
-  StateVector xd;
-  xd.segment<3>(kNavX) = R * V;                                           // (6-30a..c)
-  xd.segment<3>(kNavU) = force - rate.cross(V) + gravity_body;            // (6-30d..f)
-  xd.segment<3>(kNavBiasAx) = w.segment<3>(kNavNoiseAccWalk);             // (6-30g..i)
-  xd.segment<3>(kNavPhi) = euler_rate_matrix(trig) * rate;                // (6-30j..l)
-  xd.segment<3>(kNavBiasP) = w.segment<3>(kNavNoiseGyroWalk);             // (6-30m..o)
-  return xd;
+  return derivative<double>(x, u, w);
 }
 
 void NavModel::jacobians(const StateVector& x, const InputVector& u, StateMatrix& F,
                          NoiseMatrix& G) const {
   const EulerTrig trig(x(kNavPhi), x(kNavTheta), x(kNavPsi));
-  const Eigen::Matrix3d R = dcm(trig);
+  const Eigen::Matrix3d R = math::dcm_from_euler(trig);
   const std::array<Eigen::Matrix3d, 3> dR = dcm_partials(trig);
   const Eigen::Vector3d V = x.segment<3>(kNavU);
   const Eigen::Vector3d rate = u.segment<3>(kNavInputGyro) - x.segment<3>(kNavBiasP);
-  const Eigen::Matrix3d E = euler_rate_matrix(trig);
+  const Eigen::Matrix3d E = math::euler_rate_matrix(trig);
   const double g = gravity_m_s2_;
   const double cph = trig.cph, sph = trig.sph, cth = trig.cth, sth = trig.sth;
 

@@ -13,6 +13,8 @@
 #include <Eigen/Core>
 
 #include "quadnav/estimation/ekf.hpp"
+#include "quadnav/math/kinematics.hpp"
+#include "quadnav/math/rotation.hpp"
 
 namespace quadnav::estimation {
 
@@ -40,6 +42,13 @@ class NavModel : public ModelTraits<15, 6, 12> {
   /// psd: diagonal of Qc ordered as w (6-32); gravity g (App. A-1: 9.806 m/s^2).
   NavModel(const NoiseVector& psd, double gravity_m_s2) : psd_(psd), gravity_m_s2_(gravity_m_s2) {}
 
+  /// f(x, u, w) of (6-30) on any scalar: double for the filters, automatic differentiation for
+  /// the Jacobian suite (tests/estimation/jacobian_suite_test.cpp), which checks F and G of
+  /// jacobians() against it.
+  template <typename T>
+  Eigen::Matrix<T, 15, 1> derivative(const Eigen::Matrix<T, 15, 1>& x, const Eigen::Matrix<T, 6, 1>& u,
+                                     const Eigen::Matrix<T, 12, 1>& w) const;
+  /// f(x, u, w) in double (the template above; arguments may be Eigen expressions).
   StateVector derivative(const StateVector& x, const InputVector& u, const NoiseVector& w) const;
   void jacobians(const StateVector& x, const InputVector& u, StateMatrix& F, NoiseMatrix& G) const;
   /// f(x, u, 0), F and G from one evaluation of the trig (the engine's fast Euler path).
@@ -55,6 +64,27 @@ class NavModel : public ModelTraits<15, 6, 12> {
   NoiseVector psd_;
   double gravity_m_s2_{9.806};  // App. A-1
 };
+
+template <typename T>
+Eigen::Matrix<T, 15, 1> NavModel::derivative(const Eigen::Matrix<T, 15, 1>& x,
+                                             const Eigen::Matrix<T, 6, 1>& u,
+                                             const Eigen::Matrix<T, 12, 1>& w) const {
+  const math::EulerTrig<T> trig(x(kNavPhi), x(kNavTheta), x(kNavPsi));
+  const math::Mat3<T> R = math::dcm_from_euler(trig);
+  const math::Vec3<T> V = x.template segment<3>(kNavU);
+  const math::Vec3<T> rate = u.template segment<3>(kNavInputGyro) - x.template segment<3>(kNavBiasP) -
+                             w.template segment<3>(kNavNoiseGyro);  // (5-2)
+  const math::Vec3<T> force = u.template segment<3>(kNavInputAcc) - x.template segment<3>(kNavBiasAx) -
+                              w.template segment<3>(kNavNoiseAcc);  // (5-5)
+  const math::Vec3<T> gravity_body = math::gravity_body(R, T(gravity_m_s2_));  // R^T g_ned
+  Eigen::Matrix<T, 15, 1> xd;
+  xd.template segment<3>(kNavX) = R * V;                                             // (6-30a..c)
+  xd.template segment<3>(kNavU) = force - rate.cross(V) + gravity_body;              // (6-30d..f)
+  xd.template segment<3>(kNavBiasAx) = w.template segment<3>(kNavNoiseAccWalk);      // (6-30g..i)
+  xd.template segment<3>(kNavPhi) = math::euler_rate_matrix(trig) * rate;            // (6-30j..l)
+  xd.template segment<3>(kNavBiasP) = w.template segment<3>(kNavNoiseGyroWalk);      // (6-30m..o)
+  return xd;
+}
 
 static_assert(ProcessModel<NavModel>);
 

@@ -21,19 +21,38 @@ using Mat3 = Eigen::Matrix<T, 3, 3>;
 /// Index of each angle in an Euler vector.
 enum EulerIndex : int { kPhi = 0, kTheta = 1, kPsi = 2 };
 
-/// R_ned_body(phi, theta, psi): rotates body-frame vectors into NED, V0 = R V (3-4), (3-5).
+/// Sines and cosines of the three Euler angles, computed once where R, E and their partials are
+/// all needed (the filters' models and their Jacobians, estimation/attitude_jacobians.hpp).
+template <typename T>
+struct EulerTrig {
+  T cph, sph, cth, sth, cps, sps;
+  EulerTrig(const T& phi, const T& theta, const T& psi) {
+    using std::cos;
+    using std::sin;
+    cph = cos(phi);
+    sph = sin(phi);
+    cth = cos(theta);
+    sth = sin(theta);
+    cps = cos(psi);
+    sps = sin(psi);
+  }
+};
+
+/// R_ned_body from precomputed trig: rotates body-frame vectors into NED, V0 = R V (3-4). The
+/// only place (3-5) is written out; every R_ned_body of Euler angles in quadnav comes from here.
+template <typename T>
+Mat3<T> dcm_from_euler(const EulerTrig<T>& t) {
+  Mat3<T> R;
+  R << t.cth * t.cps, t.sph * t.sth * t.cps - t.cph * t.sps, t.cph * t.sth * t.cps + t.sph * t.sps,  // (3-5) row 1
+      t.cth * t.sps, t.sph * t.sth * t.sps + t.cph * t.cps, t.cph * t.sth * t.sps - t.sph * t.cps,   // (3-5) row 2
+      -t.sth, t.sph * t.cth, t.cph * t.cth;                                                        // (3-5) row 3
+  return R;
+}
+
+/// R_ned_body(phi, theta, psi) of (3-5).
 template <typename T>
 Mat3<T> dcm_from_euler(const T& phi, const T& theta, const T& psi) {
-  using std::cos;
-  using std::sin;
-  const T cph = cos(phi), sph = sin(phi);
-  const T cth = cos(theta), sth = sin(theta);
-  const T cps = cos(psi), sps = sin(psi);
-  Mat3<T> R;
-  R << cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps,  // (3-5) row 1
-      cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps,   // (3-5) row 2
-      -sth, sph * cth, cph * cth;                                            // (3-5) row 3
-  return R;
+  return dcm_from_euler(EulerTrig<T>(phi, theta, psi));
 }
 
 template <typename T>
@@ -83,20 +102,36 @@ Vec3<T> euler_from_quat(const Eigen::Quaternion<T>& q) {
                  atan2(T(2) * (w * z + x * y), T(1) - T(2) * (y * y + z * z)));
 }
 
-/// E(phi, theta): [phi_dot, theta_dot, psi_dot] = E * [p, q, r]. This is N of (3-2) with its
-/// rows reordered to the [phi, theta, psi] order used here. Singular at theta = +-pi/2.
+namespace detail {
+/// The entries of E (3-2), the one place they are written, from cos/sin(phi), cos(theta) and
+/// tan(theta); the two public forms below differ only in how tan(theta) is obtained.
 template <typename T>
-Mat3<T> euler_rate_matrix(const T& phi, const T& theta) {
-  using std::cos;
-  using std::sin;
-  using std::tan;
-  const T cph = cos(phi), sph = sin(phi);
-  const T cth = cos(theta), tth = tan(theta);
+Mat3<T> euler_rate_matrix(const T& cph, const T& sph, const T& cth, const T& tth) {
   Mat3<T> E;
   E << T(1), sph * tth, cph * tth,    // (3-2) row 3: phi_dot
       T(0), cph, -sph,                // (3-2) row 2: theta_dot
       T(0), sph / cth, cph / cth;     // (3-2) row 1: psi_dot
   return E;
+}
+}  // namespace detail
+
+/// E(phi, theta): [phi_dot, theta_dot, psi_dot] = E * [p, q, r]. This is N of (3-2) with its
+/// rows reordered to the [phi, theta, psi] order used here. Singular at theta = +-pi/2.
+/// tan(theta) by std::tan (the AHRS model, the controller).
+template <typename T>
+Mat3<T> euler_rate_matrix(const T& phi, const T& theta) {
+  using std::cos;
+  using std::sin;
+  using std::tan;
+  return detail::euler_rate_matrix(T(cos(phi)), T(sin(phi)), T(cos(theta)), T(tan(theta)));
+}
+
+/// The same E from trig already computed, tan(theta) = sin(theta) / cos(theta) (the navigation
+/// model, which has the sines and cosines for R anyway). It can differ from the std::tan form in
+/// the last bit; both are kept because each filter's output is pinned bit for bit.
+template <typename T>
+Mat3<T> euler_rate_matrix(const EulerTrig<T>& t) {
+  return detail::euler_rate_matrix(t.cph, t.sph, t.cth, T(t.sth / t.cth));
 }
 
 /// Inverse of euler_rate_matrix: [p, q, r] = E^-1 [phi_dot, theta_dot, psi_dot]. Never singular.

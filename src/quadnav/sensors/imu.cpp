@@ -35,15 +35,4 @@ AccelModel::AccelModel(const AccelConfig& c)
     : triad_(c.rate_hz, c.phase_us, c.initial_bias_m_s2, c.noise_sigma_m_s2, c.bias_walk_sigma,
              c.walk_model) {}
 
-Eigen::Vector3d specific_force_body_m_s2(const Eigen::Vector3d& velocity_dot_body_m_s2,
-                                         const Eigen::Vector3d& rate_body_rad_s,
-                                         const Eigen::Vector3d& velocity_body_m_s,
-                                         const Eigen::Quaterniond& q_ned_body,
-                                         double gravity_m_s2) {
-  const Eigen::Matrix3d R_ned_body = q_ned_body.normalized().toRotationMatrix();
-  const Eigen::Vector3d g_ned(0.0, 0.0, gravity_m_s2);
-  return velocity_dot_body_m_s2 + rate_body_rad_s.cross(velocity_body_m_s) -
-         R_ned_body.transpose() * g_ned;  // (5-4)
-}
-
 }  // namespace quadnav::sensors

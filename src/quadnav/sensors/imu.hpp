@@ -113,12 +113,4 @@ class AccelModel {
 
 inline constexpr double kGravity_m_s2 = 9.806;  // App. A-1
 
-/// Specific force (5-4): f_body = V_dot + w x V - R^T g_ned, g_ned = [0, 0, g]; V_dot + w x V
-/// is the inertial acceleration in body axes. At rest and level f = [0, 0, -g].
-Eigen::Vector3d specific_force_body_m_s2(const Eigen::Vector3d& velocity_dot_body_m_s2,
-                                         const Eigen::Vector3d& rate_body_rad_s,
-                                         const Eigen::Vector3d& velocity_body_m_s,
-                                         const Eigen::Quaterniond& q_ned_body,
-                                         double gravity_m_s2 = kGravity_m_s2);
-
 }  // namespace quadnav::sensors

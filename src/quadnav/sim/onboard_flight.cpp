@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/onboard/controller.hpp"
@@ -384,8 +385,10 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
         v_dot = model_.derivative(x, voltage_V_, wrench_at(time_us)).velocity_dot_body_m_s2;
       }
       // (5-4) specific force, (5-5) + bias + noise.
-      const Eigen::Vector3d f = sensors::specific_force_body_m_s2(
-          v_dot, x.rate_body_rad_s, x.velocity_body_m_s, x.q_ned_body, config_.vehicle.gravity_m_s2);
+      const Eigen::Matrix3d R_ned_body = x.q_ned_body.normalized().toRotationMatrix();
+      const Eigen::Vector3d f =
+          math::specific_force_body(v_dot, x.rate_body_rad_s, x.velocity_body_m_s,
+                                    math::gravity_body(R_ned_body, config_.vehicle.gravity_m_s2));
       const double bias = walk(acc_bias_m_s2_(k), acc_walk_us_[ku],
                                err.acc_bias_walk_m_s2_sqrt_s(k), time_us, acc_gen_);
       const double measured = f(k) + bias + err.acc_noise_sigma_m_s2(k) * math::standard_normal(acc_gen_);

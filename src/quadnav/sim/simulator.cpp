@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/vehicle/motor.hpp"
 #include "quadnav/vehicle/rotor.hpp"
@@ -116,10 +117,8 @@ vehicle::ExternalWrench Simulator::disturbance_at(std::uint64_t time_us) const {
 
 Eigen::Vector3d Simulator::specific_force_body_m_s2() const {
   const auto d = model_.derivative(truth_, voltage_V_, disturbance_at(time_us_));
-  // (5-4): f = V_dot + w x V - R^T g
-  const Eigen::Vector3d g_body =
-      truth_.q_ned_body.conjugate() * Eigen::Vector3d(0.0, 0.0, scenario_.vehicle.gravity_m_s2);
-  return d.velocity_dot_body_m_s2 + truth_.rate_body_rad_s.cross(truth_.velocity_body_m_s) - g_body;
+  return math::specific_force_body(d.velocity_dot_body_m_s2, truth_.rate_body_rad_s, truth_.velocity_body_m_s,
+                                   math::gravity_body(truth_.q_ned_body, scenario_.vehicle.gravity_m_s2));  // (5-4)
 }
 
 void Simulator::step(const SimObservers& observers) {
@@ -133,7 +132,7 @@ void Simulator::step(const SimObservers& observers) {
     // Held still: the hand carries the weight, the accelerometer reads -R^T g (5-4 with V_dot = 0).
     st.specific_force_body_m_s2 =
         time_us_ < hold_us_
-            ? Eigen::Vector3d(truth_.q_ned_body.conjugate() * Eigen::Vector3d(0.0, 0.0, -scenario_.vehicle.gravity_m_s2))
+            ? math::specific_force_at_rest(truth_.q_ned_body, scenario_.vehicle.gravity_m_s2)
             : specific_force_body_m_s2();
     sensors_.sample(time_us_, st, sample_);
     sample_empty_ = false;

@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 
+#include "quadnav/math/kinematics.hpp"
+
 namespace quadnav::estimation {
 
 template <int N, int AttitudeIndex>
@@ -20,11 +22,17 @@ class StaticAccelMeasurement {
   StaticAccelMeasurement(double gravity_m_s2, const Eigen::Vector3d& variance, int kind)
       : g_(gravity_m_s2), variance_(variance), kind_(kind) {}
 
+  /// h(x) on any scalar (the Jacobian suite differentiates it): the specific force at rest.
+  template <typename T>
+  Eigen::Matrix<T, kDim, 1> predict(const Eigen::Matrix<T, N, 1>& x) const {
+    return math::specific_force_at_rest(x(AttitudeIndex), x(AttitudeIndex + 1), T(g_));  // (6-27a..c)
+  }
+
   bool evaluate(const Eigen::Matrix<double, N, 1>& x, Vector& h, Jacobian& H) const {
     const double phi = x(AttitudeIndex), theta = x(AttitudeIndex + 1);
     const double cph = std::cos(phi), sph = std::sin(phi);
     const double cth = std::cos(theta), sth = std::sin(theta);
-    h << g_ * sth, -g_ * cth * sph, -g_ * cth * cph;  // (6-27a..c)
+    h = predict(x);
     H.setZero();
     H.col(AttitudeIndex) << 0.0, -g_ * cth * cph, g_ * cth * sph;
     H.col(AttitudeIndex + 1) << g_ * cth, g_ * sth * sph, g_ * sth * cph;

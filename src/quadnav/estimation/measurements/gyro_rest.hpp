@@ -17,8 +17,14 @@ class GyroRestMeasurement {
 
   GyroRestMeasurement(const Eigen::Vector3d& variance, int kind) : variance_(variance), kind_(kind) {}
 
+  /// h(x) on any scalar (the Jacobian suite differentiates it).
+  template <typename T>
+  Eigen::Matrix<T, kDim, 1> predict(const Eigen::Matrix<T, N, 1>& x) const {
+    return x.template segment<3>(BiasIndex);
+  }
+
   bool evaluate(const Eigen::Matrix<double, N, 1>& x, Vector& h, Jacobian& H) const {
-    h = x.template segment<3>(BiasIndex);
+    h = predict(x);
     H.setZero();
     H.template block<3, 3>(0, BiasIndex).setIdentity();
     return true;

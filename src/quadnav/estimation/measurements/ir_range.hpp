@@ -50,10 +50,9 @@ class IrRangeMeasurement {
   /// The wall the sensor's ray meets first at state x (kExact), or its own wall (kSmallAngle).
   math::Wall assigned_wall(const State& x) const {
     if (form_ == IrModelForm::kSmallAngle) return ir_own_wall(sensor_);
-    const Eigen::Matrix3d R = rotation(x);
-    return math::first_hit(room_, Eigen::Vector3d(x.template segment<3>(PositionIndex) + R * offset_),
-                           Eigen::Vector3d(R * axis_))
-        .wall;
+    const Ray<double> r = ray(Eigen::Vector3d(x.template segment<3>(PositionIndex)),
+                              math::dcm_from_euler(x(AttitudeIndex), x(AttitudeIndex + 1), x(AttitudeIndex + 2)));
+    return math::first_hit(room_, r.origin, r.dir).wall;
   }
 
   /// Data association for the sigma-point engine (ukf.hpp): the wall the ray meets first at x.
@@ -72,27 +71,50 @@ class IrRangeMeasurement {
   bool evaluate(const State& x, Vector& h, Jacobian& H) const {
     return form_ == IrModelForm::kExact ? evaluate_exact(x, h, H) : evaluate_small_angle(x, h, H);
   }
+  /// h(x) on any scalar (the Jacobian suite differentiates it through math/room.hpp), on the
+  /// wall evaluate() would use; meaningful where evaluate() returns true.
+  template <typename T>
+  Eigen::Matrix<T, 1, 1> predict(const Eigen::Matrix<T, N, 1>& x) const {
+    const math::Vec3<T> p = x.template segment<3>(PositionIndex);
+    if (form_ == IrModelForm::kSmallAngle) {
+      return Eigen::Matrix<T, 1, 1>(math::ir_range_small_angle(room_, sensor_, p, x(AttitudeIndex),
+                                                               x(AttitudeIndex + 1), x(AttitudeIndex + 2)));  // (6-34)
+    }
+    const math::Mat3<T> R =
+        math::dcm_from_euler(math::EulerTrig<T>(x(AttitudeIndex), x(AttitudeIndex + 1), x(AttitudeIndex + 2)));
+    return Eigen::Matrix<T, 1, 1>(hit(ray(p, R)).distance_m);
+  }
   Vector noise_variance() const { return Vector(variance_); }
   int kind() const { return kind_; }
   math::IrSensor sensor() const { return sensor_; }
   IrModelForm form() const { return form_; }
 
  private:
-  static Eigen::Matrix3d rotation(const State& x) {
-    return math::dcm_from_euler(x(AttitudeIndex), x(AttitudeIndex + 1), x(AttitudeIndex + 2));
+  /// The sensor's ray o = p + R r_s, d = R e_s.
+  template <typename T>
+  struct Ray {
+    math::Vec3<T> origin;
+    math::Vec3<T> dir;
+  };
+  template <typename T>
+  Ray<T> ray(const math::Vec3<T>& p, const math::Mat3<T>& R) const {
+    return {math::ir_origin_ned(p, R, offset_), math::Vec3<T>(R * axis_.template cast<T>())};
+  }
+  /// The assigned wall and the distance to it: the held wall (with_association), else the wall
+  /// the ray meets first.
+  template <typename T>
+  math::RayHit<T> hit(const Ray<T>& r) const {
+    if (held_wall_) return {*held_wall_, math::ray_distance_to_wall(room_, *held_wall_, r.origin, r.dir)};
+    return math::first_hit(room_, r.origin, r.dir);
   }
 
   bool evaluate_exact(const State& x, Vector& h, Jacobian& H) const {
     const EulerTrig trig(x(AttitudeIndex), x(AttitudeIndex + 1), x(AttitudeIndex + 2));
-    const Eigen::Matrix3d R = dcm(trig);
-    const Eigen::Vector3d origin = x.template segment<3>(PositionIndex) + R * offset_;
-    const Eigen::Vector3d dir = R * axis_;
-    const math::RayHit<double> hit =
-        held_wall_ ? math::RayHit<double>{*held_wall_, math::ray_distance_to_wall(room_, *held_wall_, origin, dir)}
-                   : math::first_hit(room_, origin, dir);  // the assigned wall
-    const int k = math::wall_axis(hit.wall);
-    const double dk = dir(k);
-    const double t = hit.distance_m;
+    const Ray<double> r = ray(Eigen::Vector3d(x.template segment<3>(PositionIndex)), math::dcm_from_euler(trig));
+    const math::RayHit<double> assigned = hit(r);
+    const int k = math::wall_axis(assigned.wall);
+    const double dk = r.dir(k);
+    const double t = assigned.distance_m;
     if (!(std::abs(dk) >= kMinDirectionComponent) || !(t > 0.0) || !std::isfinite(t)) return false;
     h(0) = t;
     const std::array<Eigen::Matrix3d, 3> dR = dcm_partials(trig);

@@ -25,9 +25,15 @@ class MagMeasurement {
   MagMeasurement(const Eigen::Vector3d& reference_ned, const Eigen::Vector3d& variance, int kind)
       : m_ned_(reference_ned), variance_(variance), kind_(kind) {}
 
+  /// h(x) on any scalar (the Jacobian suite differentiates it).
+  template <typename T>
+  Eigen::Matrix<T, kDim, 1> predict(const Eigen::Matrix<T, N, 1>& x) const {
+    return field_body(math::EulerTrig<T>(x(AttitudeIndex), x(AttitudeIndex + 1), x(AttitudeIndex + 2)));
+  }
+
   bool evaluate(const Eigen::Matrix<double, N, 1>& x, Vector& h, Jacobian& H) const {
     const EulerTrig trig(x(AttitudeIndex), x(AttitudeIndex + 1), x(AttitudeIndex + 2));
-    h = dcm(trig).transpose() * m_ned_;  // (6-27d..f)
+    h = field_body(trig);
     const std::array<Eigen::Matrix3d, 3> dR = dcm_partials(trig);
     H.setZero();
     for (int k = 0; k < 3; ++k) {
@@ -40,6 +46,11 @@ class MagMeasurement {
   const Eigen::Vector3d& reference_ned() const { return m_ned_; }
 
  private:
+  template <typename T>
+  math::Vec3<T> field_body(const math::EulerTrig<T>& trig) const {
+    return math::dcm_from_euler(trig).transpose() * m_ned_.template cast<T>();  // (6-27d..f)
+  }
+
   Eigen::Vector3d m_ned_;
   Eigen::Vector3d variance_;
   int kind_;

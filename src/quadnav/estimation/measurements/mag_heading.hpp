@@ -11,6 +11,7 @@
 // The full H (yaw_only = false) is the exact derivative, tested against finite differences.
 
 #include <cmath>
+#include <numbers>
 
 #include <Eigen/Core>
 
@@ -66,6 +67,21 @@ class MagHeadingMeasurement {
       H(0, AttitudeIndex + 1) = (l.m.x() * l.d_theta.y() - l.m.y() * l.d_theta.x()) / horizontal2;
     }
     return true;
+  }
+  /// h(x) on any scalar (the Jacobian suite differentiates it): the same heading with the field
+  /// levelled by R_ned_body(phi, theta, 0) of math/rotation.hpp (not LevelledField's factored
+  /// Ry Rx), so the suite checks the factoring too. Meaningful where evaluate() returns true.
+  template <typename T>
+  Eigen::Matrix<T, kDim, 1> predict(const Eigen::Matrix<T, N, 1>& x) const {
+    using std::atan2;
+    const math::Vec3<T> m_l =
+        math::dcm_from_euler(x(AttitudeIndex), x(AttitudeIndex + 1), T(0)) * m_body_.template cast<T>();
+    const T raw = x(AttitudeIndex + 2) + atan2(m_l.y(), m_l.x());
+    // Within pi of z, as evaluate(): a shift by a multiple of 2 pi, which no derivative sees.
+    T h = raw;
+    while (h - T(z_) >= T(std::numbers::pi)) h -= T(2.0 * std::numbers::pi);
+    while (h - T(z_) < T(-std::numbers::pi)) h += T(2.0 * std::numbers::pi);
+    return Eigen::Matrix<T, kDim, 1>(h);
   }
   Vector noise_variance() const { return Vector::Constant(variance_); }
   int kind() const { return kind_; }
