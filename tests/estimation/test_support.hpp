@@ -1,5 +1,5 @@
 #pragma once
-// Helpers shared by the estimation tests: random states and central-difference Jacobians.
+// Helpers shared by the estimation tests: random states, a smooth analytic flight, Gaussian draws.
 
 #include <algorithm>
 #include <cmath>
@@ -57,29 +57,6 @@ inline AhrsModel::StateVector random_ahrs_state(std::mt19937_64& rng) {
   for (int i = kAhrsBiasP; i <= kAhrsBiasR; ++i) x(i) = uniform(rng, -0.1, 0.1);
   return x;
 }
-
-/// Central-difference Jacobian of f: R^n -> R^m at x, step h * max(1, |x_i|).
-template <int M, int N, typename Fn>
-Eigen::Matrix<double, M, N> numerical_jacobian(Fn f, const Eigen::Matrix<double, N, 1>& x,
-                                               double h = 1e-6) {
-  Eigen::Matrix<double, M, N> J;
-  for (int i = 0; i < N; ++i) {
-    const double step = h * std::max(1.0, std::abs(x(i)));
-    Eigen::Matrix<double, N, 1> xp = x, xm = x;
-    xp(i) += step;
-    xm(i) -= step;
-    J.col(i) = (f(xp) - f(xm)) / (2.0 * step);
-  }
-  return J;
-}
-
-/// Largest element error scaled by max(1, largest entry of the analytic Jacobian).
-template <typename A, typename B>
-double scaled_error(const Eigen::MatrixBase<A>& analytic, const Eigen::MatrixBase<B>& numeric) {
-  const double scale = std::max(1.0, analytic.cwiseAbs().maxCoeff());
-  return (analytic - numeric).cwiseAbs().maxCoeff() / scale;
-}
-
 
 /// A smooth analytic flight inside the room: p(t) = p0 + a sin(w t + c), eta(t) = eta0 + b sin(...),
 /// with exact derivatives, so the IMU truth follows from the kinematics of (6-30) without any
