@@ -18,11 +18,12 @@
 #include <fmt/core.h>
 
 #include "commands.hpp"
+#include "quadnav/estimation/log_setup.hpp"
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/io/csv.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
-#include "quadnav/estimation/log_setup.hpp"
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/time.hpp"
 #include "quadnav/records/reference.hpp"
@@ -113,7 +114,7 @@ std::vector<TimedPoint> points_from_truth(const records::ReferenceLog& log, std:
     const std::size_t b = k + 1 < n ? k + 1 : k;
     const double dt = math::to_seconds(log.rows[b].time_us - log.rows[a].time_us);
     const Eigen::Vector3d acc_ned = (v_ned(b) - v_ned(a)) / dt;
-    const Eigen::Vector3d f_body = rot(k).transpose() * (acc_ned - Eigen::Vector3d(0, 0, gravity_m_s2));  // (5-4)
+    const Eigen::Vector3d f_body = math::specific_force_body_from_ned(rot(k), acc_ned, gravity_m_s2);  // (5-4)
     const Eigen::Vector3d bg = r.gyro_bias_rad_s.value_or(Eigen::Vector3d::Zero());
     const Eigen::Vector3d ba = r.acc_bias_m_s2.value_or(Eigen::Vector3d::Zero());
     TimedPoint p;

@@ -11,6 +11,8 @@
 
 #include "quadnav/calibration/adc.hpp"
 #include "quadnav/calibration/calibrate.hpp"
+#include "quadnav/math/kinematics.hpp"
+#include "quadnav/math/statistics.hpp"
 #include "quadnav/records/sensor_sample.hpp"
 
 namespace quadnav::calibration::test {

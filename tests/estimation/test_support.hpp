@@ -1,5 +1,5 @@
 #pragma once
-// Helpers shared by the estimation tests: random states and central-difference Jacobians.
+// Helpers shared by the estimation tests: random states, a smooth analytic flight, Gaussian draws.
 
 #include <algorithm>
 #include <cmath>
@@ -11,6 +11,7 @@
 
 #include "quadnav/estimation/ahrs_model.hpp"
 #include "quadnav/estimation/nav_model.hpp"
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/room.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
@@ -57,29 +58,6 @@ inline AhrsModel::StateVector random_ahrs_state(std::mt19937_64& rng) {
   return x;
 }
 
-/// Central-difference Jacobian of f: R^n -> R^m at x, step h * max(1, |x_i|).
-template <int M, int N, typename Fn>
-Eigen::Matrix<double, M, N> numerical_jacobian(Fn f, const Eigen::Matrix<double, N, 1>& x,
-                                               double h = 1e-6) {
-  Eigen::Matrix<double, M, N> J;
-  for (int i = 0; i < N; ++i) {
-    const double step = h * std::max(1.0, std::abs(x(i)));
-    Eigen::Matrix<double, N, 1> xp = x, xm = x;
-    xp(i) += step;
-    xm(i) -= step;
-    J.col(i) = (f(xp) - f(xm)) / (2.0 * step);
-  }
-  return J;
-}
-
-/// Largest element error scaled by max(1, largest entry of the analytic Jacobian).
-template <typename A, typename B>
-double scaled_error(const Eigen::MatrixBase<A>& analytic, const Eigen::MatrixBase<B>& numeric) {
-  const double scale = std::max(1.0, analytic.cwiseAbs().maxCoeff());
-  return (analytic - numeric).cwiseAbs().maxCoeff() / scale;
-}
-
-
 /// A smooth analytic flight inside the room: p(t) = p0 + a sin(w t + c), eta(t) = eta0 + b sin(...),
 /// with exact derivatives, so the IMU truth follows from the kinematics of (6-30) without any
 /// integration error: V = R^T p_dot, omega = E^-1 eta_dot, f = R^T (p_ddot - g_ned) (5-4).
@@ -123,7 +101,7 @@ class SmoothFlight {
     s.R_ned_body = math::dcm_from_euler(s.euler_rad(0), s.euler_rad(1), s.euler_rad(2));
     s.velocity_body_m_s = s.R_ned_body.transpose() * pd;
     s.rate_body_rad_s = math::body_rate_matrix(s.euler_rad(0), s.euler_rad(1)) * ed;
-    s.specific_force_body_m_s2 = s.R_ned_body.transpose() * (pdd - Eigen::Vector3d(0.0, 0.0, g));
+    s.specific_force_body_m_s2 = math::specific_force_body_from_ned(s.R_ned_body, pdd, g);  // (5-4)
     return s;
   }
 
