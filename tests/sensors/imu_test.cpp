@@ -189,3 +189,49 @@ TEST(Imu, GyroSamplesOnlyAtItsRate) {
 }
 
 }  // namespace
+
+TEST(Imu, BiasedAxisDrawsOneNormalPerWalkAndPerReading) {
+  using quadnav::sensors::BiasedAxis;
+  using quadnav::sensors::standard_normal;
+  Generator gen = make_generator(5, 0);
+  Generator ref = make_generator(5, 0);
+  BiasedAxis axis(0.25, 0.5, 0.0, BiasWalkModel::kRateDensity);
+  EXPECT_FALSE(axis.walks());
+  axis.walk(0.01, gen);  // sigma 0: the bias stays, but the normal is drawn
+  EXPECT_EQ(axis.bias(), 0.25);
+  (void)standard_normal(ref);
+  EXPECT_EQ(axis.read(1.0, gen), 1.0 + 0.25 + 0.5 * standard_normal(ref));
+  EXPECT_EQ(gen, ref);
+
+  BiasedAxis density(0.0, 0.0, 2.0, BiasWalkModel::kRateDensity);
+  BiasedAxis held(0.0, 0.0, 2.0, BiasWalkModel::kHeldRate);
+  EXPECT_TRUE(density.walks());
+  Generator g1 = make_generator(6, 0), g2 = make_generator(6, 0);
+  const double n = standard_normal(ref = make_generator(6, 0));
+  density.walk(0.04, g1);
+  held.walk(0.04, g2);
+  EXPECT_DOUBLE_EQ(density.bias(), 2.0 * std::sqrt(0.04) * n);  // (5-3), sigma sqrt(dt) n
+  EXPECT_DOUBLE_EQ(held.bias(), 2.0 * 0.04 * n);                // sigma dt n
+}
+
+TEST(Imu, TriadIsThreeAxesWalkedThenRead) {
+  // The triad's contract: walks x, y, z, then readings x, y, z, from one generator.
+  using quadnav::sensors::BiasedAxis;
+  using quadnav::sensors::BiasedTriad;
+  const Vector3d b0(0.1, -0.2, 0.3), sigma(0.01, 0.02, 0.03), walk(0.5, 0.6, 0.7);
+  BiasedTriad triad(100.0, 0, b0, sigma, walk, BiasWalkModel::kHeldRate);
+  std::vector<BiasedAxis> axes;
+  for (int i = 0; i < 3; ++i) axes.emplace_back(b0(i), sigma(i), walk(i), BiasWalkModel::kHeldRate);
+  Generator gt = make_generator(9, 1), ga = make_generator(9, 1);
+  const Vector3d truth(1.0, 2.0, 3.0);
+  for (std::uint64_t k = 0; k < 5; ++k) {
+    const auto m = triad.sample(k * kPeriod100HzUs, truth, gt);
+    ASSERT_TRUE(m);
+    if (k > 0) {
+      for (auto& a : axes) a.walk(static_cast<double>(kPeriod100HzUs) * 1e-6, ga);
+    }
+    for (int i = 0; i < 3; ++i) EXPECT_EQ((*m)(i), axes[static_cast<std::size_t>(i)].read(truth(i), ga)) << k;
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(triad.bias()(i), axes[static_cast<std::size_t>(i)].bias());
+  }
+  EXPECT_EQ(gt, ga);
+}

@@ -2,6 +2,7 @@
 // Gyroscope (5-2, 5-3) and accelerometer (5-4, 5-5) models: measurement = truth + bias + white
 // noise, bias a random walk, each axis with its own parameters (App. A-2).
 
+#include <array>
 #include <cstdint>
 #include <numbers>
 #include <optional>
@@ -54,6 +55,30 @@ struct AccelConfig {
   BiasWalkModel walk_model{BiasWalkModel::kHeldRate};  // as the thesis's filter Q (App. F, H) implies
 };
 
+/// One axis of a biased sensor: a reading is truth + bias + white noise (5-2, 5-5), the bias a
+/// random walk (5-3). BiasedTriad is three of them on one schedule; the ADC front end of the
+/// onboard flight (hil::OnboardFlight) reads each axis at its own microsecond (Table 8-1).
+class BiasedAxis {
+ public:
+  BiasedAxis(double initial_bias, double noise_sigma, double bias_walk_sigma, BiasWalkModel walk_model);
+
+  /// (5-3): the bias walks over dt_s, by sigma sqrt(dt) n (kRateDensity) or sigma dt n
+  /// (kHeldRate). Draws one normal, also when bias_walk_sigma is 0.
+  void walk(double dt_s, Generator& gen);
+  /// (5-2), (5-5): truth + bias + noise_sigma n. Draws one normal.
+  double read(double truth, Generator& gen) const;
+
+  double bias() const { return bias_; }
+  /// Whether walk() can move the bias (bias_walk_sigma > 0).
+  bool walks() const { return bias_walk_sigma_ > 0.0; }
+
+ private:
+  double bias_;
+  double noise_sigma_;
+  double bias_walk_sigma_;
+  BiasWalkModel walk_model_;
+};
+
 /// A three-axis sensor with a random-walk bias and white noise, sampled on its own schedule.
 class BiasedTriad {
  public:
@@ -68,15 +93,12 @@ class BiasedTriad {
                                         Generator& gen);
 
   /// The bias of the latest sample (the initial bias before the first).
-  const Eigen::Vector3d& bias() const { return bias_; }
+  Eigen::Vector3d bias() const { return {axes_[0].bias(), axes_[1].bias(), axes_[2].bias()}; }
   const RateScheduler& schedule() const { return schedule_; }
 
  private:
   RateScheduler schedule_;
-  Eigen::Vector3d bias_;
-  Eigen::Vector3d noise_sigma_;
-  Eigen::Vector3d bias_walk_sigma_;
-  BiasWalkModel walk_model_;
+  std::array<BiasedAxis, 3> axes_;
   std::optional<std::uint64_t> last_sample_us_;
 };
 
@@ -88,7 +110,7 @@ class GyroModel {
                                         const Eigen::Vector3d& rate_body_rad_s, Generator& gen) {
     return triad_.sample(time_us, rate_body_rad_s, gen);
   }
-  const Eigen::Vector3d& bias_rad_s() const { return triad_.bias(); }
+  Eigen::Vector3d bias_rad_s() const { return triad_.bias(); }
   const RateScheduler& schedule() const { return triad_.schedule(); }
 
  private:
@@ -104,7 +126,7 @@ class AccelModel {
                                         Generator& gen) {
     return triad_.sample(time_us, specific_force_body_m_s2, gen);
   }
-  const Eigen::Vector3d& bias_m_s2() const { return triad_.bias(); }
+  Eigen::Vector3d bias_m_s2() const { return triad_.bias(); }
   const RateScheduler& schedule() const { return triad_.schedule(); }
 
  private:

@@ -78,8 +78,8 @@ class SensorSuite {
   std::uint64_t next_sample_time_us() const;
 
   const SensorConfig& config() const { return config_; }
-  const Eigen::Vector3d& gyro_bias_rad_s() const { return gyro_.bias_rad_s(); }
-  const Eigen::Vector3d& acc_bias_m_s2() const { return accel_.bias_m_s2(); }
+  Eigen::Vector3d gyro_bias_rad_s() const { return gyro_.bias_rad_s(); }
+  Eigen::Vector3d acc_bias_m_s2() const { return accel_.bias_m_s2(); }
   const Eigen::Vector3d& magnetic_reference_ned() const { return mag_.reference_ned(); }
   /// Ticks skipped because sample() was called more slowly than a sensor's rate, all sensors.
   std::uint64_t ticks_missed() const;
