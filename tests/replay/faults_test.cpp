@@ -239,15 +239,14 @@ Outcome fly_hit(const sim::Disturbance& hit, const replay::EstimateConfig& confi
   }
   o.log = sim::fly_in_memory(s);
   o.run = replay::run_estimate(o.log.sensors, config, &o.log.truth);
-  o.err = errors_of(o.run, o.log.truth, hit.start_s, hit.start_s + kDuration_s);
+  const double start_s = math::to_seconds(hit.start_us);
+  o.err = errors_of(o.run, o.log.truth, start_s, start_s + kDuration_s);
   return o;
 }
 
 TEST(Faults, GyroSaturationIsFlaggedAndItsAxisDownWeighted) {
-  sim::Disturbance hit;
-  hit.start_s = kStart_s;
-  hit.duration_s = 0.15;
-  hit.torque_body_Nm = {0.0, 0.0, 1.0};
+  const sim::Disturbance hit =
+      sim::torque_pulse({0.0, 0.0, 1.0}, math::to_microseconds(kStart_s), math::duration_us(0.15));
   const Outcome o = fly_hit(hit);
   print("gyro_saturation", o);
   EXPECT_GT(o.injected.gyro_clamped, 5u);
@@ -268,9 +267,9 @@ TEST(Faults, GyroSaturationIsFlaggedAndItsAxisDownWeighted) {
 // specific force far past the ADXL330's 3 g: the clamped samples understate the climb.
 TEST(Faults, AccelerometerClippingIsFlaggedAndDownWeighted) {
   sim::Disturbance hit;
-  hit.start_s = kStart_s;
-  hit.duration_s = 0.08;
-  hit.force_body_N = {0.0, 0.0, -30.0};
+  hit.start_us = math::to_microseconds(kStart_s);
+  hit.duration_us = math::duration_us(0.08);
+  hit.wrench.force_body_N = {0.0, 0.0, -30.0};
   const Outcome o = fly_hit(hit);
   print("acc_clipping", o);
   EXPECT_GT(o.injected.acc_clamped, 5u);

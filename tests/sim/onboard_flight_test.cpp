@@ -1,6 +1,7 @@
 // The vehicle flown by the onboard fixed-point filter and controller (issue 4, item 2; thesis
 // 8-5): hover with rate + angle feedback, a hit on a motor hub recovered, the drift of rate-only
-// feedback, determinism, and the wiring of every simulated ADC channel.
+// feedback, determinism, and the wiring of every simulated ADC channel. (The hub hit's r x F is
+// tested with the disturbance type, tests/sim/disturbance_test.cpp.)
 
 #include <algorithm>
 #include <array>
@@ -465,21 +466,6 @@ TEST(OnboardFlight, HeightFeedbackFromTheTruthHoldsTheAltitude) {
   EXPECT_LT(max_dz, 0.2);
 }
 
-TEST(OnboardFlight, HubHitIsTheForceAtTheHub) {
-  const vehicle::VehicleParams p;
-  const WrenchPulse w = hub_hit(p, 1, Eigen::Vector3d(0.0, 0.0, 10.0), 5, 7);
-  EXPECT_EQ(w.start_us, 5u);
-  EXPECT_EQ(w.duration_us, 7u);
-  // r = (0, l, -h), F = (0, 0, F): r x F = (l F, 0, 0), positive roll.
-  EXPECT_NEAR(w.wrench.torque_body_Nm(0), p.arm_length_m * 10.0, 1e-12);
-  EXPECT_NEAR(w.wrench.torque_body_Nm(1), 0.0, 1e-12);
-  EXPECT_NEAR(w.wrench.torque_body_Nm(2), 0.0, 1e-12);
-  EXPECT_EQ(w.wrench.force_body_N, Eigen::Vector3d(0.0, 0.0, 10.0));
-  const WrenchPulse front = hub_hit(p, 0, Eigen::Vector3d(0.0, 0.0, 10.0), 0, 1);
-  EXPECT_NEAR(front.wrench.torque_body_Nm(1), -p.arm_length_m * 10.0, 1e-12);  // nose down
-  EXPECT_THROW((void)hub_hit(p, 4, Eigen::Vector3d::Zero(), 0, 1), std::invalid_argument);
-}
-
 TEST(OnboardFlight, BadConfigurationsAreRejectedByName) {
   auto message = [](OnboardFlightConfig c) {
     try {
@@ -506,13 +492,13 @@ TEST(OnboardFlight, BadConfigurationsAreRejectedByName) {
   EXPECT_NE(message(c).find("height_feedback"), std::string::npos);
   c = OnboardFlightConfig{};
   c.disturbances.push_back(torque_pulse(Eigen::Vector3d(1.0, 0.0, 0.0), 10, 0));
-  EXPECT_NE(message(c).find("disturbances[].duration_us"), std::string::npos);
+  EXPECT_NE(message(c).find("OnboardFlightConfig.disturbances[0].duration_us"), std::string::npos);
   c = OnboardFlightConfig{};
   c.battery_V = std::nan("");
   EXPECT_NE(message(c).find("battery_V"), std::string::npos);
   c = OnboardFlightConfig{};
   c.disturbances.push_back(torque_pulse(Eigen::Vector3d(1.0, 0.0, 0.0), c.release_us - 1, 10));
-  EXPECT_NE(message(c).find("disturbances[].start_us"), std::string::npos);
+  EXPECT_NE(message(c).find("OnboardFlightConfig.disturbances[0].start_us"), std::string::npos);
   c = OnboardFlightConfig{};
   c.initial.rate_body_rad_s(0) = 0.1;  // held still until release_us
   EXPECT_NE(message(c).find("initial"), std::string::npos);

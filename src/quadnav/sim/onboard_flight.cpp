@@ -67,29 +67,6 @@ bool on_rail(std::uint16_t counts) { return counts == 0 || counts == 1023; }
 
 }  // namespace
 
-WrenchPulse torque_pulse(const Eigen::Vector3d& torque_body_Nm, std::uint64_t start_us,
-                         std::uint64_t duration_us) {
-  WrenchPulse p;
-  p.start_us = start_us;
-  p.duration_us = duration_us;
-  p.wrench.torque_body_Nm = torque_body_Nm;
-  return p;
-}
-
-WrenchPulse hub_hit(const vehicle::VehicleParams& params, int rotor,
-                    const Eigen::Vector3d& force_body_N, std::uint64_t start_us,
-                    std::uint64_t duration_us) {
-  if (rotor < 0 || rotor > 3) {
-    throw std::invalid_argument("hub_hit: rotor must be 0..3 (motors 1..4), got " + std::to_string(rotor));
-  }
-  WrenchPulse p;
-  p.start_us = start_us;
-  p.duration_us = duration_us;
-  p.wrench.force_body_N = force_body_N;
-  p.wrench.torque_body_Nm = vehicle::rotor_position_body_m(params, rotor).cross(force_body_N);
-  return p;
-}
-
 void OnboardFlightConfig::validate() const {
   if (physics_period_us == 0) fail("physics_period_us", "must be > 0");
   vehicle.validate();
@@ -145,14 +122,15 @@ void OnboardFlightConfig::validate() const {
       onboard.control.gains.climb_rate_q8 == 0) {
     fail("height_feedback", "is on but onboard.control.gains.height_q8 and climb_rate_q8 are both 0");
   }
-  for (const WrenchPulse& p : disturbances) {
-    if (p.duration_us == 0) fail("disturbances[].duration_us", "must be > 0");
-    if (p.start_us > kNever - p.duration_us) fail("disturbances[].start_us", "overflows with its duration");
-    if (p.start_us < release_us) {
-      fail("disturbances[].start_us", "must be >= release_us (the vehicle is held before)");
+  try {
+    sim::validate(disturbances);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("OnboardFlightConfig.") + e.what());
+  }
+  for (std::size_t i = 0; i < disturbances.size(); ++i) {
+    if (disturbances[i].start_us < release_us) {
+      fail("disturbances[" + std::to_string(i) + "].start_us", "must be >= release_us (the vehicle is held before)");
     }
-    require_finite(p.wrench.force_body_N, "disturbances[].wrench.force_body_N");
-    require_finite(p.wrench.torque_body_Nm, "disturbances[].wrench.torque_body_Nm");
   }
   const onboard::ParamStatus s = onboard::flight_params_check(onboard);
   if (s != onboard::ParamStatus::ok) {
@@ -273,25 +251,13 @@ onboard::SensorZero OnboardFlight::measure_static_zero() {
   return z;
 }
 
-vehicle::ExternalWrench OnboardFlight::wrench_at(std::uint64_t time_us) const {
-  vehicle::ExternalWrench w;
-  for (const WrenchPulse& p : config_.disturbances) {
-    if (time_us >= p.start_us && time_us - p.start_us < p.duration_us) {
-      w.force_body_N += p.wrench.force_body_N;
-      w.torque_body_Nm += p.wrench.torque_body_Nm;
-    }
-  }
-  return w;
-}
-
 std::uint64_t OnboardFlight::next_boundary_after(std::uint64_t time_us) const {
   const std::uint64_t period = config_.physics_period_us;
   std::uint64_t next = (time_us / period + 1) * period;
   if (config_.release_us > time_us) next = std::min(next, config_.release_us);
-  for (const WrenchPulse& p : config_.disturbances) {
-    if (p.start_us > time_us) next = std::min(next, p.start_us);
-    const std::uint64_t end = p.start_us + p.duration_us;
-    if (end > time_us) next = std::min(next, end);
+  for (const sim::Disturbance& d : config_.disturbances) {
+    if (d.start_us > time_us) next = std::min(next, d.start_us);
+    if (d.end_us() > time_us) next = std::min(next, d.end_us());
   }
   return next;
 }
@@ -301,7 +267,7 @@ void OnboardFlight::commit_boundaries_up_to(std::uint64_t time_us) {
        next = next_boundary_after(t_seg_us_)) {
     if (t_seg_us_ >= config_.release_us) {
       x_seg_ = model_.step_rk4(x_seg_, voltage_V_,
-                                 static_cast<double>(next - t_seg_us_) * 1e-6, wrench_at(t_seg_us_));
+                                 static_cast<double>(next - t_seg_us_) * 1e-6, sim::wrench_at(config_.disturbances, t_seg_us_));
     }
     t_seg_us_ = next;
     t_sample_us_ = kNever;
@@ -318,7 +284,7 @@ const vehicle::VehicleState& OnboardFlight::state_at(std::uint64_t time_us) {
   if (time_us != t_sample_us_) {
     x_sample_ = model_.step_rk4(x_seg_, voltage_V_,
                                   static_cast<double>(time_us - t_seg_us_) * 1e-6,
-                                  wrench_at(t_seg_us_));
+                                  sim::wrench_at(config_.disturbances, t_seg_us_));
     t_sample_us_ = time_us;
   }
   return x_sample_;
@@ -380,7 +346,7 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
       const vehicle::VehicleState& x = state_at(time_us);
       Eigen::Vector3d v_dot = Eigen::Vector3d::Zero();  // held still before release
       if (time_us >= config_.release_us && !calibrating_) {
-        v_dot = vehicle::vehicle_derivative(config_.vehicle, x, voltage_V_, wrench_at(time_us))
+        v_dot = vehicle::vehicle_derivative(config_.vehicle, x, voltage_V_, sim::wrench_at(config_.disturbances, time_us))
                     .velocity_dot_body_m_s2;
       }
       // (5-4) specific force, (5-5) + bias + noise.
@@ -497,7 +463,7 @@ vehicle::VehicleState OnboardFlight::truth() const {
   // The state at now_us_ without committing it (a const copy of state_at).
   if (now_us_ == t_seg_us_ || t_seg_us_ < config_.release_us) return x_seg_;
   return model_.step_rk4(x_seg_, voltage_V_,
-                           static_cast<double>(now_us_ - t_seg_us_) * 1e-6, wrench_at(t_seg_us_));
+                           static_cast<double>(now_us_ - t_seg_us_) * 1e-6, sim::wrench_at(config_.disturbances, t_seg_us_));
 }
 
 Eigen::Vector2d OnboardFlight::filter_angles_rad() const {

@@ -30,28 +30,11 @@
 #include "quadnav/onboard/host_scaling.hpp"
 #include "quadnav/onboard/main_loop.hpp"
 #include "quadnav/sensors/random.hpp"
+#include "quadnav/sim/disturbance.hpp"
 #include "quadnav/vehicle/dynamics.hpp"
 #include "quadnav/vehicle/params.hpp"
 
 namespace quadnav::sim {
-
-/// An external wrench held over [start_us, start_us + duration_us).
-struct WrenchPulse {
-  std::uint64_t start_us{0};
-  std::uint64_t duration_us{0};
-  vehicle::ExternalWrench wrench{};
-};
-
-/// A pure torque pulse (body axes).
-WrenchPulse torque_pulse(const Eigen::Vector3d& torque_body_Nm, std::uint64_t start_us,
-                         std::uint64_t duration_us);
-
-/// "A hit on a motor hub" (8-5): force_body_N applied at the hub of rotor `rotor` (0..3 = motors
-/// 1..4, hub at rotor_position_body_m), i.e. that force on the CoG plus the torque r x F.
-/// Throws std::invalid_argument for a bad rotor index.
-WrenchPulse hub_hit(const vehicle::VehicleParams& params, int rotor,
-                    const Eigen::Vector3d& force_body_N, std::uint64_t start_us,
-                    std::uint64_t duration_us);
 
 /// Sensor errors in SI. Defaults: App. A-2 (white-noise sigmas, a 1-bit initial bias). The
 /// A-2 bias random walk (10 bits) is off by default: read as a rate density it walks the gyro
@@ -127,7 +110,7 @@ struct OnboardFlightConfig {
   bool height_feedback{false};
   double height_setpoint_z_ned_m{std::numeric_limits<double>::quiet_NaN()};  // NaN: initial z
 
-  std::vector<WrenchPulse> disturbances{};  // each must start at or after release_us
+  std::vector<Disturbance> disturbances{};  // times from power-on; each must start at or after release_us
 
   /// Throws std::invalid_argument naming the first bad field ("OnboardFlightConfig.x ...").
   void validate() const;
@@ -204,7 +187,6 @@ class OnboardFlight {
   const vehicle::VehicleState& state_at(std::uint64_t time_us);
   void set_voltages(std::uint64_t time_us, const Eigen::Vector4d& voltage_V);
   std::uint64_t next_boundary_after(std::uint64_t time_us) const;
-  vehicle::ExternalWrench wrench_at(std::uint64_t time_us) const;
   onboard::RcCommand rc_at(std::uint64_t time_us) const;
   double walk(double& bias, std::uint64_t& last_us, double sigma, std::uint64_t time_us,
               sensors::Generator& gen) const;

@@ -8,6 +8,7 @@
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/error.hpp"
+#include "quadnav/math/time.hpp"
 #include "quadnav/estimation/config_keys.hpp"
 
 namespace quadnav::sim {
@@ -347,11 +348,14 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
   if (const auto d = root.optional_child("disturbances")) {
     s.disturbances.clear();
     for (const ConfigNode& el : d->elements()) {
+      // Seconds at the edge, whole microseconds inside (math/time.hpp), converted once here.
       Disturbance dist;
-      dist.start_s = el.require_double("start_s", Range::non_negative());
-      dist.duration_s = el.require_double("duration_s", Range::positive());
-      read_vec3(el, "force_body_N", dist.force_body_N);
-      read_vec3(el, "torque_body_Nm", dist.torque_body_Nm);
+      dist.start_us = math::to_microseconds(el.require_double("start_s", Range::between(0.0, math::kMaxTime_s)));
+      const double duration_s = el.require_double("duration_s", {0.0, math::kMaxTime_s, true, false, false});
+      dist.duration_us = math::duration_us(duration_s);
+      if (dist.duration_us == 0) el.fail("duration_s", "must be at least 1 us (0.000001 s)");
+      read_vec3(el, "force_body_N", dist.wrench.force_body_N);
+      read_vec3(el, "torque_body_Nm", dist.wrench.torque_body_Nm);
       s.disturbances.push_back(dist);
     }
   }
@@ -433,6 +437,7 @@ void validate(const Scenario& s) {
     throw std::invalid_argument("estimator.init_window_s must lie in (0, 60] s");
   }
   sensors::validate(s.faults);
+  validate(s.disturbances);
   if (s.waypoints.empty()) throw std::invalid_argument("at least one waypoint is needed");
   for (const auto& w : s.waypoints) {
     if (!math::contains(s.room, w.position_ned_m)) throw std::invalid_argument("a waypoint is outside the room");

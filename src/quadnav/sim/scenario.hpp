@@ -15,6 +15,7 @@
 #include "quadnav/estimation/supervisor.hpp"
 #include "quadnav/sensors/faults.hpp"
 #include "quadnav/sensors/suite.hpp"
+#include "quadnav/sim/disturbance.hpp"
 #include "quadnav/vehicle/params.hpp"
 
 namespace quadnav::sim {
@@ -26,14 +27,6 @@ struct InitialState {
   Eigen::Vector3d rate_body_rad_s{0.0, 0.0, 0.0};
   // Rotor speeds at t = 0; NaN entries mean "hover speed Omega_H" (App. A-1).
   Eigen::Vector4d rotor_speed_rad_s{Eigen::Vector4d::Constant(std::numeric_limits<double>::quiet_NaN())};
-};
-
-/// A torque (and force) pulse on the body, e.g. a hit on a motor hub.
-struct Disturbance {
-  double start_s{0.0};
-  double duration_s{0.0};
-  Eigen::Vector3d force_body_N{0.0, 0.0, 0.0};
-  Eigen::Vector3d torque_body_Nm{0.0, 0.0, 0.0};
 };
 
 /// The simulated downlink (docs/telemetry.md, "The simulator's stream"): DIR/raw.bin.
@@ -88,6 +81,7 @@ struct Scenario {
   InitialState initial{};
   control::TrajectoryMode trajectory_mode{control::TrajectoryMode::kInterpolated};
   std::vector<control::Waypoint> waypoints{};
+  // Pulses on the body; their times count from the release (after any hold, Simulator::hold_us).
   std::vector<Disturbance> disturbances{};
   sensors::SensorConfig sensors{};
   TelemetryOptions telemetry{};

@@ -103,16 +103,8 @@ std::uint64_t Simulator::physics_time_us(std::uint64_t k) const {
 }
 
 vehicle::ExternalWrench Simulator::disturbance_at(std::uint64_t time_us) const {
-  vehicle::ExternalWrench w;
-  if (time_us < hold_us_) return w;
-  const double t = static_cast<double>(time_us - hold_us_) * 1e-6;  // scenario times count from the release
-  for (const auto& d : scenario_.disturbances) {
-    if (t >= d.start_s && t < d.start_s + d.duration_s) {
-      w.force_body_N += d.force_body_N;
-      w.torque_body_Nm += d.torque_body_Nm;
-    }
-  }
-  return w;
+  if (time_us < hold_us_) return {};
+  return wrench_at(scenario_.disturbances, time_us - hold_us_);  // scenario times count from the release
 }
 
 Eigen::Vector3d Simulator::specific_force_body_m_s2() const {
