@@ -26,14 +26,14 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 
 # Modules, in dependency order.
-foreach(module io math records onboard telemetry vehicle control sensors estimation replay calibration sim sweep)
+foreach(module io math records onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/quadnav/${module}/CMakeLists.txt)
     add_subdirectory(src/quadnav/${module})
   endif()
 endforeach()
 # Everything, for the command-line program and the benchmarks.
 add_library(quadnav_all INTERFACE)
-foreach(module io math records onboard telemetry vehicle control sensors estimation replay calibration sim sweep)
+foreach(module io math records onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep)
   if(TARGET quadnav_${module})
     target_link_libraries(quadnav_all INTERFACE quadnav_${module})
   endif()

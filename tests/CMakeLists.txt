@@ -1,5 +1,5 @@
 # One folder of tests per module; each folder's CMakeLists.txt calls quadnav_add_test.
-foreach(module io math records onboard telemetry vehicle control sensors estimation replay calibration sim sweep apps integration)
+foreach(module io math records onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep apps integration)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

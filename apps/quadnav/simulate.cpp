@@ -2,7 +2,11 @@
 
 #include <fmt/core.h>
 
+#include <memory>
+#include <vector>
+
 #include "commands.hpp"
+#include "quadnav/hil/raw_stream.hpp"
 #include "quadnav/sim/estimator_source.hpp"
 #include "quadnav/sim/flight.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -31,9 +35,13 @@ void add_simulate(CLI::App& app, const GlobalOptions& global, Command& run) {
       if (!opt->fly_on.empty()) scenario.fly_on = opt->fly_on == "truth" ? sim::FlyOn::kTruth : sim::FlyOn::kEstimate;
       sim::validate(scenario);
       make_output_dir(opt->out);
+      // telemetry.raw_bin: the downlink stream is hil's, attached to the flight as a recorder.
+      const std::unique_ptr<sim::FlightRecorder> raw_bin = hil::raw_bin_recorder(scenario, opt->out);
+      std::vector<sim::FlightRecorder*> recorders;
+      if (raw_bin) recorders.push_back(raw_bin.get());
       sim::FlightSummary s;
       try {
-        s = sim::fly(scenario, opt->out);
+        s = sim::fly(scenario, opt->out, recorders);
       } catch (const sim::EstimatorDiverged& e) {
         fmt::print(stderr, "quadnav: error: {}\n", e.what());
         return 1;

@@ -1,4 +1,4 @@
-#include "quadnav/sim/onboard_flight.hpp"
+#include "quadnav/hil/onboard_flight.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,7 +12,7 @@
 #include "quadnav/vehicle/motor.hpp"
 #include "quadnav/vehicle/rotor.hpp"
 
-namespace quadnav::sim {
+namespace quadnav::hil {
 namespace {
 
 namespace host = onboard::host;
@@ -479,4 +479,4 @@ Eigen::Vector2d OnboardFlight::filter_bias_rad_s() const {
           static_cast<double>(s.pitch.bias_q24) / kQ24 * config_.scale.gyro_y_rad_s_per_count};
 }
 
-}  // namespace quadnav::sim
+}  // namespace quadnav::hil

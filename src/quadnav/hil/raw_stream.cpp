@@ -1,16 +1,17 @@
-#include "quadnav/sim/raw_stream.hpp"
+#include "quadnav/hil/raw_stream.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "quadnav/calibration/adc.hpp"
 #include "quadnav/sensors/ir_range.hpp"
 #include "quadnav/sensors/random.hpp"
 
-namespace quadnav::sim {
+namespace quadnav::hil {
 namespace {
 
 using telemetry::kAddressCount;
@@ -37,7 +38,7 @@ calibration::IrType ir_type_of(const sensors::IrChannel& channel) {
                                                                            : calibration::IrType::kGp2y0a700k0f;
 }
 
-RawStreamConfig raw_stream_config(const Scenario& scenario) {
+RawStreamConfig raw_stream_config(const sim::Scenario& scenario) {
   RawStreamConfig c;
   c.byte_error_rate = scenario.telemetry.byte_error_rate;
   c.interference.p_start = scenario.telemetry.ir_interference_p;
@@ -170,7 +171,7 @@ void RawStream::on_sensors(const records::SensorSample& s, const Eigen::Vector3d
   }
 }
 
-void RawStream::on_command(const CommandRecord& r) {
+void RawStream::on_command(const sim::CommandRecord& r) {
   advance_to(r.time_us);
   const auto& cal = config_.calibration;
   throttle_ = std::clamp(r.motor_voltage_V.mean() / config_.motor_voltage_max_V, 0.0, 1.0);
@@ -227,4 +228,41 @@ void RawStream::send_pack() {
   if (observer_) observer_(p);
 }
 
-}  // namespace quadnav::sim
+RawBinRecorder::RawBinRecorder(const sim::Scenario& scenario, const std::string& path)
+    : file_(std::make_unique<io::AtomicFile>(path)),
+      stream_(raw_stream_config(scenario), scenario.sensors, scenario.seed,
+              [file = file_.get()](std::span<const std::uint8_t> bytes) {
+                file->write(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+              }) {}
+
+void RawBinRecorder::finish(std::uint64_t end_time_us) {
+  stream_.finish(end_time_us);
+  file_->commit();
+}
+
+void RawBinRecorder::add_to_summary(io::JsonObject& summary) const {
+  const RawStreamCounters& c = stream_.counters();
+  io::JsonObject t;
+  t.add("downlink_rate_hz", stream_.config().downlink_rate_hz);
+  t.add("packs", static_cast<unsigned long long>(c.packs));
+  t.add("bytes", static_cast<unsigned long long>(c.bytes));
+  t.add("byte_error_rate", stream_.config().byte_error_rate);
+  t.add("corrupted_bytes", static_cast<unsigned long long>(c.corrupted_bytes));
+  t.add("clipped_values", static_cast<unsigned long long>(c.clipped_values));
+  t.add("ir_interference_p", stream_.config().interference.p_start);
+  unsigned long long updates = 0, interfered = 0, no_target = 0;
+  for (std::size_t k = 0; k < c.ir_updates.size(); ++k) {
+    updates += c.ir_updates[k];
+    interfered += c.ir_interfered[k];
+    no_target += c.ir_no_target[k];
+  }
+  t.add("ir_updates", updates).add("ir_interfered", interfered).add("ir_no_target", no_target);
+  summary.add("telemetry", t);
+}
+
+std::unique_ptr<sim::FlightRecorder> raw_bin_recorder(const sim::Scenario& scenario, const std::string& out_dir) {
+  if (!scenario.telemetry.raw_bin || out_dir.empty()) return nullptr;
+  return std::make_unique<RawBinRecorder>(scenario, out_dir + "/raw.bin");
+}
+
+}  // namespace quadnav::hil

@@ -2,13 +2,14 @@
 // values as App. C counts, decodes back to exactly those counts, and the injected byte damage is
 // seeded, at the requested rate, and confined to the bytes it reports.
 
-#include "quadnav/sim/raw_stream.hpp"
+#include "quadnav/hil/raw_stream.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -22,10 +23,17 @@
 #include "quadnav/sim/simulator.hpp"
 #include "quadnav/telemetry/raw_log.hpp"
 
-namespace quadnav::sim {
+namespace quadnav::hil {
 namespace {
 
 namespace tl = telemetry;
+using sim::CommandRecord;
+using sim::default_scenario;
+using sim::FlightSummary;
+using sim::load_scenario_string;
+using sim::Scenario;
+using sim::SimObservers;
+using sim::Simulator;
 
 struct Recorded {
   RawStreamConfig config;
@@ -37,7 +45,7 @@ struct Recorded {
   RawStreamCounters counters;
 };
 
-/// Flies `s` with a RawStream wired as fly() wires it, recording everything.
+/// Flies `s` with a RawStream wired as RawBinRecorder wires it into sim::fly(), recording everything.
 Recorded fly_raw(const Scenario& s) {
   Recorded rec;
   rec.config = raw_stream_config(s);
@@ -268,29 +276,56 @@ TEST(RawStream, ByteDamageIsSeededAtItsRateAndOnlyWhereReported) {
 TEST(RawStream, FlyWritesRawBinOnlyWhenAskedAndAtomically) {
   const auto dir = std::filesystem::temp_directory_path() / "quadnav_raw_stream_fly";
   std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir / "on");
-  std::filesystem::create_directories(dir / "off");
+  for (const char* d : {"on", "off", "none"}) std::filesystem::create_directories(dir / d);
   Scenario s = short_flight(5.0, 0.01);
-  const FlightSummary on = fly(s, (dir / "on").string());
+  const std::unique_ptr<sim::FlightRecorder> on = raw_bin_recorder(s, (dir / "on").string());
+  ASSERT_NE(on, nullptr);
+  EXPECT_EQ(raw_bin_recorder(s, ""), nullptr);  // no output directory: nothing to write
+  (void)sim::fly(s, (dir / "on").string(), {on.get()});
+  // sim alone writes no raw.bin: the stream is the recorder's.
+  (void)sim::fly(s, (dir / "none").string());
+  EXPECT_FALSE(std::filesystem::exists(dir / "none" / "raw.bin"));
   s.telemetry.raw_bin = false;
-  const FlightSummary off = fly(s, (dir / "off").string());
+  EXPECT_EQ(raw_bin_recorder(s, (dir / "off").string()), nullptr);
+  (void)sim::fly(s, (dir / "off").string());
   EXPECT_FALSE(std::filesystem::exists(dir / "off" / "raw.bin"));
-  EXPECT_EQ(off.raw_packs, 0u);
+
+  const RawStreamCounters& c = dynamic_cast<const RawBinRecorder&>(*on).stream().counters();
   ASSERT_TRUE(std::filesystem::exists(dir / "on" / "raw.bin"));
-  EXPECT_EQ(std::filesystem::file_size(dir / "on" / "raw.bin"), on.raw_bytes);
-  EXPECT_EQ(on.raw_bytes, 60 * on.raw_packs);
-  EXPECT_GT(on.raw_corrupted_bytes, 0u);
+  EXPECT_EQ(std::filesystem::file_size(dir / "on" / "raw.bin"), c.bytes);
+  EXPECT_EQ(c.bytes, 60 * c.packs);
+  EXPECT_EQ(c.packs, static_cast<std::uint64_t>(std::floor(5.0 * 100.8065)) + 1);
+  EXPECT_GT(c.corrupted_bytes, 0u);
   // The file is the stream a RawStream gives for the same scenario.
   const Recorded r = fly_raw(short_flight(5.0, 0.01));
   const std::string file = slurp(dir / "on" / "raw.bin");
   EXPECT_EQ(std::vector<std::uint8_t>(file.begin(), file.end()), r.bytes);
-  // The other outputs do not depend on the option.
-  for (const char* f : {"truth.csv", "commands.csv", "sensors.csv"}) {
+  // The other outputs do not depend on the option; summary.json gains the telemetry section.
+  for (const char* f : {"truth.csv", "commands.csv", "sensors.csv", "meta.yaml"}) {
     EXPECT_EQ(slurp(dir / "on" / f), slurp(dir / "off" / f)) << f;
   }
+  const std::string summary_on = slurp(dir / "on" / "summary.json");
+  EXPECT_NE(summary_on.find("\"telemetry\""), std::string::npos);
+  EXPECT_NE(summary_on.find("\"packs\": " + std::to_string(c.packs)), std::string::npos) << summary_on;
+  EXPECT_LT(summary_on.find("\"telemetry\""), summary_on.find("\"performance\""));
+  EXPECT_EQ(slurp(dir / "off" / "summary.json").find("\"telemetry\""), std::string::npos);
   for (const auto& e : std::filesystem::directory_iterator(dir / "on")) {
     EXPECT_EQ(e.path().string().find(".part-"), std::string::npos) << e.path();
   }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RawStream, AFailedFlightLeavesNoRawBin) {
+  // The recorder's file is discarded with it when the flight never finishes.
+  const auto dir = std::filesystem::temp_directory_path() / "quadnav_raw_stream_discard";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  {
+    const std::unique_ptr<sim::FlightRecorder> rec = raw_bin_recorder(short_flight(1.0), dir.string());
+    ASSERT_NE(rec, nullptr);
+    rec->on_command(CommandRecord{});
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
   std::filesystem::remove_all(dir);
 }
 
@@ -336,4 +371,4 @@ TEST(RawStream, DisabledSensorsSendARailTheGroundRejects) {
 }
 
 }  // namespace
-}  // namespace quadnav::sim
+}  // namespace quadnav::hil

@@ -18,14 +18,16 @@
 
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/onboard/controller.hpp"
-#include "quadnav/sim/onboard_flight.hpp"
+#include "quadnav/hil/onboard_flight.hpp"
 #include "quadnav/vehicle/dynamics.hpp"
 
-namespace quadnav::sim {
+namespace quadnav::hil {
 namespace {
 
 using math::rad_to_deg;
 using onboard::ControlMode;
+using sim::hub_hit;
+using sim::torque_pulse;
 
 constexpr std::uint64_t kHitUs = 5'000'000;        // the hit, 5 s into the flight
 constexpr std::uint64_t kHitDurationUs = 20'000;   // 20 ms
@@ -508,4 +510,4 @@ TEST(OnboardFlight, BadConfigurationsAreRejectedByName) {
 }
 
 }  // namespace
-}  // namespace quadnav::sim
+}  // namespace quadnav::hil

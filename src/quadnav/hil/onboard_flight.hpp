@@ -34,7 +34,7 @@
 #include "quadnav/vehicle/dynamics.hpp"
 #include "quadnav/vehicle/params.hpp"
 
-namespace quadnav::sim {
+namespace quadnav::hil {
 
 /// Sensor errors in SI. Defaults: App. A-2 (white-noise sigmas, a 1-bit initial bias). The
 /// A-2 bias random walk (10 bits) is off by default: read as a rate density it walks the gyro
@@ -110,7 +110,7 @@ struct OnboardFlightConfig {
   bool height_feedback{false};
   double height_setpoint_z_ned_m{std::numeric_limits<double>::quiet_NaN()};  // NaN: initial z
 
-  std::vector<Disturbance> disturbances{};  // times from power-on; each must start at or after release_us
+  std::vector<sim::Disturbance> disturbances{};  // times from power-on; each must start at or after release_us
 
   /// Throws std::invalid_argument naming the first bad field ("OnboardFlightConfig.x ...").
   void validate() const;
@@ -225,4 +225,4 @@ class OnboardFlight {
   std::uint64_t slots_{0};
 };
 
-}  // namespace quadnav::sim
+}  // namespace quadnav::hil

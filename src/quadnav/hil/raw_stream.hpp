@@ -21,12 +21,18 @@
 // then encoded (telemetry::encode_pack) and, optionally, damaged: each byte is replaced by a
 // different random byte with probability byte_error_rate. Deterministic: the same seed gives the
 // same bytes.
+//
+// sim::fly() knows nothing of this stream: RawBinRecorder is a sim::FlightRecorder that the
+// command line attaches to the flight when the scenario says telemetry.raw_bin
+// (raw_bin_recorder()), so that sim does not depend on calibration and telemetry.
 
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <span>
+#include <string>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -34,12 +40,14 @@
 #include "quadnav/calibration/calibration_config.hpp"
 #include "quadnav/calibration/ir_signal.hpp"
 #include "quadnav/sensors/schedule.hpp"
+#include "quadnav/io/output.hpp"
 #include "quadnav/sensors/suite.hpp"
+#include "quadnav/sim/flight.hpp"
 #include "quadnav/sim/scenario.hpp"
 #include "quadnav/sim/simulator.hpp"
 #include "quadnav/telemetry/downlink_encoder.hpp"
 
-namespace quadnav::sim {
+namespace quadnav::hil {
 
 struct RawStreamConfig {
   double downlink_rate_hz{100.8065};  // 8-1, table 8-2 caption
@@ -64,7 +72,7 @@ calibration::IrType ir_type_of(const sensors::IrChannel& channel);
 /// sensor's (far) channel, ir.downward_pair false (ir_z2 carries the upward sensor Z2), the
 /// telemetry keys of the scenario (byte_error_rate, ir_interference_p), battery and throttle
 /// scaling from the vehicle (u_max), sticks from the controller's tilt limit.
-RawStreamConfig raw_stream_config(const Scenario& scenario);
+RawStreamConfig raw_stream_config(const sim::Scenario& scenario);
 
 /// Throws std::invalid_argument naming the first bad field.
 void validate(const RawStreamConfig& config);
@@ -108,7 +116,7 @@ class RawStream {
   void on_sensors(const records::SensorSample& sample, const Eigen::Vector3d& position_ned_m,
                   const Eigen::Quaterniond& q_ned_body);
   /// A controller tick: the commanded throttle and sticks.
-  void on_command(const CommandRecord& record);
+  void on_command(const sim::CommandRecord& record);
   /// Sends every pack due before end_time_us.
   void finish(std::uint64_t end_time_us);
 
@@ -142,4 +150,29 @@ class RawStream {
   RawStreamCounters counters_{};
 };
 
-}  // namespace quadnav::sim
+/// The stream of a flight written to a file: sim::fly() feeds it (sim::FlightRecorder), it writes
+/// the bytes atomically and adds the "telemetry" section to summary.json.
+class RawBinRecorder final : public sim::FlightRecorder {
+ public:
+  RawBinRecorder(const sim::Scenario& scenario, const std::string& path);
+
+  void on_command(const sim::CommandRecord& record) override { stream_.on_command(record); }
+  void on_sensors(const sensors::SimulatedSample& sample, const vehicle::VehicleState& truth) override {
+    stream_.on_sensors(sample.measured, truth.position_ned_m, truth.q_ned_body);
+  }
+  /// Sends the packs due before end_time_us and commits the file.
+  void finish(std::uint64_t end_time_us) override;
+  void add_to_summary(io::JsonObject& summary) const override;
+
+  const RawStream& stream() const { return stream_; }
+
+ private:
+  std::unique_ptr<io::AtomicFile> file_;  // before stream_: the sink writes to it
+  RawStream stream_;
+};
+
+/// The recorder of out_dir/raw.bin when the scenario asks for it (telemetry.raw_bin) and out_dir
+/// is not empty; null otherwise.
+std::unique_ptr<sim::FlightRecorder> raw_bin_recorder(const sim::Scenario& scenario, const std::string& out_dir);
+
+}  // namespace quadnav::hil
