@@ -65,6 +65,24 @@ std::uint16_t adc_clip_u16(double counts) {
 
 bool on_rail(std::uint16_t counts) { return counts == 0 || counts == 1023; }
 
+// One sensors::BiasedAxis per channel; the onboard walk is a rate density (docs/onboard.md).
+std::array<sensors::BiasedAxis, 3> imu_axes(const Eigen::Vector3d& bias, const Eigen::Vector3d& noise_sigma,
+                                            const Eigen::Vector3d& walk_sigma) {
+  auto axis = [&](int k) { return sensors::BiasedAxis(bias(k), noise_sigma(k), walk_sigma(k), sensors::BiasWalkModel::kRateDensity); };
+  return {axis(0), axis(1), axis(2)};
+}
+
+// One reading of a gyro or accelerometer channel (sensors::BiasedAxis). The bias walks over the
+// time since this channel's last reading (rate density: Var grows as sigma^2 t, whatever the
+// sampling). A walk that is off draws nothing, so that with the default errors each reading draws
+// exactly one normal (the streams of docs/onboard.md's figures).
+double read_axis(sensors::BiasedAxis& axis, std::uint64_t& walked_to_us, double truth, std::uint64_t time_us,
+                 sensors::Generator& gen) {
+  if (axis.walks() && time_us > walked_to_us) axis.walk(static_cast<double>(time_us - walked_to_us) * 1e-6, gen);
+  walked_to_us = std::max(walked_to_us, time_us);
+  return axis.read(truth, gen);  // (5-2), (5-5): truth + bias + noise
+}
+
 }  // namespace
 
 void OnboardFlightConfig::validate() const {
@@ -194,13 +212,15 @@ OnboardFlight::OnboardFlight(const OnboardFlightConfig& config)
       gyro_gen_(sensors::make_generator(config.seed, kGyroStream)),
       acc_gen_(sensors::make_generator(config.seed, kAccStream)),
       mag_gen_(sensors::make_generator(config.seed, kMagStream)),
-      ir_gen_(sensors::make_generator(config.seed, kIrStream)) {
+      ir_gen_(sensors::make_generator(config.seed, kIrStream)),
+      gyro_axes_(imu_axes(config_.errors.gyro_bias_rad_s, config_.errors.gyro_noise_sigma_rad_s,
+                          config_.errors.gyro_bias_walk_rad_s_sqrt_s)),
+      acc_axes_(imu_axes(config_.errors.acc_bias_m_s2, config_.errors.acc_noise_sigma_m_s2,
+                         config_.errors.acc_bias_walk_m_s2_sqrt_s)) {
   throttle_ticks_ = hover_throttle_ticks(config_);
   mag_ned_counts_ = config_.mag.magnitude_counts *
                     math::magnetic_reference_ned(config_.room, config_.mag.inclination_rad,
                                                  config_.mag.declination_rad);
-  gyro_bias_rad_s_ = config_.errors.gyro_bias_rad_s;
-  acc_bias_m_s2_ = config_.errors.acc_bias_m_s2;
   height_setpoint_z_m_ = std::isnan(config_.height_setpoint_z_ned_m) ? config_.initial.position_ned_m.z()
                                                                      : config_.height_setpoint_z_ned_m;
 
@@ -306,16 +326,6 @@ onboard::RcCommand OnboardFlight::rc_at(std::uint64_t time_us) const {
   return rc;
 }
 
-double OnboardFlight::walk(double& bias, std::uint64_t& last_us, double sigma,
-                           std::uint64_t time_us, sensors::Generator& gen) const {
-  // Rate-density random walk: Var grows as sigma^2 t, whatever the sampling.
-  if (sigma > 0.0 && time_us > last_us) {
-    bias += sigma * std::sqrt(static_cast<double>(time_us - last_us) * 1e-6) * sensors::standard_normal(gen);
-  }
-  last_us = std::max(last_us, time_us);
-  return bias;
-}
-
 std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
   commit_boundaries_up_to(time_us);
   const OnboardSensorErrors& err = config_.errors;
@@ -328,12 +338,9 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
       const double scale = k == 0 ? config_.scale.gyro_x_rad_s_per_count
                                   : (k == 1 ? config_.scale.gyro_y_rad_s_per_count
                                             : config_.scale.gyro_z_rad_s_per_count);
-      const double rate = state_at(time_us).rate_body_rad_s(k);
-      const double bias = walk(gyro_bias_rad_s_(k), gyro_walk_us_[ku],
-                               err.gyro_bias_walk_rad_s_sqrt_s(k), time_us, gyro_gen_);
       // (5-2): rate + bias + noise, then App. C counts, 10-bit clip.
       const double measured =
-          rate + bias + err.gyro_noise_sigma_rad_s(k) * sensors::standard_normal(gyro_gen_);
+          read_axis(gyro_axes_[ku], gyro_walk_us_[ku], state_at(time_us).rate_body_rad_s(k), time_us, gyro_gen_);
       const std::uint16_t c = host::si_to_adc_counts(measured, scale, config_.gyro_null_counts[ku]);
       if (on_rail(c)) ++clips_.gyro;
       return c;
@@ -352,9 +359,7 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
       // (5-4) specific force, (5-5) + bias + noise.
       const Eigen::Vector3d f = sensors::specific_force_body_m_s2(
           v_dot, x.rate_body_rad_s, x.velocity_body_m_s, x.q_ned_body, config_.vehicle.gravity_m_s2);
-      const double bias = walk(acc_bias_m_s2_(k), acc_walk_us_[ku],
-                               err.acc_bias_walk_m_s2_sqrt_s(k), time_us, acc_gen_);
-      const double measured = f(k) + bias + err.acc_noise_sigma_m_s2(k) * sensors::standard_normal(acc_gen_);
+      const double measured = read_axis(acc_axes_[ku], acc_walk_us_[ku], f(k), time_us, acc_gen_);
       const std::uint16_t c =
           host::si_to_adc_counts(measured, config_.scale.acc_m_s2_per_count, config_.acc_null_counts[ku]);
       if (on_rail(c)) ++clips_.acc;
@@ -442,7 +447,7 @@ void OnboardFlight::run_until(std::uint64_t end_time_us, const OnboardObservers&
         rec.truth_euler_rad = vehicle::euler_rad(rec.truth);
         rec.filter_euler_rad << filter_angles_rad(), host::bam_to_rad(loop_.last_slot().estimate.yaw_bam);
         rec.filter_bias_rad_s = filter_bias_rad_s();
-        rec.gyro_bias_rad_s = gyro_bias_rad_s_;
+        rec.gyro_bias_rad_s << gyro_axes_[0].bias(), gyro_axes_[1].bias(), gyro_axes_[2].bias();
         rec.input = loop_.last_slot_input();
         rec.output = loop_.last_slot();
         rec.motor_voltage_V = voltage_V_;

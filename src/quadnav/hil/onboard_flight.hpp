@@ -29,6 +29,7 @@
 #include "quadnav/math/room.hpp"
 #include "quadnav/onboard/host_scaling.hpp"
 #include "quadnav/onboard/main_loop.hpp"
+#include "quadnav/sensors/imu.hpp"
 #include "quadnav/sensors/random.hpp"
 #include "quadnav/sim/disturbance.hpp"
 #include "quadnav/vehicle/dynamics.hpp"
@@ -36,9 +37,11 @@
 
 namespace quadnav::hil {
 
-/// Sensor errors in SI. Defaults: App. A-2 (white-noise sigmas, a 1-bit initial bias). The
-/// A-2 bias random walk (10 bits) is off by default: read as a rate density it walks the gyro
-/// bias by ~45 counts in 20 s, far beyond what the onboard bias state tracks (docs/onboard.md).
+/// Sensor errors in SI, before the ADC: sensors::BiasedAxis per gyro and accelerometer channel
+/// (5-2, 5-3, 5-5; the walk a rate density). Defaults: App. A-2 (white-noise sigmas, a 1-bit
+/// initial bias). The A-2 bias random walk (10 bits) is off by default: read as a rate density it
+/// walks the gyro bias by ~45 counts in 20 s, far beyond what the onboard bias state tracks
+/// (docs/onboard.md).
 struct OnboardSensorErrors {
   Eigen::Vector3d gyro_noise_sigma_rad_s{0.0687, 0.0486, 0.0515};
   Eigen::Vector3d gyro_bias_rad_s{720.0 / 457.0 * onboard::host::kPi / 180.0,
@@ -188,8 +191,6 @@ class OnboardFlight {
   void set_voltages(std::uint64_t time_us, const Eigen::Vector4d& voltage_V);
   std::uint64_t next_boundary_after(std::uint64_t time_us) const;
   onboard::RcCommand rc_at(std::uint64_t time_us) const;
-  double walk(double& bias, std::uint64_t& last_us, double sigma, std::uint64_t time_us,
-              sensors::Generator& gen) const;
   void update_outer_loop(std::uint64_t time_us);
 
   OnboardFlightConfig config_;
@@ -211,13 +212,15 @@ class OnboardFlight {
   bool calibrating_{false};                     // static zero measurement: held still
   bool started_{false};                         // the t = 0 state was reported
 
-  // One generator per sensor (streams 0..3 of the seed) and the walking biases.
+  // One generator per sensor (streams 0..3 of the seed). The gyro and accelerometer errors are
+  // the sensors module's model, one axis per ADC channel (each read at its own microsecond), with
+  // the time up to which each axis's bias has walked.
   sensors::Generator gyro_gen_;
   sensors::Generator acc_gen_;
   sensors::Generator mag_gen_;
   sensors::Generator ir_gen_;
-  Eigen::Vector3d gyro_bias_rad_s_{0, 0, 0};
-  Eigen::Vector3d acc_bias_m_s2_{0, 0, 0};
+  std::array<sensors::BiasedAxis, 3> gyro_axes_;
+  std::array<sensors::BiasedAxis, 3> acc_axes_;
   std::array<std::uint64_t, 3> gyro_walk_us_{0, 0, 0};
   std::array<std::uint64_t, 3> acc_walk_us_{0, 0, 0};
 
