@@ -29,33 +29,19 @@
 #include "quadnav/math/room.hpp"
 #include "quadnav/onboard/host_scaling.hpp"
 #include "quadnav/onboard/main_loop.hpp"
+#include "quadnav/sensors/imu.hpp"
 #include "quadnav/sensors/random.hpp"
+#include "quadnav/sim/disturbance.hpp"
 #include "quadnav/vehicle/dynamics.hpp"
 #include "quadnav/vehicle/params.hpp"
 
-namespace quadnav::sim {
+namespace quadnav::hil {
 
-/// An external wrench held over [start_us, start_us + duration_us).
-struct WrenchPulse {
-  std::uint64_t start_us{0};
-  std::uint64_t duration_us{0};
-  vehicle::ExternalWrench wrench{};
-};
-
-/// A pure torque pulse (body axes).
-WrenchPulse torque_pulse(const Eigen::Vector3d& torque_body_Nm, std::uint64_t start_us,
-                         std::uint64_t duration_us);
-
-/// "A hit on a motor hub" (8-5): force_body_N applied at the hub of rotor `rotor` (0..3 = motors
-/// 1..4, hub at rotor_position_body_m), i.e. that force on the CoG plus the torque r x F.
-/// Throws std::invalid_argument for a bad rotor index.
-WrenchPulse hub_hit(const vehicle::VehicleParams& params, int rotor,
-                    const Eigen::Vector3d& force_body_N, std::uint64_t start_us,
-                    std::uint64_t duration_us);
-
-/// Sensor errors in SI. Defaults: App. A-2 (white-noise sigmas, a 1-bit initial bias). The
-/// A-2 bias random walk (10 bits) is off by default: read as a rate density it walks the gyro
-/// bias by ~45 counts in 20 s, far beyond what the onboard bias state tracks (docs/onboard.md).
+/// Sensor errors in SI, before the ADC: sensors::BiasedAxis per gyro and accelerometer channel
+/// (5-2, 5-3, 5-5; the walk a rate density). Defaults: App. A-2 (white-noise sigmas, a 1-bit
+/// initial bias). The A-2 bias random walk (10 bits) is off by default: read as a rate density it
+/// walks the gyro bias by ~45 counts in 20 s, far beyond what the onboard bias state tracks
+/// (docs/onboard.md).
 struct OnboardSensorErrors {
   Eigen::Vector3d gyro_noise_sigma_rad_s{0.0687, 0.0486, 0.0515};
   Eigen::Vector3d gyro_bias_rad_s{720.0 / 457.0 * onboard::host::kPi / 180.0,
@@ -127,7 +113,7 @@ struct OnboardFlightConfig {
   bool height_feedback{false};
   double height_setpoint_z_ned_m{std::numeric_limits<double>::quiet_NaN()};  // NaN: initial z
 
-  std::vector<WrenchPulse> disturbances{};  // each must start at or after release_us
+  std::vector<sim::Disturbance> disturbances{};  // times from power-on; each must start at or after release_us
 
   /// Throws std::invalid_argument naming the first bad field ("OnboardFlightConfig.x ...").
   void validate() const;
@@ -204,10 +190,7 @@ class OnboardFlight {
   const vehicle::VehicleState& state_at(std::uint64_t time_us);
   void set_voltages(std::uint64_t time_us, const Eigen::Vector4d& voltage_V);
   std::uint64_t next_boundary_after(std::uint64_t time_us) const;
-  vehicle::ExternalWrench wrench_at(std::uint64_t time_us) const;
   onboard::RcCommand rc_at(std::uint64_t time_us) const;
-  double walk(double& bias, std::uint64_t& last_us, double sigma, std::uint64_t time_us,
-              sensors::Generator& gen) const;
   void update_outer_loop(std::uint64_t time_us);
 
   OnboardFlightConfig config_;
@@ -229,13 +212,15 @@ class OnboardFlight {
   bool calibrating_{false};                     // static zero measurement: held still
   bool started_{false};                         // the t = 0 state was reported
 
-  // One generator per sensor (streams 0..3 of the seed) and the walking biases.
+  // One generator per sensor (streams 0..3 of the seed). The gyro and accelerometer errors are
+  // the sensors module's model, one axis per ADC channel (each read at its own microsecond), with
+  // the time up to which each axis's bias has walked.
   sensors::Generator gyro_gen_;
   sensors::Generator acc_gen_;
   sensors::Generator mag_gen_;
   sensors::Generator ir_gen_;
-  Eigen::Vector3d gyro_bias_rad_s_{0, 0, 0};
-  Eigen::Vector3d acc_bias_m_s2_{0, 0, 0};
+  std::array<sensors::BiasedAxis, 3> gyro_axes_;
+  std::array<sensors::BiasedAxis, 3> acc_axes_;
   std::array<std::uint64_t, 3> gyro_walk_us_{0, 0, 0};
   std::array<std::uint64_t, 3> acc_walk_us_{0, 0, 0};
 
@@ -243,4 +228,4 @@ class OnboardFlight {
   std::uint64_t slots_{0};
 };
 
-}  // namespace quadnav::sim
+}  // namespace quadnav::hil

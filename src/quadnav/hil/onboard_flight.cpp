@@ -1,4 +1,4 @@
-#include "quadnav/sim/onboard_flight.hpp"
+#include "quadnav/hil/onboard_flight.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,7 +14,7 @@
 #include "quadnav/vehicle/motor.hpp"
 #include "quadnav/vehicle/rotor.hpp"
 
-namespace quadnav::sim {
+namespace quadnav::hil {
 namespace {
 
 namespace host = onboard::host;
@@ -67,30 +67,25 @@ std::uint16_t adc_clip_u16(double counts) {
 
 bool on_rail(std::uint16_t counts) { return counts == 0 || counts == 1023; }
 
+// One sensors::BiasedAxis per channel; the onboard walk is a rate density (docs/onboard.md).
+std::array<sensors::BiasedAxis, 3> imu_axes(const Eigen::Vector3d& bias, const Eigen::Vector3d& noise_sigma,
+                                            const Eigen::Vector3d& walk_sigma) {
+  auto axis = [&](int k) { return sensors::BiasedAxis(bias(k), noise_sigma(k), walk_sigma(k), sensors::BiasWalkModel::kRateDensity); };
+  return {axis(0), axis(1), axis(2)};
+}
+
+// One reading of a gyro or accelerometer channel (sensors::BiasedAxis). The bias walks over the
+// time since this channel's last reading (rate density: Var grows as sigma^2 t, whatever the
+// sampling). A walk that is off draws nothing, so that with the default errors each reading draws
+// exactly one normal (the streams of docs/onboard.md's figures).
+double read_axis(sensors::BiasedAxis& axis, std::uint64_t& walked_to_us, double truth, std::uint64_t time_us,
+                 sensors::Generator& gen) {
+  if (axis.walks() && time_us > walked_to_us) axis.walk(static_cast<double>(time_us - walked_to_us) * 1e-6, gen);
+  walked_to_us = std::max(walked_to_us, time_us);
+  return axis.read(truth, gen);  // (5-2), (5-5): truth + bias + noise
+}
+
 }  // namespace
-
-WrenchPulse torque_pulse(const Eigen::Vector3d& torque_body_Nm, std::uint64_t start_us,
-                         std::uint64_t duration_us) {
-  WrenchPulse p;
-  p.start_us = start_us;
-  p.duration_us = duration_us;
-  p.wrench.torque_body_Nm = torque_body_Nm;
-  return p;
-}
-
-WrenchPulse hub_hit(const vehicle::VehicleParams& params, int rotor,
-                    const Eigen::Vector3d& force_body_N, std::uint64_t start_us,
-                    std::uint64_t duration_us) {
-  if (rotor < 0 || rotor > 3) {
-    throw std::invalid_argument("hub_hit: rotor must be 0..3 (motors 1..4), got " + std::to_string(rotor));
-  }
-  WrenchPulse p;
-  p.start_us = start_us;
-  p.duration_us = duration_us;
-  p.wrench.force_body_N = force_body_N;
-  p.wrench.torque_body_Nm = vehicle::rotor_position_body_m(params, rotor).cross(force_body_N);
-  return p;
-}
 
 void OnboardFlightConfig::validate() const {
   if (physics_period_us == 0) fail("physics_period_us", "must be > 0");
@@ -147,14 +142,15 @@ void OnboardFlightConfig::validate() const {
       onboard.control.gains.climb_rate_q8 == 0) {
     fail("height_feedback", "is on but onboard.control.gains.height_q8 and climb_rate_q8 are both 0");
   }
-  for (const WrenchPulse& p : disturbances) {
-    if (p.duration_us == 0) fail("disturbances[].duration_us", "must be > 0");
-    if (p.start_us > kNever - p.duration_us) fail("disturbances[].start_us", "overflows with its duration");
-    if (p.start_us < release_us) {
-      fail("disturbances[].start_us", "must be >= release_us (the vehicle is held before)");
+  try {
+    sim::validate(disturbances);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("OnboardFlightConfig.") + e.what());
+  }
+  for (std::size_t i = 0; i < disturbances.size(); ++i) {
+    if (disturbances[i].start_us < release_us) {
+      fail("disturbances[" + std::to_string(i) + "].start_us", "must be >= release_us (the vehicle is held before)");
     }
-    require_finite(p.wrench.force_body_N, "disturbances[].wrench.force_body_N");
-    require_finite(p.wrench.torque_body_Nm, "disturbances[].wrench.torque_body_Nm");
   }
   const onboard::ParamStatus s = onboard::flight_params_check(onboard);
   if (s != onboard::ParamStatus::ok) {
@@ -218,13 +214,15 @@ OnboardFlight::OnboardFlight(const OnboardFlightConfig& config)
       gyro_gen_(sensors::make_generator(config.seed, kGyroStream)),
       acc_gen_(sensors::make_generator(config.seed, kAccStream)),
       mag_gen_(sensors::make_generator(config.seed, kMagStream)),
-      ir_gen_(sensors::make_generator(config.seed, kIrStream)) {
+      ir_gen_(sensors::make_generator(config.seed, kIrStream)),
+      gyro_axes_(imu_axes(config_.errors.gyro_bias_rad_s, config_.errors.gyro_noise_sigma_rad_s,
+                          config_.errors.gyro_bias_walk_rad_s_sqrt_s)),
+      acc_axes_(imu_axes(config_.errors.acc_bias_m_s2, config_.errors.acc_noise_sigma_m_s2,
+                         config_.errors.acc_bias_walk_m_s2_sqrt_s)) {
   throttle_ticks_ = hover_throttle_ticks(config_);
   mag_ned_counts_ = config_.mag.magnitude_counts *
                     math::magnetic_reference_ned(config_.room, config_.mag.inclination_rad,
                                                  config_.mag.declination_rad);
-  gyro_bias_rad_s_ = config_.errors.gyro_bias_rad_s;
-  acc_bias_m_s2_ = config_.errors.acc_bias_m_s2;
   height_setpoint_z_m_ = std::isnan(config_.height_setpoint_z_ned_m) ? config_.initial.position_ned_m.z()
                                                                      : config_.height_setpoint_z_ned_m;
 
@@ -275,25 +273,13 @@ onboard::SensorZero OnboardFlight::measure_static_zero() {
   return z;
 }
 
-vehicle::ExternalWrench OnboardFlight::wrench_at(std::uint64_t time_us) const {
-  vehicle::ExternalWrench w;
-  for (const WrenchPulse& p : config_.disturbances) {
-    if (time_us >= p.start_us && time_us - p.start_us < p.duration_us) {
-      w.force_body_N += p.wrench.force_body_N;
-      w.torque_body_Nm += p.wrench.torque_body_Nm;
-    }
-  }
-  return w;
-}
-
 std::uint64_t OnboardFlight::next_boundary_after(std::uint64_t time_us) const {
   const std::uint64_t period = config_.physics_period_us;
   std::uint64_t next = (time_us / period + 1) * period;
   if (config_.release_us > time_us) next = std::min(next, config_.release_us);
-  for (const WrenchPulse& p : config_.disturbances) {
-    if (p.start_us > time_us) next = std::min(next, p.start_us);
-    const std::uint64_t end = p.start_us + p.duration_us;
-    if (end > time_us) next = std::min(next, end);
+  for (const sim::Disturbance& d : config_.disturbances) {
+    if (d.start_us > time_us) next = std::min(next, d.start_us);
+    if (d.end_us() > time_us) next = std::min(next, d.end_us());
   }
   return next;
 }
@@ -303,7 +289,7 @@ void OnboardFlight::commit_boundaries_up_to(std::uint64_t time_us) {
        next = next_boundary_after(t_seg_us_)) {
     if (t_seg_us_ >= config_.release_us) {
       x_seg_ = model_.step_rk4(x_seg_, voltage_V_,
-                                 static_cast<double>(next - t_seg_us_) * 1e-6, wrench_at(t_seg_us_));
+                                 static_cast<double>(next - t_seg_us_) * 1e-6, sim::wrench_at(config_.disturbances, t_seg_us_));
     }
     t_seg_us_ = next;
     t_sample_us_ = kNever;
@@ -320,7 +306,7 @@ const vehicle::VehicleState& OnboardFlight::state_at(std::uint64_t time_us) {
   if (time_us != t_sample_us_) {
     x_sample_ = model_.step_rk4(x_seg_, voltage_V_,
                                   static_cast<double>(time_us - t_seg_us_) * 1e-6,
-                                  wrench_at(t_seg_us_));
+                                  sim::wrench_at(config_.disturbances, t_seg_us_));
     t_sample_us_ = time_us;
   }
   return x_sample_;
@@ -342,16 +328,6 @@ onboard::RcCommand OnboardFlight::rc_at(std::uint64_t time_us) const {
   return rc;
 }
 
-double OnboardFlight::walk(double& bias, std::uint64_t& last_us, double sigma,
-                           std::uint64_t time_us, sensors::Generator& gen) const {
-  // Rate-density random walk: Var grows as sigma^2 t, whatever the sampling.
-  if (sigma > 0.0 && time_us > last_us) {
-    bias += sigma * std::sqrt(static_cast<double>(time_us - last_us) * 1e-6) * math::standard_normal(gen);
-  }
-  last_us = std::max(last_us, time_us);
-  return bias;
-}
-
 std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
   commit_boundaries_up_to(time_us);
   const OnboardSensorErrors& err = config_.errors;
@@ -364,12 +340,9 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
       const double scale = k == 0 ? config_.scale.gyro_x_rad_s_per_count
                                   : (k == 1 ? config_.scale.gyro_y_rad_s_per_count
                                             : config_.scale.gyro_z_rad_s_per_count);
-      const double rate = state_at(time_us).rate_body_rad_s(k);
-      const double bias = walk(gyro_bias_rad_s_(k), gyro_walk_us_[ku],
-                               err.gyro_bias_walk_rad_s_sqrt_s(k), time_us, gyro_gen_);
       // (5-2): rate + bias + noise, then App. C counts, 10-bit clip.
       const double measured =
-          rate + bias + err.gyro_noise_sigma_rad_s(k) * math::standard_normal(gyro_gen_);
+          read_axis(gyro_axes_[ku], gyro_walk_us_[ku], state_at(time_us).rate_body_rad_s(k), time_us, gyro_gen_);
       const std::uint16_t c = host::si_to_adc_counts(measured, scale, config_.gyro_null_counts[ku]);
       if (on_rail(c)) ++clips_.gyro;
       return c;
@@ -382,16 +355,14 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
       const vehicle::VehicleState& x = state_at(time_us);
       Eigen::Vector3d v_dot = Eigen::Vector3d::Zero();  // held still before release
       if (time_us >= config_.release_us && !calibrating_) {
-        v_dot = model_.derivative(x, voltage_V_, wrench_at(time_us)).velocity_dot_body_m_s2;
+        v_dot = model_.derivative(x, voltage_V_, sim::wrench_at(config_.disturbances, time_us)).velocity_dot_body_m_s2;
       }
       // (5-4) specific force, (5-5) + bias + noise.
       const Eigen::Matrix3d R_ned_body = x.q_ned_body.normalized().toRotationMatrix();
       const Eigen::Vector3d f =
           math::specific_force_body(v_dot, x.rate_body_rad_s, x.velocity_body_m_s,
                                     math::gravity_body(R_ned_body, config_.vehicle.gravity_m_s2));
-      const double bias = walk(acc_bias_m_s2_(k), acc_walk_us_[ku],
-                               err.acc_bias_walk_m_s2_sqrt_s(k), time_us, acc_gen_);
-      const double measured = f(k) + bias + err.acc_noise_sigma_m_s2(k) * math::standard_normal(acc_gen_);
+      const double measured = read_axis(acc_axes_[ku], acc_walk_us_[ku], f(k), time_us, acc_gen_);
       const std::uint16_t c =
           host::si_to_adc_counts(measured, config_.scale.acc_m_s2_per_count, config_.acc_null_counts[ku]);
       if (on_rail(c)) ++clips_.acc;
@@ -479,7 +450,7 @@ void OnboardFlight::run_until(std::uint64_t end_time_us, const OnboardObservers&
         rec.truth_euler_rad = vehicle::euler_rad(rec.truth);
         rec.filter_euler_rad << filter_angles_rad(), host::bam_to_rad(loop_.last_slot().estimate.yaw_bam);
         rec.filter_bias_rad_s = filter_bias_rad_s();
-        rec.gyro_bias_rad_s = gyro_bias_rad_s_;
+        rec.gyro_bias_rad_s << gyro_axes_[0].bias(), gyro_axes_[1].bias(), gyro_axes_[2].bias();
         rec.input = loop_.last_slot_input();
         rec.output = loop_.last_slot();
         rec.motor_voltage_V = voltage_V_;
@@ -500,7 +471,7 @@ vehicle::VehicleState OnboardFlight::truth() const {
   // The state at now_us_ without committing it (a const copy of state_at).
   if (now_us_ == t_seg_us_ || t_seg_us_ < config_.release_us) return x_seg_;
   return model_.step_rk4(x_seg_, voltage_V_,
-                           static_cast<double>(now_us_ - t_seg_us_) * 1e-6, wrench_at(t_seg_us_));
+                           static_cast<double>(now_us_ - t_seg_us_) * 1e-6, sim::wrench_at(config_.disturbances, t_seg_us_));
 }
 
 Eigen::Vector2d OnboardFlight::filter_angles_rad() const {
@@ -516,4 +487,4 @@ Eigen::Vector2d OnboardFlight::filter_bias_rad_s() const {
           static_cast<double>(s.pitch.bias_q24) / kQ24 * config_.scale.gyro_y_rad_s_per_count};
 }
 
-}  // namespace quadnav::sim
+}  // namespace quadnav::hil
