@@ -70,7 +70,7 @@ void check_log(const SensorLog& log, const CsvTable& t) {
     if (r.mag) QUADNAV_FUZZ_CHECK(r.mag->allFinite());
     for (std::size_t c = 0; c < r.ir_m.size(); ++c) {
       if (r.ir_m[c]) {
-        QUADNAV_FUZZ_CHECK(log.ir_columns[c]);
+        QUADNAV_FUZZ_CHECK(log.columns.ir[c]);
         QUADNAV_FUZZ_CHECK(std::isfinite(*r.ir_m[c]));
       }
     }
