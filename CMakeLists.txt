@@ -17,6 +17,7 @@ option(QUADNAV_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(QUADNAV_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(QUADNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUADNAV_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz)" OFF)
+option(QUADNAV_PCH "Precompiled headers (standard library, Eigen, GoogleTest) for modules and tests" ON)
 
 include(cmake/QuadnavModule.cmake)
 
@@ -24,6 +25,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+quadnav_add_pch(quadnav_pch_module HEADERS ${QUADNAV_PCH_MODULE_HEADERS} DEPS Eigen3::Eigen)
 
 # Modules, in dependency order.
 foreach(module io math onboard telemetry vehicle control sensors estimation replay calibration sim sweep)
@@ -39,11 +41,14 @@ foreach(module io math onboard telemetry vehicle control sensors estimation repl
   endif()
 endforeach()
 add_subdirectory(apps/quadnav)
+quadnav_add_pch(quadnav_pch_app HEADERS ${QUADNAV_PCH_APP_HEADERS} DEPS Eigen3::Eigen CLI11::CLI11 fmt::fmt)
+quadnav_use_pch(quadnav quadnav_pch_app)
 
 if(QUADNAV_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
+  quadnav_add_pch(quadnav_pch_test HEADERS ${QUADNAV_PCH_TEST_HEADERS} DEPS Eigen3::Eigen GTest::gtest)
   add_subdirectory(tests)
 endif()
 

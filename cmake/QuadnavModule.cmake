@@ -25,6 +25,48 @@ function(quadnav_target_flags target)
   endif()
 endfunction()
 
+# Precompiled headers (QUADNAV_PCH, default ON). Parsing the standard library, Eigen and GoogleTest
+# (CLI11 in the program) took 2-5 s of every translation unit; each PCH below is compiled once per
+# build tree and reused (REUSE_FROM) by every module (quadnav_pch_module), test (quadnav_pch_test)
+# or source of the program (quadnav_pch_app). They hold
+# external headers only: an edit of a quadnav header never rebuilds them, and modules can move
+# files freely. A PCH hides a missing #include of one of these headers; -DQUADNAV_PCH=OFF builds
+# without them. gcc checks that a PCH is usable (-Winvalid-pch, an error with -Werror).
+set(QUADNAV_PCH_STD_HEADERS
+  <algorithm> <array> <cmath> <cstddef> <cstdint> <cstdio> <functional> <limits> <memory> <numbers>
+  <optional> <sstream> <stdexcept> <string> <string_view> <utility> <vector>)
+set(QUADNAV_PCH_MODULE_HEADERS ${QUADNAV_PCH_STD_HEADERS} <Eigen/Core> <Eigen/Geometry>)
+set(QUADNAV_PCH_APP_HEADERS ${QUADNAV_PCH_MODULE_HEADERS} <filesystem> <fstream> <CLI/CLI.hpp> <fmt/core.h>)
+set(QUADNAV_PCH_TEST_HEADERS ${QUADNAV_PCH_MODULE_HEADERS} <filesystem> <fstream> <random> <gtest/gtest.h>)
+
+# quadnav_add_pch(NAME HEADERS ... DEPS ...): a target that only compiles a PCH, with the flags of
+# every quadnav target, for others to reuse (quadnav_use_pch).
+function(quadnav_add_pch name)
+  cmake_parse_arguments(ARG "" "" "HEADERS;DEPS" ${ARGN})
+  if(NOT QUADNAV_PCH)
+    return()
+  endif()
+  set(src ${CMAKE_CURRENT_BINARY_DIR}/${name}.cpp)
+  if(NOT EXISTS ${src})
+    file(WRITE ${src} "// Carrier of the precompiled headers ${name} (cmake/QuadnavModule.cmake).\n")
+  endif()
+  add_library(${name} OBJECT ${src})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+  quadnav_target_flags(${name})
+  target_precompile_headers(${name} PRIVATE ${ARG_HEADERS})
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # Lets ccache cache the PCH and what uses it (no time stamp inside).
+    target_compile_options(${name} PRIVATE -Xclang -fno-pch-timestamp)
+  endif()
+endfunction()
+
+# quadnav_use_pch(TARGET PCH_TARGET): TARGET reuses PCH_TARGET's precompiled headers.
+function(quadnav_use_pch target pch)
+  if(QUADNAV_PCH AND TARGET ${pch})
+    target_precompile_headers(${target} REUSE_FROM ${pch})
+  endif()
+endfunction()
+
 # quadnav_add_module(NAME SOURCES ... DEPS ...)
 # Defines quadnav_<NAME> (alias quadnav::<NAME>). Headers live beside sources under
 # src/quadnav/<NAME>/ and are included as "quadnav/<NAME>/x.hpp".
@@ -36,6 +78,19 @@ function(quadnav_add_module name)
     target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/src)
     target_link_libraries(${target} PUBLIC ${ARG_DEPS})
     quadnav_target_flags(${target})
+    # The module PCH (standard library + Eigen) for every module that sees Eigen through its
+    # dependencies; io and telemetry (no Eigen) and onboard (C++14, no exceptions) parse their own.
+    set(uses_eigen OFF)
+    get_property(eigen_modules GLOBAL PROPERTY QUADNAV_EIGEN_MODULES)
+    foreach(dep ${ARG_DEPS})
+      if(dep STREQUAL "Eigen3::Eigen" OR dep IN_LIST eigen_modules)
+        set(uses_eigen ON)
+      endif()
+    endforeach()
+    if(uses_eigen)
+      set_property(GLOBAL APPEND PROPERTY QUADNAV_EIGEN_MODULES quadnav::${name} quadnav_${name})
+      quadnav_use_pch(${target} quadnav_pch_module)
+    endif()
   else()
     add_library(${target} INTERFACE)
     target_include_directories(${target} INTERFACE ${PROJECT_SOURCE_DIR}/src)
@@ -50,8 +105,10 @@ endfunction()
 function(quadnav_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  # Eigen for every test: the test PCH has it (a test that does not use it is unaffected).
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main Eigen3::Eigen)
   quadnav_target_flags(${name})
+  quadnav_use_pch(${name} quadnav_pch_test)
   target_compile_definitions(${name} PRIVATE
     QUADNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     QUADNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")

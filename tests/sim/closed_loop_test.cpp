@@ -117,7 +117,7 @@ TEST(ClosedLoop, SameSeedSameFilesBitForBit) {
 
 TEST(Scenario, TemplateInConfigsIsTheBuiltInDefault) {
   // configs/scenario.yaml promises to be the default flight: the same flight, bit for bit.
-  const Scenario file = load_scenario(std::string(QUADNAV_SOURCE_DIR) + "/configs/scenario.yaml");
+  const Scenario file = load_scenario(QUADNAV_SOURCE_DIR "/configs/scenario.yaml");
   const Scenario builtin = default_scenario();
   const auto base = std::filesystem::temp_directory_path() / "quadnav_sim_template";
   std::filesystem::remove_all(base);

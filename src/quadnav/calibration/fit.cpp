@@ -46,7 +46,7 @@ Eigen::Vector2d ir_counts_jacobian(const IrCurve& curve, double distance_m) {
 }
 
 IrFitResult fit_ir_curve(std::span<const IrPair> pairs, IrFitMethod method) {
-  if (pairs.size() < 3) bad("ir pairs", "need at least 3 (raw, distance) pairs, got " + std::to_string(pairs.size()));
+  if (pairs.size() < 3) bad("ir pairs", std::string("need at least 3 (raw, distance) pairs, got ").append(std::to_string(pairs.size())));
   std::set<double> distances;
   double d_min = std::numeric_limits<double>::infinity();
   for (const IrPair& p : pairs) {
@@ -155,7 +155,7 @@ std::vector<IrPair> ir_pairs_from_table(const io::CsvTable& table, const std::st
 // ---------------------------------------------------------------------------------------------
 
 ThrottleFitResult fit_throttle_polynomial(std::span<const ThrottleSample> samples, const ThrottleFitOptions& options) {
-  if (samples.size() < 3) bad("throttle sweep", "need at least 3 samples, got " + std::to_string(samples.size()));
+  if (samples.size() < 3) bad("throttle sweep", std::string("need at least 3 samples, got ").append(std::to_string(samples.size())));
   ThrottleFitResult r;
   r.samples = samples.size();
   r.throttle_min = std::numeric_limits<double>::infinity();
