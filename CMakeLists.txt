@@ -15,6 +15,9 @@ endif()
 
 option(QUADNAV_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(QUADNAV_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# tests/integration (label `integration`: 50-run Monte Carlo flights, seconds in Release, minutes
+# under the sanitizers). The sanitizer tree of scripts/test never runs it, so it does not build it.
+option(QUADNAV_BUILD_INTEGRATION_TESTS "Build tests/integration (with QUADNAV_BUILD_TESTS)" ON)
 option(QUADNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUADNAV_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz)" OFF)
 option(QUADNAV_PCH "Precompiled headers (standard library, Eigen, GoogleTest) for modules and tests" ON)

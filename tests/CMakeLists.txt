@@ -1,5 +1,8 @@
 # One folder of tests per module; each folder's CMakeLists.txt calls quadnav_add_test.
 foreach(module io math onboard telemetry vehicle control sensors estimation replay calibration sim sweep apps integration)
+  if(module STREQUAL "integration" AND NOT QUADNAV_BUILD_INTEGRATION_TESTS)
+    continue()
+  endif()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
