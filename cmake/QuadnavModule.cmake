@@ -100,10 +100,13 @@ function(quadnav_add_module name)
   add_library(quadnav::${name} ALIAS ${target})
 endfunction()
 
-# quadnav_add_test(NAME SOURCES ... DEPS ... [LABELS ...])
-# One GoogleTest executable; every TEST becomes a ctest case.
+# quadnav_add_test(NAME SOURCES ... DEPS ... [LABELS ...] [COST SECONDS])
+# One GoogleTest executable; every TEST becomes a ctest case. COST (ctest's COST property of each
+# of its cases, roughly its seconds in Release): ctest -j starts the costly ones first, so that the
+# run does not end with one long test on one core. ctest replaces it by the measured times after
+# the first run in a tree (Testing/Temporary/CTestCostData.txt).
 function(quadnav_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "COST" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   # Eigen for every test: the test PCH has it (a test that does not use it is unaffected).
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main Eigen3::Eigen)
@@ -112,5 +115,9 @@ function(quadnav_add_test name)
   target_compile_definitions(${name} PRIVATE
     QUADNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     QUADNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  set(cost)
+  if(ARG_COST)
+    set(cost COST ${ARG_COST})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}" ${cost})
 endfunction()
