@@ -20,6 +20,10 @@ option(QUADNAV_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(QUADNAV_BUILD_INTEGRATION_TESTS "Build tests/integration (with QUADNAV_BUILD_TESTS)" ON)
 option(QUADNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUADNAV_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz)" OFF)
+# The sanitizer tree's optimisation, after the build type's (-O3 in Release): -O1 is the usual level
+# for ASan (docs/reliability.md, "Sanitizers": compiles in half the time, tests and fuzzers run
+# about as fast). Empty: the build type's.
+set(QUADNAV_SANITIZE_OPTIMIZATION "-O1" CACHE STRING "Optimisation flag of the QUADNAV_SANITIZE=ON targets")
 option(QUADNAV_PCH "Precompiled headers (standard library, Eigen, GoogleTest) for modules and tests" ON)
 
 include(cmake/QuadnavModule.cmake)

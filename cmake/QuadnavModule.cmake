@@ -8,7 +8,7 @@ function(quadnav_target_flags target)
     -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
   if(QUADNAV_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
-      -fno-sanitize-recover=all)
+      -fno-sanitize-recover=all ${QUADNAV_SANITIZE_OPTIMIZATION})
     target_link_options(${target} PUBLIC -fsanitize=address,undefined)
     if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
       # The sanitizer build uses clang-14 (scripts/test, scripts/fuzz); the gcc Release build is the
