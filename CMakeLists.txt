@@ -27,6 +27,12 @@ set(QUADNAV_SANITIZE_OPTIMIZATION "-O1" CACHE STRING "Optimisation flag of the Q
 option(QUADNAV_PCH "Precompiled headers (standard library, Eigen, GoogleTest) for modules and tests" ON)
 
 include(cmake/QuadnavModule.cmake)
+if(QUADNAV_PCH AND CMAKE_CXX_COMPILER_LAUNCHER MATCHES "ccache")
+  # ccache caches a compile that uses a PCH only with this sloppiness (ccache manual, "Precompiled
+  # headers"); the launcher sets it for quadnav's compiles, whatever the user's ccache.conf says.
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+      CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime ${CMAKE_CXX_COMPILER_LAUNCHER})
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
