@@ -15,15 +15,30 @@ endif()
 
 option(QUADNAV_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(QUADNAV_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# tests/integration (label `integration`: 50-run Monte Carlo flights, seconds in Release, minutes
+# under the sanitizers). The sanitizer tree of scripts/test never runs it, so it does not build it.
+option(QUADNAV_BUILD_INTEGRATION_TESTS "Build tests/integration (with QUADNAV_BUILD_TESTS)" ON)
 option(QUADNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUADNAV_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz)" OFF)
+# The sanitizer tree's optimisation, after the build type's (-O3 in Release): -O1 is the usual level
+# for ASan (docs/reliability.md, "Sanitizers": compiles in half the time, tests and fuzzers run
+# about as fast). Empty: the build type's.
+set(QUADNAV_SANITIZE_OPTIMIZATION "-O1" CACHE STRING "Optimisation flag of the QUADNAV_SANITIZE=ON targets")
+option(QUADNAV_PCH "Precompiled headers (standard library, Eigen, GoogleTest) for modules and tests" ON)
 
 include(cmake/QuadnavModule.cmake)
+if(QUADNAV_PCH AND CMAKE_CXX_COMPILER_LAUNCHER MATCHES "ccache")
+  # ccache caches a compile that uses a PCH only with this sloppiness (ccache manual, "Precompiled
+  # headers"); the launcher sets it for quadnav's compiles, whatever the user's ccache.conf says.
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+      CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime ${CMAKE_CXX_COMPILER_LAUNCHER})
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+quadnav_add_pch(quadnav_pch_module HEADERS ${QUADNAV_PCH_MODULE_HEADERS} DEPS Eigen3::Eigen)
 
 # Modules, in dependency order.
 foreach(module io math records onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep)
@@ -39,11 +54,14 @@ foreach(module io math records onboard telemetry vehicle control sensors estimat
   endif()
 endforeach()
 add_subdirectory(apps/quadnav)
+quadnav_add_pch(quadnav_pch_app HEADERS ${QUADNAV_PCH_APP_HEADERS} DEPS Eigen3::Eigen CLI11::CLI11 fmt::fmt)
+quadnav_use_pch(quadnav quadnav_pch_app)
 
 if(QUADNAV_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
+  quadnav_add_pch(quadnav_pch_test HEADERS ${QUADNAV_PCH_TEST_HEADERS} DEPS Eigen3::Eigen GTest::gtest)
   add_subdirectory(tests)
 endif()
 
