@@ -6,6 +6,15 @@ function(quadnav_target_flags target)
     -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion -Wno-sign-conversion
     -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
     -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12
+     AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    # GCC 12 at -O3 reports bounds errors inside libstdc++'s own inlined std::string code (a string
+    # literal pushed into a vector<string>, "..." + std::to_string), depending on what else the
+    # translation unit includes (the precompiled headers change it): false positives tracked under
+    # GCC's -Warray-bounds meta-bug 56456. Real out-of-bounds accesses are caught at run time by the
+    # ASan + UBSan tree (clang-14) that runs every test (scripts/test).
+    target_compile_options(${target} PRIVATE -Wno-array-bounds -Wno-stringop-overflow -Wno-stringop-overread -Wno-restrict)
+  endif()
   if(QUADNAV_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
       -fno-sanitize-recover=all ${QUADNAV_SANITIZE_OPTIMIZATION})
