@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "quadnav/calibration/calibrate.hpp"
 #include "quadnav/calibration/calibration_config.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::app {
 
@@ -43,7 +44,7 @@ void add_calibrate(CLI::App& app, const GlobalOptions& global, Command& run) {
                    c.rows_out, c.rows_empty, c.rows_time_not_increasing, c.rows_time_negative, c.rows_unreadable);
         if (r.segment) {
           fmt::print("static segment {:.3f} s to {:.3f} s ({}): gyro zeros {:.2f} {:.2f} {:.2f} counts\n",
-                     static_cast<double>(r.segment->start_us) * 1e-6, static_cast<double>(r.segment->end_us) * 1e-6,
+                     math::to_seconds(r.segment->start_us), math::to_seconds(r.segment->end_us),
                      r.segment->detected ? "detected" : "given", r.applied.gyro.zero_counts[0],
                      r.applied.gyro.zero_counts[1], r.applied.gyro.zero_counts[2]);
         } else {

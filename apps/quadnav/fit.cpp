@@ -18,6 +18,7 @@
 #include "quadnav/io/csv.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::app {
 namespace {
@@ -51,8 +52,8 @@ calibration::CalibrationConfig load_config(const RawFitOptions& o) {
 /// The log's time span restricted by --from-s/--to-s; throws when it is empty.
 std::pair<double, double> segment(const calibration::RawLog& log, const RawFitOptions& o) {
   if (log.samples.empty()) throw io::InputError(o.raw, 0, "RAW.csv", "no readable rows");
-  const double first = static_cast<double>(log.samples.front().time_us) * 1e-6;
-  const double last = static_cast<double>(log.samples.back().time_us) * 1e-6;
+  const double first = math::to_seconds(log.samples.front().time_us);
+  const double last = math::to_seconds(log.samples.back().time_us);
   const double a = o.from_s.value_or(first), b = o.to_s.value_or(last);
   if (!(b > a)) throw io::InputError("", 0, "--to-s", fmt::format("the segment [{}, {}] s is empty", a, b));
   return {a, b};
@@ -153,7 +154,7 @@ void add_fit_mag_throttle(CLI::App* fit, const GlobalOptions& global, Command& r
       calibration::RawLog log = calibration::read_raw_csv(opt->raw.raw);
       const auto [a, b] = segment(log, opt->raw);
       std::erase_if(log.samples, [a = a, b = b](const calibration::RawSample& s) {
-        const double t = static_cast<double>(s.time_us) * 1e-6;
+        const double t = math::to_seconds(s.time_us);
         return t < a || t > b;
       });
       const std::vector<calibration::ThrottleSample> sweep = calibration::throttle_sweep_from_raw(log, config);

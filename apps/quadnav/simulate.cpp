@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "quadnav/hil/raw_stream.hpp"
+#include "quadnav/math/time.hpp"
 #include "quadnav/sim/estimator_source.hpp"
 #include "quadnav/sim/flight.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -54,7 +55,7 @@ void add_simulate(CLI::App& app, const GlobalOptions& global, Command& run) {
                    s.tracking_max_m, s.final_error_m);
         if (on_estimate) {
           fmt::print("flown on the estimate (held {:.1f} s to initialise): estimation error rms {:.3f} m, {:.2f} deg\n",
-                     static_cast<double>(s.hold_us) * 1e-6, s.estimate_position_rmse_m,
+                     math::to_seconds(s.hold_us), s.estimate_position_rmse_m,
                      s.estimate_attitude_rmse_rad * 180.0 / 3.14159265358979323846);
           for (const auto& r : s.estimate_faults.resets) {
             fmt::print("divergence supervisor reset the filter at t = {:.3f} s ({})\n", r.t_s, r.reason);

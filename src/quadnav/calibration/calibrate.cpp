@@ -17,8 +17,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::size_t sz(int k) { return static_cast<std::size_t>(k); }
 
-std::int64_t seconds_to_us(double t_s) { return static_cast<std::int64_t>(std::llround(t_s * 1e6)); }
-
 bool triad_ok(const std::array<SampleFault, kAddressCount>& f, int first) {
   return f[sz(first)] == SampleFault::kNone && f[sz(first + 1)] == SampleFault::kNone &&
          f[sz(first + 2)] == SampleFault::kNone;
@@ -111,7 +109,7 @@ RawLog raw_log_from_table(const io::CsvTable& table) {
       continue;
     }
     RawSample s;
-    s.time_us = seconds_to_us(t_s);
+    s.time_us = math::to_signed_microseconds(t_s);
     s.line = line;
     for (std::size_t a = 0; a < kAddressCount; ++a) s.value[a] = col[a] ? row[*col[a]] : kNaN;
     log.samples.push_back(s);
@@ -164,7 +162,7 @@ std::optional<StaticSegment> detect_static_segment(const RawLog& log, const Stat
   std::vector<std::size_t> gaps(n, 0);  // gaps[k]: number of gaps between samples 0..k
   s1[0].fill(0.0);
   s2[0].fill(0.0);
-  const auto max_gap_us = static_cast<std::int64_t>(std::llround(max_gap_s * 1e6));
+  const auto max_gap_us = math::to_signed_microseconds(max_gap_s);
   for (std::size_t k = 0; k < n; ++k) {
     for (std::size_t c = 0; c < 6; ++c) {
       const double d = v[k][c] - ref[c];
@@ -173,7 +171,7 @@ std::optional<StaticSegment> detect_static_segment(const RawLog& log, const Stat
     }
     if (k > 0) gaps[k] = gaps[k - 1] + (t[k] - t[k - 1] > max_gap_us ? 1U : 0U);
   }
-  const auto window_us = static_cast<std::int64_t>(std::llround(cfg.min_duration_s * 1e6));
+  const auto window_us = math::to_signed_microseconds(cfg.min_duration_s);
   // Window [i, j]: j the first sample at least min_duration after i.
   auto window_end = [&](std::size_t i, std::size_t from) -> std::optional<std::size_t> {
     std::size_t j = std::max(from, i + 1);
@@ -231,8 +229,8 @@ StaticSegment measure_static_segment(const RawLog& log, std::int64_t start_us, s
   }
   if (gyro.n < 2) {
     throw io::InputError(log.source, 0, "static_segment.t_start_s",
-                         "the static segment [" + std::to_string(static_cast<double>(start_us) * 1e-6) + ", " +
-                             std::to_string(static_cast<double>(end_us) * 1e-6) +
+                         "the static segment [" + std::to_string(math::to_seconds(start_us)) + ", " +
+                             std::to_string(math::to_seconds(end_us)) +
                              "] s holds fewer than two valid gyro samples");
   }
   StaticSegment seg;
@@ -284,7 +282,7 @@ StreamCalibrator::StreamCalibrator(const CalibrationConfig& config) : config_(co
 double StreamCalibrator::ir_channel(int k, const RawSample& s, SampleFault fault) {
   if (fault != SampleFault::kNone) return kNaN;
   IrChannelCounters& c = counters_.ir[sz(k)];
-  const auto max_gap_us = static_cast<std::int64_t>(std::llround(config_.ir.max_gap_s * 1e6));
+  const auto max_gap_us = math::to_signed_microseconds(config_.ir.max_gap_s);
   std::optional<std::int64_t>& last = ir_last_us_[sz(k)];
   if (last && s.time_us - *last > max_gap_us) {
     ir_[sz(k)].reset();
@@ -360,7 +358,7 @@ std::optional<records::SensorSample> StreamCalibrator::push(const RawSample& s) 
 
   // Magnetometer (9-1-3): throttle effect removed, then normalised.
   if (triad_ok(f, kMagX)) {
-    const auto max_age_us = static_cast<std::int64_t>(std::llround(config_.magnetometer.throttle_max_age_s * 1e6));
+    const auto max_age_us = math::to_signed_microseconds(config_.magnetometer.throttle_max_age_s);
     const bool need_throttle = config_.magnetometer.throttle_correction;
     if (need_throttle && (!throttle_ || s.time_us - throttle_us_ > max_age_us)) {
       ++counters_.mag_no_throttle;
@@ -432,7 +430,7 @@ CalibrationResult calibrate(const RawLog& log, const CalibrationConfig& config) 
   switch (sc.mode) {
     case StaticMode::kNone: break;
     case StaticMode::kRange:
-      result.segment = measure_static_segment(log, seconds_to_us(sc.t_start_s), seconds_to_us(sc.t_end_s));
+      result.segment = measure_static_segment(log, math::to_signed_microseconds(sc.t_start_s), math::to_signed_microseconds(sc.t_end_s));
       break;
     case StaticMode::kAuto:
       result.segment = detect_static_segment(log, sc);
@@ -485,8 +483,8 @@ io::JsonObject calibration_summary_json(const CalibrationResult& r) {
   seg.add("mode", std::string(static_mode_name(r.applied.static_segment.mode)));
   if (r.segment) {
     seg.add("detected", r.segment->detected);
-    seg.add("t_start_s", static_cast<double>(r.segment->start_us) / 1e6);
-    seg.add("t_end_s", static_cast<double>(r.segment->end_us) / 1e6);
+    seg.add("t_start_s", math::to_seconds(r.segment->start_us));
+    seg.add("t_end_s", math::to_seconds(r.segment->end_us));
     seg.add("gyro_samples", static_cast<ull>(r.segment->gyro_samples));
     seg.add("acc_samples", static_cast<ull>(r.segment->acc_samples));
     seg.add("gyro_mean_counts", vec(r.segment->gyro_mean_counts));

@@ -11,6 +11,7 @@
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::calibration {
 namespace {
@@ -217,7 +218,7 @@ std::vector<ThrottleSample> throttle_sweep_from_raw(const RawLog& log, const Cal
   std::vector<ThrottleSample> out;
   std::optional<double> throttle;
   std::int64_t throttle_us = 0;
-  const auto max_age_us = static_cast<std::int64_t>(std::llround(config.magnetometer.throttle_max_age_s * 1e6));
+  const auto max_age_us = math::to_signed_microseconds(config.magnetometer.throttle_max_age_s);
   for (const RawSample& s : log.samples) {
     if (classify_sample(kRcThrottle, s.value[kRcThrottle]) == SampleFault::kNone) {
       throttle = rc_ticks_to_throttle(config.rc, s.value[kRcThrottle]);

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "quadnav/math/statistics.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::calibration {
 
@@ -70,8 +71,7 @@ IrRawSimulator::IrRawSimulator(const IrCurve& curve, const IrInterferenceConfig&
 }
 
 std::int64_t IrRawSimulator::update_time_us(std::int64_t k) const {
-  return config_.phase_us +
-         static_cast<std::int64_t>(std::floor(static_cast<double>(k) * 1e6 / config_.update_rate_hz));
+  return config_.phase_us + static_cast<std::int64_t>(math::tick_time_us(config_.update_rate_hz, static_cast<std::uint64_t>(k)));
 }
 
 IrRawSimulator::Output IrRawSimulator::sample(std::int64_t time_us, double true_distance_m, Generator& gen) {

@@ -9,6 +9,7 @@
 #include "quadnav/estimation/measurements/gyro_rest.hpp"
 #include "quadnav/estimation/measurements/mag.hpp"
 #include "quadnav/estimation/measurements/mag_heading.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::estimation {
 
@@ -105,7 +106,7 @@ void AhrsFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_
                                 std::to_string(*last_time_us_) + " us)");
   }
   if (time_us == *last_time_us_) return;
-  const double dt = static_cast<double>(time_us - *last_time_us_) * 1e-6;
+  const double dt = math::to_seconds(time_us - *last_time_us_);
   ekf_.predict(gyro_rad_s, dt);
   last_time_us_ = time_us;
   last_gyro_rad_s_ = gyro_rad_s;
@@ -166,7 +167,7 @@ UpdateResult AhrsFilter::update_mag(const Eigen::Vector3d& mag_body) {
       mag_disturbed_us_ = now;
       return rejected_by_check(md.heading_only ? 1 : 3);
     }
-    if (mag_disturbed_us_ && static_cast<double>(now - *mag_disturbed_us_) * 1e-6 < md.recovery_s) {
+    if (mag_disturbed_us_ && math::to_seconds(now - *mag_disturbed_us_) < md.recovery_s) {
       ++counters_.mag_rejected_recovery;
       return rejected_by_check(md.heading_only ? 1 : 3);
     }
@@ -241,7 +242,7 @@ std::optional<UpdateResult> AhrsFilter::update_rest(const Eigen::Vector3d& gyro_
     return std::nullopt;
   }
   if (!rest_since_us_) rest_since_us_ = *last_time_us_;
-  if (static_cast<double>(*last_time_us_ - *rest_since_us_) * 1e-6 < rc.min_duration_s) return std::nullopt;
+  if (math::to_seconds(*last_time_us_ - *rest_since_us_) < rc.min_duration_s) return std::nullopt;
   ++counters_.rest_samples;
   const GyroRestMeasurement<6, kAhrsBiasP> meas(rc.rate_var, kAhrsRest);
   return ekf_.update(meas, gyro_rad_s);

@@ -7,6 +7,7 @@
 
 #include "quadnav/estimation/initialisation.hpp"
 #include "quadnav/estimation/measurements/mag.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::estimation {
 
@@ -161,7 +162,7 @@ void FullFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_
                                 std::to_string(*last_time_us_) + " us)");
   }
   if (time_us == *last_time_us_) return;
-  const double dt = static_cast<double>(time_us - *last_time_us_) * 1e-6;
+  const double dt = math::to_seconds(time_us - *last_time_us_);
   NavModel::InputVector u;
   u << gyro_rad_s, acc_m_s2;  // (6-31)
   std::visit([&](auto& e) { e.predict(u, dt); }, engine_);
@@ -224,7 +225,7 @@ void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_u
   if (!last_time_us_) throw std::logic_error("FullFilter::predict before initialise");
   // Gap: the held sample is older than gap_periods nominal periods at the end of this step.
   const double period_s = g.nominal_period_s > 0.0 ? g.nominal_period_s : 0.01;  // A-1 dt
-  const double age_s = time_us > imu_time_us ? static_cast<double>(time_us - imu_time_us) * 1e-6 : 0.0;
+  const double age_s = time_us > imu_time_us ? math::to_seconds(time_us - imu_time_us) : 0.0;
   const bool gap = age_s > g.gap_periods * period_s;
   if (gap) {
     if (!guard_gap_us_ || *guard_gap_us_ != imu_time_us) ++imu_counters_.gaps;

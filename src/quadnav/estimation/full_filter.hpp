@@ -31,7 +31,7 @@ struct FullSetup {
   double mag_inclination_rad{math::deg_to_rad(0.0)};   // App. A-2 as printed (see docs)
   double mag_declination_rad{math::deg_to_rad(60.0)};  // App. A-2 as printed
   std::optional<Eigen::Vector3d> mag_reference_ned{};  // overrides the two angles when set
-  std::array<Eigen::Vector3d, 6> ir_offsets_body_m{     // App. C: 0.04 m / 0.01 m along the axis
+  std::array<Eigen::Vector3d, math::kIrSensorCount> ir_offsets_body_m{     // App. C: 0.04 m / 0.01 m along the axis
       math::ir_default_offset_body_m(math::IrSensor::kX1),
       math::ir_default_offset_body_m(math::IrSensor::kX2),
       math::ir_default_offset_body_m(math::IrSensor::kY1),
@@ -81,7 +81,7 @@ struct FullTuning {
   Eigen::Vector3d acc_bias_walk_var{1.0, 1.0, 1.0};      // H-1 Q(10:12) [(m/s^3)^2]
   double q_sample_period_s{0.01};                        // A-1 dt
   Eigen::Vector3d mag_var{3e-5, 5e-5, 6e-6};             // H-1 R(1:3) [-]
-  std::array<double, 6> ir_var_m2{0.01, 0.01, 0.01, 0.01, 0.01, 0.01};  // H-1 R(4:9) [m^2]
+  std::array<double, math::kIrSensorCount> ir_var_m2{0.01, 0.01, 0.01, 0.01, 0.01, 0.01};  // H-1 R(4:9) [m^2]
   IrModelForm ir_form{IrModelForm::kExact};
   // Initial uncertainty (initialise_from_samples).
   double initial_sigma_velocity_m_s{0.1};     // starts at rest
@@ -93,7 +93,7 @@ struct FullTuning {
   FilterEngine engine{FilterEngine::kEkf};
   UkfOptions ukf{};                           // engine == kUkf only
   GateConfig mag_gate{};                      // off by default (thesis reproduction)
-  std::array<GateConfig, 6> ir_gates{};
+  std::array<GateConfig, math::kIrSensorCount> ir_gates{};
   ImuGuardConfig imu_guard{};                 // predict_guarded only
 
   NavModel::NoiseVector noise_psd() const;
@@ -105,7 +105,7 @@ class FullFilter {
   using UnscentedEngine = Ukf<NavModel, kFullKinds>;
   using State = NavModel::StateVector;
   using Covariance = NavModel::StateMatrix;
-  using Ranges = std::array<std::optional<double>, 6>;
+  using Ranges = std::array<std::optional<double>, math::kIrSensorCount>;
 
   explicit FullFilter(const FullSetup& setup = {}, const FullTuning& tuning = {});
 

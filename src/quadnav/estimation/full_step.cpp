@@ -30,7 +30,7 @@ FullStepResult FullStepper::step(const records::SensorSample& r) {
     out.updates[kFullMag] = filter_.update_mag(*r.mag);
     supervisor_.add_nis(kFullMag, r.time_us, out.updates[kFullMag]->nis, 3);
   }
-  for (int i = 0; i < 6; ++i) {
+  for (int i = 0; i < math::kIrSensorCount; ++i) {
     const std::optional<double>& z = r.ir_m[static_cast<std::size_t>(i)];
     if (!z || !((ir_ >> i) & 1u)) continue;
     if (!(*z >= config_.ir_min_m && *z <= config_.ir_max_m)) {

@@ -35,13 +35,13 @@ double yaw_from_mag(const Eigen::Vector3d& mag_body, double phi, double theta,
 }
 
 Eigen::Vector3d position_from_ranges(const math::Room& room, const Eigen::Vector3d& euler_rad,
-                                     const std::array<std::optional<double>, 6>& ranges_m,
-                                     const std::array<Eigen::Vector3d, 6>& offsets_body_m,
+                                     const std::array<std::optional<double>, math::kIrSensorCount>& ranges_m,
+                                     const std::array<Eigen::Vector3d, math::kIrSensorCount>& offsets_body_m,
                                      std::array<int, 3>& counts) {
   const Eigen::Matrix3d R = math::dcm_from_euler(euler_rad(0), euler_rad(1), euler_rad(2));
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   counts = {0, 0, 0};
-  for (int s = 0; s < 6; ++s) {
+  for (int s = 0; s < math::kIrSensorCount; ++s) {
     const auto& range = ranges_m[static_cast<std::size_t>(s)];
     if (!range || !std::isfinite(*range)) continue;
     const auto sensor = static_cast<math::IrSensor>(s);

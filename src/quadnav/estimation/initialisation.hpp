@@ -5,6 +5,8 @@
 // level and aligned with the room, 5-4-2).
 
 #include <array>
+#include <cstddef>
+#include <cstdint>
 #include <optional>
 
 #include <Eigen/Core>
@@ -32,8 +34,51 @@ double yaw_from_mag(const Eigen::Vector3d& mag_body, double phi, double theta,
 /// Position of the CoG from the six ranges (missing ones empty) at known attitude. A coordinate
 /// with no range is the room's centre; `counts` returns the number of ranges used per axis.
 Eigen::Vector3d position_from_ranges(const math::Room& room, const Eigen::Vector3d& euler_rad,
-                                     const std::array<std::optional<double>, 6>& ranges_m,
-                                     const std::array<Eigen::Vector3d, 6>& offsets_body_m,
+                                     const std::array<std::optional<double>, math::kIrSensorCount>& ranges_m,
+                                     const std::array<Eigen::Vector3d, math::kIrSensorCount>& offsets_body_m,
                                      std::array<int, 3>& counts);
+
+/// The means a filter is started from (initialise_from_samples): the specific force, the unit
+/// magnetic field and each IR sensor's range over a still window. The one owner of these sums for
+/// the three places that start the full filter from samples: replay::run_estimate (the log's
+/// first window), sim::EstimatorSource (the held-still start of a flight) and
+/// DivergenceSupervisor (its re-initialisation from the recent samples). Callers choose what
+/// enters (finite, plausible); the sums run in arrival order.
+class StillWindow {
+ public:
+  using Ranges = std::array<std::optional<double>, math::kIrSensorCount>;
+
+  void add_acc(const Eigen::Vector3d& acc_m_s2) { acc_sum_ += acc_m_s2; ++n_acc_; }
+  void add_unit_mag(const Eigen::Vector3d& mag_unit) { mag_sum_ += mag_unit; ++n_mag_; }
+  void add_range(std::size_t sensor, double range_m) { ir_sum_[sensor] += range_m; ++ir_n_[sensor]; }
+  /// Every IR reading present in `ranges_m`.
+  void add_ranges(const Ranges& ranges_m) {
+    for (std::size_t i = 0; i < ranges_m.size(); ++i) {
+      if (ranges_m[i]) add_range(i, *ranges_m[i]);
+    }
+  }
+
+  int acc_samples() const { return n_acc_; }
+  int mag_samples() const { return n_mag_; }
+  /// Means; precondition acc_samples() > 0 (mean_acc), mag_samples() > 0 (mean_mag).
+  Eigen::Vector3d mean_acc() const { return acc_sum_ / n_acc_; }
+  Eigen::Vector3d mean_mag() const { return mag_sum_ / n_mag_; }
+  /// The mean range of every sensor in `mask` (bit i = sensor i) that has a reading; empty else.
+  Ranges mean_ranges(std::uint8_t mask = 0x3F) const {
+    Ranges r{};
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      if (ir_n_[i] > 0 && ((mask >> i) & 1u)) r[i] = ir_sum_[i] / ir_n_[i];
+    }
+    return r;
+  }
+
+ private:
+  Eigen::Vector3d acc_sum_{0, 0, 0};
+  Eigen::Vector3d mag_sum_{0, 0, 0};
+  int n_acc_{0};
+  int n_mag_{0};
+  std::array<double, math::kIrSensorCount> ir_sum_{};
+  std::array<int, math::kIrSensorCount> ir_n_{};
+};
 
 }  // namespace quadnav::estimation

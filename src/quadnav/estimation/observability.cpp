@@ -45,9 +45,9 @@ ObservabilityReport analyse_observability(const Eigen::MatrixXd& F, const Eigen:
 }
 
 std::string ir_mask_name(IrMask mask) {
-  static constexpr const char* kNames[6] = {"X1", "X2", "Y1", "Y2", "Z1", "Z2"};
+  static constexpr const char* kNames[math::kIrSensorCount] = {"X1", "X2", "Y1", "Y2", "Z1", "Z2"};
   std::string out;
-  for (int s = 0; s < 6; ++s) {
+  for (int s = 0; s < math::kIrSensorCount; ++s) {
     if (mask & (1u << s)) {
       if (!out.empty()) out += '-';
       out += kNames[s];
@@ -57,7 +57,7 @@ std::string ir_mask_name(IrMask mask) {
 }
 
 IrMask parse_ir_mask(const std::string& text) {
-  static constexpr const char* kNames[6] = {"X1", "X2", "Y1", "Y2", "Z1", "Z2"};
+  static constexpr const char* kNames[math::kIrSensorCount] = {"X1", "X2", "Y1", "Y2", "Z1", "Z2"};
   IrMask mask = 0;
   std::string token;
   auto flush = [&]() {
@@ -66,7 +66,7 @@ IrMask parse_ir_mask(const std::string& text) {
     std::transform(up.begin(), up.end(), up.begin(),
                    [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
     int found = -1;
-    for (int s = 0; s < 6; ++s) {
+    for (int s = 0; s < math::kIrSensorCount; ++s) {
       if (up == kNames[s]) found = s;
     }
     if (found < 0) {
@@ -97,7 +97,7 @@ Eigen::MatrixXd full_measurement_jacobian(const FullSetup& setup, const NavModel
     mag.evaluate(x, h, H);
     for (int i = 0; i < 3; ++i) rows.emplace_back(H.row(i));
   }
-  for (int s = 0; s < 6; ++s) {
+  for (int s = 0; s < math::kIrSensorCount; ++s) {
     if (!(mask & (1u << s))) continue;
     const auto su = static_cast<std::size_t>(s);
     const IrRangeMeasurement<N, kNavX, kNavPhi> ir(setup.room, static_cast<math::IrSensor>(s),
@@ -156,7 +156,7 @@ std::vector<IrSubsetRow> ir_subset_table(const FullSetup& setup, const NavModel:
     IrSubsetRow row;
     row.mask = static_cast<IrMask>(m);
     row.name = ir_mask_name(row.mask);
-    for (int s = 0; s < 6; ++s) row.sensors += (m >> s) & 1u;
+    for (int s = 0; s < math::kIrSensorCount; ++s) row.sensors += (m >> s) & 1u;
     row.report = full_observability(setup, x, u, row.mask, form, relative_tolerance);
     rows.push_back(std::move(row));
   }

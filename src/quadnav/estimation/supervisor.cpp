@@ -4,15 +4,11 @@
 #include <limits>
 #include <stdexcept>
 
+#include "quadnav/estimation/initialisation.hpp"
 #include "quadnav/math/statistics.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::estimation {
-namespace {
-
-std::uint64_t to_us(double s) { return static_cast<std::uint64_t>(std::llround(s * 1e6)); }
-
-}  // namespace
-
 DivergenceSupervisor::DivergenceSupervisor(const SupervisorConfig& config, const math::Room& room)
     : config_(config), room_(room) {
   const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
@@ -34,18 +30,18 @@ DivergenceSupervisor::DivergenceSupervisor(const SupervisorConfig& config, const
 
 void DivergenceSupervisor::add_measurements(std::uint64_t time_us, const std::optional<Eigen::Vector3d>& acc_m_s2,
                                             const std::optional<Eigen::Vector3d>& mag,
-                                            const std::array<std::optional<double>, 6>& ir_m) {
+                                            const std::array<std::optional<double>, math::kIrSensorCount>& ir_m) {
   // Off (the default): keep nothing. check_and_reset is the only reader and does nothing then, and
   // the windows would otherwise grow for the whole log (trim runs only in check_and_reset).
   if (!config_.enabled) return;
   Meas m{time_us, {}, {}, {}};
   if (acc_m_s2 && acc_m_s2->allFinite()) m.acc = acc_m_s2;
   if (mag && mag->allFinite() && mag->norm() > 0.0) m.mag = mag->normalized();
-  for (std::size_t i = 0; i < 6; ++i) {
+  for (std::size_t i = 0; i < static_cast<std::size_t>(math::kIrSensorCount); ++i) {
     if (ir_m[i] && std::isfinite(*ir_m[i])) m.ir[i] = ir_m[i];
   }
   recent_.push_back(m);
-  const std::uint64_t keep = to_us(config_.reinit_window_s);
+  const std::uint64_t keep = math::duration_us(config_.reinit_window_s);
   while (!recent_.empty() && recent_.front().time_us + keep < time_us) recent_.pop_front();
 }
 
@@ -58,7 +54,7 @@ void DivergenceSupervisor::add_nis(int kind, std::uint64_t time_us, double nis, 
 }
 
 void DivergenceSupervisor::trim(std::uint64_t time_us) {
-  const std::uint64_t span = to_us(config_.nis_window_s);
+  const std::uint64_t span = math::duration_us(config_.nis_window_s);
   for (Window& w : nis_) {
     while (!w.samples.empty() && w.samples.front().time_us + span < time_us) {
       w.sum -= w.samples.front().nis;
@@ -81,7 +77,7 @@ std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t ti
                                                                 std::uint8_t ir_mask) {
   if (!config_.enabled || !filter.initialised()) return std::nullopt;
   trim(time_us);
-  const bool quiet = last_reset_us_ && time_us < *last_reset_us_ + to_us(config_.min_interval_s);
+  const bool quiet = last_reset_us_ && time_us < *last_reset_us_ + math::duration_us(config_.min_interval_s);
 
   // Criterion 1: the position left the room by the margin.
   const auto& x = filter.state();
@@ -92,7 +88,7 @@ std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t ti
   // Criterion 2: most IR kinds that report have their window mean NIS above the bound (one faulty
   // sensor is its gate's business, not a divergence), held for nis_hold_s.
   int reporting = 0, above = 0;
-  for (int s = 0; s < 6; ++s) {
+  for (int s = 0; s < math::kIrSensorCount; ++s) {
     const Window& w = nis_[static_cast<std::size_t>(ir_kind(s))];
     if (w.samples.size() < 3) continue;
     ++reporting;
@@ -105,7 +101,7 @@ std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t ti
   if (!mag_bad) mag_above_since_us_.reset();
   else if (!mag_above_since_us_) mag_above_since_us_ = time_us;
 
-  const std::uint64_t hold = to_us(config_.nis_hold_s);
+  const std::uint64_t hold = math::duration_us(config_.nis_hold_s);
   std::string reason;
   if (outside) reason = "position_outside_room";
   else if (ir_above_since_us_ && time_us >= *ir_above_since_us_ + hold) reason = "ir_nis";
@@ -113,30 +109,21 @@ std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t ti
   if (reason.empty() || quiet) return std::nullopt;
 
   // Re-initialise from the recent samples.
-  Eigen::Vector3d acc = Eigen::Vector3d::Zero(), mag = Eigen::Vector3d::Zero();
-  int n_acc = 0, n_mag = 0;
-  std::array<double, 6> ir_sum{};
-  std::array<int, 6> ir_n{};
+  StillWindow still;
   const double diagonal = std::sqrt(room_.x_room_m * room_.x_room_m + room_.y_room_m * room_.y_room_m +
                                     room_.z_room_m * room_.z_room_m);
   for (const Meas& m : recent_) {
-    if (m.acc) { acc += *m.acc; ++n_acc; }
-    if (m.mag) { mag += *m.mag; ++n_mag; }
-    for (std::size_t i = 0; i < 6; ++i) {
+    if (m.acc) still.add_acc(*m.acc);
+    if (m.mag) still.add_unit_mag(*m.mag);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(math::kIrSensorCount); ++i) {
       // A range longer than the room's diagonal (or not positive) cannot be a wall: not used.
-      if (m.ir[i] && ((ir_mask >> i) & 1u) && *m.ir[i] > 0.0 && *m.ir[i] <= diagonal) {
-        ir_sum[i] += *m.ir[i];
-        ++ir_n[i];
-      }
+      if (m.ir[i] && ((ir_mask >> i) & 1u) && *m.ir[i] > 0.0 && *m.ir[i] <= diagonal) still.add_range(i, *m.ir[i]);
     }
   }
-  if (n_acc == 0 || n_mag == 0 || mag.norm() == 0.0) return std::nullopt;  // nothing to start from
-  FullFilter::Ranges ranges{};
-  for (std::size_t i = 0; i < 6; ++i) {
-    if (ir_n[i] > 0) ranges[i] = ir_sum[i] / ir_n[i];
-  }
-  filter.initialise_from_samples(time_us, acc / n_acc, mag / n_mag, ranges, n_acc);
-  ResetEvent ev{static_cast<double>(time_us) * 1e-6, reason};
+  // Nothing to start from:
+  if (still.acc_samples() == 0 || still.mag_samples() == 0 || still.mean_mag().norm() == 0.0) return std::nullopt;
+  filter.initialise_from_samples(time_us, still.mean_acc(), still.mean_mag(), still.mean_ranges(), still.acc_samples());
+  ResetEvent ev{math::to_seconds(time_us), reason};
   resets_.push_back(ev);
   last_reset_us_ = time_us;
   for (Window& w : nis_) w = Window{};

@@ -71,7 +71,7 @@ class DivergenceSupervisor {
   /// Keeps the last reinit_window_s of samples for a reset. Non-finite values are ignored.
   void add_measurements(std::uint64_t time_us, const std::optional<Eigen::Vector3d>& acc_m_s2,
                         const std::optional<Eigen::Vector3d>& mag,
-                        const std::array<std::optional<double>, 6>& ir_m);
+                        const std::array<std::optional<double>, math::kIrSensorCount>& ir_m);
   /// The NIS of one update (kind as FullMeasurementKind); NaN (invalid) is ignored.
   void add_nis(int kind, std::uint64_t time_us, double nis, int dof);
 
@@ -105,7 +105,7 @@ class DivergenceSupervisor {
   struct Meas {
     std::uint64_t time_us;
     std::optional<Eigen::Vector3d> acc, mag;
-    std::array<std::optional<double>, 6> ir;
+    std::array<std::optional<double>, math::kIrSensorCount> ir;
   };
   std::deque<Meas> recent_;
   std::vector<ResetEvent> resets_;

@@ -8,6 +8,7 @@
 #include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
+#include "quadnav/math/time.hpp"
 #include "quadnav/onboard/controller.hpp"
 #include "quadnav/sensors/imu.hpp"
 #include "quadnav/sensors/ir_range.hpp"
@@ -80,7 +81,7 @@ std::array<sensors::BiasedAxis, 3> imu_axes(const Eigen::Vector3d& bias, const E
 // exactly one normal (the streams of docs/onboard.md's figures).
 double read_axis(sensors::BiasedAxis& axis, std::uint64_t& walked_to_us, double truth, std::uint64_t time_us,
                  sensors::Generator& gen) {
-  if (axis.walks() && time_us > walked_to_us) axis.walk(static_cast<double>(time_us - walked_to_us) * 1e-6, gen);
+  if (axis.walks() && time_us > walked_to_us) axis.walk(math::to_seconds(time_us - walked_to_us), gen);
   walked_to_us = std::max(walked_to_us, time_us);
   return axis.read(truth, gen);  // (5-2), (5-5): truth + bias + noise
 }
@@ -289,7 +290,7 @@ void OnboardFlight::commit_boundaries_up_to(std::uint64_t time_us) {
        next = next_boundary_after(t_seg_us_)) {
     if (t_seg_us_ >= config_.release_us) {
       x_seg_ = model_.step_rk4(x_seg_, voltage_V_,
-                                 static_cast<double>(next - t_seg_us_) * 1e-6, sim::wrench_at(config_.disturbances, t_seg_us_));
+                                 math::to_seconds(next - t_seg_us_), sim::wrench_at(config_.disturbances, t_seg_us_));
     }
     t_seg_us_ = next;
     t_sample_us_ = kNever;
@@ -305,7 +306,7 @@ const vehicle::VehicleState& OnboardFlight::state_at(std::uint64_t time_us) {
   if (time_us == t_seg_us_ || t_seg_us_ < config_.release_us) return x_seg_;
   if (time_us != t_sample_us_) {
     x_sample_ = model_.step_rk4(x_seg_, voltage_V_,
-                                  static_cast<double>(time_us - t_seg_us_) * 1e-6,
+                                  math::to_seconds(time_us - t_seg_us_),
                                   sim::wrench_at(config_.disturbances, t_seg_us_));
     t_sample_us_ = time_us;
   }
@@ -471,7 +472,7 @@ vehicle::VehicleState OnboardFlight::truth() const {
   // The state at now_us_ without committing it (a const copy of state_at).
   if (now_us_ == t_seg_us_ || t_seg_us_ < config_.release_us) return x_seg_;
   return model_.step_rk4(x_seg_, voltage_V_,
-                           static_cast<double>(now_us_ - t_seg_us_) * 1e-6, sim::wrench_at(config_.disturbances, t_seg_us_));
+                           math::to_seconds(now_us_ - t_seg_us_), sim::wrench_at(config_.disturbances, t_seg_us_));
 }
 
 Eigen::Vector2d OnboardFlight::filter_angles_rad() const {

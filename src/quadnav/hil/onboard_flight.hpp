@@ -99,7 +99,7 @@ struct OnboardFlightConfig {
   OnboardSensorErrors errors{};
   OnboardMagField mag{};
   bool ir_enabled{true};                   // channels 1..6 = IR X1, X2, Y1, Y2, Z1, Z2
-  std::array<IrAdcCurve, 6> ir_curves{};
+  std::array<IrAdcCurve, math::kIrSensorCount> ir_curves{};
   double battery_V{11.1};                  // 3-cell LiPo; PWM duty x battery = motor voltage
   double battery_volts_per_count{15.0 / 1023.0};  // placeholder divider (not in the thesis)
 

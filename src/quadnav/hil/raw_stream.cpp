@@ -11,6 +11,7 @@
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/sensors/ir_range.hpp"
 #include "quadnav/sensors/random.hpp"
+#include "quadnav/telemetry/pack_assembler.hpp"
 
 namespace quadnav::hil {
 namespace {
@@ -107,8 +108,7 @@ RawStream::RawStream(const RawStreamConfig& config, const sensors::SensorConfig&
 }
 
 std::int64_t RawStream::pack_time_us(std::uint64_t k) const {
-  // Exactly the decoder's pack time (telemetry::PackAssembler::pack_time_us).
-  return std::llround(static_cast<double>(k) * 1e6 / config_.downlink_rate_hz);
+  return telemetry::pack_time_us(config_.downlink_rate_hz, k);  // exactly the decoder's pack time
 }
 
 void RawStream::advance_to(std::uint64_t time_us) {

@@ -23,7 +23,17 @@ inline constexpr double kMaxTime_s = 9.0e12;
 /// and reject other values as input errors; see records/ and io/).
 inline std::uint64_t to_microseconds(double t_s) { return static_cast<std::uint64_t>(std::llround(t_s * 1e6)); }
 
+/// The nearest whole microsecond of a signed t_s (calibration logs may start before 0), for
+/// |t_s| <= kMaxTime_s.
+inline std::int64_t to_signed_microseconds(double t_s) { return static_cast<std::int64_t>(std::llround(t_s * 1e6)); }
+
 /// A duration in seconds as whole microseconds (rounded); the same precondition.
 inline std::uint64_t duration_us(double duration_s) { return to_microseconds(duration_s); }
+
+/// Time in whole microseconds of the k-th tick of a rate f (Hz): t_k = floor(k 1e6 / f), so that
+/// a multi-rate schedule never drifts (docs/conventions.md, "Time").
+inline std::uint64_t tick_time_us(double rate_hz, std::uint64_t k) {
+  return static_cast<std::uint64_t>(std::floor(static_cast<double>(k) * kMicrosecondsPerSecond / rate_hz));
+}
 
 }  // namespace quadnav::math

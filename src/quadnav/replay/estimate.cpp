@@ -20,34 +20,33 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 struct InitSamples {
   std::uint64_t time_us{0};
   std::size_t next_row{0};
-  Eigen::Vector3d acc{0, 0, 0}, mag{0, 0, 0}, gyro{0, 0, 0};
-  int n_acc{0}, n_mag{0}, n_gyro{0};
+  estimation::StillWindow still;  // specific force, unit field, ranges
+  Eigen::Vector3d acc{0, 0, 0}, mag{0, 0, 0}, gyro{0, 0, 0};  // means: still's two, the gyro's
+  int n_acc{0}, n_gyro{0};
   double mag_norm{0.0};  // mean raw norm, data unit
   double max_rate{0.0};
-  std::array<double, 6> ir_sum{};
-  std::array<int, 6> ir_n{};
 };
 
 InitSamples collect_init(const records::SensorLog& log, double window_s) {
   InitSamples s;
   const std::uint64_t t0 = log.rows.front().time_us;
-  const std::uint64_t end = t0 + static_cast<std::uint64_t>(std::llround(window_s * 1e6));
+  const std::uint64_t end = t0 + math::to_microseconds(window_s);
   std::size_t k = 0;
-  for (; k < log.rows.size() && (log.rows[k].time_us <= end || s.n_acc == 0 || s.n_mag == 0); ++k) {
+  for (; k < log.rows.size() && (log.rows[k].time_us <= end || s.still.acc_samples() == 0 || s.still.mag_samples() == 0);
+       ++k) {
     const records::SensorSample& r = log.rows[k];
-    if (r.acc_m_s2) { s.acc += *r.acc_m_s2; ++s.n_acc; }
-    if (r.mag) { s.mag += r.mag->normalized(); s.mag_norm += r.mag->norm(); ++s.n_mag; }
+    if (r.acc_m_s2) s.still.add_acc(*r.acc_m_s2);
+    if (r.mag) { s.still.add_unit_mag(r.mag->normalized()); s.mag_norm += r.mag->norm(); }
     if (r.gyro_rad_s) { s.gyro += *r.gyro_rad_s; s.max_rate = std::max(s.max_rate, r.gyro_rad_s->norm()); ++s.n_gyro; }
-    for (std::size_t i = 0; i < 6; ++i) {
-      if (r.ir_m[i]) { s.ir_sum[i] += *r.ir_m[i]; ++s.ir_n[i]; }
-    }
+    s.still.add_ranges(r.ir_m);
     s.time_us = r.time_us;
   }
-  if (s.n_acc == 0) throw io::InputError(log.file, 0, "acc_x_m_s2", "no accelerometer sample to initialise the filter");
-  if (s.n_mag == 0) throw io::InputError(log.file, 0, "mag_x", "no magnetometer sample to initialise the filter");
-  s.acc /= s.n_acc;
-  s.mag /= s.n_mag;
-  s.mag_norm /= s.n_mag;
+  if (s.still.acc_samples() == 0) throw io::InputError(log.file, 0, "acc_x_m_s2", "no accelerometer sample to initialise the filter");
+  if (s.still.mag_samples() == 0) throw io::InputError(log.file, 0, "mag_x", "no magnetometer sample to initialise the filter");
+  s.n_acc = s.still.acc_samples();
+  s.acc = s.still.mean_acc();
+  s.mag = s.still.mean_mag();
+  s.mag_norm /= s.still.mag_samples();
   if (s.n_gyro > 0) s.gyro /= s.n_gyro;
   s.next_row = k;
   return s;
@@ -125,7 +124,7 @@ estimation::FullTuning with_imu_period(estimation::FullTuning t, const records::
   }
   if (!dts.empty()) {
     std::nth_element(dts.begin(), dts.begin() + static_cast<std::ptrdiff_t>(dts.size() / 2), dts.end());
-    t.imu_guard.nominal_period_s = static_cast<double>(dts[dts.size() / 2]) * 1e-6;
+    t.imu_guard.nominal_period_s = math::to_seconds(dts[dts.size() / 2]);
   }
   return t;
 }
@@ -138,11 +137,7 @@ estimation::FullFilter started_full_filter(const records::SensorLog& log, const 
   estimation::FullSetup full_setup = config.full_setup;
   if (config.estimate_mag_reference) full_setup.mag_reference_ned = reference_from_still(init);
   estimation::FullFilter nav(full_setup, with_imu_period(config.full_tuning, log, init.next_row));
-  estimation::FullFilter::Ranges ranges{};
-  for (std::size_t i = 0; i < 6; ++i) {
-    if (init.ir_n[i] > 0 && (config.ir >> i) & 1u) ranges[i] = init.ir_sum[i] / init.ir_n[i];
-  }
-  nav.initialise_from_samples(init.time_us, init.acc, init.mag, ranges, init.n_acc);
+  nav.initialise_from_samples(init.time_us, init.acc, init.mag, init.still.mean_ranges(config.ir), init.n_acc);
   return nav;
 }
 

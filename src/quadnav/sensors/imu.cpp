@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "quadnav/math/statistics.hpp"
+#include "quadnav/math/time.hpp"
 
 namespace quadnav::sensors {
 
@@ -32,7 +33,7 @@ std::optional<Eigen::Vector3d> BiasedTriad::sample(std::uint64_t time_us,
   if (!schedule_.poll(time_us)) return std::nullopt;
   // All three walks before the three readings: the draw order of the documented contract.
   if (last_sample_us_) {
-    const double dt_s = static_cast<double>(time_us - *last_sample_us_) * 1e-6;
+    const double dt_s = math::to_seconds(time_us - *last_sample_us_);
     for (BiasedAxis& axis : axes_) axis.walk(dt_s, gen);
   }
   last_sample_us_ = time_us;

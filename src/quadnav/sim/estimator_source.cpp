@@ -15,7 +15,7 @@ namespace {
 
 std::string at_time(std::uint64_t time_us) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, "t = %.3f s", static_cast<double>(time_us) * 1e-6);
+  std::snprintf(buf, sizeof buf, "t = %.3f s", math::to_seconds(time_us));
   return buf;
 }
 
@@ -51,14 +51,11 @@ EstimatorSource::EstimatorSource(const EstimatorSourceConfig& config)
 }
 
 void EstimatorSource::initialise() {
-  if (n_acc_ == 0 || n_mag_ == 0) {
+  if (still_.acc_samples() == 0 || still_.mag_samples() == 0) {
     throw EstimatorDiverged(last_sample_us_, "no accelerometer or magnetometer sample in the initialisation window");
   }
-  estimation::FullFilter::Ranges ranges{};
-  for (std::size_t i = 0; i < 6; ++i) {
-    if (ir_n_[i] > 0 && ((config_.ir >> i) & 1u)) ranges[i] = ir_sum_[i] / ir_n_[i];
-  }
-  filter_.initialise_from_samples(last_sample_us_, acc_sum_ / n_acc_, mag_sum_ / n_mag_, ranges, n_acc_);
+  filter_.initialise_from_samples(last_sample_us_, still_.mean_acc(), still_.mean_mag(), still_.mean_ranges(config_.ir),
+                                  still_.acc_samples());
 }
 
 void EstimatorSource::check(std::uint64_t time_us) const {
@@ -88,11 +85,9 @@ void EstimatorSource::observe(std::uint64_t time_us, const vehicle::VehicleState
   if (!filter_.initialised()) {
     if (time_us < config_.init_window_us) {
       // Held still: average what the sensors see.
-      if (s.acc_m_s2) { acc_sum_ += *s.acc_m_s2; ++n_acc_; }
-      if (s.mag) { mag_sum_ += s.mag->normalized(); ++n_mag_; }
-      for (std::size_t i = 0; i < 6; ++i) {
-        if (s.ir_m[i]) { ir_sum_[i] += *s.ir_m[i]; ++ir_n_[i]; }
-      }
+      if (s.acc_m_s2) still_.add_acc(*s.acc_m_s2);
+      if (s.mag) still_.add_unit_mag(s.mag->normalized());
+      still_.add_ranges(s.ir_m);
       runner_.hold(sample);
       last_sample_us_ = time_us;
       return;

@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 
 #include "quadnav/estimation/full_filter.hpp"
+#include "quadnav/estimation/initialisation.hpp"
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/estimation/runner.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -88,7 +89,7 @@ class EstimatorSource final : public StateSource {
   [[nodiscard]] const estimation::FullFilter& filter() const { return filter_; }
   [[nodiscard]] const EstimatorSourceConfig& config() const { return config_; }
   /// Samples averaged for the initialisation (accelerometer).
-  [[nodiscard]] int init_samples() const { return n_acc_; }
+  [[nodiscard]] int init_samples() const { return still_.acc_samples(); }
   /// IMU clipping and gaps, IR readings out of range, supervisor resets so far (summary.json).
   [[nodiscard]] estimation::FaultSummary faults() const { return runner_.faults(); }
 
@@ -102,10 +103,7 @@ class EstimatorSource final : public StateSource {
   records::EstimateRow row_{estimation::full_filter_schema()};
   std::function<void(const EstimatorStep&)> step_observer_;
   // Averages over the hold.
-  Eigen::Vector3d acc_sum_{0, 0, 0}, mag_sum_{0, 0, 0};
-  int n_acc_{0}, n_mag_{0};
-  std::array<double, 6> ir_sum_{};
-  std::array<int, 6> ir_n_{};
+  estimation::StillWindow still_;  // the held-still start's sums
   std::uint64_t last_sample_us_{0};
 };
 

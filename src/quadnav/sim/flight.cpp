@@ -70,7 +70,7 @@ FlightFiles open_outputs(const std::string& out_dir, const records::LogMetadata&
 
 void write_command_row(FlightFiles& f, const CommandRecord& r) {
   const auto& o = r.output;
-  f.command_row = {static_cast<double>(r.time_us) * 1e-6,
+  f.command_row = {math::to_seconds(r.time_us),
                    o.U(0), o.U(1), o.U(2), o.U(3),
                    o.rotor_speed_cmd_rad_s(0), o.rotor_speed_cmd_rad_s(1), o.rotor_speed_cmd_rad_s(2), o.rotor_speed_cmd_rad_s(3),
                    r.rotor_speed_rad_s(0), r.rotor_speed_rad_s(1), r.rotor_speed_rad_s(2), r.rotor_speed_rad_s(3),
@@ -146,7 +146,7 @@ void fly_and_observe(Simulator& sim, EstimatorSource* estimator, FlightFiles& fi
 // The flight's figures once it has landed: counts, tracking, final errors, estimate scores.
 void score_flight(const Scenario& scenario, const Simulator& sim, const EstimatorSource* estimator,
                   const FlightScores& scores, FlightSummary& sum) {
-  sum.duration_s = static_cast<double>(sim.time_us()) * 1e-6;
+  sum.duration_s = math::to_seconds(sim.time_us());
   sum.controller_ticks = sim.controller_ticks();
   sum.saturated_ticks = sim.saturated_ticks();
   sum.tracking_rms_m = scores.tracked ? std::sqrt(scores.tracking_sq / static_cast<double>(scores.tracked)) : 0.0;
@@ -174,7 +174,7 @@ io::JsonObject estimation_json(const Scenario& scenario, const EstimatorSource& 
   io::JsonObject e;
   e.add("filter", "full").add("ir", estimation::ir_mask_name(estimator.config().ir));
   e.add("gate", scenario.estimator.gate);
-  e.add("hold_s", static_cast<double>(sum.hold_us) * 1e-6);
+  e.add("hold_s", math::to_seconds(sum.hold_us));
   e.add("init_samples", estimator.init_samples());
   e.add("rows", static_cast<unsigned long long>(sum.estimate_rows));
   e.add("scored_rows", static_cast<unsigned long long>(sum.estimate_scored_rows));

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "quadnav/math/time.hpp"
 #include "quadnav/sim/simulator.hpp"
 
 namespace quadnav::sim {
@@ -9,7 +10,7 @@ namespace quadnav::sim {
 std::vector<FlightPoint> sample_flight(const Scenario& scenario, double period_s) {
   Simulator sim(scenario);
   std::vector<FlightPoint> points;
-  const auto period_us = static_cast<std::uint64_t>(std::llround(period_s * 1e6));
+  const auto period_us = math::to_microseconds(period_s);
   std::uint64_t next_us = period_us;
   Eigen::Vector3d gyro_bias(0, 0, 0), acc_bias(0, 0, 0);
   SimObservers obs;
@@ -21,7 +22,7 @@ std::vector<FlightPoint> sample_flight(const Scenario& scenario, double period_s
     sim.step(obs);
     if (sim.time_us() >= next_us) {
       FlightPoint p;
-      p.t_s = static_cast<double>(sim.time_us()) * 1e-6;
+      p.t_s = math::to_seconds(sim.time_us());
       p.truth = sim.truth();
       p.specific_force_body_m_s2 = sim.specific_force_body_m_s2();
       p.gyro_bias_rad_s = gyro_bias;

@@ -406,10 +406,6 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
 
 }  // namespace
 
-std::uint64_t tick_time_us(double rate_hz, std::uint64_t k) {
-  return static_cast<std::uint64_t>(std::floor(static_cast<double>(k) * 1e6 / rate_hz));
-}
-
 Scenario default_scenario() {
   Scenario s;
   s.initial.position_ned_m = {1.5, 1.5, -0.3};

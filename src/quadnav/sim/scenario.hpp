@@ -11,6 +11,7 @@
 #include "quadnav/control/controller.hpp"
 #include "quadnav/control/trajectory.hpp"
 #include "quadnav/math/room.hpp"
+#include "quadnav/math/time.hpp"
 #include "quadnav/records/metadata.hpp"
 #include "quadnav/estimation/supervisor.hpp"
 #include "quadnav/sensors/faults.hpp"
@@ -121,7 +122,7 @@ void validate(const Scenario& scenario);
 /// where it came from (tool, version, scenario name and file, seed).
 records::LogMetadata log_metadata(const Scenario& scenario, const std::string& tool = "quadnav simulate");
 
-/// Period in whole microseconds of the k-th tick of a rate: t_k = floor(k 1e6 / f).
-std::uint64_t tick_time_us(double rate_hz, std::uint64_t k);
+/// The k-th tick of a rate: math::tick_time_us (math/time.hpp).
+using math::tick_time_us;
 
 }  // namespace quadnav::sim

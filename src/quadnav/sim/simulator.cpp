@@ -36,7 +36,7 @@ control::ControllerParams controller_params_for(const Scenario& s) {
 // The waypoints delayed by a hold (the trajectory holds the first one before it).
 std::vector<control::Waypoint> delayed(std::vector<control::Waypoint> waypoints, std::uint64_t hold_us) {
   if (hold_us == 0) return waypoints;
-  const double hold_s = static_cast<double>(hold_us) * 1e-6;
+  const double hold_s = math::to_seconds(hold_us);
   for (auto& w : waypoints) w.t_s += hold_s;
   return waypoints;
 }
@@ -84,7 +84,7 @@ Simulator::Simulator(const Scenario& scenario, std::unique_ptr<StateSource> sour
     voltage_V_(i) = vehicle::clamp_motor_voltage(
         scenario_.vehicle, vehicle::motor_voltage_for_rotor_speed(scenario_.vehicle, truth_.rotor_speed_rad_s(i)));
   }
-  end_time_us_ = static_cast<std::uint64_t>(std::llround(scenario_.duration_s * 1e6)) + hold_us_;
+  end_time_us_ = math::to_microseconds(scenario_.duration_s) + hold_us_;
   // The first controller tick is the first one at or after the release.
   while (hold_us_ > 0 && tick_time_us(scenario_.rates.controller_hz, controller_tick_index_) < hold_us_) {
     ++controller_tick_index_;
@@ -159,7 +159,7 @@ void Simulator::step(const SimObservers& observers) {
 
   if (time_us_ >= next_controller_us_) {
     const double dt_ctrl_s = 1.0 / scenario_.rates.controller_hz;
-    const double t_s = static_cast<double>(time_us_) * 1e-6;
+    const double t_s = math::to_seconds(time_us_);
     CommandRecord rec;
     rec.time_us = time_us_;
     rec.reference = trajectory_.sample(t_s);
@@ -189,7 +189,7 @@ void Simulator::step(const SimObservers& observers) {
 
   ++physics_tick_;
   const std::uint64_t next_us = physics_time_us(physics_tick_);
-  const double dt_s = static_cast<double>(next_us - time_us_) * 1e-6;
+  const double dt_s = math::to_seconds(next_us - time_us_);
   if (time_us_ >= hold_us_) truth_ = model_.step_rk4(truth_, voltage_V_, dt_s, disturbance_at(time_us_));
   time_us_ = next_us;
 }

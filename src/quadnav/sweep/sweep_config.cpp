@@ -139,7 +139,7 @@ SweepConfig load_sweep_config_string(const std::string& yaml, const std::string&
     c.sets = all_sets();
   }
   for (const auto m : c.sets) {
-    for (std::size_t s = 0; s < 6; ++s) {
+    for (std::size_t s = 0; s < records::kIrCount; ++s) {
       if (((m >> s) & 1u) && !c.scenario.sensors.ir[s].enabled) {
         root.fail("ir_sets", "set " + estimation::ir_mask_name(m) + " uses " + estimation::ir_mask_name(static_cast<estimation::IrMask>(1u << s)) +
                                  ", which the scenario disables");

@@ -19,9 +19,11 @@ double PackAssembler::pack_time_s(std::uint64_t k) const {
   return static_cast<double>(k) / config_.downlink_rate_hz;
 }
 
-std::int64_t PackAssembler::pack_time_us(std::uint64_t k) const {
-  return std::llround(static_cast<double>(k) * 1e6 / config_.downlink_rate_hz);
+std::int64_t pack_time_us(double downlink_rate_hz, std::uint64_t k) {
+  return std::llround(static_cast<double>(k) * 1e6 / downlink_rate_hz);
 }
+
+std::int64_t PackAssembler::pack_time_us(std::uint64_t k) const { return telemetry::pack_time_us(config_.downlink_rate_hz, k); }
 
 bool PackAssembler::fits(const Placed& from, const Placed& to, std::uint64_t* boundaries) const {
   if (!config_.use_byte_positions) {

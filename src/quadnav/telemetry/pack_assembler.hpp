@@ -64,6 +64,10 @@ struct PackCounters {
   friend bool operator==(const PackCounters&, const PackCounters&) = default;
 };
 
+/// Time of pack k of a downlink at downlink_rate_hz: round(k 1e6 / f) us. The one formula of the
+/// decoder and of the simulated stream (hil::RawStream), so that both place a pack alike.
+std::int64_t pack_time_us(double downlink_rate_hz, std::uint64_t k);
+
 class PackAssembler {
  public:
   /// Throws std::invalid_argument if the rate is not finite and positive.
