@@ -1,8 +1,12 @@
 # quadnav estimate --config: every key load_estimate_config accepts, at its built-in default
-# (the thesis reproduction). Every key is optional; a missing key keeps the default below.
+# (the robust profile; configs/thesis.yaml is the thesis reproduction). Every key is optional; a
+# missing key keeps the default below.
 # Unknown keys, wrong types and out-of-range values are errors naming the file, key and line.
 # Reference: docs/configuration.md, "Estimation config (`quadnav estimate --config`)".
 # The real-data set for BROAD (modern MEMS IMU, magnetic disturbances) is configs/real-imu.yaml.
+
+profile: robust            # robust | thesis (docs/reliability.md, "Profiles"); read first: sets the full
+                           # filter's gate and the protections of "faults" below, which later keys override
 
 room:                      # the box of (5-9), App. A-2 (both filters)
   x_room_m: 4.0            # [m] > 0
@@ -66,7 +70,7 @@ full:                      # App. H-1 tuning of the 15-state filter
   mag_var: [3.0e-5, 5.0e-5, 6.0e-6]       # [-] > 0, H-1 R(1:3)
   ir_var_m2: 0.01                         # [m^2] > 0, every IR sensor, H-1 R(4:9)
   ir_form: exact                          # exact | small_angle (6-34d..i verbatim)
-  gate: false                             # chi-square gate on mag and IR
+  gate: true                              # chi-square gate on mag and IR (the thesis profile: false)
   gate_probability: 0.999                 # (0.5, 1)
   ekf:
     integrator: euler                     # euler | rk4
@@ -86,12 +90,22 @@ full:                      # App. H-1 tuning of the 15-state filter
     clipped_acc_var: 25.0                 # [(m/s^2)^2] >= 0; Q of a clipped accelerometer axis
     gap_periods: 5.0                      # >= 1 or .inf; gap: held IMU sample older than this many periods
     gap_q_scale: 10.0                     # >= 1; Q factor while predicting across a gap
+    reject_fraction: 2.0                  # >= 1 or .inf; |value| > fraction * limit: rejected, never integrated
 
-faults:                    # full filter, offline (docs/reliability.md, "Faults"); off by default
-  ir_min_m: -.inf                         # [m]; IR readings outside [ir_min_m, ir_max_m] are not applied
-  ir_max_m: .inf                          # [m]; the Sharp sensors' union range is [0.2, 5.5] (table 7-2)
+faults:                    # full filter, offline (docs/reliability.md, "Faults"); the thesis profile: all off
+  ir_min_m: 0.2                           # [m] or -.inf; IR readings outside [ir_min_m, ir_max_m] are not applied
+  ir_max_m: 5.5                           # [m] or .inf; the Sharp sensors' union range is [0.2, 5.5] (table 7-2)
+  dead_reckoning_gap_s: 0.5               # [s] > 0 or .inf; an IMU gap this long ends dead reckoning (re-initialise)
+  fusion_timeout_s: 0.5                   # [s] > 0 or .inf; an axis's IR ranges rejected this long: reset to them
+  validity:                               # when position, velocity, attitude are flagged invalid (estimate.csv *_valid)
+    dead_reckoning_limit_s: 2.0           # [s] > 0; position, velocity: no accepted IR range for this long
+    max_position_sigma_m: 0.5             # [m] > 0; largest position sigma
+    max_velocity_sigma_m_s: 1.0           # [m/s] > 0; largest velocity sigma
+    max_attitude_sigma_deg: 10.0          # (0, 180] deg; largest attitude sigma
+    room_margin_m: 0.5                    # [m] >= 0; position this far outside the room
+    rejection_streak_s: 0.25              # [s] > 0; an axis's IR ranges only rejected by the gate this long
   supervisor:                             # divergence supervisor: re-initialise from the measurements
-    enabled: false
+    enabled: true
     room_margin_m: 0.5                    # [m] >= 0; position this far outside a wall: diverged
     nis_window_s: 1.0                     # [s] > 0; IR NIS averaged over this window ...
     nis_hold_s: 2.0                       # [s] >= 0; ... above its bound this long: diverged

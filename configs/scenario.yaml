@@ -164,13 +164,23 @@ telemetry:                    # the simulated downlink (docs/telemetry.md, "The 
 fly_on: truth                 # truth | estimate: what the controller flies on (quadnav simulate --fly-on overrides)
 estimator:                    # the in-loop full filter of fly_on: estimate (docs/control.md, "Flying on the estimate")
   ir: X1-X2-Y1-Y2-Z1-Z2       # IR sensors it uses (a string as `quadnav estimate --ir`; at least one)
-  gate: false                 # chi-square innovation gates on the magnetometer and the IR ranges
+  profile: robust             # robust | thesis (docs/reliability.md, "Profiles"): sets gate and the faults protections
+  gate: true                  # chi-square innovation gates on the magnetometer and the IR ranges (thesis: false)
   init_window_s: 1.0          # (0, 60] s held still at the initial state while the filter averages its first samples
-  faults:                    # IR plausibility range, divergence supervisor: as configs/estimate.yaml "faults"
-    ir_min_m: -.inf                         # [m]; IR readings outside [ir_min_m, ir_max_m] are not applied
-    ir_max_m: .inf                          # [m]; the Sharp sensors' union range is [0.2, 5.5] (table 7-2)
+  faults:                    # as configs/estimate.yaml "faults" (the thesis profile: all off)
+    ir_min_m: 0.2                           # [m] or -.inf; IR readings outside [ir_min_m, ir_max_m] are not applied
+    ir_max_m: 5.5                           # [m] or .inf; the Sharp sensors' union range is [0.2, 5.5] (table 7-2)
+    dead_reckoning_gap_s: 0.5               # [s] > 0 or .inf; an IMU gap this long ends dead reckoning
+    fusion_timeout_s: 0.5                   # [s] > 0 or .inf; an axis's IR ranges rejected this long: reset to them
+    validity:                               # when position, velocity, attitude are flagged invalid
+      dead_reckoning_limit_s: 2.0
+      max_position_sigma_m: 0.5
+      max_velocity_sigma_m_s: 1.0
+      max_attitude_sigma_deg: 10.0
+      room_margin_m: 0.5
+      rejection_streak_s: 0.25
     supervisor:                             # divergence supervisor: re-initialise from the measurements
-      enabled: false
+      enabled: true
       room_margin_m: 0.5                    # [m] >= 0; position this far outside a wall: diverged
       nis_window_s: 1.0                     # [s] > 0; IR NIS averaged over this window ...
       nis_hold_s: 2.0                       # [s] >= 0; ... above its bound this long: diverged
@@ -187,6 +197,7 @@ estimator:                    # the in-loop full filter of fly_on: estimate (doc
     clipped_acc_var: 25.0                 # [(m/s^2)^2] >= 0; Q of a clipped accelerometer axis
     gap_periods: 5.0                      # >= 1 or .inf; gap: held IMU sample older than this many periods
     gap_q_scale: 10.0                     # >= 1; Q factor while predicting across a gap
+    reject_fraction: 2.0                  # >= 1 or .inf; |value| > fraction * limit: rejected
   engine: ekf                # ekf | ukf: the full filter's engine, as configs/estimate.yaml "full.engine"
   ukf:                       # as configs/estimate.yaml "full.ukf"
     alpha: 1.0

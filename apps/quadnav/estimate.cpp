@@ -16,7 +16,9 @@ namespace quadnav::app {
 void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
   struct Options {
     std::string sensors, reference, filter{"full"}, ir, config, meta, out;
+    std::string profile;
     bool override_metadata{false};
+    bool strict{false};
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand("estimate", "Run the AHRS or the full navigation filter over a sensors.csv");
@@ -29,11 +31,17 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
                   "the log's metadata (default: beside the log, e.g. meta.yaml for sensors.csv; docs/log-format.md)");
   sub->add_flag("--override-metadata", opt->override_metadata,
                 "use the config's room / field / IMU limits where they contradict the log's metadata (reported)");
+  sub->add_option("--profile", opt->profile,
+                  "protections: robust (default: gates, IR plausibility, supervisor, fusion timeout) or thesis "
+                  "(none, the thesis reproduction; = configs/thesis.yaml); the base --config is read over")
+      ->check(CLI::IsMember({"robust", "thesis"}));
+  sub->add_flag("--strict", opt->strict, "exit with code 3 when the run's verdict is invalid");
   sub->add_option("--out", opt->out, "Output directory")->required();
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
       replay::EstimateConfig cfg;
-      if (!opt->config.empty()) cfg = replay::load_estimate_config(opt->config);
+      if (!opt->profile.empty()) cfg = replay::estimate_config_for(estimation::parse_profile(opt->profile));
+      if (!opt->config.empty()) cfg = replay::load_estimate_config(opt->config, cfg);
       cfg.filter = opt->filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull;
       replay::IrRequest ir;
       if (!opt->ir.empty()) {
@@ -94,6 +102,9 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
         }
         fmt::print("wrote {0}/estimate.csv {0}/summary.json\n", opt->out);
       }
+      // The verdict is the last line (with -q, summary.json and --strict's exit code carry it).
+      if (!global.quiet) fmt::print("{}\n", result.summary.verdict.line());
+      if (opt->strict && result.summary.verdict.verdict == estimation::Verdict::kInvalid) return 3;
       return 0;
     };
   });

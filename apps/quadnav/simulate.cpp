@@ -19,6 +19,7 @@ void add_simulate(CLI::App& app, const GlobalOptions& global, Command& run) {
     std::string scenario;
     std::string out;
     std::string fly_on;  // empty: the scenario's fly_on
+    bool strict{false};
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand(
@@ -29,6 +30,7 @@ void add_simulate(CLI::App& app, const GlobalOptions& global, Command& run) {
                   "What the controller flies on: the true state, or the full filter run in the loop on the "
                   "simulated sensors (also writes estimate.csv); overrides the scenario's fly_on")
       ->check(CLI::IsMember({"truth", "estimate"}));
+  sub->add_flag("--strict", opt->strict, "exit with code 3 when the in-loop estimate's verdict is invalid (--fly-on estimate)");
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
       // Load and check everything before anything is created on disk.
@@ -64,7 +66,9 @@ void add_simulate(CLI::App& app, const GlobalOptions& global, Command& run) {
         fmt::print("wall time {:.3f} s ({:.0f}x real time)\n", s.wall_time_s, s.real_time_factor);
         fmt::print("wrote {0}/truth.csv {0}/commands.csv {0}/sensors.csv {0}/meta.yaml {1}{0}/summary.json\n", opt->out,
                    on_estimate ? opt->out + "/estimate.csv " : std::string());
+        if (s.estimate_verdict) fmt::print("{}\n", s.estimate_verdict->line());
       }
+      if (opt->strict && s.estimate_verdict && s.estimate_verdict->verdict == estimation::Verdict::kInvalid) return 3;
       return 0;
     };
   });

@@ -123,7 +123,7 @@ class Golden : public ::testing::Test {
   static fs::path estimate(const std::string& name, const std::string& args) {
     const fs::path out = *dir_ / name;
     const CliResult r = run_quadnav("-q estimate " + (*dir_ / "sensors.csv").string() + " --reference " +
-                                    (*dir_ / "truth.csv").string() + " " + args + " --out " + out.string());
+                                    (*dir_ / "truth.csv").string() + " --profile thesis " + args + " --out " + out.string());
     EXPECT_EQ(r.exit_code, 0) << r.output;
     return out / "estimate.csv";
   }

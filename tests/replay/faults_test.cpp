@@ -306,12 +306,18 @@ TEST(Faults, TimeJumpIsAGapThenOldRowsAreSkipped) {
   const Outcome o = fly({f});
   print("time_jump", o);
   EXPECT_GT(o.injected.time_shifted, 400u);  // sample times in 3 s
-  EXPECT_GE(o.run.summary.faults.imu.gaps, 1u);
-  EXPECT_NEAR(o.run.summary.faults.imu.max_gap_s, 0.5, 0.03);
+  // The 0.5-s jump is an IMU gap beyond dead_reckoning_gap_s (0.5 s, the robust profile): dead
+  // reckoning ends and the filter re-initialises from the measurements after it.
+  EXPECT_EQ(o.run.summary.faults.dead_reckoning_ends, 1u);
   EXPECT_GT(o.run.summary.faults.time_backwards_rows, 50u);  // the rows of the 0.5 s replayed
   // During the window the time stamps are wrong by 0.5 s, so the error against the truth at the
-  // stamped time is ~ the speed x 0.5 s.
-  expect_bounded(o, 0.2, 0.15);
+  // stamped time is ~ the speed x 0.5 s. The one reset is the re-initialisation after the jump.
+  EXPECT_LT(o.err.during_pos_m, 0.2);
+  EXPECT_LT(o.err.during_att_rad, 0.15);
+  ASSERT_EQ(o.run.summary.faults.resets.size(), 1u);
+  EXPECT_EQ(o.run.summary.faults.resets[0].reason, "dead_reckoning_ended");
+  EXPECT_LT(o.err.after_pos_m, baseline().err.after_pos_m + 0.05);
+  EXPECT_LT(o.err.after_att_rad, baseline().err.after_att_rad + 0.01);
 }
 
 // The supervisor: a huge stuck IR value with the gates and the plausibility check off pushes the

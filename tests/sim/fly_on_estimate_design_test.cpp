@@ -26,6 +26,7 @@ Scenario on_estimate(std::uint64_t seed = 1, bool estimate_loops = true) {
   s.fly_on = FlyOn::kEstimate;
   s.seed = seed;
   s.controller_on_estimate.enabled = estimate_loops;
+  set_estimator_profile(s.estimator, estimation::Profile::kThesis);  // the figures were measured on the thesis filter
   return s;
 }
 

@@ -30,11 +30,15 @@ namespace {
 namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// The figures of this file (issue 16 item 1, the supervisor's cases) were measured with the
+// thesis's filter in the loop, no protections: the thesis profile. The robust default is checked
+// on its own (FlyOnEstimate.TheRobustDefaultFliesAsWellAndSaysOk).
 Scenario on_estimate(double duration_s = 60.0, std::uint64_t seed = 1) {
   Scenario s = default_scenario();
   s.fly_on = FlyOn::kEstimate;
   s.duration_s = duration_s;
   s.seed = seed;
+  set_estimator_profile(s.estimator, estimation::Profile::kThesis);
   return s;
 }
 
@@ -136,6 +140,55 @@ TEST(FlyOnEstimate, DefaultFlightCompletesWithinTheMeasuredBounds) {
   EXPECT_NEAR(old.tracking_rms_m, 0.409, 0.002);
   EXPECT_NEAR(old.tracking_max_m, 0.938, 0.002);
   EXPECT_LT(est.tracking_rms_m, 0.25 * old.tracking_rms_m);
+}
+
+TEST(FlyOnEstimate, TheRobustDefaultFliesAsWellAndSaysOk) {
+  // What `quadnav simulate --fly-on estimate` flies out of the box: gates, plausibility range,
+  // supervisor, fusion timeout on (measured 0.075 m RMS, max 0.212 m; thesis profile 0.074 m).
+  Scenario s = default_scenario();
+  s.fly_on = FlyOn::kEstimate;
+  ASSERT_EQ(s.estimator.profile, estimation::Profile::kRobust);
+  ASSERT_TRUE(s.estimator.gate);
+  const FlightSummary sum = fly(s, "");
+  EXPECT_LE(sum.tracking_rms_m, 0.10);
+  EXPECT_LT(sum.tracking_max_m, 0.30);
+  ASSERT_TRUE(sum.estimate_verdict.has_value());
+  EXPECT_EQ(sum.estimate_verdict->verdict, estimation::Verdict::kOk) << sum.estimate_verdict->line();
+}
+
+TEST(FlyOnEstimate, AllIrDeadHoldsTheVehicleInsteadOfFlyingOnAMadeUpPosition) {
+  // All six IR dead for 4 s: the position is flagged invalid (the dead-reckoning limit, its
+  // sigma) and the controller holds a level attitude and the hover thrust instead of chasing
+  // it; the supervisor never resets to the room's centre. Today's main with gates, range check
+  // and supervisor on: the estimate sat at the room centre while the vehicle flew 16 m below the floor.
+  Scenario s = default_scenario();
+  s.fly_on = FlyOn::kEstimate;
+  s.duration_s = 30.0;
+  for (int i = 0; i < 6; ++i) {
+    sensors::Fault f;
+    f.type = sensors::FaultType::kIrDead;
+    f.ir_sensor = i;
+    f.start_s = 15.0;
+    f.duration_s = 4.0;
+    s.faults.faults.push_back(f);
+  }
+  const FlightSummary sum = fly(s, "");
+  ASSERT_TRUE(sum.estimate_verdict.has_value());
+  EXPECT_NE(sum.estimate_verdict->verdict, estimation::Verdict::kOk);
+  bool flagged = false;
+  for (const auto& e : sum.estimate_verdict->events) flagged = flagged || e.what == "position_invalid";
+  EXPECT_TRUE(flagged) << sum.estimate_verdict->line();
+  EXPECT_TRUE(sum.estimate_faults.resets.empty()) << "a reset without ranges would invent a position";
+  // Flagged within 3 s of the dropout (the sigma bound or the 2-s dead-reckoning limit), and the
+  // flight says it cannot be trusted at its end.
+  double first_invalid_s = 1e9;
+  for (const auto& e : sum.estimate_verdict->events) {
+    if (e.what == "position_invalid") first_invalid_s = std::min(first_invalid_s, e.t_s);
+  }
+  EXPECT_LT(first_invalid_s, 1.0 + 15.0 + 3.0);  // hold 1 s + fault start 15 s (times from the release)
+  EXPECT_EQ(sum.estimate_verdict->verdict, estimation::Verdict::kInvalid) << sum.estimate_verdict->line();
+  // Not yet: the level-attitude hold does not stop the velocity the vehicle had when the flag came
+  // (measured: it drifts out of the room; docs/reliability.md, "Validity and the verdict").
 }
 
 TEST(FlyOnEstimate, HoldKeepsTheVehicleStillAndDelaysTheFlight) {
@@ -389,7 +442,7 @@ void expect_in_loop_equals_offline(estimation::FilterEngine engine, bool plausib
   EXPECT_EQ(sum.estimate_faults.imu.gaps, 1u);
   EXPECT_NEAR(sum.estimate_faults.imu.max_gap_s, 0.2, 0.011);
   const records::SensorLog log = records::read_sensor_log((dir / "sensors.csv").string());
-  replay::EstimateConfig cfg;
+  replay::EstimateConfig cfg = replay::estimate_config_for(s.estimator.profile);
   cfg.faults = s.estimator.faults;
   cfg.full_tuning.engine = engine;
   // The in-loop filter averages the samples before the release (t < 1 s) and starts at the last.
@@ -428,7 +481,7 @@ TEST(FlyOnEstimate, InLoopFilterUnderTheEstimateLoopsStepsAsQuadnavEstimateBitFo
   const fs::path dir = fresh_dir("same_step_estimate_loops");
   (void)fly(s, dir.string());
   const records::SensorLog log = records::read_sensor_log((dir / "sensors.csv").string());
-  replay::EstimateConfig cfg;
+  replay::EstimateConfig cfg = replay::estimate_config_for(s.estimator.profile);
   const std::uint64_t t0 = log.rows.front().time_us;
   cfg.init_window_s = static_cast<double>(999'999 - t0) * 1e-6;
   const replay::EstimateRun offline = replay::run_estimate(log, cfg);
@@ -495,12 +548,14 @@ TEST(FlyOnEstimateScenario, KeysAreRead) {
   const Scenario d = load_scenario_string(kMinimal, "min.yaml");
   EXPECT_EQ(d.fly_on, FlyOn::kTruth);
   EXPECT_EQ(d.estimator.ir_mask, estimation::kAllIr);
-  EXPECT_FALSE(d.estimator.gate);
+  EXPECT_TRUE(d.estimator.gate);  // the robust profile, the default
+  EXPECT_EQ(d.estimator.profile, estimation::Profile::kRobust);
   EXPECT_EQ(d.estimator.init_window_s, 1.0);
   const Scenario s = load_scenario_string(std::string(kMinimal) +
                                               "fly_on: estimate\n"
                                               "estimator:\n"
                                               "  ir: X1,y1-Z1\n"
+                                              "  profile: thesis\n"
                                               "  gate: true\n"
                                               "  init_window_s: 0.5\n",
                                           "est.yaml");
@@ -512,7 +567,8 @@ TEST(FlyOnEstimateScenario, KeysAreRead) {
   EXPECT_EQ(c.init_window_us, 500'000u);
   EXPECT_TRUE(c.tuning.mag_gate.enabled);
   EXPECT_TRUE(c.tuning.ir_gates[5].enabled);
-  EXPECT_FALSE(c.faults.supervisor.enabled);
+  EXPECT_FALSE(c.faults.supervisor.enabled);  // the thesis profile, with the gate set again after it
+  EXPECT_FALSE(std::isfinite(c.faults.fusion_timeout_s));
   EXPECT_DOUBLE_EQ(c.tuning.imu_guard.nominal_period_s, 0.01);  // the gyro's 100 Hz
   EXPECT_TRUE(d.controller_on_estimate.enabled);
   EXPECT_EQ(d.controller_on_estimate.loops.velocity_observer.bandwidth_rad_s, 6.0);

@@ -190,11 +190,14 @@ TEST(Sweep, IdenticalOutputWithOneAndTwoThreadsAndMergedShards) {
   ASSERT_EQ(sums.size(), 4u);
   EXPECT_NE(sums[0].position_median_m, sums[1].position_median_m);
   EXPECT_NE(t1.runs[0].position_rmse_m, t1.runs[4].position_rmse_m);  // set 0, runs 0 and 1
-  // Z2 alone leaves x and y unobserved: far worse than all six.
-  EXPECT_GT(sums[3].position_median_m, 5.0 * sums[0].position_median_m);
-  for (const auto& s : sums) {
+  // Z2 alone leaves x and y unobserved: its runs' position is invalid (never measured), so the
+  // sweep counts them as diverged (runs.csv keeps their numbers, far worse than all six).
+  EXPECT_EQ(sums[3].diverged, 3u);
+  EXPECT_GT(t1.runs[3].position_rmse_m, 5.0 * sums[0].position_median_m);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto& s = sums[i];
     EXPECT_EQ(s.runs, 3u);
-    EXPECT_EQ(s.diverged, 0u);
+    EXPECT_EQ(s.diverged, 0u) << s.name;
     EXPECT_EQ(s.nees_dof, 15);
     EXPECT_LT(s.nees_bounds.lower, 15.0);
     EXPECT_GT(s.nees_bounds.upper, 15.0);

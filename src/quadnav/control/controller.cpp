@@ -105,7 +105,8 @@ ControllerOutput CascadedController::update(const NavState& state, const Referen
   const Eigen::Vector3d euler_rate = math::euler_rate_matrix(phi, theta) * state.rate_body_rad_s;
   const Eigen::Vector3d pos_err = state.position_ned_m - reference.position_ned_m;
   // The D terms' velocity: the NavState's, or the observer's (docs/control.md, "Flying on the estimate").
-  const Eigen::Vector3d& velocity = observer_.enabled()
+  const bool position_valid = state.horizontal_valid && state.altitude_valid;
+  const Eigen::Vector3d& velocity = observer_.enabled() && position_valid
                                         ? observer_.update(state.position_ned_m, state.velocity_ned_m_s, dt_s)
                                         : state.velocity_ned_m_s;
   const Eigen::Vector3d vel_err = velocity - reference.velocity_ned_m_s;
@@ -116,12 +117,13 @@ ControllerOutput CascadedController::update(const NavState& state, const Referen
 
   // Altitude (4-9) with Table 4-1's positive gains in height h = -z: e_h = -(z - z_d).
   // Vehicle below the target (z > z_d) gives e_h < 0 and r1 > 0: more thrust.
-  out.r1_N = z_.update(-pos_err(2), -vel_err(2), dt_s, last_input_saturation_[kU1]);
+  // An invalid height is not flown on: the hover thrust (r1 = 0 in (4-10)), the loop's state kept.
+  out.r1_N = state.altitude_valid ? z_.update(-pos_err(2), -vel_err(2), dt_s, last_input_saturation_[kU1]) : 0.0;
   // z_dd = -r1 / m from (4-10) in (3-31): the reference's z_dd needs r1 = -m z_dd, and an
   // acceleration d_d the thrust model does not explain is cancelled by r1 = +m d_d.
-  const bool dff = params_.disturbance_feedforward && observer_.enabled();
+  const bool dff = params_.disturbance_feedforward && observer_.enabled() && position_valid;
   const Eigen::Vector3d& d_obs = observer_.disturbance_ned_m_s2();
-  if (feedforward || dff) {
+  if ((feedforward || dff) && state.altitude_valid) {
     double r1 = out.r1_N;
     if (feedforward) r1 -= params_.mass_kg * a_ref(2);
     if (dff) r1 += params_.mass_kg * d_obs(2);
@@ -133,13 +135,14 @@ ControllerOutput CascadedController::update(const NavState& state, const Referen
 
   // Horizontal position (4-5), (4-6): U_x, U_y are small-angle tilt commands with
   // a_north = -g U_x and a_east = g U_y.
-  out.u_x = x_.update(pos_err(0), vel_err(0), dt_s);
-  out.u_y = y_.update(pos_err(1), vel_err(1), dt_s);
-  if (feedforward) {  // a_n = -g U_x, a_e = g U_y
+  // An invalid horizontal position is not flown on: level attitude (U_x = U_y = 0).
+  out.u_x = state.horizontal_valid ? x_.update(pos_err(0), vel_err(0), dt_s) : 0.0;
+  out.u_y = state.horizontal_valid ? y_.update(pos_err(1), vel_err(1), dt_s) : 0.0;
+  if (feedforward && state.horizontal_valid) {  // a_n = -g U_x, a_e = g U_y
     out.u_x -= a_ref(0) / params_.gravity_m_s2;
     out.u_y += a_ref(1) / params_.gravity_m_s2;
   }
-  if (dff) {  // the same maps: U_x = d_n / g, U_y = -d_e / g cancel d
+  if (dff && state.horizontal_valid) {  // the same maps: U_x = d_n / g, U_y = -d_e / g cancel d
     out.u_x += d_obs(0) / params_.gravity_m_s2;
     out.u_y -= d_obs(1) / params_.gravity_m_s2;
   }

@@ -36,6 +36,7 @@ void read_imu_guard(const ConfigNode& n, ImuGuardConfig& g) {
   n.read_double("clipped_acc_var", g.clipped_acc_var, Range::non_negative());
   n.read_double("gap_periods", g.gap_periods, {1.0, std::numeric_limits<double>::infinity(), false, false, true});
   n.read_double("gap_q_scale", g.gap_q_scale, {1.0, std::numeric_limits<double>::infinity(), false, false, false});
+  n.read_double("reject_fraction", g.reject_fraction, {1.0, std::numeric_limits<double>::infinity(), false, false, true});
 }
 
 // EstimateConfig::faults: IR plausibility range and the divergence supervisor.
@@ -55,6 +56,21 @@ void read_fault_handling(const ConfigNode& n, FaultHandlingConfig& f) {
     s->read_bool("mag_nis", v.mag_nis);
     s->read_double("min_interval_s", v.min_interval_s, Range::non_negative());
     s->read_double("reinit_window_s", v.reinit_window_s, Range::positive());
+  }
+  const Range positive_or_inf{0.0, std::numeric_limits<double>::infinity(), true, false, true};
+  n.read_double("dead_reckoning_gap_s", f.dead_reckoning_gap_s, positive_or_inf);
+  n.read_double("fusion_timeout_s", f.fusion_timeout_s, positive_or_inf);
+  if (const auto v = n.optional_child("validity")) {
+    ValidityConfig& c = f.validity;
+    v->read_double("dead_reckoning_limit_s", c.dead_reckoning_limit_s, Range::positive());
+    v->read_double("max_position_sigma_m", c.max_position_sigma_m, Range::positive());
+    v->read_double("max_velocity_sigma_m_s", c.max_velocity_sigma_m_s, Range::positive());
+    double deg = c.max_attitude_sigma_rad * 180.0 / std::numbers::pi;
+    v->read_double("max_attitude_sigma_deg", deg, Range::between(0.0, 180.0));
+    if (!(deg > 0.0)) v->fail("max_attitude_sigma_deg", "must be > 0");
+    c.max_attitude_sigma_rad = deg * std::numbers::pi / 180.0;
+    v->read_double("room_margin_m", c.room_margin_m, Range::non_negative());
+    v->read_double("rejection_streak_s", c.rejection_streak_s, Range::positive());
   }
 }
 

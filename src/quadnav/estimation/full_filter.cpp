@@ -68,6 +68,23 @@ const FullFilter::UnscentedEngine& FullFilter::unscented_engine() const {
 void FullFilter::initialise(std::uint64_t time_us, const State& x, const Covariance& P) {
   mutable_core().reset(x, P);
   last_time_us_ = time_us;
+  ++initialisations_;
+  initial_position_counts_ = {0, 0, 0};
+}
+
+void FullFilter::reset_position_axis(int axis, double value_m, double sigma_m) {
+  if (axis < 0 || axis > 2) throw std::invalid_argument("FullFilter::reset_position_axis: axis must be 0, 1 or 2");
+  if (!std::isfinite(value_m) || !(sigma_m > 0.0) || !std::isfinite(sigma_m)) {
+    throw std::invalid_argument("FullFilter::reset_position_axis: value and sigma must be finite, sigma > 0");
+  }
+  State x = state();
+  Covariance P = covariance();
+  const int i = kNavX + axis;
+  x(i) = value_m;
+  P.row(i).setZero();
+  P.col(i).setZero();
+  P(i, i) = sigma_m * sigma_m;
+  mutable_core().reset(x, P);
 }
 
 void FullFilter::initialise_from_samples(std::uint64_t time_us, const Eigen::Vector3d& acc_m_s2,
@@ -151,6 +168,7 @@ void FullFilter::initialise_from_samples(std::uint64_t time_us, const Eigen::Vec
     P(i, i) = tuning_.initial_sigma_gyro_bias_rad_s * tuning_.initial_sigma_gyro_bias_rad_s;
   }
   initialise(time_us, x, P);
+  initial_position_counts_ = axis_counts;
 }
 
 void FullFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_s,
@@ -203,7 +221,11 @@ void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_u
   const bool new_sample = !guard_sample_us_ || *guard_sample_us_ != imu_time_us;
   if (new_sample) {
     guard_sample_us_ = imu_time_us;
-    if (gyro_rad_s.allFinite() && acc_m_s2.allFinite()) {
+    const bool beyond = (gyro_rad_s.array().abs() > g.reject_fraction * g.gyro_limit_rad_s).any() ||
+                        (acc_m_s2.array().abs() > g.reject_fraction * g.acc_limit_m_s2).any();
+    if (gyro_rad_s.allFinite() && acc_m_s2.allFinite() && beyond) {
+      ++imu_counters_.beyond_limit_imu;  // rejected: the last good sample stays held
+    } else if (gyro_rad_s.allFinite() && acc_m_s2.allFinite()) {
       good_gyro_ = gyro_rad_s;
       good_acc_ = acc_m_s2;
       guard_clipped_ = {};

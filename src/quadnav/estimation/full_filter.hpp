@@ -57,6 +57,10 @@ struct ImuGuardConfig {
   double nominal_period_s{0.0};   // IMU period [s]; 0: set by the caller (replay: from the log), else A-1's 0.01
   double gap_periods{5.0};        // gap: held sample older than this many periods
   double gap_q_scale{10.0};       // Q factor while predicting across a gap
+  // A sample with an axis beyond reject_fraction * its full scale cannot come from the sensor (a
+  // saturated axis reads its full scale, not more): rejected like a non-finite one (counted as
+  // beyond_limit_imu), never integrated.
+  double reject_fraction{2.0};
 };
 
 /// What predict_guarded saw (each IMU sample counted once, however many predictions hold it).
@@ -66,6 +70,7 @@ struct ImuGuardCounters {
   std::uint64_t gaps{0};
   double max_gap_s{0.0};
   std::uint64_t nonfinite_imu{0};
+  std::uint64_t beyond_limit_imu{0};  // beyond reject_fraction * full scale: rejected
 };
 
 /// Which engine runs the full filter: the EKF of chapter 6 (default, the thesis reproduction) or
@@ -116,6 +121,15 @@ class FullFilter {
                                const Eigen::Vector3d& mag_body, const Ranges& ranges_m,
                                int n_samples = 1);
   bool initialised() const { return last_time_us_.has_value(); }
+  /// How many times the filter has been (re-)initialised: a reset is visible to its observers.
+  std::uint64_t initialisations() const { return initialisations_; }
+  /// Per axis (x, y, z) the number of ranges the last initialise_from_samples placed it with (0:
+  /// the room's centre, sigma size/sqrt(12)); {0, 0, 0} after initialise().
+  const std::array<int, 3>& initial_position_counts() const { return initial_position_counts_; }
+  /// Sets position axis k (0..2, NED) to value_m with standard deviation sigma_m, uncorrelated
+  /// with the other states: the fusion-timeout reset of a source the gates kept rejecting
+  /// (docs/reliability.md, "Fusion timeout").
+  void reset_position_axis(int axis, double value_m, double sigma_m);
 
   /// Integrates from the last time to time_us with this IMU sample held (6-10).
   void predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_s,
@@ -154,6 +168,8 @@ class FullFilter {
   std::variant<Engine, UnscentedEngine> engine_;  // the one tuning.engine names
   EngineCore<NavModel, kFullKinds>& mutable_core();
   std::optional<std::uint64_t> last_time_us_;
+  std::uint64_t initialisations_{0};
+  std::array<int, 3> initial_position_counts_{};
   // predict_guarded's state.
   ImuGuardCounters imu_counters_{};
   std::optional<std::uint64_t> guard_sample_us_;  // the held sample last checked

@@ -36,9 +36,10 @@ KindReport report(const std::string& name, const MeasurementStats& stats) {
 // ---------------------------------------------------------------------------------------------
 // AHRS
 
-AhrsRunner::AhrsRunner(AhrsFilter& filter, GyroHold hold)
-    : filter_(filter), hold_(hold), rest_(filter.tuning().rest.enabled) {
+AhrsRunner::AhrsRunner(AhrsFilter& filter, GyroHold hold, const ValidityConfig& validity)
+    : filter_(filter), hold_(hold), rest_(filter.tuning().rest.enabled), validity_(validity, math::Room{}) {
   schema_.states = kAhrsStateNames;
+  schema_.validity = {"attitude"};
   schema_.kinds.push_back({"acc", kAxes});
   // With heading-only magnetometer updates (AhrsTuning::mag_disturbance) the innovation is the heading.
   schema_.kinds.push_back({"mag", filter.tuning().mag_disturbance.heading_only ? std::vector<std::string>{} : kAxes});
@@ -70,6 +71,11 @@ bool AhrsRunner::step(const records::SensorSample& r, records::EstimateRow& row)
   }
   if (r.gyro_rad_s) last_gyro_ = r.gyro_rad_s;
   row.set_state(filter_.state(), filter_.covariance());
+  // The attitude's sigma rule (the AHRS has no position or velocity).
+  GroupView view;
+  view.finite = filter_.state().allFinite() && filter_.covariance().diagonal().allFinite();
+  view.attitude_sigma_rad = filter_.covariance().diagonal().segment<3>(kAhrsPhi).cwiseMax(0.0).cwiseSqrt();
+  row.set_valid(0, validity_.update(r.time_us, view).attitude);
   return true;
 }
 
@@ -100,6 +106,7 @@ const records::EstimateSchema& full_filter_schema() {
     s.states = kNavStateNames;
     s.kinds.push_back({"mag", kAxes});
     for (std::size_t i = 0; i < records::kIrCount; ++i) s.kinds.push_back({"ir_" + records::ir_column_stem(i), {}});
+    s.validity = {"position", "velocity", "attitude"};
     return s;
   }();
   return schema;
@@ -128,6 +135,10 @@ bool FullRunner::step(const records::SensorSample& sample, records::EstimateRow&
     if (r.updates[k]) put(row, k, *r.updates[k]);
   }
   row.set_state(filter_.state(), filter_.covariance());
+  last_validity_ = r.validity;
+  row.set_valid(0, r.validity.position);
+  row.set_valid(1, r.validity.velocity);
+  row.set_valid(2, r.validity.attitude);
   return true;
 }
 

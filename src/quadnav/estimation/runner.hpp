@@ -23,6 +23,7 @@
 #include "quadnav/estimation/full_step.hpp"
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/estimation/supervisor.hpp"
+#include "quadnav/estimation/validity.hpp"
 #include "quadnav/records/estimate_csv.hpp"
 #include "quadnav/records/sensor_sample.hpp"
 
@@ -70,6 +71,10 @@ class FilterRunner {
   virtual std::vector<KindReport> kinds() const = 0;
   /// Fault counts (IMU guard, IR plausibility, samples back in time, supervisor resets).
   virtual FaultSummary faults() const = 0;
+  /// Changes of validity, resets and the other events of the run so far (for the verdict).
+  virtual std::vector<RunEvent> events() const = 0;
+  /// The validity of the last step's estimate.
+  virtual Validity validity() const = 0;
 };
 
 /// The AHRS (6-3) over samples: gyro held over each prediction per `hold`, then the accelerometer,
@@ -77,7 +82,7 @@ class FilterRunner {
 class AhrsRunner final : public FilterRunner {
  public:
   /// `filter` must be initialised before the first step() and outlive the runner.
-  AhrsRunner(AhrsFilter& filter, GyroHold hold);
+  AhrsRunner(AhrsFilter& filter, GyroHold hold, const ValidityConfig& validity = {});
   const records::EstimateSchema& schema() const override { return schema_; }
   const std::vector<StateGroup>& groups() const override { return groups_; }
   void hold(const records::SensorSample& sample) override;
@@ -86,6 +91,8 @@ class AhrsRunner final : public FilterRunner {
   Eigen::MatrixXd covariance() const override { return filter_.covariance(); }
   std::vector<KindReport> kinds() const override;
   FaultSummary faults() const override;
+  std::vector<RunEvent> events() const override { return validity_.events(); }
+  Validity validity() const override { return validity_.last(); }
   const AhrsFilter& filter() const { return filter_; }
 
  private:
@@ -96,6 +103,7 @@ class AhrsRunner final : public FilterRunner {
   std::vector<StateGroup> groups_;
   std::optional<Eigen::Vector3d> last_gyro_;
   std::uint64_t time_backwards_{0};
+  ValidityMonitor validity_;
 };
 
 /// The full filter (6-4) over samples through the FullStepper (IMU guard, IR plausibility range,
@@ -112,6 +120,8 @@ class FullRunner final : public FilterRunner {
   Eigen::MatrixXd covariance() const override { return filter_.covariance(); }
   std::vector<KindReport> kinds() const override;
   FaultSummary faults() const override { return stepper_.faults(); }
+  std::vector<RunEvent> events() const override { return stepper_.events(); }
+  Validity validity() const override { return last_validity_; }
   const FullFilter& filter() const { return filter_; }
   const FullStepper& stepper() const { return stepper_; }
   /// The last step's supervisor reset, if it made one.
@@ -121,6 +131,7 @@ class FullRunner final : public FilterRunner {
   FullFilter& filter_;
   FullStepper stepper_;
   std::optional<ResetEvent> last_reset_;
+  Validity last_validity_{};
 };
 
 /// The full filter's estimate.csv schema (states x_m ... gyro_bias_z_rad_s; kinds mag, ir_x1 ... ir_z2).

@@ -1,5 +1,6 @@
 #include "quadnav/estimation/supervisor.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -31,9 +32,8 @@ DivergenceSupervisor::DivergenceSupervisor(const SupervisorConfig& config, const
 void DivergenceSupervisor::add_measurements(std::uint64_t time_us, const std::optional<Eigen::Vector3d>& acc_m_s2,
                                             const std::optional<Eigen::Vector3d>& mag,
                                             const std::array<std::optional<double>, math::kIrSensorCount>& ir_m) {
-  // Off (the default): keep nothing. check_and_reset is the only reader and does nothing then, and
-  // the windows would otherwise grow for the whole log (trim runs only in check_and_reset).
-  if (!config_.enabled) return;
+  // Kept whether or not the supervisor is on: reinitialise() (the end of dead reckoning after an
+  // IMU gap) starts from them too. Only the last reinit_window_s is kept.
   Meas m{time_us, {}, {}, {}};
   if (acc_m_s2 && acc_m_s2->allFinite()) m.acc = acc_m_s2;
   if (mag && mag->allFinite() && mag->norm() > 0.0) m.mag = mag->normalized();
@@ -107,7 +107,17 @@ std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t ti
   else if (ir_above_since_us_ && time_us >= *ir_above_since_us_ + hold) reason = "ir_nis";
   else if (mag_above_since_us_ && time_us >= *mag_above_since_us_ + hold) reason = "mag_nis";
   if (reason.empty() || quiet) return std::nullopt;
+  return reset_from_recent(time_us, filter, ir_mask, reason, /*require_range=*/true);
+}
 
+std::optional<ResetEvent> DivergenceSupervisor::reinitialise(std::uint64_t time_us, FullFilter& filter,
+                                                             std::uint8_t ir_mask, const std::string& reason) {
+  return reset_from_recent(time_us, filter, ir_mask, reason, /*require_range=*/false);
+}
+
+std::optional<ResetEvent> DivergenceSupervisor::reset_from_recent(std::uint64_t time_us, FullFilter& filter,
+                                                                  std::uint8_t ir_mask, const std::string& reason,
+                                                                  bool require_range) {
   // Re-initialise from the recent samples.
   StillWindow still;
   const double diagonal = std::sqrt(room_.x_room_m * room_.x_room_m + room_.y_room_m * room_.y_room_m +
@@ -122,7 +132,16 @@ std::optional<ResetEvent> DivergenceSupervisor::check_and_reset(std::uint64_t ti
   }
   // Nothing to start from:
   if (still.acc_samples() == 0 || still.mag_samples() == 0 || still.mean_mag().norm() == 0.0) return std::nullopt;
-  filter.initialise_from_samples(time_us, still.mean_acc(), still.mean_mag(), still.mean_ranges(), still.acc_samples());
+  const StillWindow::Ranges ranges = still.mean_ranges();
+  const bool ranged = std::any_of(ranges.begin(), ranges.end(), [](const auto& r) { return r.has_value(); });
+  if (require_range && !ranged) {
+    // A reset without a range would put the position at the room's centre: a made-up state. The
+    // estimate is kept (attitude included) and its position flagged invalid by the validity rules.
+    skipped_.push_back({math::to_seconds(time_us), reason});
+    last_reset_us_ = time_us;  // the quiet interval: not retried at every step
+    return std::nullopt;
+  }
+  filter.initialise_from_samples(time_us, still.mean_acc(), still.mean_mag(), ranges, still.acc_samples());
   ResetEvent ev{math::to_seconds(time_us), reason};
   resets_.push_back(ev);
   last_reset_us_ = time_us;
@@ -139,11 +158,15 @@ io::JsonObject FaultSummary::json() const {
   j.add("imu_gaps", static_cast<unsigned long long>(imu.gaps));
   j.add("max_imu_gap_s", imu.max_gap_s);
   j.add("nonfinite_imu", static_cast<unsigned long long>(imu.nonfinite_imu));
+  j.add("beyond_limit_imu", static_cast<unsigned long long>(imu.beyond_limit_imu));
+  j.add("dead_reckoning_ends", static_cast<unsigned long long>(dead_reckoning_ends));
+  j.add("fusion_timeout_resets", static_cast<unsigned long long>(fusion_timeout_resets));
   j.add("ir_out_of_range", static_cast<unsigned long long>(ir_out_of_range));
   j.add("time_backwards_rows", static_cast<unsigned long long>(time_backwards_rows));
   io::JsonObject sup;
   sup.add("enabled", supervisor_enabled);
   sup.add("reset_count", static_cast<unsigned long long>(resets.size()));
+  sup.add("resets_skipped", static_cast<unsigned long long>(resets_skipped));
   std::string list = "[";
   for (std::size_t i = 0; i < resets.size(); ++i) {
     list += (i ? ", " : "") + std::string("{\"t_s\": ") + io::format_double(resets[i].t_s) +
@@ -152,6 +175,54 @@ io::JsonObject FaultSummary::json() const {
   sup.add_raw("resets", list + "]");
   j.add("supervisor", sup);
   return j;
+}
+
+Profile parse_profile(const std::string& name) {
+  if (name == "robust") return Profile::kRobust;
+  if (name == "thesis") return Profile::kThesis;
+  throw std::invalid_argument("unknown profile '" + name + "' (robust, thesis)");
+}
+
+const char* profile_name(Profile p) { return p == Profile::kThesis ? "thesis" : "robust"; }
+
+void apply_profile(Profile p, FullTuning& tuning, FaultHandlingConfig& faults) {
+  const bool robust = p == Profile::kRobust;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  tuning.mag_gate.enabled = robust;
+  for (GateConfig& g : tuning.ir_gates) g.enabled = robust;
+  faults.ir_min_m = robust ? 0.2 : -kInf;  // Table 7-2: GP2Y0A02YK from 0.2 m
+  faults.ir_max_m = robust ? 5.5 : kInf;   // GP2Y0A700K0F to 5.5 m
+  faults.supervisor.enabled = robust;
+  faults.dead_reckoning_gap_s = robust ? 0.5 : kInf;
+  faults.fusion_timeout_s = robust ? 0.5 : kInf;
+}
+
+FullTuning profile_tuning(Profile p) {
+  FullTuning t;
+  FaultHandlingConfig f;
+  apply_profile(p, t, f);
+  return t;
+}
+
+FaultHandlingConfig profile_faults(Profile p) {
+  FullTuning t;
+  FaultHandlingConfig f;
+  apply_profile(p, t, f);
+  return f;
+}
+
+void add_fault_degradations(const FaultSummary& f, std::uint64_t skipped_rows, VerdictBuilder& v) {
+  const auto n = [](std::uint64_t k) { return std::to_string(k); };
+  if (f.imu.nonfinite_imu + f.imu.beyond_limit_imu > 0) {
+    v.add_degradation("imu_samples_rejected", n(f.imu.nonfinite_imu) + " non-finite, " + n(f.imu.beyond_limit_imu) +
+                                                  " beyond the physical limit; not integrated");
+  }
+  if (f.imu.gyro_clipped + f.imu.acc_clipped > 0) {
+    v.add_degradation("imu_clipped", n(f.imu.gyro_clipped) + " gyro and " + n(f.imu.acc_clipped) +
+                                         " accelerometer samples at full scale (integrated with raised noise)");
+  }
+  if (f.time_backwards_rows > 0) v.add_degradation("time_backwards", n(f.time_backwards_rows) + " rows older than the filter: not used");
+  if (skipped_rows > 0) v.add_degradation("input_rows_skipped", n(skipped_rows) + " rows of the log could not be used");
 }
 
 }  // namespace quadnav::estimation

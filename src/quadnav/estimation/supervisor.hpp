@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 
 #include "quadnav/estimation/full_filter.hpp"
+#include "quadnav/estimation/validity.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/room.hpp"
 
@@ -47,7 +48,32 @@ struct FaultHandlingConfig {
   double ir_min_m{-std::numeric_limits<double>::infinity()};
   double ir_max_m{std::numeric_limits<double>::infinity()};
   SupervisorConfig supervisor{};
+  // An IMU gap longer than this ends dead reckoning: the filter is not predicted across it, every
+  // group is invalid until it is re-initialised from the measurements of reinit_window_s after the
+  // gap (docs/reliability.md, "Faults"). Infinite (the thesis): predicted across any gap.
+  double dead_reckoning_gap_s{std::numeric_limits<double>::infinity()};
+  // Fusion timeout (PX4 EKF2's): an axis whose IR ranges the gates have rejected for longer than
+  // this, with none accepted, is reset to its measurement (no gate lockout). Infinite: never.
+  double fusion_timeout_s{std::numeric_limits<double>::infinity()};
+  ValidityConfig validity{};
 };
+
+/// The named sets of protections (docs/reliability.md, "Profiles"). robust, the default of
+/// `quadnav estimate`, `--fly-on estimate` and `sweep`: chi-square gates on the magnetometer and
+/// every IR range (p = 0.999), the IR plausibility range [0.2, 5.5] m (the union of the Sharp
+/// sensors' ranges, Table 7-2), the divergence supervisor, the end of dead reckoning after a
+/// 0.5-s IMU gap and the 0.5-s fusion timeout. thesis: none of them, the thesis's filter, which
+/// applies every reading (the reproduction of its figures). The IMU guard and the validity
+/// flags are the same in both: neither changes an estimate the thesis's filter makes.
+enum class Profile { kRobust, kThesis };
+/// "robust" or "thesis"; throws std::invalid_argument naming the choices otherwise.
+Profile parse_profile(const std::string& name);
+const char* profile_name(Profile p);
+/// Sets the gates of `tuning` and the protections of `faults` to the profile's.
+void apply_profile(Profile p, FullTuning& tuning, FaultHandlingConfig& faults);
+/// The thesis's tuning (App. H-1) and the default fault handling with the profile's protections.
+FullTuning profile_tuning(Profile p);
+FaultHandlingConfig profile_faults(Profile p);
 
 struct ResetEvent {
   double t_s{0.0};
@@ -61,8 +87,15 @@ struct FaultSummary {
   std::uint64_t time_backwards_rows{0};  // rows older than the filter's time: not used
   bool supervisor_enabled{false};
   std::vector<ResetEvent> resets;
+  std::uint64_t resets_skipped{0};        // divergence with no usable range: position flagged, not reset
+  std::uint64_t fusion_timeout_resets{0};  // axes reset to their ranges after the fusion timeout
+  std::uint64_t dead_reckoning_ends{0};    // IMU gaps beyond dead_reckoning_gap_s
   io::JsonObject json() const;
 };
+
+/// The faults of a run that degrade its verdict without an event of their own: rejected or
+/// clipped IMU samples, rows back in time, input rows skipped.
+void add_fault_degradations(const FaultSummary& faults, std::uint64_t skipped_rows, VerdictBuilder& verdict);
 
 class DivergenceSupervisor {
  public:
@@ -80,8 +113,16 @@ class DivergenceSupervisor {
   /// diagonal). Returns the reset, if one was made.
   std::optional<ResetEvent> check_and_reset(std::uint64_t time_us, FullFilter& filter,
                                             std::uint8_t ir_mask = 0x3F);
+  /// Re-initialises `filter` from the recent samples now, whatever the criteria (the end of dead
+  /// reckoning after an IMU gap): attitude from the accelerometer and magnetometer, position from
+  /// the ranges there are (an axis without one: the room's centre with sigma size/sqrt(12), which
+  /// the validity rules flag). Empty when there is no accelerometer or magnetometer sample.
+  std::optional<ResetEvent> reinitialise(std::uint64_t time_us, FullFilter& filter, std::uint8_t ir_mask,
+                                         const std::string& reason);
 
   const std::vector<ResetEvent>& resets() const { return resets_; }
+  /// Divergences met with no usable range: no reset (the state is kept and flagged).
+  const std::vector<ResetEvent>& skipped() const { return skipped_; }
   const SupervisorConfig& config() const { return config_; }
 
  private:
@@ -95,12 +136,15 @@ class DivergenceSupervisor {
     int dof{0};
   };
   void trim(std::uint64_t time_us);
+  std::optional<ResetEvent> reset_from_recent(std::uint64_t time_us, FullFilter& filter, std::uint8_t ir_mask,
+                                              const std::string& reason, bool require_range);
   bool window_above(const Window& w) const;
 
   SupervisorConfig config_;
   math::Room room_;
   std::array<Window, kFullKinds> nis_{};
   std::optional<std::uint64_t> ir_above_since_us_, mag_above_since_us_;
+  std::vector<ResetEvent> skipped_;
   std::optional<std::uint64_t> last_reset_us_;
   struct Meas {
     std::uint64_t time_us;

@@ -23,6 +23,7 @@ std::vector<std::string> EstimateSchema::columns() const {
       }
     }
   }
+  for (const auto& g : validity) c.push_back(g + "_valid");
   return c;
 }
 
@@ -59,6 +60,10 @@ void EstimateRow::set_state(const Eigen::VectorXd& x, const Eigen::MatrixXd& P) 
 }
 
 void EstimateRow::set_nis(std::size_t kind, double nis) { cells_[schema_->nis_offset() + kind] = nis; }
+
+void EstimateRow::set_valid(std::size_t group, bool valid) {
+  cells_[schema_->validity_offset() + group] = valid ? 1.0 : 0.0;
+}
 
 void EstimateRow::set_measurement(std::size_t kind, double nis, const Eigen::VectorXd& y, const Eigen::VectorXd& s_diag) {
   set_nis(kind, nis);

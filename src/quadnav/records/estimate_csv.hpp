@@ -2,12 +2,15 @@
 // estimate.csv (design "Files", docs/log-format.md): one row per filter step, written by
 // `quadnav estimate` and by a flight on the estimate alike.
 //
-//   t_s, <state>..., sigma_<state>..., nis_<kind>..., innov_<kind>[_<c>]..., innov_var_<kind>[_<c>]...
+//   t_s, <state>..., sigma_<state>..., nis_<kind>..., innov_<kind>[_<c>]..., innov_var_<kind>[_<c>]...,
+//   <group>_valid...
 //
 // The states are the filter's (their names come from its model, e.g. x_m ... gyro_bias_z_rad_s);
 // each measurement kind has its NIS and, per component, the innovation y = z - h(x) and its
 // variance S_ii (the filter's own prediction of the measurement). Cells of a kind that did not
-// update at that step are empty.
+// update at that step are empty. Last, per state group the filter vouches for (e.g. position,
+// velocity, attitude), 1 if that group of the row's estimate is valid and 0 if it is not
+// (estimation/validity.hpp; docs/reliability.md, "Validity").
 
 #include <cstdint>
 #include <string>
@@ -29,6 +32,7 @@ struct MeasurementColumns {
 struct EstimateSchema {
   std::vector<std::string> states;
   std::vector<MeasurementColumns> kinds;
+  std::vector<std::string> validity;  // state groups with a <group>_valid column, e.g. "position"
   /// The columns in file order.
   std::vector<std::string> columns() const;
   /// Offsets of the groups in a row of columns().
@@ -39,7 +43,8 @@ struct EstimateSchema {
   std::size_t innovation_variance_offset() const { return innovation_offset() + innovation_count(); }
   /// First component of kind k within the innovation block.
   std::size_t component_offset(std::size_t kind) const;
-  std::size_t width() const { return innovation_variance_offset() + innovation_count(); }
+  std::size_t validity_offset() const { return innovation_variance_offset() + innovation_count(); }
+  std::size_t width() const { return validity_offset() + validity.size(); }
 };
 
 /// One estimate.csv row as a flat vector (schema.columns() order; NaN = empty cell), filled by the
@@ -53,6 +58,8 @@ class EstimateRow {
   /// Kind k's NIS, innovation y and diagonal of S (y.size() == the kind's dim()).
   void set_measurement(std::size_t kind, double nis, const Eigen::VectorXd& y, const Eigen::VectorXd& s_diag);
   void set_nis(std::size_t kind, double nis);
+  /// Group g's validity flag (the schema's validity order): 1 valid, 0 invalid.
+  void set_valid(std::size_t group, bool valid);
   const std::vector<double>& cells() const { return cells_; }
   const EstimateSchema& schema() const { return *schema_; }
 

@@ -194,15 +194,36 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
 
   Scorer score(run.schema.states.size());
   records::EstimateRow row(run.schema);
+  std::vector<std::string> kind_names;
+  std::vector<int> kind_dof;
+  for (const records::MeasurementColumns& kc : run.schema.kinds) {
+    kind_names.push_back(kc.name);
+    kind_dof.push_back(kc.dim());
+  }
+  estimation::VerdictBuilder verdict(config.verdict, run.schema.validity, kind_names, kind_dof);
+  std::vector<bool> valid(run.schema.validity.size());
+  std::vector<double> nis(kind_names.size());
   for (std::size_t k = init.next_row; k < log.rows.size(); ++k) {
     const records::SensorSample& r = log.rows[k];
     if (!runner->step(r, row)) continue;
     run.rows.push_back(row.cells());
+    // The row's validity flags and NIS for the verdict; its NEES is added below when scored.
+    const std::vector<double>& cells = row.cells();
+    for (std::size_t g = 0; g < valid.size(); ++g) valid[g] = cells[run.schema.validity_offset() + g] == 1.0;
+    for (std::size_t i = 0; i < nis.size(); ++i) nis[i] = cells[run.schema.nis_offset() + i];
+    double row_nees = kNaN;
+    int row_nees_dof = 0;
+    const auto add_verdict_row = [&] { verdict.add_row(r.time_us, valid, row_nees, row_nees_dof, nis); };
 
-    if (!reference || r.time_us < score_from_us) continue;
+    if (!reference || r.time_us < score_from_us) {
+      add_verdict_row();
+      continue;
+    }
     const records::ReferenceRow* ref = reference->at(r.time_us);
-    if (ref == nullptr) continue;
-    if (ref->moving && !*ref->moving) continue;
+    if (ref == nullptr || (ref->moving && !*ref->moving)) {
+      add_verdict_row();
+      continue;
+    }
     ++score.rows;
     const Eigen::VectorXd x = runner->state();
     // Error over the states the reference has, for RMSE and NEES.
@@ -233,10 +254,13 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
         es(static_cast<Eigen::Index>(a)) = e(have[a]);
         for (std::size_t b = 0; b < have.size(); ++b) Ps(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = P(have[a], have[b]);
       }
-      score.nees_sum += math::nees(es, Ps);
+      row_nees = math::nees(es, Ps);
+      row_nees_dof = static_cast<int>(have.size());
+      score.nees_sum += row_nees;
       ++score.nees_n;
-      score.nees_dof = static_cast<int>(have.size());
+      score.nees_dof = row_nees_dof;
     }
+    add_verdict_row();
   }
 
   s.filter = full ? "full" : "ahrs";
@@ -297,6 +321,10 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   }
   s.faults = runner->faults();
   if (ahrs) s.ahrs_counters = ahrs->counters();
+  s.profile = estimation::profile_name(config.profile);
+  verdict.add_events(runner->events());
+  estimation::add_fault_degradations(s.faults, s.skipped_rows, verdict);
+  s.verdict = verdict.finish();
   return run;
 }
 
@@ -337,6 +365,9 @@ io::JsonObject EstimateSummary::json() const {
   }
   j.add("measurements", meas);
   if (filter == "full") j.add("faults", faults.json());
+  j.add("profile", profile);
+  j.add("verdict", estimation::verdict_name(verdict.verdict));
+  j.add("verdict_detail", verdict.json());
   j.add("mag_reference_ned", std::vector<double>{mag_reference_ned(0), mag_reference_ned(1), mag_reference_ned(2)});
   j.add("mag_reference_norm", mag_reference_norm);
   io::JsonObject init;

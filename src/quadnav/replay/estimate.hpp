@@ -19,6 +19,7 @@
 #include "quadnav/records/reference.hpp"
 #include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/estimation/supervisor.hpp"
+#include "quadnav/estimation/validity.hpp"
 
 namespace quadnav::replay {
 
@@ -37,7 +38,10 @@ struct EstimateConfig {
   estimation::AhrsSetup ahrs_setup{};
   estimation::AhrsTuning ahrs_tuning{};
   estimation::FullSetup full_setup{};
-  estimation::FullTuning full_tuning{};
+  // The protections (gates, IR plausibility, supervisor, end of dead reckoning, fusion timeout)
+  // of `profile`: robust by default; `profile: thesis` (configs/thesis.yaml) for the reproduction.
+  estimation::Profile profile{estimation::Profile::kRobust};
+  estimation::FullTuning full_tuning{estimation::profile_tuning(estimation::Profile::kRobust)};
   // Samples averaged to initialise (the vehicle is assumed at rest over this window) [s].
   double init_window_s{0.1};
   // Real logs: the reference field from the init window (inclination of the levelled field,
@@ -52,15 +56,20 @@ struct EstimateConfig {
   double init_max_rate_rad_s{std::numeric_limits<double>::infinity()};
   GyroHold gyro_hold{GyroHold::kPrevious};
   // Full filter: IR plausibility range and the divergence supervisor (supervisor.hpp).
-  estimation::FaultHandlingConfig faults{};
+  estimation::FaultHandlingConfig faults{estimation::profile_faults(estimation::Profile::kRobust)};
+  // When a run is ok, degraded or invalid (estimation/validity.hpp).
+  estimation::VerdictConfig verdict{};
   // The keys of the config file that describe the log's world (room.*, magnetometer.*, the IMU
   // guard's limits), by dotted name, with where they were given: resolve_setup compares them
   // with the log's metadata (replay/setup.hpp).
   std::map<std::string, KeyOrigin> setup_keys;
 };
 
+/// The defaults with the protections of profile p.
+EstimateConfig estimate_config_for(estimation::Profile p);
+
 /// Loads an estimation config (YAML; unknown keys are errors, see docs/configuration.md) over the
-/// defaults of `base`.
+/// defaults of `base`; a `profile` key first replaces base's protections by that profile's.
 EstimateConfig load_estimate_config(const std::string& path, EstimateConfig base = {});
 
 
@@ -117,6 +126,8 @@ struct EstimateSummary {
   std::optional<estimation::AhrsCounters> ahrs_counters;  // AHRS runs: the real-data checks
   estimation::FaultSummary faults{};  // full filter: clipping, gaps, out-of-range readings, resets
   std::optional<io::JsonObject> setup;  // where the setup came from (SetupReport::json), when resolved
+  std::string profile;                  // the protections' profile
+  estimation::VerdictBuilder::Result verdict;
   io::JsonObject json() const;
 };
 

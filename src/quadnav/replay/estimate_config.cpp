@@ -36,8 +36,21 @@ void remember_keys(const ConfigNode& n, std::initializer_list<const char*> keys,
 
 }  // namespace
 
+EstimateConfig estimate_config_for(estimation::Profile p) {
+  EstimateConfig c;
+  c.profile = p;
+  estimation::apply_profile(p, c.full_tuning, c.faults);
+  return c;
+}
+
 EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
   const ConfigNode root = ConfigNode::load_file(path);
+  if (root.has("profile")) {
+    std::string name;
+    root.read_choice("profile", name, {"robust", "thesis"});
+    c.profile = estimation::parse_profile(name);
+    estimation::apply_profile(c.profile, c.full_tuning, c.faults);
+  }
   if (const auto r = root.optional_child("room")) {
     math::Room& room = c.full_setup.room;
     r->read_double("x_room_m", room.x_room_m, Range::positive());

@@ -61,6 +61,10 @@ void EstimatorSource::initialise() {
 void EstimatorSource::check(std::uint64_t time_us) const {
   const auto& x = filter_.state();
   if (!x.allFinite() || !filter_.covariance().allFinite()) throw EstimatorDiverged(time_us, "non-finite state or covariance");
+  // With the supervisor on (the robust profile) an estimate outside the room is flagged invalid
+  // (validity.hpp) and not flown on; it is reset from the ranges when there are some. Without it
+  // (the thesis profile) nothing would bring it back: the flight stops.
+  if (config_.faults.supervisor.enabled) return;
   const Eigen::Vector3d p = x.segment<3>(estimation::kNavX);
   const math::Room& room = config_.setup.room;
   const double m = config_.faults.supervisor.enabled ? config_.faults.supervisor.room_margin_m + config_.room_margin_m
@@ -125,6 +129,13 @@ control::NavState EstimatorSource::nav_state(std::uint64_t /*time_us*/) const {
   // bias is the filter's own best rate (what it integrates the attitude with).
   const Eigen::Vector3d gyro = runner_.stepper().last_gyro() ? *runner_.stepper().last_gyro() : Eigen::Vector3d::Zero();
   n.rate_body_rad_s = gyro - x.segment<3>(estimation::kNavBiasP);
+  // Not flown on what the filter does not vouch for (docs/control.md, "Flying on the estimate"):
+  // the horizontal loops need a valid position; the height loop a valid position or, when only
+  // the horizontal axes are lost, a height whose sigma is inside the position bound.
+  const estimation::Validity v = runner_.validity();
+  const double sigma_z = std::sqrt(std::max(0.0, filter_.covariance()(estimation::kNavZ, estimation::kNavZ)));
+  n.horizontal_valid = v.position;
+  n.altitude_valid = v.position || (v.attitude && sigma_z <= config_.faults.validity.max_position_sigma_m);
   return n;
 }
 

@@ -92,6 +92,8 @@ class EstimatorSource final : public StateSource {
   [[nodiscard]] int init_samples() const { return still_.acc_samples(); }
   /// IMU clipping and gaps, IR readings out of range, supervisor resets so far (summary.json).
   [[nodiscard]] estimation::FaultSummary faults() const { return runner_.faults(); }
+  /// Changes of validity, resets and the other events of the in-loop filter so far.
+  [[nodiscard]] std::vector<estimation::RunEvent> events() const { return runner_.events(); }
 
  private:
   void initialise();

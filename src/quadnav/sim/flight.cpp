@@ -83,6 +83,7 @@ void write_command_row(FlightFiles& f, const CommandRecord& r) {
 
 // Running sums of the tracking and estimate errors at the truth log times after the release.
 struct FlightScores {
+  std::optional<estimation::VerdictBuilder> verdict;  // fly_on: estimate
   double tracking_sq{0.0};
   std::uint64_t tracked{0};
   double estimate_position_sq{0.0};
@@ -116,10 +117,24 @@ struct FlightScores {
 void fly_and_observe(Simulator& sim, EstimatorSource* estimator, FlightFiles& files,
                      const std::vector<FlightRecorder*>& recorders, FlightScores& scores, FlightSummary& sum) {
   if (estimator) {
+    const records::EstimateSchema& schema = estimation::full_filter_schema();
+    std::vector<std::string> kinds;
+    std::vector<int> dof;
+    for (const auto& k : schema.kinds) {
+      kinds.push_back(k.name);
+      dof.push_back(k.dim());
+    }
+    scores.verdict.emplace(estimation::VerdictConfig{}, schema.validity, kinds, dof);
     estimator->set_step_observer([&](const EstimatorStep& step) {
       if (step.row == nullptr) return;
       ++sum.estimate_rows;
       if (files.estimate) files.estimate->write(*step.row);
+      const std::vector<double>& c = step.row->cells();
+      std::vector<bool> valid(schema.validity.size());
+      std::vector<double> nis(schema.kinds.size());
+      for (std::size_t g = 0; g < valid.size(); ++g) valid[g] = c[schema.validity_offset() + g] == 1.0;
+      for (std::size_t k = 0; k < nis.size(); ++k) nis[k] = c[schema.nis_offset() + k];
+      scores.verdict->add_row(step.time_us, valid, std::numeric_limits<double>::quiet_NaN(), 0, nis);
     });
   }
   SimObservers obs;
@@ -145,7 +160,7 @@ void fly_and_observe(Simulator& sim, EstimatorSource* estimator, FlightFiles& fi
 
 // The flight's figures once it has landed: counts, tracking, final errors, estimate scores.
 void score_flight(const Scenario& scenario, const Simulator& sim, const EstimatorSource* estimator,
-                  const FlightScores& scores, FlightSummary& sum) {
+                  FlightScores& scores, FlightSummary& sum) {
   sum.duration_s = math::to_seconds(sim.time_us());
   sum.controller_ticks = sim.controller_ticks();
   sum.saturated_ticks = sim.saturated_ticks();
@@ -155,7 +170,12 @@ void score_flight(const Scenario& scenario, const Simulator& sim, const Estimato
     sum.estimate_position_rmse_m = std::sqrt(scores.estimate_position_sq / n);
     sum.estimate_attitude_rmse_rad = std::sqrt(scores.estimate_attitude_sq / (3.0 * n));
   }
-  if (estimator) sum.estimate_faults = estimator->faults();
+  if (estimator) {
+    sum.estimate_faults = estimator->faults();
+    scores.verdict->add_events(estimator->events());
+    estimation::add_fault_degradations(sum.estimate_faults, 0, *scores.verdict);
+    sum.estimate_verdict = scores.verdict->finish();
+  }
   const control::Waypoint& last = scenario.waypoints.back();
   sum.final_error_m = (sim.truth().position_ned_m - last.position_ned_m).norm();
   sum.final_yaw_error_rad = math::wrap_pi(vehicle::euler_rad(sim.truth())(2) - last.psi_rad);
@@ -193,6 +213,11 @@ io::JsonObject estimation_json(const Scenario& scenario, const EstimatorSource& 
   }
   e.add("measurements", measurements);
   e.add("faults", sum.estimate_faults.json());
+  e.add("profile", estimation::profile_name(scenario.estimator.profile));
+  if (sum.estimate_verdict) {
+    e.add("verdict", estimation::verdict_name(sum.estimate_verdict->verdict));
+    e.add("verdict_detail", sum.estimate_verdict->json());
+  }
   return e;
 }
 

@@ -43,6 +43,9 @@ struct FlightSummary {
   double estimate_attitude_rmse_rad{0.0};
   double estimate_attitude_max_rad{0.0};
   estimation::FaultSummary estimate_faults{};  // the in-loop filter's fault counts and supervisor resets
+  // The in-loop estimate's verdict (estimation/validity.hpp): its validity flags and NIS, its
+  // resets and faults (fly_on: estimate only).
+  std::optional<estimation::VerdictBuilder::Result> estimate_verdict;
   double wall_time_s{0.0};
   double real_time_factor{0.0};  // simulated seconds per wall second (including file output)
 };

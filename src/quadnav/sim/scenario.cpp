@@ -226,6 +226,11 @@ void read_estimator(const ConfigNode& n, InLoopEstimatorOptions& e) {
   } else {
     n.mark_used("ir");
   }
+  if (n.has("profile")) {
+    std::string name;
+    n.read_choice("profile", name, {"robust", "thesis"});
+    set_estimator_profile(e, estimation::parse_profile(name));
+  }
   n.read_bool("gate", e.gate);
   n.read_double("init_window_s", e.init_window_s, {0.0, 60.0, true, false});
   if (const auto f = n.optional_child("faults")) estimation::read_fault_handling(*f, e.faults);
@@ -405,6 +410,13 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
 }
 
 }  // namespace
+
+void set_estimator_profile(InLoopEstimatorOptions& e, estimation::Profile p) {
+  e.profile = p;
+  estimation::FullTuning gates = estimation::profile_tuning(p);
+  e.gate = gates.mag_gate.enabled;
+  estimation::apply_profile(p, gates, e.faults);
+}
 
 Scenario default_scenario() {
   Scenario s;

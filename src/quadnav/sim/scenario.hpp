@@ -52,19 +52,26 @@ enum class FlyOn {
 /// The in-loop full filter of FlyOn::kEstimate (scenario key `estimator`).
 struct InLoopEstimatorOptions {
   std::uint8_t ir_mask{0x3F};  // estimation::IrMask: bit s = X1, X2, Y1, Y2, Z1, Z2; all six
-  bool gate{false};            // chi-square innovation gates (default off, the thesis reproduction)
+  // Key `estimator.profile` (robust, thesis; read before the other keys): the protections of
+  // estimation::apply_profile, i.e. `gate` and the `faults` protections below.
+  estimation::Profile profile{estimation::Profile::kRobust};
+  bool gate{true};             // chi-square innovation gates (the thesis profile: off)
   // The vehicle is held still at its initial state this long before the flight starts while the
   // filter averages its first samples (docs/control.md) [s].
   double init_window_s{1.0};
   // Fault handling as `quadnav estimate`'s (keys `estimator.faults`, `estimator.imu_guard`,
-  // docs/reliability.md "Faults"): IR plausibility range and divergence supervisor (off by
-  // default), IMU clipping/gap guard (on; its nominal period is the gyro's sample period).
-  estimation::FaultHandlingConfig faults{};
+  // docs/reliability.md "Faults"): IR plausibility range, divergence supervisor, end of dead
+  // reckoning and fusion timeout per the profile, IMU clipping/gap guard (on; its nominal period is
+  // the gyro's sample period).
+  estimation::FaultHandlingConfig faults{estimation::profile_faults(estimation::Profile::kRobust)};
   estimation::ImuGuardConfig imu_guard{};
   // Keys `estimator.engine`, `estimator.ukf.*`: the full filter's engine (EKF by default).
   estimation::FilterEngine engine{estimation::FilterEngine::kEkf};
   estimation::UkfOptions ukf{};
 };
+
+/// Sets the in-loop estimator's protections (its gate and the faults protections) to profile p's.
+void set_estimator_profile(InLoopEstimatorOptions& e, estimation::Profile p);
 
 /// The loops flown with FlyOn::kEstimate (scenario key `controller.on_estimate`, docs/control.md
 /// "Flying on the estimate"). The vehicle numbers, tilt limit, thrust floor and rotor limits are

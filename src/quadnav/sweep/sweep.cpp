@@ -53,6 +53,9 @@ RunResult estimate_item(const SweepConfig& config, const sim::FlightLog& flight,
                            r.acc_bias_rmse_m_s2, r.mean_nees}) {
       if (!std::isfinite(v)) r.diverged = true;
     }
+    // A run whose estimate cannot be trusted counts as diverged however its numbers look
+    // (docs/reliability.md, "Validity and the verdict"); runs.csv keeps them.
+    r.invalid = s.verdict.verdict == estimation::Verdict::kInvalid;
   } catch (const io::InputError&) {
     throw;  // the log cannot initialise the filter: a configuration problem, not a divergence
   } catch (const std::runtime_error&) {
@@ -62,6 +65,7 @@ RunResult estimate_item(const SweepConfig& config, const sim::FlightLog& flight,
     r.position_rmse_m = r.velocity_rmse_m_s = r.attitude_rmse_rad = kNaN;
     r.gyro_bias_rmse_rad_s = r.acc_bias_rmse_m_s2 = r.mean_nees = kNaN;
   }
+  r.diverged = r.diverged || r.invalid;
   return r;
 }
 

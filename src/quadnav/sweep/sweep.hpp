@@ -63,7 +63,10 @@ struct RunResult {
   double acc_bias_rmse_m_s2{0.0};
   double mean_nees{0.0};
   int nees_dof{0};
-  bool diverged{false};  // the filter threw or a score is not finite; scores are then NaN
+  // The filter threw or a score is not finite (scores are then NaN), or the run's verdict is
+  // invalid (`invalid`; scores kept).
+  bool diverged{false};
+  bool invalid{false};  // not in runs.csv: a run read back from it has diverged only
 };
 
 /// Rank and condition number of W (6-19) of the full filter with a set, at the true states and
