@@ -91,7 +91,7 @@ TEST(TelemetryCorruption, OnePercentByteErrorsDecoder) {
   EXPECT_EQ(ok.size(), recovered + touched_decoded + ok_off_grid);
 
   // Every error result is explained by a corrupted byte at or near it.
-  std::array<std::uint64_t, 6> tally{};
+  std::array<std::uint64_t, 7> tally{};
   for (const DecodeResult& r : results) {
     ++tally[static_cast<std::size_t>(r.status)];
     switch (r.status) {

@@ -38,17 +38,18 @@ struct Stream {
   std::vector<PackValues> packs;
 };
 
-inline Stream make_stream(std::size_t n_packs, std::uint64_t seed) {
+inline Stream make_stream(std::size_t n_packs, std::uint64_t seed, DownlinkCheck check = DownlinkCheck::kNone) {
   std::mt19937_64 rng(seed);
   Stream s;
-  s.bytes.resize(n_packs * kPackBytes);
+  const std::size_t pack = pack_bytes(check), frame = frame_bytes(check);
+  s.bytes.resize(n_packs * pack);
   for (std::size_t k = 0; k < n_packs; ++k) {
     s.packs.push_back(random_pack(rng));
-    std::uint8_t* out = s.bytes.data() + k * kPackBytes;
-    if (encode_pack(s.packs.back().data(), out) != EncodeStatus::kOk) throw std::logic_error("encode_pack");
+    std::uint8_t* out = s.bytes.data() + k * pack;
+    if (encode_pack(s.packs.back().data(), check, out) != EncodeStatus::kOk) throw std::logic_error("encode_pack");
     for (std::uint8_t slot = 0; slot < kPackFrames; ++slot) {
       const std::uint8_t a = kDownlinkOrder[slot];
-      s.frames.push_back({k * kPackBytes + slot * kFrameBytes, k, a, s.packs.back()[a]});
+      s.frames.push_back({k * pack + slot * frame, k, a, s.packs.back()[a]});
     }
   }
   return s;

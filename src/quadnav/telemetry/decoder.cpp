@@ -1,6 +1,16 @@
 #include "quadnav/telemetry/decoder.hpp"
 
 namespace quadnav::telemetry {
+namespace {
+
+// Out of line, so that the thesis format's path through push() stays small enough to be inlined
+// (with the CRC inlined the thesis decoder ran 12 % slower).
+[[gnu::noinline]] bool check_fails(std::uint8_t header, std::uint8_t data_high, std::uint8_t data_low,
+                                   std::uint8_t check) noexcept {
+  return check != frame_check(header, data_high, data_low);
+}
+
+}  // namespace
 
 DecodeResult Decoder::truncate() noexcept {
   DecodeResult r;
@@ -35,13 +45,30 @@ DecodeResult Decoder::push(std::uint8_t byte) noexcept {
       data_high_ = byte;
       pending_ = 2;
       return r;
+    case 2:
+      if (check_ == DownlinkCheck::kNone) break;
+      data_low_ = byte;  // the check byte is still to come
+      pending_ = 3;
+      return r;
     default:
       break;
   }
+  return complete(byte);
+}
+
+DecodeResult Decoder::complete(std::uint8_t last) noexcept {
   pending_ = 0;
+  DecodeResult r;
+  const std::uint8_t data_low = check_ == DownlinkCheck::kCrc7 ? data_low_ : last;
   r.address = header_address(header_);
-  r.word = frame_word(header_, data_high_, byte);
+  r.word = frame_word(header_, data_high_, data_low);
   r.offset = header_offset_;
+  if (check_ == DownlinkCheck::kCrc7 && check_fails(header_, data_high_, data_low, last)) {
+    // Nothing of a frame that fails its check is trusted, its address included.
+    r.status = DecodeStatus::kCheckFailed;
+    ++counters_.check_failed;
+    return r;
+  }
   if (!is_known_address(r.address)) {
     r.status = DecodeStatus::kUnknownAddress;
     ++counters_.unknown_address;

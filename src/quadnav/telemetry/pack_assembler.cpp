@@ -25,29 +25,34 @@ std::int64_t pack_time_us(double downlink_rate_hz, std::uint64_t k) {
 
 std::int64_t PackAssembler::pack_time_us(std::uint64_t k) const { return telemetry::pack_time_us(config_.downlink_rate_hz, k); }
 
+std::int64_t PackAssembler::slip_bytes(const Placed& from, const Placed& to) const {
+  const std::int64_t d = static_cast<std::int64_t>(to.offset - from.offset);
+  const std::int64_t da = static_cast<std::int64_t>(to.address) - static_cast<std::int64_t>(from.address);
+  return d - static_cast<std::int64_t>(frame_bytes(config_.check)) * da;
+}
+
 bool PackAssembler::fits(const Placed& from, const Placed& to, std::uint64_t* boundaries) const {
   if (!config_.use_byte_positions) {
     *boundaries = to.address <= from.address ? 1 : 0;
     return true;
   }
   assert(to.offset > from.offset);
-  // d - 3 da = 60 n for a frame in its own slot, n packs later.
-  const std::int64_t d = static_cast<std::int64_t>(to.offset - from.offset);
-  const std::int64_t da = static_cast<std::int64_t>(to.address) - static_cast<std::int64_t>(from.address);
-  const std::int64_t slip = d - kFrameBytes * da;
-  if (slip < 0 || slip % kPackBytes != 0) return false;
-  *boundaries = static_cast<std::uint64_t>(slip / kPackBytes);
+  // d - F da = P n for a frame in its own slot, n packs later (F = 3, P = 60 on the thesis format).
+  const std::int64_t pack = pack_bytes(config_.check);
+  const std::int64_t slip = slip_bytes(from, to);
+  if (slip < 0 || slip % pack != 0) return false;
+  *boundaries = static_cast<std::uint64_t>(slip / pack);
   return true;
 }
 
 std::uint64_t PackAssembler::boundaries_after_shift(const Placed& from, const Placed& to) const {
   const std::uint64_t by_sequence = to.address <= from.address ? 1 : 0;
   if (!config_.use_byte_positions) return by_sequence;
-  // Nearest whole number of packs: tolerates up to 29 bytes dropped or inserted in the gap.
-  const std::int64_t d = static_cast<std::int64_t>(to.offset - from.offset);
-  const std::int64_t da = static_cast<std::int64_t>(to.address) - static_cast<std::int64_t>(from.address);
-  const std::int64_t slip = d - kFrameBytes * da;
-  const std::uint64_t by_bytes = slip <= 0 ? 0 : static_cast<std::uint64_t>((slip + kPackBytes / 2) / kPackBytes);
+  // Nearest whole number of packs: tolerates up to P/2 - 1 bytes (29, or 39 with the check)
+  // dropped or inserted in the gap.
+  const std::int64_t pack = pack_bytes(config_.check);
+  const std::int64_t slip = slip_bytes(from, to);
+  const std::uint64_t by_bytes = slip <= 0 ? 0 : static_cast<std::uint64_t>((slip + pack / 2) / pack);
   return by_bytes > by_sequence ? by_bytes : by_sequence;
 }
 

@@ -6,8 +6,9 @@
 //
 // Where a pack starts: addresses rise within a pack, so an address at or below the previous one
 // starts a new pack. In addition (use_byte_positions, the default), a clean stream is exactly
-// 60 bytes a pack, so a frame's stream offset fixes its slot: between two frames, the byte distance
-// d and address step da satisfy d - 3 da = 60 n, with n the number of pack boundaries crossed. This
+// 60 bytes a pack (80 with the check), so a frame's stream offset fixes its slot: between two
+// frames, the byte distance d and address step da satisfy d - F da = P n (F = 3, P = 60; with the
+// check F = 4, P = 80), with n the number of pack boundaries crossed. This
 // counts packs lost entirely (n > 1) and exposes a header whose address was corrupted into another
 // valid one (the protocol has no checksum). A frame that does not fit is held until the next frame
 // says whether the stream really shifted (dropped/inserted bytes: the next frame fits the held one,
@@ -27,6 +28,7 @@ namespace quadnav::telemetry {
 struct PackConfig {
   double downlink_rate_hz{100.8065};  // 8-1, table 8-2 caption
   bool use_byte_positions{true};      // false: pack boundaries from the address sequence only
+  DownlinkCheck check{DownlinkCheck::kNone};  // the frame format: the thesis's, or with a CRC-7 a frame
 };
 
 /// One downlink pack. values[a] is meaningful only where has(a).
@@ -94,6 +96,8 @@ class PackAssembler {
   };
   // Whether `to` sits in a slot consistent with `from`; if so, *boundaries = packs crossed.
   bool fits(const Placed& from, const Placed& to, std::uint64_t* boundaries) const;
+  // d - F da: the bytes between the two frames beyond their slots' distance within a pack.
+  std::int64_t slip_bytes(const Placed& from, const Placed& to) const;
   // Pack boundaries crossed from `from` to `to` when their positions disagree (a shifted stream).
   std::uint64_t boundaries_after_shift(const Placed& from, const Placed& to) const;
   void accept(const Placed& p, std::uint64_t boundaries, std::vector<PackRecord>& out);

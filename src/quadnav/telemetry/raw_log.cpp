@@ -79,6 +79,12 @@ class JsonWriter {
     item(key);
     s_ += v ? "true" : "false";
   }
+  void text(std::string_view key, std::string_view v) {  // our own identifiers: no escaping needed
+    item(key);
+    s_ += '"';
+    s_ += v;
+    s_ += '"';
+  }
 
  private:
   void indent() { s_.append(static_cast<std::size_t>(2 * depth_), ' '); }
@@ -102,7 +108,14 @@ class JsonWriter {
 FileError::FileError(std::string path, const std::string& what)
     : std::runtime_error(path + ": " + what), path_(std::move(path)) {}
 
-StreamDecoder::StreamDecoder(PackConfig config) : assembler_(config) {}
+StreamDecoder::StreamDecoder(PackConfig config) : decoder_(config.check), assembler_(config) {}
+
+std::optional<DownlinkCheck> downlink_check_from_name(std::string_view name) {
+  for (const DownlinkCheck c : {DownlinkCheck::kNone, DownlinkCheck::kCrc7}) {
+    if (name == downlink_check_name(c)) return c;
+  }
+  return std::nullopt;
+}
 
 void StreamDecoder::note(const std::vector<PackRecord>& out, std::size_t from) {
   for (std::size_t i = from; i < out.size(); ++i) {
@@ -202,17 +215,21 @@ void write_error_summary_json(std::ostream& out, const DecodeStats& stats, const
   std::string s;
   JsonWriter j(s);
   j.open("");
+  // The keys of the checked format are added only for it: a thesis log's summary is unchanged.
+  const bool checked = config.check != DownlinkCheck::kNone;
+  if (checked) j.text("downlink_check", downlink_check_name(config.check));
   j.number("bytes", d.bytes);
   j.number("frames_ok", d.frames_ok);
   // Every byte is in exactly one of: a complete frame, a truncated frame, a discarded byte.
   j.boolean("bytes_accounted",
-            d.bytes == kFrameBytes * d.frames_complete() + d.truncated_bytes + d.bad_header_bytes);
+            d.bytes == frame_bytes(config.check) * d.frames_complete() + d.truncated_bytes + d.bad_header_bytes);
   j.open("decoder_errors");
   j.number("bad_header_bytes", d.bad_header_bytes);
   j.number("truncated_frames", d.truncated_frames);
   j.number("truncated_bytes", d.truncated_bytes);
   j.number("unknown_address", d.unknown_address);
   j.number("value_out_of_format", d.value_out_of_format);
+  if (checked) j.number("check_failed", d.check_failed);  // frames the CRC-7 rejected
   j.close();
   j.open("packs");
   j.number("downlink_rate_hz", config.downlink_rate_hz);

@@ -6,9 +6,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <iosfwd>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "quadnav/telemetry/decoder.hpp"
@@ -58,6 +60,9 @@ class StreamDecoder {
   void note(const std::vector<PackRecord>& out, std::size_t from);
 };
 
+/// "none" or "crc7" (downlink_check_name) to the format; nullopt for any other name.
+std::optional<DownlinkCheck> downlink_check_from_name(std::string_view name);
+
 DecodedLog decode_bytes(std::span<const std::uint8_t> bytes, const PackConfig& config = {});
 /// Reads and decodes a whole file. Throws FileError if it cannot be read.
 DecodedLog decode_file(const std::string& path, const PackConfig& config = {});
@@ -66,7 +71,8 @@ DecodedLog decode_file(const std::string& path, const PackConfig& config = {});
 std::vector<std::string> raw_csv_columns();
 /// One row a record: t_s (from time_us, 6 decimals), then counts; an empty cell where absent.
 void write_raw_csv(std::ostream& out, const std::vector<PackRecord>& records);
-/// Error summary (hand-written JSON, keys in a fixed order).
+/// Error summary (hand-written JSON, keys in a fixed order; a checked stream adds downlink_check
+/// and decoder_errors.check_failed).
 void write_error_summary_json(std::ostream& out, const DecodeStats& stats, const PackConfig& config);
 // Files: `quadnav decode` streams these into io::AtomicOstream (temporary name, renamed when
 // complete, removed on SIGINT/SIGTERM with the other outputs).
