@@ -160,6 +160,7 @@ telemetry:                    # the simulated downlink (docs/telemetry.md, "The 
   raw_bin: false              # true: also write DIR/raw.bin, the byte stream of 8-1 (60 bytes a pack at 100.8065 Hz)
   byte_error_rate: 0.0        # [0, 1] each byte replaced by a different random byte with this probability (seeded)
   ir_interference_p: 0.1      # [0, 1] chance that an IR update reads another sensor's beam (5-4-1; calibration/ir_signal.hpp)
+  downlink_check: none        # none | crc7: the thesis frame (8-1), or a CRC-7 check byte a frame (80 bytes a pack; decode --check crc7)
 
 fly_on: truth                 # truth | estimate: what the controller flies on (quadnav simulate --fly-on overrides)
 estimator:                    # the in-loop full filter of fly_on: estimate (docs/control.md, "Flying on the estimate")

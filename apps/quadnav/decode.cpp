@@ -1,5 +1,5 @@
-// quadnav decode RAW.bin --out DIR  ->  DIR/raw.csv (counts, one column per table 8-2 address) and
-// DIR/errors.json (every decoder and pack-assembly counter). docs/telemetry.md.
+// quadnav decode RAW.bin --out DIR [--check none|crc7]  ->  DIR/raw.csv (counts, one column per
+// table 8-2 address) and DIR/errors.json (every decoder and pack-assembly counter). docs/telemetry.md.
 
 #include <fmt/core.h>
 
@@ -16,6 +16,7 @@ void add_decode(CLI::App& app, const GlobalOptions& global, Command& run) {
     std::string out;
     double rate_hz{100.8065};
     bool no_positions{false};
+    std::string check{"none"};
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand(
@@ -24,6 +25,10 @@ void add_decode(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->add_option("--out", opt->out, "Output directory")->required();
   sub->add_option("--rate-hz", opt->rate_hz, "Downlink reset rate, the time step of the packs [Hz] (default 100.8065, 8-1)")
       ->check(CLI::PositiveNumber);
+  sub->add_option("--check", opt->check,
+                  "Frame format: none (the thesis's 8-1 frame, default) | crc7 (a CRC-7 check byte a frame, "
+                  "telemetry.downlink_check: crc7)")
+      ->check(CLI::IsMember({"none", "crc7"}));
   sub->add_flag("--no-byte-positions", opt->no_positions,
                 "Find pack boundaries from the address sequence only (for a stream that is not 60 bytes a pack)");
   sub->callback([opt, &global, &run] {
@@ -31,6 +36,7 @@ void add_decode(CLI::App& app, const GlobalOptions& global, Command& run) {
       telemetry::PackConfig cfg;
       cfg.downlink_rate_hz = opt->rate_hz;
       cfg.use_byte_positions = !opt->no_positions;
+      cfg.check = *telemetry::downlink_check_from_name(opt->check);  // CLI::IsMember checked the name
       telemetry::DecodedLog log;
       try {
         log = telemetry::decode_file(opt->raw, cfg);
@@ -39,6 +45,13 @@ void add_decode(CLI::App& app, const GlobalOptions& global, Command& run) {
       }
       const auto& d = log.stats.decoder;
       if (log.records.empty()) {
+        if (cfg.check != telemetry::DownlinkCheck::kNone) {
+          // A thesis-format log read with --check crc7: every 3-byte frame is cut short by the next header.
+          throw io::InputError(opt->raw, 0, "RAW.bin",
+                               fmt::format("no {} frame in {} bytes ({} cut short, {} failed the check): a "
+                                           "thesis-format log needs --check none",
+                                           opt->check, d.bytes, d.truncated_frames, d.check_failed));
+        }
         throw io::InputError(opt->raw, 0, "RAW.bin",
                              fmt::format("no downlink frame in {} bytes: not a quadnav raw log", d.bytes));
       }
@@ -60,6 +73,13 @@ void add_decode(CLI::App& app, const GlobalOptions& global, Command& run) {
                    "{} value out of format, {} frames out of place, {} realignments\n",
                    d.bad_header_bytes, d.truncated_frames, d.truncated_bytes, d.unknown_address,
                    d.value_out_of_format, p.frames_out_of_place, p.realignments);
+        if (cfg.check != telemetry::DownlinkCheck::kNone) {
+          fmt::print("check ({}): {} frames failed and were dropped\n", opt->check, d.check_failed);
+        } else if (d.frames_ok > 0 && d.bad_header_bytes >= d.frames_ok) {
+          // A checked stream read as the thesis format: every check byte is a stray data byte.
+          fmt::print("note: a bad-header byte for every frame: if the log was written with "
+                     "telemetry.downlink_check: crc7, decode it with --check crc7\n");
+        }
         fmt::print("wrote {0}/raw.csv {0}/errors.json\n", opt->out);
       }
       return 0;

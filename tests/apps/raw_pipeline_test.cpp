@@ -42,7 +42,8 @@ std::string slurp(const fs::path& p) {
 }
 
 /// configs/scenario.yaml (the default flight) with some top-level or telemetry keys replaced.
-std::string default_flight_yaml(std::uint64_t seed, double byte_error_rate, double duration_s = 60.0) {
+std::string default_flight_yaml(std::uint64_t seed, double byte_error_rate, double duration_s = 60.0,
+                                const std::string& downlink_check = "none") {
   std::istringstream in(slurp(fs::path(QUADNAV_SOURCE_DIR) / "configs" / "scenario.yaml"));
   std::string out, line;
   int replaced = 0;
@@ -55,16 +56,19 @@ std::string default_flight_yaml(std::uint64_t seed, double byte_error_rate, doub
       line = "  raw_bin: true", ++replaced;
     } else if (line.rfind("  byte_error_rate:", 0) == 0) {
       line = "  byte_error_rate: " + std::to_string(byte_error_rate), ++replaced;
+    } else if (line.rfind("  downlink_check:", 0) == 0) {
+      line = "  downlink_check: " + downlink_check, ++replaced;
     }
     out += line + "\n";
   }
-  EXPECT_EQ(replaced, 4) << "configs/scenario.yaml lost one of the keys this test sets";
+  EXPECT_EQ(replaced, 5) << "configs/scenario.yaml lost one of the keys this test sets";
   return out;
 }
 
 /// Flies the default flight with raw.bin into dir/sim.
-void simulate(const fs::path& dir, std::uint64_t seed, double byte_error_rate, double duration_s = 60.0) {
-  write_file(dir / "scenario.yaml", default_flight_yaml(seed, byte_error_rate, duration_s));
+void simulate(const fs::path& dir, std::uint64_t seed, double byte_error_rate, double duration_s = 60.0,
+              const std::string& downlink_check = "none") {
+  write_file(dir / "scenario.yaml", default_flight_yaml(seed, byte_error_rate, duration_s, downlink_check));
   const CliResult r = run_quadnav("-q simulate " + (dir / "scenario.yaml").string() + " --out " + (dir / "sim").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   ASSERT_TRUE(fs::exists(dir / "sim" / "raw.bin"));
@@ -270,6 +274,113 @@ TEST(RawPipelineCli, BadInputExitsWithTwoAndWritesNothing) {
   EXPECT_NE(r.output.find("raw_counts"), std::string::npos) << r.output;
   r = run_quadnav("fit ir " + (dir / "pairs.csv").string() + " --type gp2y0a21");
   EXPECT_EQ(r.exit_code, 2) << r.output;
+  fs::remove_all(dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The checked downlink (telemetry.downlink_check: crc7, decode --check crc7; docs/telemetry.md).
+
+/// The raw.csv rows as cells (t_s first), by row.
+std::vector<std::vector<std::string>> csv_cells(const fs::path& p) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(slurp(p));
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream ls(line);
+    while (std::getline(ls, cell, ',')) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+TEST(RawPipelineCli, CheckedDownlinkDecodesToTheSameCountsAndNoWrongValueAtOnePercent) {
+  const fs::path dir = fresh_dir("raw_crc7");
+  for (const char* run : {"thesis", "crc7", "crc7_damaged", "thesis_damaged"}) fs::create_directories(dir / run);
+  simulate(dir / "thesis", 1, 0.0, 20.0);
+  simulate(dir / "crc7", 1, 0.0, 20.0, "crc7");
+  simulate(dir / "crc7_damaged", 1, 0.01, 20.0, "crc7");
+  simulate(dir / "thesis_damaged", 1, 0.01, 20.0);
+  const auto decode = [&](const std::string& run, const std::string& check) {
+    return run_quadnav("decode " + (dir / run / "sim" / "raw.bin").string() + " --check " + check + " --out " +
+                       (dir / run / "dec").string());
+  };
+  ASSERT_EQ(decode("thesis", "none").exit_code, 0);
+  const CliResult r = decode("crc7", "crc7");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("check (crc7): 0 frames failed"), std::string::npos) << r.output;
+  // Same flight, same counts: raw.csv identical byte for byte; the bytes are 80 a pack.
+  EXPECT_EQ(slurp(dir / "crc7" / "dec" / "raw.csv"), slurp(dir / "thesis" / "dec" / "raw.csv"));
+  const YAML::Node sim = YAML::LoadFile((dir / "crc7" / "sim" / "summary.json").string());
+  EXPECT_EQ(sim["telemetry"]["downlink_check"].as<std::string>(), "crc7");
+  const YAML::Node err = YAML::LoadFile((dir / "crc7" / "dec" / "errors.json").string());
+  EXPECT_EQ(err["downlink_check"].as<std::string>(), "crc7");
+  EXPECT_EQ(err["bytes"].as<std::uint64_t>(), 80 * sim["telemetry"]["packs"].as<std::uint64_t>());
+  EXPECT_EQ(err["decoder_errors"]["check_failed"].as<std::uint64_t>(), 0u);
+  EXPECT_FALSE(YAML::LoadFile((dir / "thesis" / "dec" / "errors.json").string())["downlink_check"]);
+
+  // 1 % damage: compare every cell with the clean decode. With the check a damaged frame is
+  // dropped (an empty cell); without it about a fifth of them arrive as wrong values.
+  ASSERT_EQ(decode("crc7_damaged", "crc7").exit_code, 0);
+  ASSERT_EQ(decode("thesis_damaged", "none").exit_code, 0);
+  const auto clean = csv_cells(dir / "thesis" / "dec" / "raw.csv");
+  std::size_t wrong[2] = {0, 0}, empty[2] = {0, 0};
+  int i = 0;
+  for (const char* run : {"crc7_damaged", "thesis_damaged"}) {
+    const auto got = csv_cells(dir / run / "dec" / "raw.csv");
+    ASSERT_EQ(got.size(), clean.size()) << run;  // positions kept: every pack has its row
+    for (std::size_t row = 0; row < got.size(); ++row) {
+      ASSERT_EQ(got[row].size(), clean[row].size()) << run << " row " << row;
+      for (std::size_t c = 0; c < got[row].size(); ++c) {
+        if (got[row][c].empty()) {
+          ++empty[i];
+        } else if (got[row][c] != clean[row][c]) {
+          ++wrong[i];
+        }
+      }
+    }
+    ++i;
+  }
+  std::printf("[ figure ] 20 s flight, 1 %% damage: crc7 %zu wrong cells, %zu empty; thesis %zu wrong, %zu empty\n",
+              wrong[0], empty[0], wrong[1], empty[1]);
+  EXPECT_LE(wrong[0], 2u);  // expected < 0.05: two damaged bytes in one frame and a matching check
+  EXPECT_GT(wrong[1], 100u);
+  const YAML::Node d = YAML::LoadFile((dir / "crc7_damaged" / "dec" / "errors.json").string());
+  EXPECT_GT(d["decoder_errors"]["check_failed"].as<std::uint64_t>(), 300u);
+  EXPECT_TRUE(d["bytes_accounted"].as<bool>());
+  fs::remove_all(dir);
+}
+
+// Bad input of the checked downlink (issue 14 item 7): each case its exit code and a fragment of
+// the message; nothing written.
+TEST(RawPipelineCli, CheckedDownlinkBadInputTable) {
+  const fs::path dir = fresh_dir("raw_crc7_bad");
+  for (const char* run : {"thesis", "crc7"}) fs::create_directories(dir / run);
+  simulate(dir / "thesis", 1, 0.0, 2.0);
+  simulate(dir / "crc7", 1, 0.0, 2.0, "crc7");
+  const std::string thesis = (dir / "thesis" / "sim" / "raw.bin").string();
+  const std::string checked = (dir / "crc7" / "sim" / "raw.bin").string();
+  struct Case {
+    std::string args;
+    int exit_code;
+    std::string fragment;
+  };
+  const Case cases[] = {
+      {"decode " + thesis + " --check crc8", 2, "--check"},
+      {"decode " + thesis + " --check", 2, "--check"},
+      {"decode " + thesis + " --check crc7", 2, "a thesis-format log needs --check none"},
+      {"decode " + checked + " --check none", 0, "decode it with --check crc7"},  // decodes, with a note
+  };
+  int n = 0;
+  for (const Case& c : cases) {
+    const fs::path out = dir / ("out" + std::to_string(n++));
+    const CliResult r = run_quadnav(c.args + " --out " + out.string());
+    EXPECT_EQ(r.exit_code, c.exit_code) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.fragment), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_EQ(fs::exists(out), c.exit_code == 0) << c.args;
+  }
   fs::remove_all(dir);
 }
 

@@ -101,6 +101,8 @@ INSTANTIATE_TEST_SUITE_P(
                 "duration_s: 1\ntrajectory:\n  waypoints:\n    - {t_s: 2, x_m: 1, y_m: 1, z_m: -1}\n"
                 "    - {t_s: 1, x_m: 1, y_m: 1, z_m: -1}\n",
                 "waypoints[1].t_s", 5},
+        BadCase{"downlink_check", std::string(kMinimal) + "telemetry:\n  raw_bin: true\n  downlink_check: crc8\n",
+                "telemetry.downlink_check", 7},
         BadCase{"syntax", "duration_s: [1\ntrajectory: 2\n", "YAML", 0}),
     [](const ::testing::TestParamInfo<BadCase>& p) { return std::string(p.param.name); });
 

@@ -239,7 +239,7 @@ TEST(RawStream, ByteDamageIsSeededAtItsRateAndOnlyWhereReported) {
     // The damage has its own random stream: the counts are those of the undamaged flight.
     EXPECT_EQ(a.packs[k].counts, clean.packs[k].counts) << k;
     for (std::size_t i = 0; i < tl::kPackBytes; ++i) {
-      const bool marked = ((a.packs[k].corrupted_mask >> i) & 1U) != 0;
+      const bool marked = a.packs[k].corrupted[i];
       const bool differs = a.bytes[k * tl::kPackBytes + i] != clean.bytes[k * tl::kPackBytes + i];
       EXPECT_EQ(marked, differs) << "pack " << k << " byte " << i;  // a replacement always changes the byte
       differing += differs ? 1 : 0;
@@ -261,13 +261,13 @@ TEST(RawStream, ByteDamageIsSeededAtItsRateAndOnlyWhereReported) {
     ASSERT_LT(rec.pack_index, a.packs.size());
     const RawPack& p = a.packs[rec.pack_index];
     for (std::uint8_t slot = 0; slot < tl::kPackFrames; ++slot) {
-      if (((p.corrupted_mask >> (3 * slot)) & 7U) != 0) continue;
+      if (p.frame_corrupted(slot)) continue;
       const std::uint8_t addr = tl::kDownlinkOrder[slot];
       if (rec.has(addr) && rec.values[addr] == p.counts[addr]) ++recovered;
     }
   }
   for (const RawPack& p : a.packs) {
-    for (std::uint8_t slot = 0; slot < tl::kPackFrames; ++slot) untouched += ((p.corrupted_mask >> (3 * slot)) & 7U) == 0;
+    for (std::uint8_t slot = 0; slot < tl::kPackFrames; ++slot) untouched += p.frame_corrupted(slot) ? 0 : 1;
   }
   RecordProperty("untouched_frames_recovered", std::to_string(static_cast<double>(recovered) / static_cast<double>(untouched)));
   EXPECT_GE(static_cast<double>(recovered), 0.99 * static_cast<double>(untouched));
@@ -308,6 +308,7 @@ TEST(RawStream, FlyWritesRawBinOnlyWhenAskedAndAtomically) {
   EXPECT_NE(summary_on.find("\"telemetry\""), std::string::npos);
   EXPECT_NE(summary_on.find("\"packs\": " + std::to_string(c.packs)), std::string::npos) << summary_on;
   EXPECT_LT(summary_on.find("\"telemetry\""), summary_on.find("\"performance\""));
+  EXPECT_EQ(summary_on.find("downlink_check"), std::string::npos);  // the thesis format: the summary as before
   EXPECT_EQ(slurp(dir / "off" / "summary.json").find("\"telemetry\""), std::string::npos);
   for (const auto& e : std::filesystem::directory_iterator(dir / "on")) {
     EXPECT_EQ(e.path().string().find(".part-"), std::string::npos) << e.path();
@@ -346,6 +347,45 @@ TEST(RawStream, ScenarioKeysAreReadAndChecked) {
   EXPECT_THROW(load_scenario_string(base + "telemetry: {raw_bin: 3}\n", "t.yaml"), io::InputError);
   EXPECT_THROW(load_scenario_string(base + "telemetry: {raw: true}\n", "t.yaml"), io::InputError);
   EXPECT_FALSE(default_scenario().telemetry.raw_bin);
+  // The frame format: the thesis's unless the scenario asks for the check.
+  EXPECT_EQ(c.downlink_check, tl::DownlinkCheck::kNone);
+  EXPECT_EQ(raw_stream_config(load_scenario_string(base + "telemetry: {downlink_check: crc7}\n", "t.yaml")).downlink_check,
+            tl::DownlinkCheck::kCrc7);
+  try {
+    (void)load_scenario_string(base + "telemetry:\n  downlink_check: crc8\n", "t.yaml");
+    ADD_FAILURE() << "crc8 accepted";
+  } catch (const io::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("t.yaml:6"), std::string::npos) << what;
+    EXPECT_NE(what.find("telemetry.downlink_check"), std::string::npos) << what;
+    EXPECT_NE(what.find("none, crc7"), std::string::npos) << what;
+  }
+}
+
+TEST(RawStream, TheCheckedFormatCarriesTheSameCountsInEightyBytesAPack) {
+  Scenario s = short_flight(10.0);
+  const Recorded thesis = fly_raw(s);
+  s.telemetry.downlink_check = "crc7";
+  const Recorded checked = fly_raw(s);
+  ASSERT_EQ(checked.packs.size(), thesis.packs.size());
+  EXPECT_EQ(checked.bytes.size(), 80 * checked.packs.size());
+  for (std::size_t k = 0; k < checked.packs.size(); ++k) {
+    // The format changes no value: the counts are the thesis stream's, the bytes its frames and checks.
+    ASSERT_EQ(checked.packs[k].counts, thesis.packs[k].counts) << k;
+    for (std::size_t f = 0; f < tl::kPackFrames; ++f) {
+      const std::uint8_t* t = thesis.bytes.data() + 60 * k + 3 * f;
+      const std::uint8_t* c = checked.bytes.data() + 80 * k + 4 * f;
+      ASSERT_TRUE(std::equal(t, t + 3, c)) << k << " " << f;
+      ASSERT_EQ(c[3], tl::frame_check(t[0], t[1], t[2])) << k << " " << f;
+    }
+  }
+  const tl::DecodedLog log = tl::decode_bytes(checked.bytes, tl::PackConfig{100.8065, true, tl::DownlinkCheck::kCrc7});
+  ASSERT_EQ(log.records.size(), checked.packs.size());
+  for (const tl::PackRecord& r : log.records) {
+    ASSERT_TRUE(r.complete());
+    EXPECT_EQ(r.values, checked.packs[r.pack_index].counts);
+  }
+  EXPECT_EQ(log.stats.decoder.errors(), 0u);
 }
 
 TEST(RawStream, IrTypeFollowsTheSimulatedChannelsRange) {

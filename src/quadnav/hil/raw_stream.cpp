@@ -12,6 +12,7 @@
 #include "quadnav/sensors/ir_range.hpp"
 #include "quadnav/sensors/random.hpp"
 #include "quadnav/telemetry/pack_assembler.hpp"
+#include "quadnav/telemetry/raw_log.hpp"
 
 namespace quadnav::hil {
 namespace {
@@ -42,6 +43,10 @@ calibration::IrType ir_type_of(const sensors::IrChannel& channel) {
 
 RawStreamConfig raw_stream_config(const sim::Scenario& scenario) {
   RawStreamConfig c;
+  const auto check = telemetry::downlink_check_from_name(scenario.telemetry.downlink_check);
+  // The scenario reader accepts only these names; anything else is a bug, not bad input.
+  if (!check) throw std::logic_error("telemetry.downlink_check: unknown format '" + scenario.telemetry.downlink_check + "'");
+  c.downlink_check = *check;
   c.byte_error_rate = scenario.telemetry.byte_error_rate;
   c.interference.p_start = scenario.telemetry.ir_interference_p;
   c.interference.p_continue = scenario.telemetry.ir_interference_p;
@@ -207,25 +212,26 @@ void RawStream::send_pack() {
     if (on_rail(a, p.counts[a])) ++counters_.clipped_values;
   }
   std::uint8_t bad = 0;
-  const telemetry::EncodeStatus st = telemetry::encode_pack(p.counts.data(), p.bytes.data(), &bad);
+  p.size = telemetry::pack_bytes(config_.downlink_check);
+  const telemetry::EncodeStatus st = telemetry::encode_pack(p.counts.data(), config_.downlink_check, p.bytes.data(), &bad);
   if (st != telemetry::EncodeStatus::kOk) {
     // Every held value comes from a clipping conversion: this is a bug, not bad input.
     throw std::logic_error("raw stream: value of address " + std::to_string(bad) + " outside its format");
   }
   if (config_.byte_error_rate > 0.0) {
-    for (std::size_t i = 0; i < p.bytes.size(); ++i) {
+    for (std::size_t i = 0; i < p.size; ++i) {
       if (math::uniform01(damage_gen_) >= config_.byte_error_rate) continue;
       // Uniform over the 255 other values.
       const auto shift = static_cast<unsigned>(std::floor(math::uniform01(damage_gen_) * 255.0)) + 1U;
       p.bytes[i] = static_cast<std::uint8_t>((p.bytes[i] + shift) & 0xFFU);
-      p.corrupted_mask |= std::uint64_t{1} << i;
+      p.corrupted.set(i);
       ++counters_.corrupted_bytes;
     }
   }
   ++counters_.packs;
-  counters_.bytes += p.bytes.size();
+  counters_.bytes += p.size;
   ++next_pack_;
-  if (sink_) sink_(std::span<const std::uint8_t>(p.bytes.data(), p.bytes.size()));
+  if (sink_) sink_(p.sent());
   if (observer_) observer_(p);
 }
 
@@ -245,6 +251,10 @@ void RawBinRecorder::add_to_summary(io::JsonObject& summary) const {
   const RawStreamCounters& c = stream_.counters();
   io::JsonObject t;
   t.add("downlink_rate_hz", stream_.config().downlink_rate_hz);
+  // Only for the checked format, so that a thesis-format flight's summary is unchanged.
+  if (stream_.config().downlink_check != telemetry::DownlinkCheck::kNone) {
+    t.add("downlink_check", telemetry::downlink_check_name(stream_.config().downlink_check));
+  }
   t.add("packs", static_cast<unsigned long long>(c.packs));
   t.add("bytes", static_cast<unsigned long long>(c.bytes));
   t.add("byte_error_rate", stream_.config().byte_error_rate);

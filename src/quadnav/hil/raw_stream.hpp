@@ -18,7 +18,8 @@
 //   RC                    throttle u = mean commanded motor voltage / u_max; roll and pitch sticks
 //                         the commanded angles over the tilt limit; yaw stick neutral
 //
-// then encoded (telemetry::encode_pack) and, optionally, damaged: each byte is replaced by a
+// then encoded (telemetry::encode_pack, in the thesis format or with a CRC-7 a frame:
+// downlink_check) and, optionally, damaged: each byte is replaced by a
 // different random byte with probability byte_error_rate. Deterministic: the same seed gives the
 // same bytes.
 //
@@ -27,6 +28,7 @@
 // (raw_bin_recorder()), so that sim does not depend on calibration and telemetry.
 
 #include <array>
+#include <bitset>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -51,6 +53,8 @@ namespace quadnav::hil {
 
 struct RawStreamConfig {
   double downlink_rate_hz{100.8065};  // 8-1, table 8-2 caption
+  // The frame format: the thesis's (8-1, the default) or a CRC-7 check byte a frame.
+  telemetry::DownlinkCheck downlink_check{telemetry::DownlinkCheck::kNone};
   // Probability that a byte is replaced by a different random byte (positions are kept).
   double byte_error_rate{0.0};
   // App. C: zeros, scale factors, IR curves (ir.channel_type: the curve of each IR address),
@@ -70,7 +74,7 @@ calibration::IrType ir_type_of(const sensors::IrChannel& channel);
 
 /// The stream of a scenario: App. C calibration with each IR address's curve the type of that
 /// sensor's (far) channel, ir.downward_pair false (ir_z2 carries the upward sensor Z2), the
-/// telemetry keys of the scenario (byte_error_rate, ir_interference_p), battery and throttle
+/// telemetry keys of the scenario (downlink_check, byte_error_rate, ir_interference_p), battery and throttle
 /// scaling from the vehicle (u_max), sticks from the controller's tilt limit.
 RawStreamConfig raw_stream_config(const sim::Scenario& scenario);
 
@@ -82,9 +86,20 @@ struct RawPack {
   std::uint64_t index{0};
   std::int64_t time_us{0};  // round(index 1e6 / downlink_rate_hz), the decoder's pack time
   std::array<std::int32_t, telemetry::kAddressCount> counts{};  // encoded values, by address
-  std::array<std::uint8_t, telemetry::kPackBytes> bytes{};      // as sent, after any damage
-  std::uint64_t corrupted_mask{0};  // bit i: bytes[i] was replaced
+  std::array<std::uint8_t, telemetry::kMaxPackBytes> bytes{};   // as sent, after any damage: size of them
+  std::uint8_t size{telemetry::kPackBytes};                     // pack_bytes(downlink_check): 60 or 80
+  std::bitset<telemetry::kMaxPackBytes> corrupted;              // bit i: bytes[i] was replaced
   std::uint8_t ir_interfered_mask{0};  // bit k: IR channel k's held update is an interfered one
+
+  std::span<const std::uint8_t> sent() const { return {bytes.data(), size}; }
+  /// Whether any byte of the frame in `slot` (of kDownlinkOrder) was replaced.
+  bool frame_corrupted(std::uint8_t slot) const {
+    const std::size_t f = size / telemetry::kPackFrames;
+    for (std::size_t i = slot * f; i < (slot + 1U) * f; ++i) {
+      if (corrupted[i]) return true;
+    }
+    return false;
+  }
 };
 
 struct RawStreamCounters {

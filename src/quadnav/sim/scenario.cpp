@@ -381,6 +381,7 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
     t->read_bool("raw_bin", s.telemetry.raw_bin);
     t->read_double("byte_error_rate", s.telemetry.byte_error_rate, Range::between(0.0, 1.0));
     t->read_double("ir_interference_p", s.telemetry.ir_interference_p, Range::between(0.0, 1.0));
+    t->read_choice("downlink_check", s.telemetry.downlink_check, {"none", "crc7"});
   }
   {
     std::string fly_on = s.fly_on == FlyOn::kTruth ? "truth" : "estimate";

@@ -35,6 +35,10 @@ struct TelemetryOptions {
   bool raw_bin{false};             // write the downlink byte stream (8-1) to DIR/raw.bin
   double byte_error_rate{0.0};     // [0, 1]: each byte replaced by another with this probability
   double ir_interference_p{0.1};   // [0, 1]: chance an IR update sees another beam (5-4-1)
+  // The frame format, by its name: "none" (the thesis's 8-1 frame) or "crc7" (a CRC-7 check byte a
+  // frame, docs/telemetry.md). A name, not telemetry::DownlinkCheck: sim does not depend on
+  // telemetry; hil maps it (raw_stream_config).
+  std::string downlink_check{"none"};
 };
 
 struct Rates {
