@@ -13,76 +13,27 @@
 // <cycles, decimal>" with the cycles of: one filter step (roll), tilt-compensated yaw,
 // small-angle yaw, one controller step with mixing, and the whole 381-Hz slot (both filters,
 // yaw, controller, mixing). Configuration 0 is the thesis's, 1 has every option on.
+//
+// The downlink (telemetry/downlink_encoder.hpp, 8-1, Table 8-2): per record one pair of frames
+// (the work of one main-loop iteration without the slot; pair i % 10) of a pack made from the
+// record, in the thesis format and with the CRC-7 check byte: "D <index> <pair> <checked pair>"
+// in hex, and every 10th record the whole checked pack "P <index> <80 bytes>"; on the AVR
+// "E <index> <cycles: pair, checked pair, pack, checked pack>".
 #include <stdint.h>
 
 #include "quadnav/onboard/flight_slot.hpp"
 #include "quadnav/onboard/rom.hpp"
+#include "quadnav/telemetry/downlink_encoder.hpp"
 
 #include "bench_input.inc"
-
-#if defined(__AVR__)
-#include <avr/interrupt.h>
-#include <avr/io.h>
-#include <avr/sleep.h>
-#else
-#include <stdio.h>
-#endif
+#include "bench_io.hpp"
 
 namespace {
 
 using namespace quadnav::onboard;
+using namespace bench_io;
 
 constexpr uint16_t kStressRecords = 1000;
-
-#if defined(__AVR__)
-void platform_init() {
-  UCSR0A = static_cast<uint8_t>(1u << U2X0);  // 2 Mbaud at 16 MHz: keeps simulated time short
-  UBRR0 = 0;
-  UCSR0B = static_cast<uint8_t>(1u << TXEN0);
-  UCSR0C = static_cast<uint8_t>(3u << UCSZ00);
-  TCCR1A = 0;
-  TCCR1B = static_cast<uint8_t>(1u << CS10);  // Timer1 at clk/1: one count per CPU cycle
-}
-void out_char(char c) {
-  while ((UCSR0A & (1u << UDRE0)) == 0) {
-  }
-  UDR0 = static_cast<uint8_t>(c);
-}
-inline uint16_t cycles_now() { return TCNT1; }
-[[noreturn]] void platform_halt() {
-  while ((UCSR0A & (1u << TXC0)) == 0) {  // let the last byte leave
-  }
-  cli();
-  sleep_enable();
-  for (;;) sleep_cpu();  // simavr ends the run: sleeping with interrupts off
-}
-#else
-void platform_init() {}
-void out_char(char c) { putchar(c); }
-inline uint16_t cycles_now() { return 0; }
-void platform_halt() { fflush(stdout); }
-#endif
-
-void out_hex(uint32_t v, uint8_t digits) {
-  static const char kHex[] = "0123456789abcdef";
-  out_char(' ');
-  for (int8_t i = static_cast<int8_t>(digits - 1); i >= 0; --i) {
-    out_char(kHex[(v >> (4 * i)) & 0xFu]);
-  }
-}
-void out_i32(int32_t v) { out_hex(static_cast<uint32_t>(v), 8); }
-void out_i16(int16_t v) { out_hex(static_cast<uint16_t>(v), 4); }
-void out_u16(uint16_t v) { out_hex(v, 4); }
-[[gnu::unused]] void out_dec(uint16_t v) {  // cycles: AVR only
-  char digits[5];
-  uint8_t n = 0;
-  do {
-    digits[n++] = static_cast<char>('0' + v % 10u);
-    v = static_cast<uint16_t>(v / 10u);
-  } while (v != 0);
-  out_char(' ');
-  while (n != 0) out_char(digits[--n]);
-}
 
 uint32_t g_rng = 2463534242u;
 uint32_t next_random() {  // xorshift32
@@ -149,6 +100,46 @@ void recorded_input(uint16_t i, SlotInput& in) {
   in.command.rc.roll_ticks = rom_read_u16(r + 10);
   in.command.rc.pitch_ticks = rom_read_u16(r + 11);
   in.command.rc.yaw_ticks = rom_read_u16(r + 12);
+}
+
+// The pack a record's downlink would carry: the slot's own inputs where it has them, the other
+// addresses (acc_z, IR, battery) from a second xorshift stream, so that the slot's stress
+// sequence is unchanged. Every third record of the stress half puts each address on a rail.
+uint32_t g_downlink_rng = 88675123u;
+uint16_t downlink_random() {
+  g_downlink_rng ^= g_downlink_rng << 13;
+  g_downlink_rng ^= g_downlink_rng >> 17;
+  g_downlink_rng ^= g_downlink_rng << 5;
+  return static_cast<uint16_t>(g_downlink_rng >> 8);
+}
+void downlink_values(uint16_t i, bool stress, const SlotInput& in, int32_t values[quadnav::telemetry::kAddressCount]) {
+  using namespace quadnav::telemetry;
+  for (uint8_t a = 0; a < kAddressCount; ++a) {
+    const DataFormat f = address_format(a);
+    const uint16_t r = downlink_random();
+    if (stress && i % 3 == 1) {
+      values[a] = (r & 1u) != 0 ? format_max(f) : format_min(f);
+    } else if (f == DataFormat::kUnsigned10) {
+      values[a] = static_cast<int32_t>(r & 0x3FFu);
+    } else if (f == DataFormat::kSigned16) {
+      values[a] = static_cast<int32_t>(static_cast<int16_t>(r));
+    } else {
+      values[a] = static_cast<int32_t>(r);
+    }
+  }
+  if (stress && i % 3 == 1) return;
+  values[kAccX] = in.acc_x;
+  values[kAccY] = in.acc_y;
+  values[kMagX] = in.mag_x;
+  values[kMagY] = in.mag_y;
+  values[kMagZ] = in.mag_z;
+  values[kGyroX] = in.gyro_x;
+  values[kGyroY] = in.gyro_y;
+  values[kGyroZ] = in.gyro_z;
+  values[kRcThrottle] = in.command.rc.throttle_ticks;
+  values[kRcRoll] = in.command.rc.roll_ticks;
+  values[kRcPitch] = in.command.rc.pitch_ticks;
+  values[kRcYaw] = in.command.rc.yaw_ticks;
 }
 
 FlightParams g_params;
@@ -244,6 +235,55 @@ int main() {
     out_i16(yaw_small);
     for (uint8_t m = 0; m < 4; ++m) out_u16(ctrl_out.motor_pwm[m]);
     out_char('\n');
+
+    // The downlink: one pair in each format, and the whole pack.
+    using quadnav::telemetry::DownlinkCheck;
+    int32_t values[quadnav::telemetry::kAddressCount];
+    downlink_values(i, stress, in, values);
+    const uint8_t first_slot = static_cast<uint8_t>(2u * (i % 10u));
+    uint8_t pair[2 * quadnav::telemetry::kFrameBytes];
+    uint8_t pair_checked[2 * quadnav::telemetry::kMaxFrameBytes];
+    uint8_t pack[quadnav::telemetry::kPackBytes];
+    uint8_t pack_checked[quadnav::telemetry::kMaxPackBytes];
+    t0 = cycles_now();
+    const uint8_t n_pair = quadnav::telemetry::encode_pair(values, first_slot, DownlinkCheck::kNone, pair);
+    const uint16_t c_pair = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+    t0 = cycles_now();
+    const uint8_t n_checked = quadnav::telemetry::encode_pair(values, first_slot, DownlinkCheck::kCrc7, pair_checked);
+    const uint16_t c_pair_checked = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+    t0 = cycles_now();
+    (void)quadnav::telemetry::encode_pack(values, DownlinkCheck::kNone, pack);
+    const uint16_t c_pack = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+    t0 = cycles_now();
+    (void)quadnav::telemetry::encode_pack(values, DownlinkCheck::kCrc7, pack_checked);
+    const uint16_t c_pack_checked = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+    out_char('D');
+    out_u16(i);
+    for (uint8_t b = 0; b < n_pair; ++b) out_hex(pair[b], 2);
+    out_char(' ');
+    out_char('|');
+    for (uint8_t b = 0; b < n_checked; ++b) out_hex(pair_checked[b], 2);
+    out_char('\n');
+    if (i % 10u == 0) {
+      out_char('P');
+      out_u16(i);
+      for (uint8_t b = 0; b < quadnav::telemetry::kMaxPackBytes; ++b) out_hex(pack_checked[b], 2);
+      out_char('\n');
+    }
+#if defined(__AVR__)
+    out_char('E');
+    out_u16(i);
+    out_dec(c_pair);
+    out_dec(c_pair_checked);
+    out_dec(c_pack);
+    out_dec(c_pack_checked);
+    out_char('\n');
+#else
+    (void)c_pair;
+    (void)c_pair_checked;
+    (void)c_pack;
+    (void)c_pack_checked;
+#endif
 #if defined(__AVR__)
     out_char('C');
     out_u16(i);
