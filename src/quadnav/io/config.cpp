@@ -1,48 +1,103 @@
 #include "quadnav/io/config.hpp"
 
 #include <cmath>
-#include <fstream>
+#include <map>
 #include <sstream>
 
 #include "quadnav/io/error.hpp"
+#include "quadnav/io/input_file.hpp"
 
 namespace quadnav::io {
 namespace {
 
+// An infinite end of a range stands for limits::kMaxMagnitude (for finite values).
+double effective_min(const Range& r) { return std::isinf(r.min) ? -limits::kMaxMagnitude : r.min; }
+double effective_max(const Range& r) { return std::isinf(r.max) ? limits::kMaxMagnitude : r.max; }
+
 std::string describe_range(const Range& r) {
   std::ostringstream s;
-  s << (r.min_exclusive ? "(" : "[") << r.min << ", " << r.max << (r.max_exclusive ? ")" : "]");
+  s << (r.min_exclusive ? "(" : "[") << effective_min(r) << ", " << effective_max(r) << (r.max_exclusive ? ")" : "]");
+  if (r.allow_infinity && std::isinf(r.max)) s << " or .inf";
+  if (r.allow_infinity && std::isinf(r.min)) s << " or -.inf";
   return s.str();
 }
 
 bool in_range(double v, const Range& r) {
-  if (r.min_exclusive ? !(v > r.min) : !(v >= r.min)) return false;
-  if (r.max_exclusive ? !(v < r.max) : !(v <= r.max)) return false;
+  if (std::isinf(v)) return r.allow_infinity && (v > 0 ? std::isinf(r.max) && r.max > 0 : std::isinf(r.min) && r.min < 0);
+  const double lo = effective_min(r), hi = effective_max(r);
+  if (r.min_exclusive ? !(v > lo) : !(v >= lo)) return false;
+  if (r.max_exclusive ? !(v < hi) : !(v <= hi)) return false;
   return true;
+}
+
+std::size_t mark_line(const YAML::Node& n) {
+  const YAML::Mark m = n.Mark();
+  return m.is_null() ? 0 : static_cast<std::size_t>(m.line) + 1;
+}
+
+// Nodes a file may expand to. An alias is the node it names, so "billion laughs" (anchors of
+// anchors) expands exponentially while the text stays small; the walks over the tree stop here.
+constexpr std::size_t kMaxNodes = 1'000'000;
+
+// yaml-cpp keeps both entries of a duplicated key and every lookup finds the first: the second
+// would be silently ignored. A duplicate is an error at its own line.
+void check_duplicate_keys(const YAML::Node& n, const std::string& path, const std::string& file, std::size_t& budget) {
+  if (budget == 0) {
+    throw InputError(file, mark_line(n), path,
+                     "more than " + std::to_string(kMaxNodes) + " YAML nodes (anchors and aliases expanding?)");
+  }
+  --budget;
+  if (n.IsMap()) {
+    std::map<std::string, std::size_t> seen;  // key -> line
+    for (const auto& kv : n) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string("?");
+      const std::string full = path.empty() ? key : path + "." + key;
+      const std::size_t line = mark_line(kv.first);
+      if (kv.first.IsScalar()) {
+        const auto [it, inserted] = seen.emplace(key, line);
+        if (!inserted) {
+          throw InputError(file, line, full, "duplicate key (first given at line " + std::to_string(it->second) + ")");
+        }
+      }
+      check_duplicate_keys(kv.second, full, file, budget);
+    }
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      check_duplicate_keys(n[i], path + "[" + std::to_string(i) + "]", file, budget);
+    }
+  }
 }
 
 }  // namespace
 
 ConfigNode ConfigNode::load_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, 0, "", "cannot open the file");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return load_string(buf.str(), path);
+  return load_string(read_input_file(path, kYamlLimits), path);
 }
 
 ConfigNode ConfigNode::load_string(const std::string& text, const std::string& source_name) {
   auto state = std::make_shared<State>();
   state->file = source_name;
-  YAML::Node root;
+  if (text.size() > kYamlLimits.max_bytes) {
+    throw InputError(source_name, 0, "", "larger than " + describe_bytes(kYamlLimits.max_bytes) + ", the limit for a YAML file");
+  }
+  std::vector<YAML::Node> documents;
   try {
-    root = YAML::Load(text);
+    documents = YAML::LoadAll(text);
   } catch (const YAML::Exception& e) {
     throw InputError(source_name, e.mark.is_null() ? 0 : static_cast<std::size_t>(e.mark.line) + 1, "",
                      "YAML syntax error: " + e.msg);
   }
-  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  // yaml-cpp would read the first document and drop the rest without a word.
+  if (documents.size() > 1) {
+    throw InputError(source_name, mark_line(documents[1]), "",
+                     "a second YAML document (after '---'): a quadnav file holds one; remove the '---' line or "
+                     "split the file");
+  }
+  YAML::Node root = documents.empty() ? YAML::Node() : documents.front();
+  if (!root.IsDefined() || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   if (!root.IsMap()) throw InputError(source_name, 1, "", "the top level must be a map of keys");
+  std::size_t budget = kMaxNodes;
+  check_duplicate_keys(root, "", source_name, budget);
   return ConfigNode(root, "", state);
 }
 

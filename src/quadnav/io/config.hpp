@@ -19,7 +19,33 @@
 
 namespace quadnav::io {
 
-/// Closed interval a value must lie in; open ends via the exclusive flags.
+/// Limits of the numbers in quadnav's files (docs/configuration.md, "Limits"), one place per kind
+/// of quantity, so that a finite but absurd value (a 1e308 variance or room, a 1e-300 Hz rate)
+/// stops at the edge with its file, line and key and never reaches an Eigen call or an llround.
+namespace limits {
+/// No number of any config is meaningful beyond this magnitude; an open (infinite) end of a Range
+/// stands for it. A product of two such values (1e18) is far from overflow, and 1e9 s as
+/// microseconds (1e15) is far inside an integer time's 2^63.
+inline constexpr double kMaxMagnitude = 1e9;
+/// Sample, update and loop rates: one sample per 1000 s up to one per microsecond (the time step).
+inline constexpr double kMinRate_hz = 1e-3;
+inline constexpr double kMaxRate_hz = 1e6;
+/// Each side of the room (5-9): 1 cm to 10 km.
+inline constexpr double kMinRoom_m = 0.01;
+inline constexpr double kMaxRoom_m = 1e4;
+/// A noise variance in any unit ((rad/s)^2, (m/s^2)^2, m^2, ...): a sigma of 1000 units is
+/// already "do not trust this at all"; beyond it the filters' covariances lose every digit.
+inline constexpr double kMaxVariance = 1e6;
+inline constexpr double kMaxSigma = 1e3;  // sqrt(kMaxVariance), for keys given as a sigma
+/// Inclination of the earth's field wherever a heading is taken from it: at +-90 deg the field
+/// has no horizontal component and the magnetometer gives no heading (the filters' yaw_from_mag).
+inline constexpr double kMaxInclination_deg = 89.9;
+/// Spacing of evaluated points along a flight (observability): at least 1 ms (10x the log rate).
+inline constexpr double kMinSpacing_s = 1e-3;
+}  // namespace limits
+
+/// Closed interval a value must lie in; open ends via the exclusive flags. An infinite end means
+/// limits::kMaxMagnitude for finite values (infinity itself is accepted only with allow_infinity).
 struct Range {
   double min{-std::numeric_limits<double>::infinity()};
   double max{std::numeric_limits<double>::infinity()};
@@ -34,6 +60,13 @@ struct Range {
   static Range non_negative_or_inf() {
     return {0.0, std::numeric_limits<double>::infinity(), false, false, true};
   }
+  // The kinds of quantity that several files give (limits above).
+  static Range rate_hz() { return between(limits::kMinRate_hz, limits::kMaxRate_hz); }
+  static Range room_m() { return between(limits::kMinRoom_m, limits::kMaxRoom_m); }
+  static Range variance() { return between(0.0, limits::kMaxVariance); }
+  static Range positive_variance() { return {0.0, limits::kMaxVariance, true, false, false}; }
+  static Range sigma() { return between(0.0, limits::kMaxSigma); }
+  static Range spacing_s() { return between(limits::kMinSpacing_s, limits::kMaxMagnitude); }
 };
 
 class ConfigNode {

@@ -2,13 +2,13 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <set>
 #include <sstream>
 #include <string_view>
 
 #include "quadnav/io/error.hpp"
+#include "quadnav/io/input_file.hpp"
 
 namespace quadnav::io {
 namespace {
@@ -102,12 +102,6 @@ CsvTable parse_csv(const std::string& text, const std::string& name) {
   return t;
 }
 
-CsvTable read_csv(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "", "cannot open the file");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return parse_csv(buf.str(), path);
-}
+CsvTable read_csv(const std::string& path) { return parse_csv(read_input_file(path, kCsvLimits), path); }
 
 }  // namespace quadnav::io

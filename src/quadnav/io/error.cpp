@@ -18,6 +18,12 @@ std::string compose(const std::string& file, std::size_t line, const std::string
   return s.str();
 }
 
+std::string compose_internal(const char* source_file, int source_line, const char* condition, const std::string& what) {
+  std::ostringstream s;
+  s << what << " (" << source_file << ':' << source_line << ": " << condition << " failed)";
+  return s.str();
+}
+
 }  // namespace
 
 InputError::InputError(std::string file, std::size_t line, std::string key, const std::string& what)
@@ -25,5 +31,8 @@ InputError::InputError(std::string file, std::size_t line, std::string key, cons
       file_(std::move(file)),
       line_(line),
       key_(std::move(key)) {}
+
+InternalError::InternalError(const char* source_file, int source_line, const char* condition, const std::string& what)
+    : std::logic_error(compose_internal(source_file, source_line, condition, what)) {}
 
 }  // namespace quadnav::io
