@@ -4,7 +4,8 @@
 //  - the table: every kept row has one cell per column, each finite or NaN (empty); kept and
 //    skipped lines are distinct, rising and inside the text;
 //  - the log: times strictly rise and are the row's t_s in whole microseconds; every value is
-//    finite; each row points at a kept table line; counts add up.
+//    finite and inside records::SensorValueLimits; each row points at a kept table line; counts
+//    add up.
 
 #include <algorithm>
 #include <cmath>
@@ -47,8 +48,8 @@ void check_table(const CsvTable& t, const std::string& text) {
 void check_log(const SensorLog& log, const CsvTable& t) {
   QUADNAV_FUZZ_CHECK(!log.rows.empty());
   QUADNAV_FUZZ_CHECK(log.skipped_unparsable == t.skipped.size());
-  QUADNAV_FUZZ_CHECK(log.skipped.size() == log.skipped_unparsable + log.skipped_time);
-  QUADNAV_FUZZ_CHECK(log.rows.size() + log.skipped_time == t.rows.size());
+  QUADNAV_FUZZ_CHECK(log.skipped.size() == log.skipped_unparsable + log.skipped_time + log.skipped_out_of_range);
+  QUADNAV_FUZZ_CHECK(log.rows.size() + log.skipped_time + log.skipped_out_of_range == t.rows.size());
   const std::size_t tcol = *t.column("t_s");
   std::size_t k = 0;  // index into the table's kept rows
   bool any_gyro = false;
@@ -62,16 +63,17 @@ void check_log(const SensorLog& log, const CsvTable& t) {
     // The time is the row's t_s, to the microsecond (and relative rounding of huge values).
     const double back_s = static_cast<double>(r.time_us) * 1e-6;
     QUADNAV_FUZZ_CHECK(std::abs(back_s - t_s) <= 0.5e-6 + 1e-15 * t_s);
+    using Limits = quadnav::records::SensorValueLimits;
     if (r.gyro_rad_s) {
       any_gyro = true;
-      QUADNAV_FUZZ_CHECK(r.gyro_rad_s->allFinite());
+      QUADNAV_FUZZ_CHECK(r.gyro_rad_s->allFinite() && r.gyro_rad_s->cwiseAbs().maxCoeff() <= Limits::kGyro_rad_s);
     }
-    if (r.acc_m_s2) QUADNAV_FUZZ_CHECK(r.acc_m_s2->allFinite());
-    if (r.mag) QUADNAV_FUZZ_CHECK(r.mag->allFinite());
+    if (r.acc_m_s2) QUADNAV_FUZZ_CHECK(r.acc_m_s2->allFinite() && r.acc_m_s2->cwiseAbs().maxCoeff() <= Limits::kAcc_m_s2);
+    if (r.mag) QUADNAV_FUZZ_CHECK(r.mag->allFinite() && r.mag->cwiseAbs().maxCoeff() <= Limits::kMag);
     for (std::size_t c = 0; c < r.ir_m.size(); ++c) {
       if (r.ir_m[c]) {
         QUADNAV_FUZZ_CHECK(log.columns.ir[c]);
-        QUADNAV_FUZZ_CHECK(std::isfinite(*r.ir_m[c]));
+        QUADNAV_FUZZ_CHECK(std::isfinite(*r.ir_m[c]) && std::abs(*r.ir_m[c]) <= Limits::kIr_m);
       }
     }
   }

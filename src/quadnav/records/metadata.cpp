@@ -8,6 +8,7 @@
 
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/error.hpp"
+#include "quadnav/io/input_file.hpp"
 #include "quadnav/io/output.hpp"
 
 namespace quadnav::records {
@@ -65,7 +66,7 @@ std::string angle(double rad) { return num(rad) + "   # = " + num(std::round(rad
 void read_triad(const ConfigNode& n, TriadMetadata& t, LogMetadata& m) {
   double v = 0.0;
   if (n.has("rate_hz")) {
-    n.read_double("rate_hz", v, Range::positive());
+    n.read_double("rate_hz", v, Range::rate_hz());
     t.rate_hz = v;
     remember(m, n, "rate_hz");
   }
@@ -146,9 +147,9 @@ LogMetadata parse_metadata(const std::string& yaml, const std::string& source_na
   }
   if (const auto r = root.optional_child("room")) {
     math::Room room;
-    room.x_room_m = r->require_double("x_room_m", Range::between(0.01, 1e4));
-    room.y_room_m = r->require_double("y_room_m", Range::between(0.01, 1e4));
-    room.z_room_m = r->require_double("z_room_m", Range::between(0.01, 1e4));
+    room.x_room_m = r->require_double("x_room_m", Range::room_m());
+    room.y_room_m = r->require_double("y_room_m", Range::room_m());
+    room.z_room_m = r->require_double("z_room_m", Range::room_m());
     room.psi_room_rad = read_angle(*r, "psi_room", 360.0, m).value_or(0.0);
     for (const char* k : {"x_room_m", "y_room_m", "z_room_m"}) remember(m, *r, k);
     m.room = room;
@@ -160,7 +161,7 @@ LogMetadata parse_metadata(const std::string& yaml, const std::string& source_na
     g->read_bool("normalised", mag.normalised);
     double v = 0.0;
     if (g->has("rate_hz")) {
-      g->read_double("rate_hz", v, Range::positive());
+      g->read_double("rate_hz", v, Range::rate_hz());
       mag.rate_hz = v;
     }
     if (g->has("reference_ned")) {
@@ -168,10 +169,13 @@ LogMetadata parse_metadata(const std::string& yaml, const std::string& source_na
       g->read_vector("reference_ned", ref, 3, Range::between(-1e6, 1e6));
       const Eigen::Vector3d r(ref[0], ref[1], ref[2]);
       if (!(r.norm() > 0.0)) g->fail("reference_ned", "must not be zero");
+      if (!(std::hypot(r.x(), r.y()) >= 1e-6 * r.norm())) {
+        g->fail("reference_ned", "has no horizontal component: the magnetometer would give no heading");
+      }
       // A unit vector as written reads back bit for bit; anything else is normalised.
       mag.reference_ned = std::abs(r.norm() - 1.0) <= 1e-12 ? r : Eigen::Vector3d(r.normalized());
     }
-    mag.inclination_rad = read_angle(*g, "inclination", 90.0, m);
+    mag.inclination_rad = read_angle(*g, "inclination", io::limits::kMaxInclination_deg, m);
     mag.declination_rad = read_angle(*g, "declination", 180.0, m);
     if (mag.inclination_rad.has_value() != mag.declination_rad.has_value()) {
       g->fail(mag.inclination_rad ? "declination_rad" : "inclination_rad", "inclination and declination go together");
@@ -192,13 +196,13 @@ LogMetadata parse_metadata(const std::string& yaml, const std::string& source_na
       d.min_range_m = s->require_double("min_range_m", Range::non_negative());
       d.max_range_m = s->require_double("max_range_m", Range::positive());
       if (!(d.min_range_m < d.max_range_m)) s->fail("max_range_m", "must be greater than min_range_m");
-      d.rate_hz = s->require_double("rate_hz", Range::between(1e-3, 1e6));
+      d.rate_hz = s->require_double("rate_hz", Range::rate_hz());
       double off[3] = {0, 0, 0};
       s->read_vector("offset_body_m", off, 3, Range::between(-10.0, 10.0));
       d.offset_body_m = Eigen::Vector3d(off[0], off[1], off[2]);
       if (s->has("noise_sigma_m")) {
         double sigma = 0.0;
-        s->read_double("noise_sigma_m", sigma, Range::non_negative());
+        s->read_double("noise_sigma_m", sigma, Range::sigma());
         d.noise_sigma_m = sigma;
       }
       for (const char* k : {"type", "min_range_m", "max_range_m", "rate_hz", "offset_body_m"}) remember(m, *s, k);
@@ -209,13 +213,7 @@ LogMetadata parse_metadata(const std::string& yaml, const std::string& source_na
   return m;
 }
 
-LogMetadata read_metadata(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw io::InputError(path, 0, "", "cannot read the log's metadata file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_metadata(ss.str(), path);
-}
+LogMetadata read_metadata(const std::string& path) { return parse_metadata(io::read_input_file(path, io::kYamlLimits), path); }
 
 std::optional<LogMetadata> find_metadata(const std::string& log_file) {
   const std::string path = metadata_path_for(log_file);

@@ -57,6 +57,16 @@ ReferenceLog read_reference_log(const std::string& path) {
       log.skipped.push_back({t.row_lines[k], bad});
       continue;
     }
+    std::optional<std::size_t> beyond;
+    for (const auto* cols : {&pos, &vel, &eul, &rate, &vned, &gb, &ab}) {
+      if (!beyond) beyond = detail::beyond_limit(row, *cols, kMaxReferenceValue);
+    }
+    if (!beyond) beyond = detail::beyond_limit(row, std::array{qw, qx, qy, qz}, kMaxReferenceValue);
+    if (!beyond) beyond = detail::beyond_limit(row, omega, kMaxReferenceValue);
+    if (beyond) {
+      log.skipped.push_back({t.row_lines[k], detail::beyond_limit_reason(t, row, *beyond, kMaxReferenceValue)});
+      continue;
+    }
     ReferenceRow r;
     r.time_us = math::to_microseconds(ts);
     r.line = t.row_lines[k];

@@ -35,6 +35,10 @@ struct ReferenceRow {
   std::optional<bool> moving;                        // BROAD: only moving rows are scored
 };
 
+/// Largest magnitude of a value a reference row may hold (metres, m/s, rad, rad/s, ...;
+/// docs/log-format.md, "Value limits"): a row with more is skipped with its line, never scored.
+inline constexpr double kMaxReferenceValue = 1e6;
+
 struct ReferenceLog {
   std::string file;
   std::vector<ReferenceRow> rows;        // increasing time

@@ -83,6 +83,19 @@ SensorLog parse_sensor_log(const io::CsvTable& t) {
       log.skipped.push_back({t.row_lines[k], bad_time});
       continue;
     }
+    std::optional<std::size_t> beyond = detail::beyond_limit(row, gyro, SensorValueLimits::kGyro_rad_s);
+    double limit = SensorValueLimits::kGyro_rad_s;
+    const auto check = [&](const auto& cols, double lim) {
+      if (!beyond && (beyond = detail::beyond_limit(row, cols, lim))) limit = lim;
+    };
+    check(acc, SensorValueLimits::kAcc_m_s2);
+    check(mag, SensorValueLimits::kMag);
+    check(ir, SensorValueLimits::kIr_m);
+    if (beyond) {
+      ++log.skipped_out_of_range;
+      log.skipped.push_back({t.row_lines[k], detail::beyond_limit_reason(t, row, *beyond, limit)});
+      continue;
+    }
     SensorSample r;
     r.time_us = math::to_microseconds(ts);
     r.line = t.row_lines[k];
@@ -127,6 +140,9 @@ void SensorCsvWriter::write(const SensorSample& s) {
   for (std::size_t i = 0; i < kIrCount; ++i) {
     if (columns_.ir[i]) cells_.push_back(s.ir_m[i] ? *s.ir_m[i] : kEmpty);
   }
+  // Every producer (the simulator, calibrate) keeps its values finite: an infinite cell is a bug.
+  QUADNAV_DEMAND(std::none_of(cells_.begin(), cells_.end(), [](double v) { return std::isinf(v); }),
+                 "sensors.csv: an infinite value at t = " + io::format_double(cells_.front()) + " s");
   csv_.row(cells_.data(), cells_.size());
 }
 

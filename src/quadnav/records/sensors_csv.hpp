@@ -36,6 +36,17 @@ SensorColumns sensor_columns(const LogMetadata& meta);
 /// The column name of IR sensor `sensor_index` (0..5): ir_x1_m ... ir_z2_m.
 std::string ir_column(std::size_t sensor_index);
 
+/// Largest magnitude of a value in a sensors.csv (docs/log-format.md, "Value limits"): far beyond
+/// what any sensor of the kind reports, so that a row holding more is a broken row, not a
+/// measurement. It is skipped with its line and counted (skipped_out_of_range), and the run goes
+/// on; such a value never reaches a filter (a gyro cell of 1e308 overflowed the covariance).
+struct SensorValueLimits {
+  static constexpr double kGyro_rad_s = 1e3;  // 57 000 deg/s; MEMS gyros rail below 40 rad/s (IDG-300: 8.7)
+  static constexpr double kAcc_m_s2 = 1e4;    // about 1000 g (ADXL330: 29.4 m/s^2)
+  static constexpr double kMag = 1e6;         // any unit: normalised 1, about 50 uT, 16-bit counts
+  static constexpr double kIr_m = 1e3;        // a range in metres (the Sharp sensors: 5.5 m)
+};
+
 struct SensorLog {
   std::string file;
   std::vector<SensorSample> rows;
@@ -43,6 +54,7 @@ struct SensorLog {
   std::vector<io::SkippedRow> skipped;  // with the reason, in file order
   std::uint64_t skipped_unparsable{0};  // wrong field count, text, NaN/Inf
   std::uint64_t skipped_time{0};        // time missing, negative or not increasing
+  std::uint64_t skipped_out_of_range{0};  // a value beyond SensorValueLimits
   std::uint64_t partial_groups{0};      // a sensor group with only some of its 3 cells: dropped
 };
 

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "quadnav/io/csv.hpp"
+#include "quadnav/io/output.hpp"
 #include "quadnav/math/time.hpp"
 
 namespace quadnav::records::detail {
@@ -31,6 +32,24 @@ inline std::optional<Eigen::Vector3d> group(const std::vector<double>& row,
   if (present == 3) return Eigen::Vector3d(a, b, d);
   if (present > 0) ++partial;
   return std::nullopt;
+}
+
+/// The first of `cols` whose value is larger in magnitude than `limit`, or std::nullopt (an empty
+/// cell, NaN, never is).
+template <std::size_t N>
+inline std::optional<std::size_t> beyond_limit(const std::vector<double>& row,
+                                               const std::array<std::optional<std::size_t>, N>& cols, double limit) {
+  for (const auto& c : cols) {
+    if (c && std::abs(row[*c]) > limit) return *c;
+  }
+  return std::nullopt;
+}
+
+/// The skipped row's reason for a value beyond its limit: names the column, the value and the limit.
+inline std::string beyond_limit_reason(const io::CsvTable& t, const std::vector<double>& row, std::size_t col,
+                                       double limit) {
+  return "column '" + t.columns[col] + "': " + io::format_double(row[col]) + " beyond the limit +-" +
+         io::format_double(limit) + " (docs/log-format.md, \"Value limits\")";
 }
 
 /// Why a row's t_s cannot be used (nullptr if it can): missing, negative, beyond
