@@ -10,14 +10,14 @@
 
 gyro:
   # App. C "Gyro X/Y/Z calibration factor" [rad/s per ADC step]:
-  # 720*pi/(457*180), 720*pi/(437*180), 720*pi/(696*180). Non-zero; a negative factor flips an axis.
+  # 720*pi/(457*180), 720*pi/(437*180), 720*pi/(696*180). Non-zero, |factor| <= 1; a negative one flips an axis.
   scale_rad_s_per_count: [0.027497528696628387, 0.028755996829197192, 0.018055130193044788]
   # Counts at zero rate [count], 0..1023. Replaced by the static-segment mean unless
   # static_segment.mode is none.
   zero_counts: [512.0, 512.0, 512.0]
 
 accelerometer:
-  # App. C "Accelerometer X/Y/Z calibration factor" = 9.8065/100 [m/s^2 per ADC step].
+  # App. C "Accelerometer X/Y/Z calibration factor" = 9.8065/100 [m/s^2 per ADC step]; non-zero, |factor| <= 10.
   scale_m_s2_per_count: [0.098065, 0.098065, 0.098065]
   # Counts at zero specific force [count], 0..1023 (acc_z then reads zero - 100 at rest, level).
   # Replaced by the static-segment estimate unless static_segment.mode is none.
@@ -76,7 +76,7 @@ ir:
   #                    docs/calibration.md), App. C coefficients. a [count m] > 0, b [m] in [-1, 1].
   #   min/max_range_m  usable range, table 7-2 [m]; min >= 0 and > b, max > min. A preprocessed
   #                    reading outside it is dropped.
-  #   update_rate_hz   the sensor's own refresh rate, 5-4-1 [Hz] > 0 (simulation of the raw stream)
+  #   update_rate_hz   the sensor's own refresh rate, 5-4-1 [Hz] 0.001 ... 1e6 (simulation of the raw stream)
   #   max_window       9-1-4: maximum over the last n downlink samples (interference) [samples], 1..1000
   #   median_window    9-1-4: then the median over the last m maxima (spikes) [samples], 1..1000
   #                    n and m are not in the thesis: ours, from the sensor's refresh period.
@@ -127,7 +127,7 @@ ir:
 
 room:
   # App. C test room; `quadnav fit room` measures your own (10-2).
-  x_room_m: 4.05          # [m] > 0
-  y_room_m: 3.82          # [m] > 0
-  z_room_m: 2.56          # [m] > 0
+  x_room_m: 4.05          # [m] 0.01 ... 1e4
+  y_room_m: 3.82          # [m] 0.01 ... 1e4
+  z_room_m: 2.56          # [m] 0.01 ... 1e4
   psi_room_deg: 87.0      # [deg] -360..360, heading of the room's x axis (5-6)

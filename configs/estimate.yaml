@@ -5,13 +5,13 @@
 # The real-data set for BROAD (modern MEMS IMU, magnetic disturbances) is configs/real-imu.yaml.
 
 room:                      # the box of (5-9), App. A-2 (both filters)
-  x_room_m: 4.0            # [m] > 0
-  y_room_m: 4.0            # [m] > 0
-  z_room_m: 4.0            # [m] > 0
+  x_room_m: 4.0            # [m] 0.01 ... 1e4
+  y_room_m: 4.0            # [m] 0.01 ... 1e4
+  z_room_m: 4.0            # [m] 0.01 ... 1e4
   psi_room_deg: 0.0        # [deg] heading of the room's x axis, [-360, 360]
 
 magnetometer:
-  inclination_deg: 0.0     # [deg] App. A-2 as printed, [-90, 90]
+  inclination_deg: 0.0     # [deg] App. A-2 as printed, [-89.9, 89.9] (a heading needs a horizontal field)
   declination_deg: 60.0    # [deg] App. A-2 as printed, [-180, 180]
   # reference_ned: [1, 0, 0]  # unit field in the room frame; overrides the two angles (no default)
   # reference_norm: 50.0      # [data unit, e.g. uT] undisturbed field norm for the AHRS norm check
@@ -24,10 +24,10 @@ init_max_rate_rad_s: .inf  # [rad/s] >= 0 or .inf; error if the init window is n
 gyro_hold: previous        # previous | current: gyro sample driving the AHRS step into row k
 
 ahrs:                      # App. F-1 tuning (variances of samples at q_sample_period_s)
-  gyro_noise_var: [0.005, 0.002, 0.003]   # [(rad/s)^2] >= 0, F-1 Q(1:3)
-  gyro_bias_walk_var: [0.08, 0.08, 0.03]  # [(rad/s^2)^2] >= 0, F-1 Q(4:6)
-  acc_var: [2.0, 2.0, 1.0]                # [(m/s^2)^2] > 0, F-1 R(1:3)
-  mag_var: [3.0e-5, 5.0e-5, 6.0e-6]       # [-] > 0 (normalised field), F-1 R(4:6)
+  gyro_noise_var: [0.005, 0.002, 0.003]   # [(rad/s)^2] 0 ... 1e6, F-1 Q(1:3)
+  gyro_bias_walk_var: [0.08, 0.08, 0.03]  # [(rad/s^2)^2] 0 ... 1e6, F-1 Q(4:6)
+  acc_var: [2.0, 2.0, 1.0]                # [(m/s^2)^2] (0, 1e6], F-1 R(1:3)
+  mag_var: [3.0e-5, 5.0e-5, 6.0e-6]       # [-] (0, 1e6] (normalised field), F-1 R(4:6)
   q_sample_period_s: 0.01                 # [s] > 0, A-1 dt; Qc = Q * q_sample_period_s
   initial_sigma_gyro_bias_rad_s: 0.05     # [rad/s] > 0
   gate: false                             # chi-square gate on acc and mag
@@ -44,7 +44,7 @@ ahrs:                      # App. F-1 tuning (variances of samples at q_sample_p
     # gate_probability: 0.999             # (0.5, 1); overrides ahrs.gate_probability for acc
   mag_disturbance:                        # magnetic disturbance handling (off: thesis)
     heading_only: false                   # heading of the tilt-compensated field, yaw only
-    heading_var_rad2: 0.01                # [rad^2] > 0; R of the heading
+    heading_var_rad2: 0.01                # [rad^2] (0, 1e6]; R of the heading
     norm_tolerance: .inf                  # [-] > 0 or .inf; reject | |m| / reference_norm - 1 | above
     dip_tolerance_deg: .inf               # [deg] > 0 or .inf; reject |dip - reference dip| above
     recovery_s: 0.0                       # [s] >= 0; keep rejecting this long after a disturbance
@@ -55,16 +55,16 @@ ahrs:                      # App. F-1 tuning (variances of samples at q_sample_p
     gyro_threshold_rad_s: 0.05            # [rad/s] > 0; |gyro| below this ...
     acc_threshold_m_s2: 0.3               # [m/s^2] > 0; ... and ||f| - g| below this ...
     min_duration_s: 0.5                   # [s] >= 0; ... for this long
-    rate_var: [1.0e-5, 1.0e-5, 1.0e-5]    # [(rad/s)^2] > 0; R of the bias measurement
+    rate_var: [1.0e-5, 1.0e-5, 1.0e-5]    # [(rad/s)^2] (0, 1e6]; R of the bias measurement
 
 full:                      # App. H-1 tuning of the 15-state filter
-  gyro_noise_var: [0.005, 0.002, 0.003]   # [(rad/s)^2] >= 0, H-1 Q(1:3)
-  gyro_bias_walk_var: [0.08, 0.08, 0.03]  # [(rad/s^2)^2] >= 0, H-1 Q(4:6)
-  acc_noise_var: [2.0, 2.0, 1.0]          # [(m/s^2)^2] >= 0, H-1 Q(7:9)
-  acc_bias_walk_var: [1.0, 1.0, 1.0]      # [(m/s^3)^2] >= 0, H-1 Q(10:12)
+  gyro_noise_var: [0.005, 0.002, 0.003]   # [(rad/s)^2] 0 ... 1e6, H-1 Q(1:3)
+  gyro_bias_walk_var: [0.08, 0.08, 0.03]  # [(rad/s^2)^2] 0 ... 1e6, H-1 Q(4:6)
+  acc_noise_var: [2.0, 2.0, 1.0]          # [(m/s^2)^2] 0 ... 1e6, H-1 Q(7:9)
+  acc_bias_walk_var: [1.0, 1.0, 1.0]      # [(m/s^3)^2] 0 ... 1e6, H-1 Q(10:12)
   q_sample_period_s: 0.01                 # [s] > 0, A-1 dt
-  mag_var: [3.0e-5, 5.0e-5, 6.0e-6]       # [-] > 0, H-1 R(1:3)
-  ir_var_m2: 0.01                         # [m^2] > 0, every IR sensor, H-1 R(4:9)
+  mag_var: [3.0e-5, 5.0e-5, 6.0e-6]       # [-] (0, 1e6], H-1 R(1:3)
+  ir_var_m2: 0.01                         # [m^2] (0, 1e6], every IR sensor, H-1 R(4:9)
   ir_form: exact                          # exact | small_angle (6-34d..i verbatim)
   gate: false                             # chi-square gate on mag and IR
   gate_probability: 0.999                 # (0.5, 1)
@@ -82,8 +82,8 @@ full:                      # App. H-1 tuning of the 15-state filter
     gyro_limit_deg_s: 500.0               # [deg/s] > 0; IDG-300 full scale
     acc_limit_m_s2: 29.418                # [m/s^2] > 0; ADXL330 full scale, 3 g
     limit_fraction: 0.999                 # [0.5, 1]; |value| >= fraction * limit counts as clipped
-    clipped_gyro_var: 1.0                 # [(rad/s)^2] >= 0; Q (per q_sample_period_s) of a clipped gyro axis
-    clipped_acc_var: 25.0                 # [(m/s^2)^2] >= 0; Q of a clipped accelerometer axis
+    clipped_gyro_var: 1.0                 # [(rad/s)^2] 0 ... 1e6; Q (per q_sample_period_s) of a clipped gyro axis
+    clipped_acc_var: 25.0                 # [(m/s^2)^2] 0 ... 1e6; Q of a clipped accelerometer axis
     gap_periods: 5.0                      # >= 1 or .inf; gap: held IMU sample older than this many periods
     gap_q_scale: 10.0                     # >= 1; Q factor while predicting across a gap
 

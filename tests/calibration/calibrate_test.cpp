@@ -15,6 +15,7 @@
 #include "helpers.hpp"
 #include "quadnav/calibration/adc.hpp"
 #include "quadnav/calibration/calibrate.hpp"
+#include "quadnav/calibration/calibration_config.hpp"
 #include "quadnav/math/time.hpp"
 #include "quadnav/records/metadata.hpp"
 #include "quadnav/calibration/ir_signal.hpp"
@@ -565,6 +566,43 @@ TEST(CalibrationPipeline, CalibrateFilesRunsTheWholeCommand) {
   EXPECT_NEAR(*meta.gyro.rate_hz, test::kDownlinkHz, 0.5);  // from the packs' times
   EXPECT_EQ(meta.ir[5]->type, "GP2Y0A700K0F");
   EXPECT_THROW((void)calibrate_files((dir / "missing.csv").string(), "", dir.string()), io::InputError);
+}
+
+TEST(CalibrationFaults, AValueThatIsNotFiniteIsRejectedNeverWritten) {
+  // The loader's ranges keep every product finite (scale_rad_s_per_count within [-1, 1]); a
+  // config built in code can still overflow: the triad is rejected and counted instead.
+  CalibrationConfig cfg;
+  cfg.static_segment.mode = StaticMode::kNone;
+  cfg.gyro.scale_rad_s_per_count = {1e308, 1e308, 1e308};
+  cfg.accelerometer.scale_m_s2_per_count = {-1e308, 1e308, 1e308};
+  StreamCalibrator cal(cfg);
+  RawSample s = test::empty_sample(0);
+  for (int a = 0; a < 3; ++a) {
+    s.value[static_cast<std::size_t>(kGyroX + a)] = 900.0;  // hundreds of counts off the zero
+    s.value[static_cast<std::size_t>(kAccX + a)] = 900.0;
+  }
+  const std::optional<records::SensorSample> row = cal.push(s);
+  ASSERT_TRUE(row.has_value());
+  EXPECT_FALSE(row->gyro_rad_s.has_value());
+  EXPECT_FALSE(row->acc_m_s2.has_value());
+  EXPECT_EQ(cal.counters().gyro.rejected, 1U);
+  EXPECT_EQ(cal.counters().accelerometer.rejected, 1U);
+  EXPECT_EQ(cal.counters().gyro.ok, 0U);
+}
+
+TEST(CalibrationFaults, ScalesThatWouldOverflowAreInputErrors) {
+  try {
+    load_calibration_config_string("gyro:\n  scale_rad_s_per_count: [0.03, 1e308, 0.03]\n", "c.yaml");
+    FAIL() << "no InputError";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.line(), 2u);
+    EXPECT_EQ(e.key(), "gyro.scale_rad_s_per_count[1]");
+  }
+  EXPECT_THROW(load_calibration_config_string("accelerometer:\n  scale_m_s2_per_count: [0.1, 0.1, 11]\n", "c.yaml"),
+               io::InputError);
+  EXPECT_THROW(load_calibration_config_string("ir:\n  gp2y0a700k0f: {update_rate_hz: 1e-300}\n", "c.yaml"),
+               io::InputError);
+  EXPECT_NO_THROW(load_calibration_config_string("gyro:\n  scale_rad_s_per_count: [1, -1, 0.5]\n", "c.yaml"));
 }
 
 }  // namespace

@@ -307,9 +307,14 @@ TEST(Merge, ShardFilesRoundTripAndTruncationIsAnError) {
 // covariance overflow, which the engine's finite checks turn into an exception.
 TEST(Sweep, DivergedRunsAreCountedNotFatal) {
   const fs::path d = small_setup("diverge");
+  // A 1e300 variance overflows the filter; as a file it is an input error now (the variances'
+  // range is [0, 1e6], docs/configuration.md "Limits"), so the tuning is set in code.
   write_file(d / "est.yaml", "full:\n  gyro_noise_var: [1e300, 1e300, 1e300]\n");
   write_file(d / "s.yaml", "scenario: flight.yaml\nestimator: est.yaml\nir_sets: [X1-Y1-Z1]\nruns: 2\nscore_after_s: 1\n");
-  const SweepConfig c = load_sweep_config((d / "s.yaml").string());
+  EXPECT_THROW(load_sweep_config((d / "s.yaml").string()), io::InputError);
+  write_file(d / "s.yaml", "scenario: flight.yaml\nir_sets: [X1-Y1-Z1]\nruns: 2\nscore_after_s: 1\n");
+  SweepConfig c = load_sweep_config((d / "s.yaml").string());
+  c.estimate.full_tuning.gyro_noise_var = Eigen::Vector3d::Constant(1e300);
   RunOptions o;
   o.threads = 2;
   const SweepTable t = table_from(run_sweep(c, o));

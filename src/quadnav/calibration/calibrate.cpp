@@ -298,7 +298,7 @@ double StreamCalibrator::ir_channel(int k, const RawSample& s, SampleFault fault
   const IrTypeParams& type = config_.ir.params(static_cast<IrChannel>(k));
   std::optional<double> d = ir_counts_to_distance(type.curve, *pre);  // (9-1)
   if (d) *d += type.bias_correction_m;
-  if (!d || *d < type.min_range_m || *d > type.max_range_m) {
+  if (!d || !std::isfinite(*d) || *d < type.min_range_m || *d > type.max_range_m) {
     ++c.out_of_range;
     return kNaN;
   }
@@ -342,16 +342,25 @@ std::optional<records::SensorSample> StreamCalibrator::push(const RawSample& s) 
   if (triad_ok(f, kGyroX)) {
     Eigen::Vector3d w;
     for (int k = 0; k < 3; ++k) w(k) = gyro_to_si(config_.gyro, k, s.value[sz(kGyroX + k)]);
-    row.gyro_rad_s = w;
-    ++counters_.gyro.ok;
+    // The config's ranges keep every product finite; a value that is not is never written.
+    if (w.allFinite()) {
+      row.gyro_rad_s = w;
+      ++counters_.gyro.ok;
+    } else {
+      ++counters_.gyro.rejected;
+    }
   } else if (triad_any(f, kGyroX)) {
     ++counters_.gyro.rejected;
   }
   if (triad_ok(f, kAccX)) {
     Eigen::Vector3d acc;
     for (int k = 0; k < 3; ++k) acc(k) = accel_to_si(config_.accelerometer, k, s.value[sz(kAccX + k)]);
-    row.acc_m_s2 = acc;
-    ++counters_.accelerometer.ok;
+    if (acc.allFinite()) {
+      row.acc_m_s2 = acc;
+      ++counters_.accelerometer.ok;
+    } else {
+      ++counters_.accelerometer.rejected;
+    }
   } else if (triad_any(f, kAccX)) {
     ++counters_.accelerometer.rejected;
   }

@@ -97,8 +97,8 @@ class Reader {
     present(key);
     node_.read_vector(key, target.data(), 3, range);
   }
-  void nonzero_vector3(const std::string& key, std::array<double, 3>& target) const {
-    vector3(key, target);
+  void nonzero_vector3(const std::string& key, std::array<double, 3>& target, Range range = {}) const {
+    vector3(key, target, range);
     for (double v : target) {
       if (v == 0.0) node_.fail(key, "every element must be non-zero");
     }
@@ -145,12 +145,17 @@ class Reader {
   bool require_all_;
 };
 
+// Scales of the 10-bit counts (App. C: 0.018-0.029 rad/s and about 0.1 m/s^2 per count): up to
+// 1 rad/s and 10 m/s^2 per count, so that a full-scale count stays inside sensors.csv's limits.
+constexpr double kMaxGyroScale_rad_s_per_count = 1.0;
+constexpr double kMaxAccScale_m_s2_per_count = 10.0;
+
 void read_ir_type(const Reader& r, IrTypeParams& t) {
   r.number("a_count_m", t.curve.a_count_m, Range::positive());
   r.number("b_m", t.curve.b_m, Range::between(-1.0, 1.0));
   r.number("min_range_m", t.min_range_m, Range::non_negative());
   r.number("max_range_m", t.max_range_m, Range::positive());
-  r.number("update_rate_hz", t.update_rate_hz, Range::positive());
+  r.number("update_rate_hz", t.update_rate_hz, Range::rate_hz());
   r.count("max_window", t.max_window, 1, 1000);
   r.count("median_window", t.median_window, 1, 1000);
   r.number("bias_correction_m", t.bias_correction_m, Range::between(-1.0, 1.0));
@@ -163,13 +168,15 @@ CalibrationConfig load_calibration_config(const ConfigNode& root, bool require_e
   const Reader top(root, require_every_key);
 
   if (auto g = top.section("gyro")) {
-    g->nonzero_vector3("scale_rad_s_per_count", c.gyro.scale_rad_s_per_count);
+    g->nonzero_vector3("scale_rad_s_per_count", c.gyro.scale_rad_s_per_count,
+                       Range::between(-kMaxGyroScale_rad_s_per_count, kMaxGyroScale_rad_s_per_count));
     g->vector3("zero_counts", c.gyro.zero_counts, Range::between(0.0, 1023.0));
   }
   if (auto a = top.section("accelerometer")) {
-    a->nonzero_vector3("scale_m_s2_per_count", c.accelerometer.scale_m_s2_per_count);
+    a->nonzero_vector3("scale_m_s2_per_count", c.accelerometer.scale_m_s2_per_count,
+                       Range::between(-kMaxAccScale_m_s2_per_count, kMaxAccScale_m_s2_per_count));
     a->vector3("zero_counts", c.accelerometer.zero_counts, Range::between(0.0, 1023.0));
-    a->number("gravity_m_s2", c.accelerometer.gravity_m_s2, Range::positive());
+    a->number("gravity_m_s2", c.accelerometer.gravity_m_s2, Range::between(0.1, 100.0));  // as meta.yaml
   }
   if (auto s = top.section("static_segment")) {
     StaticSegmentConfig& st = c.static_segment;
@@ -240,9 +247,9 @@ CalibrationConfig load_calibration_config(const ConfigNode& root, bool require_e
     ir->number("offset_z_m", i.offset_z_m, Range::between(0.0, 1.0));
   }
   if (auto room = top.section("room")) {
-    room->number("x_room_m", c.room.x_room_m, Range::positive());
-    room->number("y_room_m", c.room.y_room_m, Range::positive());
-    room->number("z_room_m", c.room.z_room_m, Range::positive());
+    room->number("x_room_m", c.room.x_room_m, Range::room_m());
+    room->number("y_room_m", c.room.y_room_m, Range::room_m());
+    room->number("z_room_m", c.room.z_room_m, Range::room_m());
     room->angle_deg("psi_room_deg", c.room.psi_room_rad, Range::between(-360.0, 360.0));
   }
   root.check_unknown_keys();

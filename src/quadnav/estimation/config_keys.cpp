@@ -32,8 +32,8 @@ void read_imu_guard(const ConfigNode& n, ImuGuardConfig& g) {
   g.gyro_limit_rad_s = gyro_deg_s * kDeg;
   n.read_double("acc_limit_m_s2", g.acc_limit_m_s2, Range::positive());
   n.read_double("limit_fraction", g.limit_fraction, {0.5, 1.0, false, false});
-  n.read_double("clipped_gyro_var", g.clipped_gyro_var, Range::non_negative());
-  n.read_double("clipped_acc_var", g.clipped_acc_var, Range::non_negative());
+  n.read_double("clipped_gyro_var", g.clipped_gyro_var, Range::variance());
+  n.read_double("clipped_acc_var", g.clipped_acc_var, Range::variance());
   n.read_double("gap_periods", g.gap_periods, {1.0, std::numeric_limits<double>::infinity(), false, false, true});
   n.read_double("gap_q_scale", g.gap_q_scale, {1.0, std::numeric_limits<double>::infinity(), false, false, false});
 }

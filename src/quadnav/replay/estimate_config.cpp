@@ -1,4 +1,6 @@
+#include <cmath>
 #include <limits>
+#include <optional>
 
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/error.hpp"
@@ -38,11 +40,12 @@ void remember_keys(const ConfigNode& n, std::initializer_list<const char*> keys,
 
 EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
   const ConfigNode root = ConfigNode::load_file(path);
+  std::optional<ConfigNode> norm_check;  // ahrs.mag_disturbance, if given
   if (const auto r = root.optional_child("room")) {
     math::Room& room = c.full_setup.room;
-    r->read_double("x_room_m", room.x_room_m, Range::positive());
-    r->read_double("y_room_m", room.y_room_m, Range::positive());
-    r->read_double("z_room_m", room.z_room_m, Range::positive());
+    r->read_double("x_room_m", room.x_room_m, Range::room_m());
+    r->read_double("y_room_m", room.y_room_m, Range::room_m());
+    r->read_double("z_room_m", room.z_room_m, Range::room_m());
     double psi = room.psi_room_rad / kDeg;
     r->read_double("psi_room_deg", psi, Range::between(-360, 360));
     room.psi_room_rad = psi * kDeg;
@@ -51,7 +54,7 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
   }
   if (const auto m = root.optional_child("magnetometer")) {
     double inc = c.full_setup.mag_inclination_rad / kDeg, dec = c.full_setup.mag_declination_rad / kDeg;
-    m->read_double("inclination_deg", inc, Range::between(-90, 90));
+    m->read_double("inclination_deg", inc, Range::between(-io::limits::kMaxInclination_deg, io::limits::kMaxInclination_deg));
     m->read_double("declination_deg", dec, Range::between(-180, 180));
     c.full_setup.mag_inclination_rad = c.ahrs_setup.mag_inclination_rad = inc * kDeg;
     c.full_setup.mag_declination_rad = c.ahrs_setup.mag_declination_rad = dec * kDeg;
@@ -59,6 +62,9 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
       Eigen::Vector3d ref(0, 0, 0);
       read_vec3(*m, "reference_ned", ref);
       if (!(ref.norm() > 0)) m->fail("reference_ned", "must not be zero");
+      if (!(std::hypot(ref.x(), ref.y()) >= 1e-6 * ref.norm())) {
+        m->fail("reference_ned", "has no horizontal component: the magnetometer would give no heading");
+      }
       c.full_setup.mag_reference_ned = c.ahrs_setup.mag_reference_ned = ref.normalized();
     } else {
       m->mark_used("reference_ned");
@@ -82,10 +88,10 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
   c.gyro_hold = hold == "previous" ? GyroHold::kPrevious : GyroHold::kCurrent;
   if (const auto a = root.optional_child("ahrs")) {
     auto& t = c.ahrs_tuning;
-    read_vec3(*a, "gyro_noise_var", t.gyro_noise_var, Range::non_negative());
-    read_vec3(*a, "gyro_bias_walk_var", t.gyro_bias_walk_var, Range::non_negative());
-    read_vec3(*a, "acc_var", t.acc_var, Range::positive());
-    read_vec3(*a, "mag_var", t.mag_var, Range::positive());
+    read_vec3(*a, "gyro_noise_var", t.gyro_noise_var, Range::variance());
+    read_vec3(*a, "gyro_bias_walk_var", t.gyro_bias_walk_var, Range::variance());
+    read_vec3(*a, "acc_var", t.acc_var, Range::positive_variance());
+    read_vec3(*a, "mag_var", t.mag_var, Range::positive_variance());
     a->read_double("q_sample_period_s", t.q_sample_period_s, Range::positive());
     a->read_double("initial_sigma_gyro_bias_rad_s", t.initial_sigma_gyro_bias_rad_s, Range::positive());
     bool gate = t.accel_gate.enabled && t.mag_gate.enabled;
@@ -106,9 +112,10 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
       am->read_double("gate_probability", t.accel_gate.probability, {0.5, 1.0, false, true});
     }
     if (const auto md = a->optional_child("mag_disturbance")) {
+      norm_check = md;
       auto& o = t.mag_disturbance;
       md->read_bool("heading_only", o.heading_only);
-      md->read_double("heading_var_rad2", o.heading_var_rad2, Range::positive());
+      md->read_double("heading_var_rad2", o.heading_var_rad2, Range::positive_variance());
       md->read_double("norm_tolerance", o.norm_tolerance, {0.0, std::numeric_limits<double>::infinity(), true, false, true});
       double dip_deg = o.dip_tolerance_rad / kDeg;
       md->read_double("dip_tolerance_deg", dip_deg, {0.0, std::numeric_limits<double>::infinity(), true, false, true});
@@ -125,19 +132,19 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
       rd->read_double("gyro_threshold_rad_s", o.gyro_threshold_rad_s, Range::positive());
       rd->read_double("acc_threshold_m_s2", o.acc_threshold_m_s2, Range::positive());
       rd->read_double("min_duration_s", o.min_duration_s, Range::non_negative());
-      read_vec3(*rd, "rate_var", o.rate_var, Range::positive());
+      read_vec3(*rd, "rate_var", o.rate_var, Range::positive_variance());
     }
   }
   if (const auto f = root.optional_child("full")) {
     auto& t = c.full_tuning;
-    read_vec3(*f, "gyro_noise_var", t.gyro_noise_var, Range::non_negative());
-    read_vec3(*f, "gyro_bias_walk_var", t.gyro_bias_walk_var, Range::non_negative());
-    read_vec3(*f, "acc_noise_var", t.acc_noise_var, Range::non_negative());
-    read_vec3(*f, "acc_bias_walk_var", t.acc_bias_walk_var, Range::non_negative());
+    read_vec3(*f, "gyro_noise_var", t.gyro_noise_var, Range::variance());
+    read_vec3(*f, "gyro_bias_walk_var", t.gyro_bias_walk_var, Range::variance());
+    read_vec3(*f, "acc_noise_var", t.acc_noise_var, Range::variance());
+    read_vec3(*f, "acc_bias_walk_var", t.acc_bias_walk_var, Range::variance());
     f->read_double("q_sample_period_s", t.q_sample_period_s, Range::positive());
-    read_vec3(*f, "mag_var", t.mag_var, Range::positive());
+    read_vec3(*f, "mag_var", t.mag_var, Range::positive_variance());
     double ir_var = t.ir_var_m2[0];
-    f->read_double("ir_var_m2", ir_var, Range::positive());
+    f->read_double("ir_var_m2", ir_var, Range::positive_variance());
     t.ir_var_m2.fill(ir_var);
     std::string form = t.ir_form == estimation::IrModelForm::kExact ? "exact" : "small_angle";
     f->read_choice("ir_form", form, {"exact", "small_angle"});
@@ -159,6 +166,13 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
   }
   if (const auto fh = root.optional_child("faults")) estimation::read_fault_handling(*fh, c.faults);
   root.check_unknown_keys();
+  // The AHRS's norm check compares with a norm: the config's, or the init window's.
+  if (norm_check && c.filter == FilterKind::kAhrs && std::isfinite(c.ahrs_tuning.mag_disturbance.norm_tolerance) &&
+      !c.ahrs_setup.mag_reference_norm && !c.estimate_mag_reference) {
+    norm_check->fail("norm_tolerance",
+                     "needs the undisturbed field's norm: give magnetometer.reference_norm, or "
+                     "magnetometer.estimate_reference: true to take it from the init window");
+  }
   return c;
 }
 

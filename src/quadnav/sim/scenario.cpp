@@ -10,6 +10,7 @@
 #include "quadnav/io/error.hpp"
 #include "quadnav/math/time.hpp"
 #include "quadnav/estimation/config_keys.hpp"
+#include "quadnav/sim/simulator.hpp"
 
 namespace quadnav::sim {
 namespace {
@@ -130,10 +131,10 @@ void read_on_estimate(const ConfigNode& n, EstimateControllerOptions& e) {
 }
 
 void read_channel(const ConfigNode& n, sensors::IrChannel& ch) {
-  n.read_double("rate_hz", ch.rate_hz, Range::positive());
+  n.read_double("rate_hz", ch.rate_hz, Range::rate_hz());
   n.read_double("min_range_m", ch.min_range_m, Range::non_negative());
   n.read_double("max_range_m", ch.max_range_m, Range::positive());
-  n.read_double("noise_sigma_m", ch.noise_sigma_m, Range::non_negative());
+  n.read_double("noise_sigma_m", ch.noise_sigma_m, Range::sigma());
   n.read_uint64("phase_us", ch.phase_us);
 }
 
@@ -153,29 +154,29 @@ void read_walk_model(const ConfigNode& n, sensors::BiasWalkModel& m) {
 void read_sensors(const ConfigNode& n, sensors::SensorConfig& s) {
   if (const auto g = n.optional_child("gyro")) {
     g->read_bool("enabled", s.gyro.enabled);
-    g->read_double("rate_hz", s.gyro.rate_hz, Range::positive());
+    g->read_double("rate_hz", s.gyro.rate_hz, Range::rate_hz());
     g->read_uint64("phase_us", s.gyro.phase_us);
     read_vec3(*g, "initial_bias_rad_s", s.gyro.initial_bias_rad_s);
-    read_vec3(*g, "noise_sigma_rad_s", s.gyro.noise_sigma_rad_s, Range::non_negative());
-    read_vec3(*g, "bias_walk_sigma", s.gyro.bias_walk_sigma, Range::non_negative());
+    read_vec3(*g, "noise_sigma_rad_s", s.gyro.noise_sigma_rad_s, Range::sigma());
+    read_vec3(*g, "bias_walk_sigma", s.gyro.bias_walk_sigma, Range::sigma());
     read_walk_model(*g, s.gyro.walk_model);
   }
   if (const auto a = n.optional_child("accelerometer")) {
     a->read_bool("enabled", s.accel.enabled);
-    a->read_double("rate_hz", s.accel.rate_hz, Range::positive());
+    a->read_double("rate_hz", s.accel.rate_hz, Range::rate_hz());
     a->read_uint64("phase_us", s.accel.phase_us);
     read_vec3(*a, "initial_bias_m_s2", s.accel.initial_bias_m_s2);
-    read_vec3(*a, "noise_sigma_m_s2", s.accel.noise_sigma_m_s2, Range::non_negative());
-    read_vec3(*a, "bias_walk_sigma", s.accel.bias_walk_sigma, Range::non_negative());
+    read_vec3(*a, "noise_sigma_m_s2", s.accel.noise_sigma_m_s2, Range::sigma());
+    read_vec3(*a, "bias_walk_sigma", s.accel.bias_walk_sigma, Range::sigma());
     read_walk_model(*a, s.accel.walk_model);
   }
   if (const auto m = n.optional_child("magnetometer")) {
     m->read_bool("enabled", s.mag.enabled);
-    m->read_double("rate_hz", s.mag.rate_hz, Range::positive());
+    m->read_double("rate_hz", s.mag.rate_hz, Range::rate_hz());
     m->read_uint64("phase_us", s.mag.phase_us);
     read_angle_deg(*m, "inclination_deg", s.mag.inclination_rad, Range::between(-90.0, 90.0));
     read_angle_deg(*m, "declination_deg", s.mag.declination_rad, Range::between(-180.0, 180.0));
-    read_vec3(*m, "noise_sigma", s.mag.noise_sigma, Range::non_negative());
+    read_vec3(*m, "noise_sigma", s.mag.noise_sigma, Range::sigma());
     m->read_bool("normalise", s.mag.normalise);
   }
   if (const auto ir = n.optional_child("ir")) {
@@ -340,9 +341,9 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
     r->read_double("log_hz", s.rates.log_hz, {0.1, 1e6, false, false});
   }
   if (const auto r = root.optional_child("room")) {
-    r->read_double("x_room_m", s.room.x_room_m, Range::positive());
-    r->read_double("y_room_m", s.room.y_room_m, Range::positive());
-    r->read_double("z_room_m", s.room.z_room_m, Range::positive());
+    r->read_double("x_room_m", s.room.x_room_m, Range::room_m());
+    r->read_double("y_room_m", s.room.y_room_m, Range::room_m());
+    r->read_double("z_room_m", s.room.z_room_m, Range::room_m());
     read_angle_deg(*r, "psi_room_deg", s.room.psi_room_rad, Range::between(-360.0, 360.0));
   }
   if (const auto v = root.optional_child("vehicle")) read_vehicle(*v, s.vehicle);
@@ -434,6 +435,11 @@ void validate(const Scenario& s) {
     control::validate(control::with_loops(s.controller, s.controller_on_estimate.loops));
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("controller.on_estimate (flown with controller's limits): ") + e.what());
+  }
+  try {
+    control::validate(controller_params_for(s));
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("the vehicle with its controller, as flown: ") + e.what());
   }
   sensors::validate(s.sensors);
   if (!(s.duration_s > 0.0) || !std::isfinite(s.duration_s)) throw std::invalid_argument("duration_s must be > 0");

@@ -10,7 +10,6 @@
 #include "quadnav/vehicle/rotor.hpp"
 
 namespace quadnav::sim {
-namespace {
 
 control::ControllerParams controller_params_for(const Scenario& s) {
   // Flown on the estimate: the loops designed for it (docs/control.md, "Flying on the estimate").
@@ -32,6 +31,8 @@ control::ControllerParams controller_params_for(const Scenario& s) {
   c.mixer.rotor_speed_max_rad_s = std::min(c.mixer.rotor_speed_max_rad_s, vehicle::max_rotor_speed_rad_s(s.vehicle));
   return c;
 }
+
+namespace {
 
 // The waypoints delayed by a hold (the trajectory holds the first one before it).
 std::vector<control::Waypoint> delayed(std::vector<control::Waypoint> waypoints, std::uint64_t hold_us) {

@@ -24,6 +24,12 @@ namespace quadnav::sim {
 /// The true state as the controller would like to see it.
 control::NavState nav_state_from_truth(const vehicle::VehicleState& truth);
 
+/// The controller's parameters as the simulator flies them: the scenario's loops (those of
+/// controller.on_estimate when flown on the estimate) with the vehicle's numbers (mass, b, d,
+/// the motors' top speed). sim::validate checks them, so that a vehicle that cannot hover is an
+/// input error of the scenario, not a failure in the middle of the flight.
+control::ControllerParams controller_params_for(const Scenario& s);
+
 /// Where the controller's state comes from.
 class StateSource {
  public:

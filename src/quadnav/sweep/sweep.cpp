@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "quadnav/io/error.hpp"
+#include "quadnav/io/input_file.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/sensors/random.hpp"
 #include "quadnav/sim/flight_log.hpp"
@@ -542,8 +543,9 @@ void write_shard(const ShardResult& s, const std::string& path) {
 }
 
 ShardResult read_shard(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw io::InputError(path, 0, "", "cannot open the shard file");
+  // A shard line holds one run (a few hundred bytes); 1 MiB is room for any set list.
+  constexpr io::InputLimits kShardLimits{"sweep shard file", 1024 * io::kMiB, io::kMiB, true};
+  std::istringstream in(io::read_input_file(path, kShardLimits));
   ShardResult s;
   std::string line;
   std::size_t ln = 0;

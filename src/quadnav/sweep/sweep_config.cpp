@@ -10,17 +10,16 @@
 
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/error.hpp"
+#include "quadnav/io/input_file.hpp"
 #include "quadnav/replay/setup.hpp"
 
 namespace quadnav::sweep {
 namespace {
 
 std::string read_text(const std::string& path, const std::string& config_file, std::size_t line, const std::string& key) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw io::InputError(config_file, line, key, "cannot open '" + path + "'");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return buf.str();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw io::InputError(config_file, line, key, "cannot open '" + path + "'");
+  return io::read_input_file(path, io::kYamlLimits);
 }
 
 std::string resolve(const std::string& path, const std::string& base_dir) {
@@ -65,11 +64,8 @@ SweepConfig default_sweep_config() {
 }
 
 SweepConfig load_sweep_config(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw io::InputError(path, 0, "", "cannot open the file");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return load_sweep_config_string(buf.str(), path, std::filesystem::path(path).parent_path().string());
+  return load_sweep_config_string(io::read_input_file(path, io::kYamlLimits), path,
+                                  std::filesystem::path(path).parent_path().string());
 }
 
 SweepConfig load_sweep_config_string(const std::string& yaml, const std::string& source_name,
@@ -156,7 +152,7 @@ SweepConfig load_sweep_config_string(const std::string& yaml, const std::string&
   if (!(c.score_after_s < c.scenario.duration_s)) {
     root.fail("score_after_s", "must be shorter than the flight (" + std::to_string(c.scenario.duration_s) + " s)");
   }
-  root.read_double("observability_every_s", c.observability_every_s, io::Range::positive());
+  root.read_double("observability_every_s", c.observability_every_s, io::Range::spacing_s());
   if (!(c.observability_every_s <= c.scenario.duration_s)) {
     root.fail("observability_every_s", "must not exceed the flight's duration");
   }
