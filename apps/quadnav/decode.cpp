@@ -1,10 +1,13 @@
 // quadnav decode RAW.bin --out DIR  ->  DIR/raw.csv (counts, one column per table 8-2 address) and
 // DIR/errors.json (every decoder and pack-assembly counter). docs/telemetry.md.
 
+#include <algorithm>
+
 #include <fmt/core.h>
 
 #include "commands.hpp"
 #include "quadnav/io/error.hpp"
+#include "quadnav/io/input_file.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/telemetry/raw_log.hpp"
 
@@ -22,8 +25,9 @@ void add_decode(CLI::App& app, const GlobalOptions& global, Command& run) {
       "decode", "Decode a downlink byte stream (8-1, table 8-2); write raw.csv of counts and errors.json");
   sub->add_option("raw", opt->raw, "RAW.bin: the bytes exactly as the downlink sent them")->required();
   sub->add_option("--out", opt->out, "Output directory")->required();
-  sub->add_option("--rate-hz", opt->rate_hz, "Downlink reset rate, the time step of the packs [Hz] (default 100.8065, 8-1)")
-      ->check(CLI::PositiveNumber);
+  sub->add_option("--rate-hz", opt->rate_hz,
+                  "Downlink reset rate, the time step of the packs [Hz] (1 ... 10000; default 100.8065, 8-1)")
+      ->check(CLI::Range(telemetry::kMinDownlinkRate_hz, telemetry::kMaxDownlinkRate_hz));
   sub->add_flag("--no-byte-positions", opt->no_positions,
                 "Find pack boundaries from the address sequence only (for a stream that is not 60 bytes a pack)");
   sub->callback([opt, &global, &run] {
@@ -32,10 +36,12 @@ void add_decode(CLI::App& app, const GlobalOptions& global, Command& run) {
       cfg.downlink_rate_hz = opt->rate_hz;
       cfg.use_byte_positions = !opt->no_positions;
       telemetry::DecodedLog log;
+      io::check_input_file(opt->raw, io::kRawBinLimits);
       try {
-        log = telemetry::decode_file(opt->raw, cfg);
+        log = telemetry::decode_file(opt->raw, cfg, io::kRawBinLimits.max_bytes);
       } catch (const telemetry::FileError& e) {
-        throw io::InputError(e.path(), 0, "RAW.bin", e.what());
+        const std::string what = e.what();  // "PATH: what"
+        throw io::InputError(e.path(), 0, "RAW.bin", what.substr(std::min(what.size(), e.path().size() + 2)));
       }
       const auto& d = log.stats.decoder;
       if (log.records.empty()) {

@@ -20,6 +20,7 @@
 #include "commands.hpp"
 #include "quadnav/estimation/log_setup.hpp"
 #include "quadnav/estimation/observability.hpp"
+#include "quadnav/io/config.hpp"
 #include "quadnav/io/csv.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
@@ -154,7 +155,8 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->add_option("--ir", opt->ir, "IR sensors of the full filter, e.g. X1,Y1,Z1 (default: every IR sensor of the flight)");
   sub->add_flag("--all", opt->all, "The table of all 63 IR subsets");
   sub->add_option("--scenario", opt->scenario, "Scenario to fly (default: the built-in default flight)");
-  sub->add_option("--every", opt->every_s, "Seconds between evaluated points of the flight")->check(CLI::PositiveNumber);
+  sub->add_option("--every", opt->every_s, "Seconds between evaluated points of the flight (>= 0.001)")
+      ->check(CLI::Range(io::limits::kMinSpacing_s, io::limits::kMaxMagnitude));
   sub->add_option("--trajectory", opt->trajectory,
                   "truth.csv whose rows are the states (full filter; instead of flying the scenario)");
   sub->add_option("--meta", opt->meta, "With --trajectory: the log's metadata (default: beside it, docs/log-format.md)");

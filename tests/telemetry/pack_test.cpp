@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -253,6 +254,21 @@ TEST(TelemetryPacks, InvalidRateIsRejected) {
   EXPECT_THROW(PackAssembler(PackConfig{0.0, true}), std::invalid_argument);
   EXPECT_THROW(PackAssembler(PackConfig{-1.0, true}), std::invalid_argument);
   EXPECT_THROW(PackAssembler(PackConfig{std::nan(""), true}), std::invalid_argument);
+  // Finite but absurd: at 1e-300 Hz pack 1 was at 1e306 us, llround gave -2^63 ("-&.775808").
+  EXPECT_THROW(PackAssembler(PackConfig{1e-300, true}), std::invalid_argument);
+  EXPECT_THROW(PackAssembler(PackConfig{0.999, true}), std::invalid_argument);
+  EXPECT_THROW(PackAssembler(PackConfig{1.0001e4, true}), std::invalid_argument);
+  EXPECT_THROW(PackAssembler(PackConfig{std::numeric_limits<double>::infinity(), true}), std::invalid_argument);
+  EXPECT_NO_THROW(PackAssembler(PackConfig{kMinDownlinkRate_hz, true}));
+  EXPECT_NO_THROW(PackAssembler(PackConfig{kMaxDownlinkRate_hz, true}));
+}
+
+TEST(TelemetryPacks, PackTimesAtTheLowestRateStayInRange) {
+  // 2^40 bytes are at most 2^40 / 3 frames, so fewer packs than that: their times fit easily.
+  const PackAssembler slow(PackConfig{kMinDownlinkRate_hz, true});
+  const std::uint64_t k = (std::uint64_t{1} << 40) / 3;
+  EXPECT_EQ(slow.pack_time_us(k), static_cast<std::int64_t>(k) * 1000000);
+  EXPECT_GT(slow.pack_time_us(k), 0);
 }
 
 TEST(TelemetryPacks, NonFrameResultsAreIgnored) {

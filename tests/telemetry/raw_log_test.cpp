@@ -59,6 +59,17 @@ TEST(TelemetryRawLog, MissingFileIsAFileErrorNamingThePath) {
   EXPECT_THROW(decode_file(temp_dir("a_directory").string()), FileError);
 }
 
+TEST(TelemetryRawLog, AStreamLongerThanTheLimitIsAFileError) {
+  // /dev/zero never ends (and holds no frame): decode once read it until memory ran out.
+  try {
+    decode_file("/dev/zero", PackConfig{}, 1 << 20);
+    FAIL() << "no exception";
+  } catch (const FileError& e) {
+    EXPECT_EQ(e.path(), "/dev/zero");
+    EXPECT_NE(std::string(e.what()).find("more than 1 MiB, the limit for a raw byte stream"), std::string::npos) << e.what();
+  }
+}
+
 TEST(TelemetryRawLog, EmptyFileGivesNoRecords) {
   const fs::path dir = temp_dir("empty");
   { std::ofstream f(dir / "raw.bin"); }

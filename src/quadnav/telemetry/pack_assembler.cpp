@@ -10,8 +10,8 @@ namespace quadnav::telemetry {
 int PackRecord::present_count() const { return std::popcount(present_mask); }
 
 PackAssembler::PackAssembler(PackConfig config) : config_(config) {
-  if (!std::isfinite(config_.downlink_rate_hz) || !(config_.downlink_rate_hz > 0.0)) {
-    throw std::invalid_argument("telemetry: downlink_rate_hz must be finite and positive");
+  if (!(config_.downlink_rate_hz >= kMinDownlinkRate_hz && config_.downlink_rate_hz <= kMaxDownlinkRate_hz)) {
+    throw std::invalid_argument("telemetry: downlink_rate_hz must lie in [1, 10000] Hz");
   }
 }
 

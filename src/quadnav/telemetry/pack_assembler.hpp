@@ -24,8 +24,14 @@
 
 namespace quadnav::telemetry {
 
+/// Downlink rates a decoder accepts [Hz] (the thesis: 100.8065): inside them the time of any pack
+/// of a stream of up to 2^40 bytes fits an int64 microsecond count and a t_s text. Outside, a
+/// value is a mistake (1e-300 Hz once gave pack times of -2^63 us, printed as "-&.775808").
+inline constexpr double kMinDownlinkRate_hz = 1.0;
+inline constexpr double kMaxDownlinkRate_hz = 1e4;
+
 struct PackConfig {
-  double downlink_rate_hz{100.8065};  // 8-1, table 8-2 caption
+  double downlink_rate_hz{100.8065};  // 8-1, table 8-2 caption; [kMinDownlinkRate_hz, kMaxDownlinkRate_hz]
   bool use_byte_positions{true};      // false: pack boundaries from the address sequence only
 };
 
@@ -70,7 +76,7 @@ std::int64_t pack_time_us(double downlink_rate_hz, std::uint64_t k);
 
 class PackAssembler {
  public:
-  /// Throws std::invalid_argument if the rate is not finite and positive.
+  /// Throws std::invalid_argument if the rate is outside [kMinDownlinkRate_hz, kMaxDownlinkRate_hz].
   explicit PackAssembler(PackConfig config = {});
 
   /// Feeds one result of Decoder::push; only kFrameOk results are used, others are ignored.

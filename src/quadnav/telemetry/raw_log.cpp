@@ -149,15 +149,22 @@ DecodedLog decode_bytes(std::span<const std::uint8_t> bytes, const PackConfig& c
   return log;
 }
 
-DecodedLog decode_file(const std::string& path, const PackConfig& config) {
+DecodedLog decode_file(const std::string& path, const PackConfig& config, std::uint64_t max_bytes) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw FileError(path, "cannot open the file: " + describe_errno());
   StreamDecoder d(config);
   DecodedLog log;
   std::vector<char> buf(1 << 16);
+  std::uint64_t total = 0;
   while (in) {
     in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
     const std::streamsize got = in.gcount();
+    total += static_cast<std::uint64_t>(got);
+    if (total > max_bytes) {
+      const bool whole_mib = max_bytes % (1u << 20) == 0;
+      throw FileError(path, "more than " + std::to_string(whole_mib ? max_bytes >> 20 : max_bytes) +
+                                (whole_mib ? " MiB" : " bytes") + ", the limit for a raw byte stream");
+    }
     if (got > 0) {
       const auto* bytes = reinterpret_cast<const std::uint8_t*>(buf.data());
       d.push(std::span<const std::uint8_t>(bytes, static_cast<std::size_t>(got)), log.records);

@@ -59,8 +59,10 @@ class StreamDecoder {
 };
 
 DecodedLog decode_bytes(std::span<const std::uint8_t> bytes, const PackConfig& config = {});
-/// Reads and decodes a whole file. Throws FileError if it cannot be read.
-DecodedLog decode_file(const std::string& path, const PackConfig& config = {});
+/// Reads and decodes a whole file, as it is read. Throws FileError if it cannot be read or holds
+/// more than `max_bytes` (a device such as /dev/zero never ends).
+DecodedLog decode_file(const std::string& path, const PackConfig& config = {},
+                       std::uint64_t max_bytes = std::uint64_t{1} << 30);
 
 /// raw.csv header: t_s, then the address names in address order.
 std::vector<std::string> raw_csv_columns();
