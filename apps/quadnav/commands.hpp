@@ -35,7 +35,7 @@ std::optional<std::string> path_in_summary(const std::string& summary_json, cons
 void make_output_dir(const std::string& dir);
 
 /// Runs args[0] with args (no shell, so paths need no quoting; stdout, and with `quiet_stderr`
-/// stderr too, to /dev/null if `quiet_stdout`) and waits for it. While it runs, a SIGINT/SIGTERM to quadnav is forwarded to it
+/// stderr too, to /dev/null if `quiet_stdout`) and waits for it. While it runs, a SIGINT/SIGTERM/SIGHUP/SIGQUIT to quadnav is forwarded to it
 /// and quadnav waits for it to clean up before it dies itself. Returns its exit code, or -1 if it
 /// did not exit normally; throws std::runtime_error if it cannot be started.
 int run_child(const std::vector<std::string>& args, bool quiet_stdout = false, bool quiet_stderr = false);

@@ -34,6 +34,10 @@ namespace {
 // The child run_child waits for (0: none).
 volatile std::sig_atomic_t g_child_pid = 0;
 
+// The signals that end quadnav with its partial outputs removed: interrupt, terminate, the
+// terminal hanging up and quit (their default action would leave the temporaries behind).
+constexpr int kCleanupSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT};
+
 extern "C" void on_signal(int sig) {
   // A child (tools/report.py, plot_sweep.py) gets the signal too and is waited for, so that it
   // removes its own temporaries first (kill and waitpid are async-signal-safe).
@@ -82,11 +86,10 @@ int run_child(const std::vector<std::string>& args, bool quiet_stdout, bool quie
   ::posix_spawn_file_actions_init(&actions);
   if (quiet_stdout) ::posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
   if (quiet_stdout && quiet_stderr) ::posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
-  // Block the two signals around the spawn so the handler never sees a pid that is not stored yet.
+  // Block the signals around the spawn so the handler never sees a pid that is not stored yet.
   sigset_t block, old;
   sigemptyset(&block);
-  sigaddset(&block, SIGINT);
-  sigaddset(&block, SIGTERM);
+  for (const int sig : kCleanupSignals) sigaddset(&block, sig);
   ::sigprocmask(SIG_BLOCK, &block, &old);
   // The child must not inherit that block (it would never see the forwarded signal).
   posix_spawnattr_t attr;
@@ -114,8 +117,12 @@ int run_child(const std::vector<std::string>& args, bool quiet_stdout, bool quie
 }  // namespace quadnav::app
 
 int main(int argc, char** argv) {
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  for (const int sig : kCleanupSignals) {
+    // A signal ignored by whoever started us stays ignored (nohup; a shell's background job).
+    struct sigaction old {};
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    std::signal(sig, on_signal);
+  }
 
   CLI::App app{"quadnav: indoor navigation and control of a small quadrotor (Wierema 2008)"};
   app.require_subcommand(1);

@@ -2,6 +2,7 @@
 // wrote; input files are never modified.
 
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -62,13 +63,22 @@ struct Interrupted {
 };
 
 // Starts `quadnav simulate scenario --out out`, waits until its first temporary exists (at most
-// 10 s; then 0.3 s more so that it is inside the flight loop), sends `sig`, and collects.
-Interrupted interrupt_simulate(const fs::path& scenario, const fs::path& out, int sig) {
+// 10 s; then 0.3 s more so that it is inside the flight loop), sends `sig`, and collects. With
+// `ignored`, quadnav starts with `sig` ignored (as under nohup): it must still be running 0.3 s
+// after `sig`, and is then stopped with SIGTERM.
+Interrupted interrupt_simulate(const fs::path& scenario, const fs::path& out, int sig, bool ignored = false,
+                               bool* survived = nullptr) {
   int fds[2];
   Interrupted r;
   if (::pipe(fds) != 0) return r;
   const pid_t pid = ::fork();
   if (pid == 0) {
+    // Whatever the test runner was started with: each signal at its default, `sig` ignored if
+    // asked; no core file from SIGQUIT.
+    for (const int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(s, SIG_DFL);
+    if (ignored) std::signal(sig, SIG_IGN);
+    const struct rlimit no_core {0, 0};
+    ::setrlimit(RLIMIT_CORE, &no_core);
     ::dup2(fds[1], STDERR_FILENO);
     ::dup2(fds[1], STDOUT_FILENO);
     ::close(fds[0]);
@@ -85,6 +95,12 @@ Interrupted interrupt_simulate(const fs::path& scenario, const fs::path& out, in
   r.saw_temporary = has_temporary(out);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ::kill(pid, sig);
+  if (ignored) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    int status = 0;
+    if (survived != nullptr) *survived = ::waitpid(pid, &status, WNOHANG) == 0;
+    ::kill(pid, SIGTERM);
+  }
   char buf[4096];
   ssize_t n = 0;
   while ((n = ::read(fds[0], buf, sizeof buf)) > 0) r.stderr_text.append(buf, static_cast<std::size_t>(n));
@@ -129,6 +145,25 @@ void check_interrupted(int sig, const std::string& name) {
 TEST(SafeOutputs, SigintDuringSimulateLeavesNoWholeLookingFile) { check_interrupted(SIGINT, "sigint"); }
 
 TEST(SafeOutputs, SigtermDuringSimulateLeavesNoWholeLookingFile) { check_interrupted(SIGTERM, "sigterm"); }
+
+// The terminal hanging up and quit (issue 14 item 5): their default action left the temporaries.
+TEST(SafeOutputs, SighupDuringSimulateLeavesNoWholeLookingFile) { check_interrupted(SIGHUP, "sighup"); }
+
+TEST(SafeOutputs, SigquitDuringSimulateLeavesNoWholeLookingFile) { check_interrupted(SIGQUIT, "sigquit"); }
+
+TEST(SafeOutputs, AnIgnoredHangupStaysIgnored) {
+  // Started under nohup, quadnav keeps flying through a hangup (and still cleans up on SIGTERM).
+  const fs::path dir = fresh_dir("nohup");
+  write_file(dir / "long.yaml", kLong);
+  bool survived = false;
+  const Interrupted r = interrupt_simulate(dir / "long.yaml", dir / "out", SIGHUP, true, &survived);
+  ASSERT_TRUE(r.saw_temporary) << r.stderr_text;
+  EXPECT_TRUE(survived) << r.stderr_text;
+  EXPECT_EQ(r.signal, SIGTERM) << r.stderr_text;
+  EXPECT_FALSE(has_temporary(dir / "out"));
+  EXPECT_NE(r.stderr_text.find("quadnav: interrupted by signal " + std::to_string(SIGTERM)), std::string::npos)
+      << r.stderr_text;
+}
 
 TEST(SafeOutputs, EstimateNeverModifiesItsInputs) {
   const fs::path dir = fresh_dir("inputs");
