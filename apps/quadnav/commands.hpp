@@ -31,6 +31,14 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run);
 /// The string a summary.json holds under `key` (e.g. "sensors": the log an estimate ran on), if any.
 std::optional<std::string> path_in_summary(const std::string& summary_json, const std::string& key);
 
+/// The quadnav command that wrote a summary.json ("estimate", "simulate", "sweep"), "another
+/// program" if it is none of theirs, "" if there is no such file.
+std::string summary_writer(const std::string& summary_json);
+
+/// Throws io::InputError if `dir` holds a summary.json that another command than `command` wrote
+/// (a run's summary is never overwritten by another kind of run; the same command may rerun).
+void check_summary_owner(const std::string& dir, const std::string& command);
+
 /// Creates the output directory (and parents). Throws io::InputError if it cannot.
 void make_output_dir(const std::string& dir);
 

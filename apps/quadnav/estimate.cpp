@@ -3,15 +3,33 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include <fmt/core.h>
 
 #include "commands.hpp"
+#include "quadnav/io/csv.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/replay/estimate.hpp"
 #include "quadnav/replay/setup.hpp"
 
 namespace quadnav::app {
+
+namespace {
+
+// The first five rows a reader skipped, with their line and reason, and how many there were.
+void print_skipped(const std::string& file, const std::vector<io::SkippedRow>& skipped) {
+  for (std::size_t i = 0; i < skipped.size(); ++i) {
+    fmt::print("  skipped {}:{}: {}\n", file, skipped[i].line, skipped[i].reason);
+    if (i >= 4) {
+      fmt::print("  ... ({} in all)\n", skipped.size());
+      break;
+    }
+  }
+}
+
+}  // namespace
 
 void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
   struct Options {
@@ -32,9 +50,10 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->add_option("--out", opt->out, "Output directory")->required();
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
+      check_summary_owner(opt->out, "estimate");  // before the run: refuse at once, not after it
       replay::EstimateConfig cfg;
-      if (!opt->config.empty()) cfg = replay::load_estimate_config(opt->config);
       cfg.filter = opt->filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull;
+      if (!opt->config.empty()) cfg = replay::load_estimate_config(opt->config, cfg);  // checked for this filter
       replay::IrRequest ir;
       if (!opt->ir.empty()) {
         try {
@@ -65,13 +84,8 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
         if (!setup.metadata_file.empty()) fmt::print("setup from the log's metadata {}\n", setup.metadata_file);
         for (const auto& o : setup.overrides) fmt::print("override: {}\n", o);
         for (const auto& n : setup.notes) fmt::print("note: {}\n", n);
-        for (const auto& sk : log.skipped) {
-          fmt::print("  skipped {}:{}: {}\n", log.file, sk.line, sk.reason);
-          if (&sk - log.skipped.data() >= 4) {
-            fmt::print("  ... ({} in all)\n", log.skipped.size());
-            break;
-          }
-        }
+        print_skipped(log.file, log.skipped);
+        if (ref) print_skipped(ref->file, ref->skipped);
         if (ref) {
           if (!std::isnan(s.position_rmse_m)) fmt::print("position RMSE {:.3f} m\n", s.position_rmse_m);
           if (!std::isnan(s.attitude_rmse_rad)) fmt::print("attitude RMSE {:.2f} deg\n", s.attitude_rmse_rad * kDeg);

@@ -69,6 +69,33 @@ std::optional<std::string> path_in_summary(const std::string& summary_json, cons
   return m[1].str();
 }
 
+std::string summary_writer(const std::string& summary_json) {
+  std::ifstream in(summary_json);
+  if (!in) return {};
+  std::string head(256, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  // The first key of each command's summary (replay, sim and sweep write them in this order).
+  std::smatch m;
+  if (!std::regex_search(head, m, std::regex(R"re(^\s*\{\s*"([^"]*)")re"))) return "another program";
+  if (m[1] == "filter") return "estimate";
+  if (m[1] == "scenario") return "simulate";
+  if (m[1] == "config_hash") return "sweep";
+  return "another program";
+}
+
+void check_summary_owner(const std::string& dir, const std::string& command) {
+  const std::string path = (std::filesystem::path(dir) / "summary.json").string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return;
+  const std::string writer = summary_writer(path);
+  if (writer == command) return;
+  const std::string who = writer == "another program" ? writer : "`quadnav " + writer + "`";
+  throw io::InputError(path, 0, "--out",
+                       fmt::format("written by {}; `quadnav {}` would overwrite it: give another --out (e.g. {})", who,
+                                   command, (std::filesystem::path(dir) / command).string()));
+}
+
 void make_output_dir(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);

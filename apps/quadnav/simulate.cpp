@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "quadnav/io/error.hpp"
 #include "quadnav/hil/raw_stream.hpp"
 #include "quadnav/math/time.hpp"
 #include "quadnav/sim/estimator_source.hpp"
@@ -32,9 +33,14 @@ void add_simulate(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
       // Load and check everything before anything is created on disk.
+      check_summary_owner(opt->out, "simulate");
       sim::Scenario scenario = opt->scenario.empty() ? sim::default_scenario() : sim::load_scenario(opt->scenario);
       if (!opt->fly_on.empty()) scenario.fly_on = opt->fly_on == "truth" ? sim::FlyOn::kTruth : sim::FlyOn::kEstimate;
-      sim::validate(scenario);
+      try {
+        sim::validate(scenario);  // again: --fly-on chooses the loops that are flown
+      } catch (const std::invalid_argument& e) {
+        throw io::InputError(scenario.source, 0, opt->fly_on.empty() ? "" : "--fly-on", e.what());
+      }
       make_output_dir(opt->out);
       // telemetry.raw_bin: the downlink stream is hil's, attached to the flight as a recorder.
       const std::unique_ptr<sim::FlightRecorder> raw_bin = hil::raw_bin_recorder(scenario, opt->out);

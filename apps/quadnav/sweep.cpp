@@ -120,6 +120,7 @@ void add_sweep(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
       const bool quiet = global.quiet || opt->quiet;
+      if (opt->shard.empty()) check_summary_owner(opt->out, "sweep");
       const sweep::SweepConfig cfg = sweep::load_sweep_config(opt->config);
       sweep::RunOptions ro;
       ro.threads = opt->threads;
@@ -172,6 +173,7 @@ void add_merge(CLI::App& app, const GlobalOptions& global, Command& run) {
         opt->out = opt->shards.front();
         opt->shards.erase(opt->shards.begin());
       }
+      check_summary_owner(opt->out, "sweep");  // merge writes the sweep's summary.json
       std::vector<std::string> files;
       for (const auto& s : opt->shards) {
         if (std::filesystem::is_directory(s)) {

@@ -181,9 +181,22 @@ TEST(SafeOutputs, EstimateNeverModifiesItsInputs) {
   ASSERT_GT(s0.size, 1000);
   // Sleep past the file system's time resolution so that a rewrite would show in the mtime.
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  // Output into the input's own directory: the worst case for an accidental overwrite.
-  const CliResult est = run_quadnav("--quiet estimate " + sensors.string() + " --reference " + truth.string() +
-                                    " --out " + (dir / "sim").string());
+  // Output into the input's own directory, the worst case for an accidental overwrite: it holds
+  // simulate's summary.json, so estimate refuses (exit 2) and writes nothing.
+  const fs::path summary = dir / "sim" / "summary.json";
+  const Stamp m0 = stamp(summary);
+  const std::string est_args =
+      "--quiet estimate " + sensors.string() + " --reference " + truth.string() + " --out " + (dir / "sim").string();
+  const CliResult refused = run_quadnav(est_args);
+  EXPECT_EQ(refused.exit_code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("written by `quadnav simulate`"), std::string::npos) << refused.output;
+  EXPECT_FALSE(fs::exists(dir / "sim" / "estimate.csv"));
+  const Stamp m1 = stamp(summary);
+  EXPECT_EQ(m1.bytes, m0.bytes);
+  EXPECT_EQ(m1.mtime_ns, m0.mtime_ns);
+  // Without that summary, estimate writes beside its inputs and leaves them alone.
+  fs::remove(summary);
+  const CliResult est = run_quadnav(est_args);
   ASSERT_EQ(est.exit_code, 0) << est.output;
   EXPECT_TRUE(fs::exists(dir / "sim" / "estimate.csv"));
   const Stamp s1 = stamp(sensors);
