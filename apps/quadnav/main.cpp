@@ -1,5 +1,7 @@
 // quadnav: the command-line program. `quadnav <subcommand> [options]`, `--help` on each.
-// Exit codes: 0 success, 2 bad input (the message names file, key and line), 1 internal failure.
+// Exit codes: 0 success, 2 bad input (io::InputError: the message names file, key and line),
+// 1 internal failure (a failed QUADNAV_DEMAND or any other exception: a bug, not the input).
+// docs/reliability.md, "Input errors".
 
 #include <fcntl.h>
 #include <signal.h>
@@ -14,6 +16,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <new>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
@@ -182,10 +185,12 @@ int main(int argc, char** argv) {
   } catch (const quadnav::io::InputError& e) {
     fmt::print(stderr, "quadnav: error: {}\n", e.what());
     return 2;
-  } catch (const std::invalid_argument& e) {
-    fmt::print(stderr, "quadnav: error: {}\n", e.what());
-    return 2;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "quadnav: internal error: out of memory\n");
+    return 1;
   } catch (const std::exception& e) {
+    // Not an InputError: whatever the input was, quadnav should have named it at the edge. A
+    // library's argument check (std::invalid_argument) that fires here is such a missed edge check.
     fmt::print(stderr, "quadnav: internal error: {}\n", e.what());
     return 1;
   }

@@ -46,6 +46,15 @@ InitSamples collect_init(const records::SensorLog& log, double window_s) {
   s.n_acc = s.still.acc_samples();
   s.acc = s.still.mean_acc();
   s.mag = s.still.mean_mag();
+  // Input errors of the log, named here rather than by the filters' argument checks.
+  const std::size_t first_line = log.rows.front().line;
+  if (!(s.acc.norm() > 0.0)) {
+    throw io::InputError(log.file, first_line, "acc_x_m_s2",
+                         "the accelerometer reads zero over the init window: no gravity to level the filter by");
+  }
+  if (!(s.mag.norm() > 0.0)) {
+    throw io::InputError(log.file, first_line, "mag_x", "the magnetometer reads zero over the init window: no heading");
+  }
   s.mag_norm /= s.still.mag_samples();
   if (s.n_gyro > 0) s.gyro /= s.n_gyro;
   s.next_row = k;
