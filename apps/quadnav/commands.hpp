@@ -31,11 +31,19 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run);
 /// The string a summary.json holds under `key` (e.g. "sensors": the log an estimate ran on), if any.
 std::optional<std::string> path_in_summary(const std::string& summary_json, const std::string& key);
 
+/// The quadnav command that wrote a summary.json ("estimate", "simulate", "sweep"), "another
+/// program" if it is none of theirs, "" if there is no such file.
+std::string summary_writer(const std::string& summary_json);
+
+/// Throws io::InputError if `dir` holds a summary.json that another command than `command` wrote
+/// (a run's summary is never overwritten by another kind of run; the same command may rerun).
+void check_summary_owner(const std::string& dir, const std::string& command);
+
 /// Creates the output directory (and parents). Throws io::InputError if it cannot.
 void make_output_dir(const std::string& dir);
 
 /// Runs args[0] with args (no shell, so paths need no quoting; stdout, and with `quiet_stderr`
-/// stderr too, to /dev/null if `quiet_stdout`) and waits for it. While it runs, a SIGINT/SIGTERM to quadnav is forwarded to it
+/// stderr too, to /dev/null if `quiet_stdout`) and waits for it. While it runs, a SIGINT/SIGTERM/SIGHUP/SIGQUIT to quadnav is forwarded to it
 /// and quadnav waits for it to clean up before it dies itself. Returns its exit code, or -1 if it
 /// did not exit normally; throws std::runtime_error if it cannot be started.
 int run_child(const std::vector<std::string>& args, bool quiet_stdout = false, bool quiet_stderr = false);

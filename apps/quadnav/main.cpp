@@ -1,5 +1,7 @@
 // quadnav: the command-line program. `quadnav <subcommand> [options]`, `--help` on each.
-// Exit codes: 0 success, 2 bad input (the message names file, key and line), 1 internal failure.
+// Exit codes: 0 success, 2 bad input (io::InputError: the message names file, key and line),
+// 1 internal failure (a failed QUADNAV_DEMAND or any other exception: a bug, not the input).
+// docs/reliability.md, "Input errors".
 
 #include <fcntl.h>
 #include <signal.h>
@@ -14,6 +16,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <new>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
@@ -33,6 +36,10 @@ namespace {
 
 // The child run_child waits for (0: none).
 volatile std::sig_atomic_t g_child_pid = 0;
+
+// The signals that end quadnav with its partial outputs removed: interrupt, terminate, the
+// terminal hanging up and quit (their default action would leave the temporaries behind).
+constexpr int kCleanupSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT};
 
 extern "C" void on_signal(int sig) {
   // A child (tools/report.py, plot_sweep.py) gets the signal too and is waited for, so that it
@@ -65,6 +72,33 @@ std::optional<std::string> path_in_summary(const std::string& summary_json, cons
   return m[1].str();
 }
 
+std::string summary_writer(const std::string& summary_json) {
+  std::ifstream in(summary_json);
+  if (!in) return {};
+  std::string head(256, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  // The first key of each command's summary (replay, sim and sweep write them in this order).
+  std::smatch m;
+  if (!std::regex_search(head, m, std::regex(R"re(^\s*\{\s*"([^"]*)")re"))) return "another program";
+  if (m[1] == "filter") return "estimate";
+  if (m[1] == "scenario") return "simulate";
+  if (m[1] == "config_hash") return "sweep";
+  return "another program";
+}
+
+void check_summary_owner(const std::string& dir, const std::string& command) {
+  const std::string path = (std::filesystem::path(dir) / "summary.json").string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return;
+  const std::string writer = summary_writer(path);
+  if (writer == command) return;
+  const std::string who = writer == "another program" ? writer : "`quadnav " + writer + "`";
+  throw io::InputError(path, 0, "--out",
+                       fmt::format("written by {}; `quadnav {}` would overwrite it: give another --out (e.g. {})", who,
+                                   command, (std::filesystem::path(dir) / command).string()));
+}
+
 void make_output_dir(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -82,11 +116,10 @@ int run_child(const std::vector<std::string>& args, bool quiet_stdout, bool quie
   ::posix_spawn_file_actions_init(&actions);
   if (quiet_stdout) ::posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
   if (quiet_stdout && quiet_stderr) ::posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
-  // Block the two signals around the spawn so the handler never sees a pid that is not stored yet.
+  // Block the signals around the spawn so the handler never sees a pid that is not stored yet.
   sigset_t block, old;
   sigemptyset(&block);
-  sigaddset(&block, SIGINT);
-  sigaddset(&block, SIGTERM);
+  for (const int sig : kCleanupSignals) sigaddset(&block, sig);
   ::sigprocmask(SIG_BLOCK, &block, &old);
   // The child must not inherit that block (it would never see the forwarded signal).
   posix_spawnattr_t attr;
@@ -114,8 +147,12 @@ int run_child(const std::vector<std::string>& args, bool quiet_stdout, bool quie
 }  // namespace quadnav::app
 
 int main(int argc, char** argv) {
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  for (const int sig : kCleanupSignals) {
+    // A signal ignored by whoever started us stays ignored (nohup; a shell's background job).
+    struct sigaction old {};
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    std::signal(sig, on_signal);
+  }
 
   CLI::App app{"quadnav: indoor navigation and control of a small quadrotor (Wierema 2008)"};
   app.require_subcommand(1);
@@ -148,10 +185,12 @@ int main(int argc, char** argv) {
   } catch (const quadnav::io::InputError& e) {
     fmt::print(stderr, "quadnav: error: {}\n", e.what());
     return 2;
-  } catch (const std::invalid_argument& e) {
-    fmt::print(stderr, "quadnav: error: {}\n", e.what());
-    return 2;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "quadnav: internal error: out of memory\n");
+    return 1;
   } catch (const std::exception& e) {
+    // Not an InputError: whatever the input was, quadnav should have named it at the edge. A
+    // library's argument check (std::invalid_argument) that fires here is such a missed edge check.
     fmt::print(stderr, "quadnav: internal error: {}\n", e.what());
     return 1;
   }
