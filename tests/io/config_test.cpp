@@ -179,3 +179,25 @@ TEST(Config, FileThatIsADirectoryIsAnError) {
 
 }  // namespace
 }  // namespace quadnav::io
+
+namespace quadnav::io {
+namespace {
+
+// Fuzzing findings (docs/reliability.md, "Findings" 3 and 4), kept in fuzz/corpus/ as well.
+TEST(Config, ARecursiveAliasIsAnInputErrorNotAStackOverflow) {
+  const InputError e = expect_input_error([] { ConfigNode::load_string("a: &w {b: 1, c: *w}\n", "rec.yaml"); });
+  EXPECT_NE(std::string(e.what()).find("nested deeper than"), std::string::npos) << e.what();
+}
+
+TEST(Config, InputThatHungYamlCppsLoadAllIsAnswered) {
+  // "- 1\n,2-2\n": yaml-cpp 0.7's LoadAll never returned on it; the document check is textual now.
+  try {
+    (void)ConfigNode::load_string("- 1\n,2-2\n", "hang.yaml");
+  } catch (const InputError&) {
+    // a syntax error or "the top level must be a map": either is an answer
+  }
+  SUCCEED();
+}
+
+}  // namespace
+}  // namespace quadnav::io

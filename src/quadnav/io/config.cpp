@@ -1,8 +1,10 @@
 #include "quadnav/io/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <sstream>
+#include <string_view>
 
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/input_file.hpp"
@@ -41,7 +43,15 @@ constexpr std::size_t kMaxNodes = 1'000'000;
 
 // yaml-cpp keeps both entries of a duplicated key and every lookup finds the first: the second
 // would be silently ignored. A duplicate is an error at its own line.
-void check_duplicate_keys(const YAML::Node& n, const std::string& path, const std::string& file, std::size_t& budget) {
+// Deeper than any quadnav file nests (3-4 levels); a recursive alias (&a {k: *a}) is a cycle.
+constexpr int kMaxDepth = 64;
+
+void check_duplicate_keys(const YAML::Node& n, const std::string& path, const std::string& file, std::size_t& budget,
+                          int depth = 0) {
+  if (depth > kMaxDepth) {
+    throw InputError(file, mark_line(n), path,
+                     "YAML nested deeper than " + std::to_string(kMaxDepth) + " levels (a recursive alias?)");
+  }
   if (budget == 0) {
     throw InputError(file, mark_line(n), path,
                      "more than " + std::to_string(kMaxNodes) + " YAML nodes (anchors and aliases expanding?)");
@@ -59,11 +69,11 @@ void check_duplicate_keys(const YAML::Node& n, const std::string& path, const st
           throw InputError(file, line, full, "duplicate key (first given at line " + std::to_string(it->second) + ")");
         }
       }
-      check_duplicate_keys(kv.second, full, file, budget);
+      check_duplicate_keys(kv.second, full, file, budget, depth + 1);
     }
   } else if (n.IsSequence()) {
     for (std::size_t i = 0; i < n.size(); ++i) {
-      check_duplicate_keys(n[i], path + "[" + std::to_string(i) + "]", file, budget);
+      check_duplicate_keys(n[i], path + "[" + std::to_string(i) + "]", file, budget, depth + 1);
     }
   }
 }
@@ -80,9 +90,37 @@ ConfigNode ConfigNode::load_string(const std::string& text, const std::string& s
   if (text.size() > kYamlLimits.max_bytes) {
     throw InputError(source_name, 0, "", "larger than " + describe_bytes(kYamlLimits.max_bytes) + ", the limit for a YAML file");
   }
+  // A second document: a line that starts one ('---') or ends the first ('...') after content.
+  // Found in the text: yaml-cpp 0.7's LoadAll can loop forever on malformed input (fuzzing).
+  {
+    std::size_t line_no = 0, pos = 0;
+    bool content = false, ended = false;  // content seen; a '---' or '...' after it
+    while (pos <= text.size()) {
+      const std::size_t end = std::min(text.find('\n', pos), text.size());
+      const std::string_view line(text.data() + pos, end - pos);
+      ++line_no;
+      const auto marker = [&](std::string_view m) {
+        return line.substr(0, 3) == m && (line.size() == 3 || line[3] == ' ' || line[3] == '\t' || line[3] == '\r');
+      };
+      const std::size_t first = line.find_first_not_of(" \t\r");
+      const bool is_marker = marker("---") || marker("...");
+      if (is_marker) {
+        ended = ended || content;
+      } else if (first != std::string_view::npos && line[first] != '#') {
+        if (ended) {
+          throw InputError(source_name, line_no, "",
+                           "a second YAML document (after '---'): a quadnav file holds one; remove the '---' line or "
+                           "split the file");
+        }
+        content = true;
+      }
+      if (end == text.size()) break;
+      pos = end + 1;
+    }
+  }
   std::vector<YAML::Node> documents;
   try {
-    documents = YAML::LoadAll(text);
+    documents.push_back(YAML::Load(text));
   } catch (const YAML::Exception& e) {
     throw InputError(source_name, e.mark.is_null() ? 0 : static_cast<std::size_t>(e.mark.line) + 1, "",
                      "YAML syntax error: " + e.msg);
