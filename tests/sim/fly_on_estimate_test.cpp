@@ -399,6 +399,25 @@ TEST(FlyOnEstimate, FlyWritesEstimateCsvWithTheColumnsOfQuadnavEstimate) {
 // stays inside the room until they end depends on when the reset falls, not on the vehicle (it
 // moves by centimetres); with the estimate loops the reset falls 43 ms earlier and the estimate is
 // dragged out again (FlyOnEstimateDesign.SupervisedFaultsEndOnTheEstimateNotTheVehicle).
+// `quadnav estimate` on the sensors.csv a flight of `s` wrote in dir, set up as the in-loop filter
+// ran (profile, faults, engine; the same init window), written to dir/offline; expects its
+// estimate.csv to equal the flight's byte for byte.
+replay::EstimateRun estimate_offline_as_in_loop(const Scenario& s, const fs::path& dir) {
+  const records::SensorLog log = records::read_sensor_log((dir / "sensors.csv").string());
+  replay::EstimateConfig cfg = replay::estimate_config_for(s.estimator.profile);
+  cfg.faults = s.estimator.faults;
+  cfg.full_tuning.engine = s.estimator.engine;
+  // The in-loop filter averages the samples before the release (t < 1 s) and starts at the last.
+  const std::uint64_t t0 = log.rows.front().time_us;
+  cfg.init_window_s = static_cast<double>(999'999 - t0) * 1e-6;
+  replay::EstimateRun offline = replay::run_estimate(log, cfg);
+  const fs::path off = dir / "offline";
+  fs::create_directories(off);
+  replay::write_estimate(offline, off.string());
+  EXPECT_EQ(slurp(dir / "estimate.csv"), slurp(off / "estimate.csv"));
+  return offline;
+}
+
 Scenario with_faults(bool supervisor, bool imu_gap = false) {
   Scenario s = on_estimate(14.0);
   s.controller_on_estimate.enabled = false;
@@ -441,18 +460,7 @@ void expect_in_loop_equals_offline(estimation::FilterEngine engine, bool plausib
   }
   EXPECT_EQ(sum.estimate_faults.imu.gaps, 1u);
   EXPECT_NEAR(sum.estimate_faults.imu.max_gap_s, 0.2, 0.011);
-  const records::SensorLog log = records::read_sensor_log((dir / "sensors.csv").string());
-  replay::EstimateConfig cfg = replay::estimate_config_for(s.estimator.profile);
-  cfg.faults = s.estimator.faults;
-  cfg.full_tuning.engine = engine;
-  // The in-loop filter averages the samples before the release (t < 1 s) and starts at the last.
-  const std::uint64_t t0 = log.rows.front().time_us;
-  cfg.init_window_s = static_cast<double>(999'999 - t0) * 1e-6;
-  const replay::EstimateRun offline = replay::run_estimate(log, cfg);
-  const fs::path off = dir / "offline";
-  fs::create_directories(off);
-  replay::write_estimate(offline, off.string());
-  EXPECT_EQ(slurp(dir / "estimate.csv"), slurp(off / "estimate.csv"));
+  const replay::EstimateRun offline = estimate_offline_as_in_loop(s, dir);
   ASSERT_EQ(offline.summary.faults.resets.size(), sum.estimate_faults.resets.size());
   for (std::size_t i = 0; i < sum.estimate_faults.resets.size(); ++i) {
     EXPECT_EQ(offline.summary.faults.resets[i].t_s, sum.estimate_faults.resets[i].t_s);
@@ -480,15 +488,7 @@ TEST(FlyOnEstimate, InLoopFilterUnderTheEstimateLoopsStepsAsQuadnavEstimateBitFo
   ASSERT_TRUE(s.controller_on_estimate.enabled);
   const fs::path dir = fresh_dir("same_step_estimate_loops");
   (void)fly(s, dir.string());
-  const records::SensorLog log = records::read_sensor_log((dir / "sensors.csv").string());
-  replay::EstimateConfig cfg = replay::estimate_config_for(s.estimator.profile);
-  const std::uint64_t t0 = log.rows.front().time_us;
-  cfg.init_window_s = static_cast<double>(999'999 - t0) * 1e-6;
-  const replay::EstimateRun offline = replay::run_estimate(log, cfg);
-  const fs::path off = dir / "offline";
-  fs::create_directories(off);
-  replay::write_estimate(offline, off.string());
-  EXPECT_EQ(slurp(dir / "estimate.csv"), slurp(off / "estimate.csv"));
+  (void)estimate_offline_as_in_loop(s, dir);
   fs::remove_all(dir);
 }
 
