@@ -206,6 +206,28 @@ def cmd_spectra(fl, w_obs):
 C_Q, K_U, C_UV, C_DRAG = 10.6, 0.946, 0.676, 0.144
 
 
+class Observer:
+    """The velocity observer of control::VelocityObserver on one axis: position, velocity and a
+    disturbance acceleration, triple pole at exp(-w DT), fed the model's acceleration `a`."""
+
+    def __init__(self, w):
+        q = math.exp(-w * DT)
+        b = 1.0 - q
+        self.l1, self.l2, self.l3 = 1.0 - q ** 3, 1.5 * b * b * (1.0 + q) / DT, b ** 3 / DT ** 2
+        self.p, self.v, self.d, self.a = None, 0.0, 0.0, 0.0
+
+    def update(self, x_meas, v_meas):
+        if self.p is None:
+            self.p, self.v = x_meas, v_meas
+        else:
+            acc = self.a + self.d
+            self.p += self.v * DT + 0.5 * acc * DT * DT
+            self.v += acc * DT
+            res = x_meas - self.p
+            self.p, self.v, self.d = self.p + self.l1 * res, self.v + self.l2 * res, self.d + self.l3 * res
+        return self.v
+
+
 def simulate_axis(fl, axis, pos, att, observer_w=None, dff=False, remove=()):
     """One horizontal axis: x (pitch, a = -g theta) or y (roll, a = +g phi). pos = (kp, ki, kd) in the
     thesis's tilt-per-metre sense (positive); att = (kp, ki, kd) of the roll/pitch PID."""
@@ -225,29 +247,17 @@ def simulate_axis(fl, axis, pos, att, observer_w=None, dff=False, remove=()):
     ip = ia = 0.0
     last_thd = None
     err = np.zeros(n)
-    if observer_w:
-        z = math.exp(-observer_w * DT)
-        b = 1.0 - z
-        l1, l2, l3 = 1.0 - z ** 3, 1.5 * b * b * (1.0 + z) / DT, b ** 3 / DT ** 2
-        op, ov, od, oa = None, 0.0, 0.0, 0.0
+    obs = Observer(observer_w) if observer_w else None
     for k in range(n):
         err[k] = p - r[k]
         x_meas = p + npos[k]
         v_used = v + nvel[k]
-        if observer_w:
-            if op is None:
-                op, ov = x_meas, v_used
-            else:
-                acc = oa + od
-                op += ov * DT + 0.5 * acc * DT * DT
-                ov += acc * DT
-                res = x_meas - op
-                op, ov, od = op + l1 * res, ov + l2 * res, od + l3 * res
-            v_used = ov
+        if obs:
+            v_used = obs.update(x_meas, v_used)
         e = x_meas - r[k]
         ip += e * DT
         # U_x += d_n / g and U_y -= d_e / g are both +d / g in this axis's sense (thd = sgn u).
-        u = kp * e + kd * (v_used - vr[k]) + ki * ip + (od / G if (observer_w and dff) else 0.0)
+        u = kp * e + kd * (v_used - vr[k]) + ki * ip + (obs.d / G if (obs and dff) else 0.0)
         thd = float(np.clip(sgn * u, -0.349, 0.349))
         thd_rate = 0.0 if last_thd is None else (thd - last_thd) / DT
         last_thd = thd
@@ -256,8 +266,8 @@ def simulate_axis(fl, axis, pos, att, observer_w=None, dff=False, remove=()):
         if abs(ea) <= math.radians(1.0):
             ia += ea * DT
         U = -akp * ea - aki * ia - akd * (w + nrate[k] - thd_rate)
-        if observer_w:
-            oa = -sgn * G * th_est  # the thrust model: weight along the estimated attitude
+        if obs:
+            obs.a = -sgn * G * th_est  # the thrust model: weight along the estimated attitude
         for _ in range(10):
             a = -sgn * G * th - C_DRAG * v
             p, v, th = p + v * h, v + a * h, th + w * h
@@ -277,33 +287,21 @@ def simulate_z(fl, zpid, observer_w=None, dff=False, remove=()):
     kp, ki, kd = zpid
     z, vz, F, iz = r[0], 0.0, 0.0, 0.0
     err = np.zeros(n)
-    if observer_w:
-        q = math.exp(-observer_w * DT)
-        b = 1.0 - q
-        l1, l2, l3 = 1.0 - q ** 3, 1.5 * b * b * (1.0 + q) / DT, b ** 3 / DT ** 2
-        op, ov, od, oa = None, 0.0, 0.0, 0.0
+    obs = Observer(observer_w) if observer_w else None
     for k in range(n):
         err[k] = z - r[k]
         x_meas = z + npos[k]
         v_used = vz + nvel[k]
-        if observer_w:
-            if op is None:
-                op, ov = x_meas, v_used
-            else:
-                acc = oa + od
-                op += ov * DT + 0.5 * acc * DT * DT
-                ov += acc * DT
-                res = x_meas - op
-                op, ov, od = op + l1 * res, ov + l2 * res, od + l3 * res
-            v_used = ov
+        if obs:
+            v_used = obs.update(x_meas, v_used)
         e = -(x_meas - r[k])
         if abs(e) <= 0.1:
             iz += e * DT
         r1 = -kp * e - ki * iz - kd * (-(v_used - vr[k]))
-        if observer_w and dff:
-            r1 += MASS * od
-        if observer_w:
-            oa = -r1 / MASS
+        if obs and dff:
+            r1 += MASS * obs.d
+        if obs:
+            obs.a = -r1 / MASS
         for _ in range(10):
             z, vz = z + vz * h, vz - F / MASS * h
             F += (r1 - F) / ROTOR_LAG_S * h
