@@ -8,6 +8,8 @@
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/error.hpp"
+#include "quadnav/io/output.hpp"
+#include "quadnav/math/rotation.hpp"
 #include "quadnav/math/time.hpp"
 #include "quadnav/estimation/config_keys.hpp"
 #include "quadnav/sim/simulator.hpp"
@@ -473,6 +475,14 @@ void validate(const Scenario& s) {
   }
   if (!(s.estimator.init_window_s > 0.0 && s.estimator.init_window_s <= 60.0)) {
     throw std::invalid_argument("estimator.init_window_s must lie in (0, 60] s");
+  }
+  if (s.fly_on == FlyOn::kEstimate &&
+      std::abs(math::rad_to_deg(s.sensors.mag.inclination_rad)) > io::limits::kMaxInclination_deg) {
+    // The in-loop filter takes its heading from this field (yaw_from_mag): a vertical one has none.
+    throw std::invalid_argument("sensors.magnetometer.inclination_deg: " +
+                                io::format_double(math::rad_to_deg(s.sensors.mag.inclination_rad)) +
+                                " deg leaves no horizontal field, and fly_on: estimate takes its heading from it "
+                                "(at most +-89.9 deg)");
   }
   sensors::validate(s.faults);
   validate(s.disturbances);
