@@ -8,7 +8,9 @@ Looks at what DIR holds and draws what it can:
   simulate  (truth.csv, commands.csv, sensors.csv)  states, 3-D track, top view, commands, sensors
   estimate  (estimate.csv, summary.json)            states vs reference (F-1/H-1), errors with
             sigma bands and running RMSE (F-2/H-2), measurements vs the filter's predictions
-            (F-3/H-3), observability over time (F-4/H-4, from observability.csv)
+            (F-3/H-3), observability over time (F-4/H-4, from observability.csv); report.md
+            states the verdict (also of a simulate --fly-on estimate run), the states and errors
+            figures shade where estimate.csv's <group>_valid is 0
   calibrate (sensors.csv, calibration.json)         raw and calibrated signals (C-1, C-2)
   decode    (raw.csv, errors.json)                  raw signals (C-1)
 Every figure is written as PNG (1600 x 1000 pixels: 16 x 10 in at 100 dpi) and PDF, each file
@@ -45,6 +47,7 @@ try:
     import numpy as np
     import matplotlib
     matplotlib.use("Agg")
+    import matplotlib.patches
     import matplotlib.pyplot as plt
 except ImportError as e:  # a clear message, not a traceback (issue 6)
     fail(f"{e.name or 'matplotlib/numpy'} is missing: install Debian's python3-matplotlib and "
@@ -112,16 +115,16 @@ class Writer:
         self.out = out
         self.quiet = quiet
         self.pdf = pdf
-        self.figures = []  # (stem, caption)
+        self.figures = []  # (stem, caption, note for report.md or None)
 
     def _atomic(self, name, write):
         return write_atomically(os.path.join(self.out, name), write)
 
-    def figure(self, fig, stem, caption):
+    def figure(self, fig, stem, caption, note=None):
         for ext in ("png", "pdf") if self.pdf else ("png",):
             self._atomic(f"{stem}.{ext}", lambda f, e=ext: fig.savefig(f, format=e, dpi=FIG_DPI))
         plt.close(fig)
-        self.figures.append((stem, caption))
+        self.figures.append((stem, caption, note))
         if not self.quiet:
             print(f"  {stem}.png/.pdf  {caption}")
 
@@ -159,6 +162,74 @@ def states_of(est):
     return [s for s in FULL_STATES if est.has(s[0])]
 
 
+# --------------------------------------------------------------------------------------------
+# Validity of the state groups (docs/reliability.md, "Validity and the verdict"): estimate.csv's
+# <group>_valid columns, drawn as grey spans over the panels of the group's states.
+
+VALIDITY_GROUPS = ("position", "velocity", "attitude")
+GROUP_OF_STATE = {"x_m": "position", "y_m": "position", "z_m": "position",
+                  "u_m_s": "velocity", "v_m_s": "velocity", "w_m_s": "velocity",
+                  "phi_rad": "attitude", "theta_rad": "attitude", "psi_rad": "attitude"}
+INVALID_STYLE = {"color": "0.55", "alpha": 0.3, "lw": 0}
+
+
+class Validity:
+    """The intervals [from, to] in which each state group of estimate.csv is invalid (its flag 0;
+    an empty cell counts as valid): from the first invalid row to the next row, the first valid
+    one, or the last row's time when the run ends invalid. A group without its column (an AHRS has
+    no position, a log older than issue 14 has no flags) is absent from `spans`."""
+
+    def __init__(self, est):
+        t = est["t_s"]
+        self.duration_s = float(t[-1] - t[0]) if len(t) else 0.0
+        self.spans = {}
+        for g in VALIDITY_GROUPS:
+            if not est.has(f"{g}_valid"):
+                continue
+            bad = (est[f"{g}_valid"] == 0.0).astype(np.int8)
+            edges = np.diff(bad, prepend=0, append=0)
+            starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+            self.spans[g] = [(float(t[a]), float(t[min(b, len(t) - 1)])) for a, b in zip(starts, ends)]
+
+    def invalid_s(self, group):
+        return sum(max(0.0, b - a) for a, b in self.spans.get(group, []))
+
+    def any_invalid(self):
+        return any(self.spans.values())
+
+
+def shade_invalid(ax, validity, col):
+    """Grey spans over a panel of state `col` where its group is invalid; the group, or None."""
+    group = GROUP_OF_STATE.get(col)
+    if validity is None or not validity.spans.get(group):
+        return None
+    for a, b in validity.spans[group]:
+        ax.axvspan(a, b, zorder=0, **INVALID_STYLE)
+    return group
+
+
+def mark_invalid(fig, title, ax, shaded, **legend_kw):
+    """The first panel's legend, with an "invalid" entry when any panel of the figure is shaded, and
+    the title naming the shaded groups; without shading both are as they always were."""
+    handles, labels = ax.get_legend_handles_labels()
+    if shaded:
+        handles.append(matplotlib.patches.Patch(label="invalid", **INVALID_STYLE))
+        labels.append("invalid")
+        fig.suptitle(f"{title}; grey: {' and '.join(g for g in VALIDITY_GROUPS if g in shaded)} invalid")
+    ax.legend(handles, labels, **legend_kw)
+
+
+def shading_note(validity, shaded, groups):
+    """report.md's line under a figure: how many invalid intervals are shaded, per group drawn."""
+    if validity is None:
+        return None
+    drawn = [g for g in VALIDITY_GROUPS if g in groups]
+    if not any(g in validity.spans for g in drawn):
+        return "estimate.csv has no validity columns for these states (a log older than issue 14): nothing shaded."
+    counts = [f"{g} {len(validity.spans[g]) if g in shaded else 0}" for g in drawn if g in validity.spans]
+    return "Shaded invalid intervals (grey): " + ", ".join(counts) + "."
+
+
 def grid_for(n):
     return (n // 3 + (n % 3 > 0), 3) if n > 4 else (n, 1)
 
@@ -183,37 +254,43 @@ def wrap(a):
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def plot_states(w, est, ref, kind):
+def plot_states(w, est, ref, kind, validity=None):
     states = states_of(est)
     rows, cols = grid_for(len(states))
     thesis = "H-1" if kind == "full" else "F-1"
-    fig, axes = new_figure(rows, cols, f"{kind} filter: states, reference (blue) and estimate (red) (as thesis {thesis})")
+    title = f"{kind} filter: states, reference (blue) and estimate (red) (as thesis {thesis})"
+    fig, axes = new_figure(rows, cols, title)
     t = est["t_s"]
+    shaded = set()
     for i, (col, label, scale, unit) in enumerate(states):
         ax = axes.flat[i]
         if ref is not None and ref.has(col):
             ax.plot(ref["t_s"], ref[col] * scale, color="tab:blue", lw=1.0, label="reference")
         ax.plot(t, est[col] * scale, color="tab:red", lw=0.8, label="estimate")
+        shaded.add(shade_invalid(ax, validity, col))
         ax.set_ylabel(f"{label} [{unit}]")
         ax.grid(True, alpha=0.3)
-        if i == 0:
-            ax.legend(loc="best", fontsize=8)
+    shaded.discard(None)
+    mark_invalid(fig, title, axes.flat[0], shaded, loc="best", fontsize=8)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     for j in range(len(states), rows * cols):
         axes.flat[j].set_visible(False)
     finish(fig)
-    w.figure(fig, "states", f"States: reference vs {kind}-filter estimate (thesis {thesis})")
+    w.figure(fig, "states", f"States: reference vs {kind}-filter estimate (thesis {thesis})",
+             shading_note(validity, shaded, {GROUP_OF_STATE.get(s[0]) for s in states}))
 
 
-def plot_errors(w, est, ref, kind, score_from_s):
+def plot_errors(w, est, ref, kind, score_from_s, validity=None):
     states = [s for s in states_of(est) if ref.has(s[0]) and est.has("sigma_" + s[0])]
     if not states:
         return
     rows, cols = grid_for(len(states))
     thesis = "H-2" if kind == "full" else "F-2"
-    fig, axes = new_figure(rows, cols, f"{kind} filter: error (blue), ±σ and ±3σ (red), running RMSE (green) (as thesis {thesis})")
+    title = f"{kind} filter: error (blue), ±σ and ±3σ (red), running RMSE (green) (as thesis {thesis})"
+    fig, axes = new_figure(rows, cols, title)
     t = est["t_s"]
+    shaded = set()
     for i, (col, label, scale, unit) in enumerate(states):
         ax = axes.flat[i]
         e = est[col] - ref_on(ref, col, t)
@@ -234,19 +311,21 @@ def plot_errors(w, est, ref, kind, score_from_s):
         ax.plot(t, -s * scale, color="tab:red", lw=0.8)
         ax.plot(t, e * scale, color="tab:blue", lw=0.6, label="error")
         ax.plot(t, run * scale, color="tab:green", lw=1.2, label="running RMSE")
+        shaded.add(shade_invalid(ax, validity, col))
         lim = np.nanpercentile(np.abs(np.concatenate([e[ok], 3 * s[ok]])) * scale, 99.5) if ok.any() else None
         if lim and np.isfinite(lim) and lim > 0:
             ax.set_ylim(-1.3 * lim, 1.3 * lim)
         ax.set_ylabel(f"{label} error [{unit}]")
         ax.grid(True, alpha=0.3)
-        if i == 0:
-            ax.legend(loc="upper right", fontsize=7, ncol=2)
+    shaded.discard(None)
+    mark_invalid(fig, title, axes.flat[0], shaded, loc="upper right", fontsize=7, ncol=2)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     for j in range(len(states), rows * cols):
         axes.flat[j].set_visible(False)
     finish(fig)
-    w.figure(fig, "errors", f"Estimation error with ±σ/±3σ bands and running RMSE (thesis {thesis})")
+    w.figure(fig, "errors", f"Estimation error with ±σ/±3σ bands and running RMSE (thesis {thesis})",
+             shading_note(validity, shaded, {GROUP_OF_STATE.get(s[0]) for s in states}))
 
 
 # The sensors.csv columns of each component of a measurement kind of estimate.csv: what the filter
@@ -552,6 +631,84 @@ def fmt_num(v, digits=4):
     return f"{v:.{digits}g}"
 
 
+VERDICT_MEANING = {
+    "ok": "Nothing in the run's checks says the estimate cannot be trusted.",
+    "degraded": "The estimate is usable with care: a state group was invalid for a while, the fault "
+                "handling acted, or a consistency check was exceeded for a stretch (the reasons are below).",
+    "invalid": "The estimate cannot be trusted (the reasons are below): do not read the figures as the "
+               "filter's accuracy.",
+}
+
+
+def md_cell(text):
+    return str(text).replace("|", "\\|").replace("\n", " ") or "-"
+
+
+def verdict_section(holder, whose, validity):
+    """report.md's verdict: the verdict, the profile, what it means for the figures, the reasons,
+    the events (time, what, why) and the invalid intervals of each state group. `holder` is the
+    summary.json object with `verdict` (an estimate's, or a simulate's `estimation`), or None."""
+    verdict = (holder or {}).get("verdict")
+    if not isinstance(verdict, str):
+        text = ("summary.json has no `verdict` (a log older than issue 14, or no summary.json): nothing in "
+                "this run says whether the estimate can be trusted.")
+        if validity is not None and not validity.spans:
+            text += " estimate.csv has no validity columns either: the figures shade nothing."
+        return [f"## Verdict of {whose}: no verdict recorded\n", text + "\n"] + validity_lines(validity)
+    detail = holder.get("verdict_detail") or {}
+    md = [f"## Verdict of {whose}: {verdict}\n",
+          f"**Verdict: {verdict}** ({holder.get('profile', 'unrecorded')} profile). "
+          f"{VERDICT_MEANING.get(verdict, 'This report does not know that verdict.')}\n"]
+    if validity is not None and verdict != "ok":
+        if validity.any_invalid():
+            md.append("In the time-series figures below (states, errors) grey spans mark where a state group "
+                      "(position, velocity, attitude) was invalid: what is drawn there is what the filter "
+                      "computed, not a usable estimate. The 3-D track and the top view draw every row of the "
+                      "estimate, the invalid ones included, and every RMSE and NEES in this report counts "
+                      "every scored row, invalid or not.\n")
+        elif validity.spans:
+            md.append("No state group was flagged invalid, so the figures shade nothing: the verdict comes from "
+                      "the reasons below (a consistency check, the fault handling), which no shading shows.\n")
+        else:
+            md.append("estimate.csv has no validity columns: the figures shade nothing.\n")
+    reasons = detail.get("reasons") or []
+    if reasons:
+        md.append("Reasons:\n\n" + "\n".join(f"- {r}" for r in reasons) + "\n")
+    events = detail.get("events") or []
+    count = detail.get("event_count", len(events))
+    if events:
+        md.append("| t [s] | what | why |\n| ---: | --- | --- |")
+        for e in events:
+            t = e.get("t_s")
+            t = f"{t:.3f}" if isinstance(t, (int, float)) else "-"
+            md.append(f"| {t} | {md_cell(e.get('what', ''))} | {md_cell(e.get('why', ''))} |")
+        md.append("")
+        if isinstance(count, int) and count > len(events):
+            md.append(f"The first {len(events)} of {count} events (summary.json keeps the first {len(events)}).\n")
+    elif verdict != "ok":
+        md.append("No events recorded.\n")
+    return md + validity_lines(validity)
+
+
+def validity_lines(validity):
+    """Per state group with a validity column: its invalid time and intervals (the shaded spans)."""
+    if validity is None or not validity.spans:
+        return []
+    if not validity.any_invalid():
+        groups = list(validity.spans)
+        names = ", ".join(groups[:-1]) + " and " + groups[-1] if len(groups) > 1 else groups[0]
+        return [f"From estimate.csv's validity columns: {names} valid at every row.\n"]
+    lines = []
+    for g, spans in validity.spans.items():
+        if not spans:
+            lines.append(f"- {g} valid at every row")
+            continue
+        shown = ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in spans[:5]) + (", …" if len(spans) > 5 else "")
+        lines.append(f"- {g} invalid for {validity.invalid_s(g):.3f} s of {validity.duration_s:.3f} s in "
+                     f"{len(spans)} interval{'s' if len(spans) != 1 else ''} ({shown})")
+    return ["From estimate.csv's validity columns:\n\n" + "\n".join(lines) + "\n"]
+
+
 def summary_tables(summary, sim_summary, calib, decode_errors, ref_path):
     md = []
     if summary:
@@ -601,6 +758,11 @@ def summary_tables(summary, sim_summary, calib, decode_errors, ref_path):
         md.append(f"| duration [s] | {fmt_num(sim_summary.get('duration_s'))} |")
         md.append(f"| seed | {sim_summary.get('seed', '-')} |")
         md.append(f"| model | {sim_summary.get('model', '-')} |")
+        md.append(f"| flown on | {sim_summary.get('fly_on', '-')} |")
+        est_loop = sim_summary.get("estimation")
+        if isinstance(est_loop, dict):
+            md.append(f"| in-loop estimate: position error rms [m] | {fmt_num(est_loop.get('position_rmse_m'))} |")
+            md.append(f"| in-loop estimate: attitude error rms [deg] | {fmt_num(est_loop.get('attitude_rmse_deg'))} |")
         md.append(f"| tracking error rms [m] | {fmt_num(tr.get('rms_m'))} |")
         md.append(f"| tracking error max [m] | {fmt_num(tr.get('max_m'))} |")
         md.append(f"| final error [m] | {fmt_num(tr.get('final_error_m'))} |")
@@ -737,12 +899,13 @@ def main():
         if tab is not None and len(tab) == 0:
             raise BadInput(f"{tab.path}: no data rows")
 
+    validity = Validity(est) if est is not None else None
     if est is not None:
-        plot_states(w, est, ref, kind)
+        plot_states(w, est, ref, kind, validity)
         if ref is not None:
             # Scoring starts after the initialisation window (replay: score_after_s); the running
             # RMSE starts at the first row the summary could have scored.
-            plot_errors(w, est, ref, kind, float(est["t_s"][0]))
+            plot_errors(w, est, ref, kind, float(est["t_s"][0]), validity)
         if sensors is not None:
             plot_measurements(w, est, sensors, est_summary, kind)
     elif truth is not None:
@@ -771,11 +934,18 @@ def main():
     md.append(f"Figures are {int(FIG_SIZE_IN[0] * FIG_DPI)} × {int(FIG_SIZE_IN[1] * FIG_DPI)} px PNG"
               + ("" if a.no_pdf else " (with a PDF of each alongside)") + "; angles in degrees, everything else SI. "
               "Frames: NED room frame, FRD body, Euler 3-2-1 (docs/conventions.md).\n")
+    # The verdict: an estimate's, else the in-loop estimate's of a simulate --fly-on estimate run.
+    in_loop = sim_summary.get("estimation") if sim_summary else None
+    in_loop = in_loop if isinstance(in_loop, dict) and not est_summary else None
+    if est is not None or in_loop:
+        md.extend(verdict_section(est_summary or in_loop, "the in-loop estimate" if in_loop else "the estimate",
+                                  validity))
     md.extend(summary_tables(est_summary, sim_summary, read_json(calib_p) if calib_p else None,
                              read_json(decode_p) if decode_p else None, ref_p))
     md.append("## Figures\n")
-    for stem, caption in w.figures:
-        md.append(f"### {caption}\n\n![{caption}]({stem}.png)\n" + ("" if a.no_pdf else f"\n[PDF]({stem}.pdf)\n"))
+    for stem, caption, note in w.figures:
+        md.append(f"### {caption}\n\n![{caption}]({stem}.png)\n" + ("" if a.no_pdf else f"\n[PDF]({stem}.pdf)\n") +
+                  (f"\n{note}\n" if note else ""))
     w.text("report.md", "\n".join(md) + "\n")
     if not a.quiet:
         print(f"wrote {os.path.join(out, 'report.md')} ({len(w.figures)} figures)")
