@@ -1,7 +1,9 @@
 // `quadnav report` and `quadnav observe --trajectory` from the outside (issue 6, items 1, 3, 5):
 // every expected figure as a valid PNG of the stated size and a PDF, report.md embedding them,
 // exit code 2 for bad input and for a missing matplotlib; observability.csv's ranks equal those
-// of `quadnav observe` flying the same scenario.
+// of `quadnav observe` flying the same scenario. Issue 14, item 3: report.md states the verdict
+// (of an estimate, or of a simulate run's in-loop estimate) with its events, and the states and
+// errors figures shade as many invalid intervals as estimate.csv's validity columns hold.
 
 #include <fcntl.h>
 #include <signal.h>
@@ -15,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -107,6 +110,39 @@ void expect_figures(const fs::path& dir, const std::vector<std::string>& stems) 
   }
 }
 
+// The number of intervals in which estimate.csv's `column` is 0 (a run of invalid rows).
+int invalid_intervals(const fs::path& estimate_csv, const std::string& column) {
+  const io::CsvTable t = io::read_csv(estimate_csv.string());
+  const std::optional<std::size_t> c = t.column(column);
+  if (!c) return -1;
+  int n = 0;
+  bool before = false;
+  for (const auto& row : t.rows) {
+    const bool invalid = row[*c] == 0.0;
+    n += invalid && !before ? 1 : 0;
+    before = invalid;
+  }
+  return n;
+}
+
+// What report.md says under a figure: from its image to the next heading.
+std::string under_figure(const std::string& md, const std::string& stem) {
+  const std::size_t at = md.find("](" + stem + ".png)");
+  if (at == std::string::npos) return "";
+  return md.substr(at, md.find("\n#", at) - at);
+}
+
+// The states and errors figures shade as many invalid intervals per group as estimate.csv has.
+void expect_shading_as_in(const std::string& md, const fs::path& estimate_csv) {
+  const std::string line = "Shaded invalid intervals (grey): position " +
+                           std::to_string(invalid_intervals(estimate_csv, "position_valid")) + ", velocity " +
+                           std::to_string(invalid_intervals(estimate_csv, "velocity_valid")) + ", attitude " +
+                           std::to_string(invalid_intervals(estimate_csv, "attitude_valid")) + ".";
+  for (const char* stem : {"states", "errors"}) {
+    EXPECT_NE(under_figure(md, stem).find(line), std::string::npos) << stem << ": " << line << "\n" << md;
+  }
+}
+
 TEST_F(ReportCli, EstimateReportHasEveryFigureAsPngOfTheStatedSizeAndPdf) {
   const fs::path out = root_ / "rep";
   // The estimate directory sits inside the flight's: sensors.csv, truth.csv and commands.csv are
@@ -120,6 +156,99 @@ TEST_F(ReportCli, EstimateReportHasEveryFigureAsPngOfTheStatedSizeAndPdf) {
   EXPECT_NE(md.find("| roll φ |"), std::string::npos);
   EXPECT_NE(md.find("| ir_z1 |"), std::string::npos);
   EXPECT_NE(md.find("truth.csv"), std::string::npos) << "the reference is not named";
+  // The verdict, before the summary tables; nothing invalid, nothing shaded.
+  EXPECT_LT(md.find("**Verdict: ok** (robust profile)."), md.find("## Estimate")) << md;
+  expect_shading_as_in(md, root_ / "sim" / "full" / "estimate.csv");
+  EXPECT_NE(md.find("Shaded invalid intervals (grey): position 0, velocity 0, attitude 0."), std::string::npos);
+}
+
+// X1 and Z1 only: y is never measured, position and velocity are invalid from the first row
+// (docs/reliability.md, "Validity and the verdict"), the verdict is invalid.
+TEST_F(ReportCli, InvalidEstimateStatesItsVerdictEventsAndShadedIntervals) {
+  const std::string sim = (root_ / "sim").string();
+  const fs::path est = root_ / "sim" / "x1z1";
+  CliResult r = run_quadnav("-q estimate " + sim + "/sensors.csv --reference " + sim + "/truth.csv --ir X1,Z1 --out " +
+                            est.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run_quadnav("-q report " + est.string() + " --no-pdf --out " + (root_ / "rep_x1z1").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string md = read_file(root_ / "rep_x1z1" / "report.md");
+  const std::size_t verdict = md.find("## Verdict of the estimate: invalid\n");
+  ASSERT_NE(verdict, std::string::npos) << md;
+  EXPECT_LT(verdict, md.find("## Estimate")) << "the verdict comes before the summary tables";
+  EXPECT_NE(md.find("**Verdict: invalid** (robust profile). The estimate cannot be trusted"), std::string::npos) << md;
+  EXPECT_NE(md.find("grey spans mark where a state group"), std::string::npos) << "what it means for the figures";
+  EXPECT_NE(md.find("- position invalid at the end of the run\n"), std::string::npos) << md;
+  EXPECT_NE(md.find("| t [s] | what | why |\n"), std::string::npos) << md;
+  EXPECT_NE(md.find(" | position_invalid | no accepted IR range on y since the start |\n"), std::string::npos) << md;
+  EXPECT_NE(md.find(" | velocity_invalid | no accepted IR range on y since the start |\n"), std::string::npos) << md;
+  EXPECT_NE(md.find("- position invalid for "), std::string::npos) << md;
+  EXPECT_NE(md.find("- attitude valid at every row"), std::string::npos) << md;
+  ASSERT_EQ(invalid_intervals(est / "estimate.csv", "position_valid"), 1);
+  expect_shading_as_in(md, est / "estimate.csv");
+}
+
+// All six IR dead for 3 s of an 8-s flight flown on the estimate: simulate's summary.json carries
+// the in-loop estimate's verdict, degraded, with position invalid and valid again.
+TEST_F(ReportCli, SimulateRunFlownOnTheEstimateShowsTheInLoopVerdict) {
+  std::string scenario =
+      "duration_s: 8.0\n"
+      "trajectory:\n"
+      "  waypoints:\n"
+      "    - {t_s: 0.0, x_m: 1.5, y_m: 1.5, z_m: -1.0}\n"
+      "    - {t_s: 4.0, x_m: 2.0, y_m: 1.8, z_m: -1.3}\n"
+      "    - {t_s: 8.0, x_m: 2.4, y_m: 2.3, z_m: -1.2}\n"
+      "faults:\n";
+  for (const char* ir : {"X1", "X2", "Y1", "Y2", "Z1", "Z2"}) {
+    scenario += std::string("  - {type: ir_dead, sensor: ") + ir + ", start_s: 2.0, duration_s: 3.0}\n";
+  }
+  const fs::path d = root_ / "dropout";
+  fs::create_directories(d);
+  write_file(d / "s.yaml", scenario);
+  CliResult r = run_quadnav("-q simulate " + (d / "s.yaml").string() + " --fly-on estimate --out " + (d / "fly").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run_quadnav("-q report " + (d / "fly").string() + " --no-pdf --out " + (d / "rep").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string md = read_file(d / "rep" / "report.md");
+  EXPECT_LT(md.find("## Verdict of the in-loop estimate: degraded\n"), md.find("## Simulation")) << md;
+  EXPECT_NE(md.find("**Verdict: degraded** (robust profile)."), std::string::npos) << md;
+  EXPECT_NE(md.find(" | position_invalid | sigma "), std::string::npos) << md;
+  EXPECT_NE(md.find(" | position_valid | - |\n"), std::string::npos) << md;
+  EXPECT_NE(md.find("| flown on | estimate |"), std::string::npos) << md;
+  ASSERT_GE(invalid_intervals(d / "fly" / "estimate.csv", "position_valid"), 1);
+  expect_shading_as_in(md, d / "fly" / "estimate.csv");
+}
+
+// An estimate written before issue 14: no validity columns, no verdict. It still reports, and says so.
+TEST_F(ReportCli, OlderEstimateWithoutVerdictOrValidityColumnsStillReports) {
+  const fs::path old = root_ / "sim" / "old";  // in the flight's directory: truth.csv etc. in DIR/..
+  fs::create_directories(old);
+  std::istringstream in(read_file(root_ / "sim" / "full" / "estimate.csv"));
+  std::ostringstream out;
+  std::vector<bool> keep;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream cs(line);
+    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+    if (keep.empty()) {
+      for (const auto& c : cells) keep.push_back(c.size() < 6 || c.compare(c.size() - 6, 6, "_valid") != 0);
+    }
+    std::string kept;
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      if (keep[i]) kept += (kept.empty() ? "" : ",") + cells[i];
+    }
+    out << kept << "\n";
+  }
+  write_file(old / "estimate.csv", out.str());
+  ASSERT_EQ(invalid_intervals(old / "estimate.csv", "position_valid"), -1) << "a column was left";
+  write_file(old / "summary.json", "{\"filter\": \"full\"}\n");
+  const CliResult r = run_quadnav("-q report " + old.string() + " --no-pdf --out " + (root_ / "rep_old").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string md = read_file(root_ / "rep_old" / "report.md");
+  EXPECT_NE(md.find("## Verdict of the estimate: no verdict recorded\n"), std::string::npos) << md;
+  EXPECT_NE(md.find("estimate.csv has no validity columns either"), std::string::npos) << md;
+  EXPECT_EQ(md.find("Shaded invalid intervals"), std::string::npos) << md;
+  EXPECT_NE(under_figure(md, "errors").find("no validity columns"), std::string::npos) << md;
 }
 
 // Processes whose command line mentions `needle` (the python child names the output directory).
@@ -188,6 +317,7 @@ TEST_F(ReportCli, SimulateDirectoryReportHasTrackCommandsAndSensors) {
   expect_figures(out, {"states", "track3d", "topview", "commands", "sensors"});
   EXPECT_FALSE(fs::exists(out / "errors.png")) << "no estimate: no error figure";
   EXPECT_NE(read_file(out / "report.md").find("## Simulation"), std::string::npos);
+  EXPECT_EQ(read_file(out / "report.md").find("Verdict"), std::string::npos) << "flown on the truth: no estimate to judge";
 }
 
 TEST_F(ReportCli, RawLogReportShowsRawAndCalibratedSignals) {
