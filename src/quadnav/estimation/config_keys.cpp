@@ -3,6 +3,8 @@
 #include <limits>
 #include <numbers>
 
+#include "quadnav/math/rotation.hpp"
+
 namespace quadnav::estimation {
 namespace {
 
@@ -65,7 +67,7 @@ void read_fault_handling(const ConfigNode& n, FaultHandlingConfig& f) {
     v->read_double("dead_reckoning_limit_s", c.dead_reckoning_limit_s, Range::positive());
     v->read_double("max_position_sigma_m", c.max_position_sigma_m, Range::positive());
     v->read_double("max_velocity_sigma_m_s", c.max_velocity_sigma_m_s, Range::positive());
-    double deg = c.max_attitude_sigma_rad * 180.0 / std::numbers::pi;
+    double deg = math::rad_to_deg(c.max_attitude_sigma_rad);
     v->read_double("max_attitude_sigma_deg", deg, Range::between(0.0, 180.0));
     if (!(deg > 0.0)) v->fail("max_attitude_sigma_deg", "must be > 0");
     c.max_attitude_sigma_rad = deg * std::numbers::pi / 180.0;

@@ -295,118 +295,12 @@ class Ekf : public EngineCore<Model, Kinds> {
   explicit Ekf(Model model = Model(), EkfOptions options = EkfOptions()) : Core(std::move(model), options) {}
 
   /// Propagates the state and covariance over dt_s with the input u held constant.
-  void predict(const InputVector& u, double dt_s) {
-    detail::check_predict(u, dt_s, "Ekf");
-    const StateVector x_prev = x_;
-    StateMatrix F;
-    NoiseMatrix G;
-    if constexpr (requires(StateVector& xd) { model_.derivative_and_jacobians(x_, u, xd, F, G); }) {
-      if (options_.integrator == Integrator::kEuler) {
-        // One evaluation of the shared trig for f, F and G.
-        StateVector xd;
-        model_.derivative_and_jacobians(x_, u, xd, F, G);
-        x_ += xd * dt_s;  // (6-10)
-      } else {
-        model_.jacobians(x_, u, F, G);
-        integrate(u, dt_s);
-      }
-    } else {
-      model_.jacobians(x_, u, F, G);  // (6-14), (6-15) at the state before the step
-      integrate(u, dt_s);
-    }
-    model_.normalise(x_);
-    propagate(F, G, dt_s);
-    if (!x_.allFinite() || !P_.allFinite()) {
-      x_ = x_prev;
-      throw std::runtime_error("Ekf: state or covariance became non-finite in predict; "
-                               "re-initialise the filter");
-    }
-  }
+  void predict(const InputVector& u, double dt_s);
 
   /// Applies one measurement z through its model. Returns what happened; counts it.
   template <class Meas>
-    requires MeasurementModel<Meas, N>
-  UpdateResult update(const Meas& meas, const Eigen::Matrix<double, Meas::kDim, 1>& z) {
-    constexpr int M = Meas::kDim;
-    static_assert(M >= 1 && M <= kMaxMeasurementDim, "measurement dimension out of range");
-    const int kind = ledger_.check_kind(meas.kind());
-    MeasurementStats& st = ledger_.mutable_stats(kind);
-    UpdateResult result;
-    result.dof = M;
-    Eigen::Matrix<double, M, 1> h;
-    Eigen::Matrix<double, M, N> H;
-    const Eigen::Matrix<double, M, 1> r = meas.noise_variance();
-    if (!z.allFinite() || !meas.evaluate(x_, h, H) || !h.allFinite() || !H.allFinite() ||
-        !(r.array() > 0.0).all()) {
-      ++st.invalid;
-      return result;
-    }
-    const Eigen::Matrix<double, M, 1> y = z - h;
-    // P H^T and S = H P H^T + R over the non-zero columns of H only.
-    std::array<int, N> nz{};
-    int nnz = 0;
-    for (int j = 0; j < N; ++j) {
-      if (!H.col(j).isZero(0.0)) nz[nnz++] = j;
-    }
-    Eigen::Matrix<double, N, M> PHt = Eigen::Matrix<double, N, M>::Zero();
-    for (int a = 0; a < nnz; ++a) PHt.noalias() += P_.col(nz[a]) * H.col(nz[a]).transpose();
-    Eigen::Matrix<double, M, M> S = r.asDiagonal();
-    for (int a = 0; a < nnz; ++a) S.noalias() += H.col(nz[a]) * PHt.row(nz[a]);
-    double nis_value = 0.0;
-    Eigen::LDLT<Eigen::Matrix<double, M, M>> ldlt;
-    if constexpr (M == 1) {
-      if (!(S(0, 0) > 0.0)) {
-        ++st.invalid;
-        return result;
-      }
-      nis_value = y(0) * y(0) / S(0, 0);
-    } else {
-      ldlt.compute(S);
-      if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) {
-        ++st.invalid;
-        return result;
-      }
-      nis_value = y.dot(ldlt.solve(y));
-    }
-    result.nis = nis_value;
-    result.innovation = y;
-    result.innovation_variance = S.diagonal();
-    if (ledger_.record_innovation(kind, y, nis_value)) {
-      result.status = UpdateStatus::kRejected;
-      return result;
-    }
-    StateVector dx = StateVector::Zero();
-    if constexpr (M == 1) {
-      dx = scalar_joseph(H.row(0), nz, nnz, PHt.col(0), y(0), r(0));
-    } else if (options_.sequential_scalar_updates) {
-      // Sequential scalar updates at one linearisation point == the batch update (diagonal R).
-      for (int i = 0; i < M; ++i) {
-        const Eigen::Matrix<double, 1, N> hi = H.row(i);
-        const double yi = y(i) - hi.dot(dx);
-        dx += scalar_joseph(hi, yi, r(i));
-      }
-    } else {
-      const Eigen::Matrix<double, N, M> K = ldlt.solve(PHt.transpose()).transpose();
-      StateMatrix ikh = StateMatrix::Identity();
-      ikh.noalias() -= K * H;
-      const StateMatrix tmp = ikh * P_;
-      P_.noalias() = tmp * ikh.transpose();
-      P_.noalias() += K * r.asDiagonal() * K.transpose();
-      dx = K * y;
-    }
-    x_ += dx;
-    model_.normalise(x_);
-    if (!(M == 1 || options_.sequential_scalar_updates)) math::symmetrise(P_);
-    // Inputs, k and the Joseph terms were finite, so only an overflow can make P non-finite, and
-    // an overflowing update reaches the diagonal; the estimate is then lost.
-    if (!x_.allFinite() || !P_.diagonal().allFinite()) {
-      throw std::runtime_error("Ekf: state or covariance became non-finite in update; "
-                               "re-initialise the filter");
-    }
-    ++st.accepted;
-    result.status = UpdateStatus::kAccepted;
-    return result;
-  }
+    requires MeasurementModel<Meas, Model::kStates>
+  UpdateResult update(const Meas& meas, const Eigen::Matrix<double, Meas::kDim, 1>& z);
 
   /// Series terms used by the last covariance prediction (0: Pade; -1: the (6-12, 6-13) series).
   int last_series_terms() const { return last_series_terms_; }
@@ -415,47 +309,7 @@ class Ekf : public EngineCore<Model, Kinds> {
   void integrate(const InputVector& u, double dt) { detail::integrate_state(model_, options_.integrator, u, dt, x_); }
 
 
-  void propagate(const StateMatrix& F, const NoiseMatrix& G, double dt) {
-    const NoiseVector q = model_.noise_psd();
-    last_series_terms_ = 0;
-    if (options_.discretisation == Discretisation::kVanLoan) {
-      if (options_.expm != ExpmMethod::kPade) {
-        const math::SeriesResult res = math::propagate_covariance_series<N>(
-            P_, F, gqgt(G, q), dt, options_.series_tolerance, options_.series_max_terms);
-        if (res.converged) {
-          last_series_terms_ = res.terms;
-          return;
-        }
-        if (options_.expm == ExpmMethod::kSeries) {
-          throw std::runtime_error("Ekf::predict: covariance series did not converge; use kAuto");
-        }
-      }
-      const Eigen::Matrix<double, L, L> qc = q.asDiagonal();
-      const math::DiscreteSystem<N> d = math::van_loan<N, L>(F, G, qc, dt);
-      const StateMatrix ap = d.A * P_;
-      P_.noalias() = ap * d.A.transpose();
-      P_ += d.Qd;
-    } else {
-      math::ThesisDiscreteSystem<N, L> d;
-      bool done = false;
-      if (options_.expm != ExpmMethod::kPade) {
-        done = math::thesis_discretisation_series<N, L>(F, G, q, dt, options_.series_tolerance,
-                                                        options_.series_max_terms, d);
-        if (!done && options_.expm == ExpmMethod::kSeries) {
-          throw std::runtime_error("Ekf::predict: (6-12) series did not converge; use kAuto");
-        }
-        if (done) last_series_terms_ = -1;
-      }
-      if (!done) {
-        const Eigen::Matrix<double, L, L> qc = q.asDiagonal();
-        d = math::thesis_discretisation<N, L>(F, G, qc, dt);
-      }
-      const StateMatrix ap = d.A * P_;
-      P_.noalias() = ap * d.A.transpose();  // (6-11)
-      P_ += d.Qd;
-    }
-    math::symmetrise(P_);
-  }
+  void propagate(const StateMatrix& F, const NoiseMatrix& G, double dt);
 
   // Joseph-form update with one scalar measurement row h, innovation y and variance r; returns
   // the state correction k y. With pht = P h^T, s = h pht + r, k = pht / s:
@@ -493,5 +347,166 @@ class Ekf : public EngineCore<Model, Kinds> {
 
   int last_series_terms_{0};
 };
+
+
+// The heavy members, out of the class: they are not inline, so a translation unit that sees an
+// `extern template` declaration of an engine (full_filter.hpp, ahrs_filter.hpp) does not
+// instantiate them again; one source file per engine does (docs/architecture.md, "Build").
+template <ProcessModel Model, int Kinds>
+void Ekf<Model, Kinds>::predict(const InputVector& u, double dt_s) {
+  detail::check_predict(u, dt_s, "Ekf");
+  const StateVector x_prev = x_;
+  StateMatrix F;
+  NoiseMatrix G;
+  if constexpr (requires(StateVector& xd) { model_.derivative_and_jacobians(x_, u, xd, F, G); }) {
+    if (options_.integrator == Integrator::kEuler) {
+      // One evaluation of the shared trig for f, F and G.
+      StateVector xd;
+      model_.derivative_and_jacobians(x_, u, xd, F, G);
+      x_ += xd * dt_s;  // (6-10)
+    } else {
+      model_.jacobians(x_, u, F, G);
+      integrate(u, dt_s);
+    }
+  } else {
+    model_.jacobians(x_, u, F, G);  // (6-14), (6-15) at the state before the step
+    integrate(u, dt_s);
+  }
+  model_.normalise(x_);
+  propagate(F, G, dt_s);
+  if (!x_.allFinite() || !P_.allFinite()) {
+    x_ = x_prev;
+    throw std::runtime_error("Ekf: state or covariance became non-finite in predict; "
+                             "re-initialise the filter");
+  }
+}
+
+template <ProcessModel Model, int Kinds>
+template <class Meas>
+  requires MeasurementModel<Meas, Model::kStates>
+UpdateResult Ekf<Model, Kinds>::update(const Meas& meas, const Eigen::Matrix<double, Meas::kDim, 1>& z) {
+  constexpr int M = Meas::kDim;
+  static_assert(M >= 1 && M <= kMaxMeasurementDim, "measurement dimension out of range");
+  const int kind = ledger_.check_kind(meas.kind());
+  MeasurementStats& st = ledger_.mutable_stats(kind);
+  UpdateResult result;
+  result.dof = M;
+  Eigen::Matrix<double, M, 1> h;
+  Eigen::Matrix<double, M, N> H;
+  const Eigen::Matrix<double, M, 1> r = meas.noise_variance();
+  if (!z.allFinite() || !meas.evaluate(x_, h, H) || !h.allFinite() || !H.allFinite() ||
+      !(r.array() > 0.0).all()) {
+    ++st.invalid;
+    return result;
+  }
+  const Eigen::Matrix<double, M, 1> y = z - h;
+  // P H^T and S = H P H^T + R over the non-zero columns of H only.
+  std::array<int, N> nz{};
+  int nnz = 0;
+  for (int j = 0; j < N; ++j) {
+    if (!H.col(j).isZero(0.0)) nz[nnz++] = j;
+  }
+  Eigen::Matrix<double, N, M> PHt = Eigen::Matrix<double, N, M>::Zero();
+  for (int a = 0; a < nnz; ++a) PHt.noalias() += P_.col(nz[a]) * H.col(nz[a]).transpose();
+  Eigen::Matrix<double, M, M> S = r.asDiagonal();
+  for (int a = 0; a < nnz; ++a) S.noalias() += H.col(nz[a]) * PHt.row(nz[a]);
+  double nis_value = 0.0;
+  Eigen::LDLT<Eigen::Matrix<double, M, M>> ldlt;
+  if constexpr (M == 1) {
+    if (!(S(0, 0) > 0.0)) {
+      ++st.invalid;
+      return result;
+    }
+    nis_value = y(0) * y(0) / S(0, 0);
+  } else {
+    ldlt.compute(S);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) {
+      ++st.invalid;
+      return result;
+    }
+    nis_value = y.dot(ldlt.solve(y));
+  }
+  result.nis = nis_value;
+  result.innovation = y;
+  result.innovation_variance = S.diagonal();
+  if (ledger_.record_innovation(kind, y, nis_value)) {
+    result.status = UpdateStatus::kRejected;
+    return result;
+  }
+  StateVector dx = StateVector::Zero();
+  if constexpr (M == 1) {
+    dx = scalar_joseph(H.row(0), nz, nnz, PHt.col(0), y(0), r(0));
+  } else if (options_.sequential_scalar_updates) {
+    // Sequential scalar updates at one linearisation point == the batch update (diagonal R).
+    for (int i = 0; i < M; ++i) {
+      const Eigen::Matrix<double, 1, N> hi = H.row(i);
+      const double yi = y(i) - hi.dot(dx);
+      dx += scalar_joseph(hi, yi, r(i));
+    }
+  } else {
+    const Eigen::Matrix<double, N, M> K = ldlt.solve(PHt.transpose()).transpose();
+    StateMatrix ikh = StateMatrix::Identity();
+    ikh.noalias() -= K * H;
+    const StateMatrix tmp = ikh * P_;
+    P_.noalias() = tmp * ikh.transpose();
+    P_.noalias() += K * r.asDiagonal() * K.transpose();
+    dx = K * y;
+  }
+  x_ += dx;
+  model_.normalise(x_);
+  if (!(M == 1 || options_.sequential_scalar_updates)) math::symmetrise(P_);
+  // Inputs, k and the Joseph terms were finite, so only an overflow can make P non-finite, and
+  // an overflowing update reaches the diagonal; the estimate is then lost.
+  if (!x_.allFinite() || !P_.diagonal().allFinite()) {
+    throw std::runtime_error("Ekf: state or covariance became non-finite in update; "
+                             "re-initialise the filter");
+  }
+  ++st.accepted;
+  result.status = UpdateStatus::kAccepted;
+  return result;
+}
+
+template <ProcessModel Model, int Kinds>
+void Ekf<Model, Kinds>::propagate(const StateMatrix& F, const NoiseMatrix& G, double dt) {
+  const NoiseVector q = model_.noise_psd();
+  last_series_terms_ = 0;
+  if (options_.discretisation == Discretisation::kVanLoan) {
+    if (options_.expm != ExpmMethod::kPade) {
+      const math::SeriesResult res = math::propagate_covariance_series<N>(
+          P_, F, gqgt(G, q), dt, options_.series_tolerance, options_.series_max_terms);
+      if (res.converged) {
+        last_series_terms_ = res.terms;
+        return;
+      }
+      if (options_.expm == ExpmMethod::kSeries) {
+        throw std::runtime_error("Ekf::predict: covariance series did not converge; use kAuto");
+      }
+    }
+    const Eigen::Matrix<double, L, L> qc = q.asDiagonal();
+    const math::DiscreteSystem<N> d = math::van_loan<N, L>(F, G, qc, dt);
+    const StateMatrix ap = d.A * P_;
+    P_.noalias() = ap * d.A.transpose();
+    P_ += d.Qd;
+  } else {
+    math::ThesisDiscreteSystem<N, L> d;
+    bool done = false;
+    if (options_.expm != ExpmMethod::kPade) {
+      done = math::thesis_discretisation_series<N, L>(F, G, q, dt, options_.series_tolerance,
+                                                      options_.series_max_terms, d);
+      if (!done && options_.expm == ExpmMethod::kSeries) {
+        throw std::runtime_error("Ekf::predict: (6-12) series did not converge; use kAuto");
+      }
+      if (done) last_series_terms_ = -1;
+    }
+    if (!done) {
+      const Eigen::Matrix<double, L, L> qc = q.asDiagonal();
+      d = math::thesis_discretisation<N, L>(F, G, qc, dt);
+    }
+    const StateMatrix ap = d.A * P_;
+    P_.noalias() = ap * d.A.transpose();  // (6-11)
+    P_ += d.Qd;
+  }
+  math::symmetrise(P_);
+}
 
 }  // namespace quadnav::estimation

@@ -188,14 +188,14 @@ void FullFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_
 }
 
 UpdateResult FullFilter::update_mag(const Eigen::Vector3d& mag_body) {
-  const MagMeasurement<15, kNavPhi> meas(m_ned_, tuning_.mag_var, kFullMag);
+  const FullMagMeasurement meas(m_ned_, tuning_.mag_var, kFullMag);
   const double n = mag_body.norm();
   const Eigen::Vector3d z = n > 0.0 ? Eigen::Vector3d(mag_body / n)
                                     : Eigen::Vector3d::Constant(std::nan(""));
   return std::visit([&](auto& e) { return e.update(meas, z); }, engine_);
 }
 
-IrRangeMeasurement<15, kNavX, kNavPhi> FullFilter::ir_measurement(int sensor_index) const {
+FullIrMeasurement FullFilter::ir_measurement(int sensor_index) const {
   if (sensor_index < 0 || sensor_index >= 6) {
     throw std::out_of_range("IR sensor index must be 0..5 (X1, X2, Y1, Y2, Z1, Z2), got " +
                             std::to_string(sensor_index));

@@ -12,6 +12,7 @@
 
 #include "quadnav/estimation/ekf.hpp"
 #include "quadnav/estimation/measurements/ir_range.hpp"
+#include "quadnav/estimation/measurements/mag.hpp"
 #include "quadnav/estimation/nav_model.hpp"
 #include "quadnav/estimation/ukf.hpp"
 #include "quadnav/math/room.hpp"
@@ -104,6 +105,20 @@ struct FullTuning {
   NavModel::NoiseVector noise_psd() const;
 };
 
+/// The full filter's measurement models, as FullFilter builds them.
+using FullMagMeasurement = MagMeasurement<15, kNavPhi>;
+using FullIrMeasurement = IrRangeMeasurement<15, kNavX, kNavPhi>;
+
+// The two engines of the full filter are instantiated once, each in its own source file
+// (full_filter_ekf.cpp, full_filter_ukf.cpp), not in every translation unit that uses them:
+// their predict and update are most of the build's compile time (docs/architecture.md, "Build").
+extern template class Ekf<NavModel, kFullKinds>;
+extern template UpdateResult Ekf<NavModel, kFullKinds>::update(const FullMagMeasurement&, const Eigen::Vector3d&);
+extern template UpdateResult Ekf<NavModel, kFullKinds>::update(const FullIrMeasurement&, const Eigen::Matrix<double, 1, 1>&);
+extern template class Ukf<NavModel, kFullKinds>;
+extern template UpdateResult Ukf<NavModel, kFullKinds>::update(const FullMagMeasurement&, const Eigen::Vector3d&);
+extern template UpdateResult Ukf<NavModel, kFullKinds>::update(const FullIrMeasurement&, const Eigen::Matrix<double, 1, 1>&);
+
 class FullFilter {
  public:
   using Engine = Ekf<NavModel, kFullKinds>;
@@ -145,7 +160,7 @@ class FullFilter {
   UpdateResult update_ir(int sensor_index, double range_m);
 
   /// The measurement model of one IR sensor with this filter's setup and tuning.
-  IrRangeMeasurement<15, kNavX, kNavPhi> ir_measurement(int sensor_index) const;
+  FullIrMeasurement ir_measurement(int sensor_index) const;
 
   const State& state() const { return core().state(); }
   const Covariance& covariance() const { return core().covariance(); }

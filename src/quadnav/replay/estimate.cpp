@@ -354,7 +354,7 @@ io::JsonObject EstimateSummary::json() const {
   agg.add("position_m", position_rmse_m).add("attitude_rad", attitude_rmse_rad);
   agg.add("attitude_total_rad", attitude_total_rmse_rad).add("attitude_heading_rad", attitude_heading_rmse_rad);
   agg.add("attitude_inclination_rad", attitude_inclination_rmse_rad);
-  agg.add("attitude_total_deg", attitude_total_rmse_rad * 180.0 / std::numbers::pi);
+  agg.add("attitude_total_deg", math::rad_to_deg(attitude_total_rmse_rad));
   j.add("rmse_summary", agg);
   io::JsonObject nees;
   nees.add("mean", mean_nees).add("dof", nees_dof).add("lower_95", nees_bounds.lower).add("upper_95", nees_bounds.upper);

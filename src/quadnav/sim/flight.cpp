@@ -200,7 +200,7 @@ io::JsonObject estimation_json(const Scenario& scenario, const EstimatorSource& 
   e.add("scored_rows", static_cast<unsigned long long>(sum.estimate_scored_rows));
   e.add("position_rmse_m", sum.estimate_position_rmse_m).add("position_max_m", sum.estimate_position_max_m);
   e.add("attitude_rmse_rad", sum.estimate_attitude_rmse_rad).add("attitude_max_rad", sum.estimate_attitude_max_rad);
-  e.add("attitude_rmse_deg", sum.estimate_attitude_rmse_rad * 180.0 / 3.14159265358979323846);
+  e.add("attitude_rmse_deg", math::rad_to_deg(sum.estimate_attitude_rmse_rad));
   io::JsonObject measurements;
   const char* kinds[] = {"mag", "ir_x1", "ir_x2", "ir_y1", "ir_y2", "ir_z1", "ir_z2"};
   for (int k = 0; k < estimation::kFullKinds; ++k) {
