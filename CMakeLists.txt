@@ -18,6 +18,16 @@ option(QUADNAV_BUILD_BENCH "Build the Google Benchmark programs" ON)
 # tests/integration (label `integration`: 50-run Monte Carlo flights, seconds in Release, minutes
 # under the sanitizers). The sanitizer tree of scripts/test never runs it, so it does not build it.
 option(QUADNAV_BUILD_INTEGRATION_TESTS "Build tests/integration (with QUADNAV_BUILD_TESTS)" ON)
+# What the sanitizer tree of scripts/test builds besides the modules, the program and the fuzzers
+# (docs/reliability.md, "Sanitizers"; issue 13 item 8: CI time): the slow Monte Carlo runs once,
+# in the Release tree, so the sanitizer tree leaves out the `montecarlo` and `soak` executables,
+# and the unit tests of the modules that are floating-point numerics only (no parsing, buffers,
+# integer arithmetic or threads), whose code the sanitizers still see through the end-to-end
+# tests of sim, replay, hil and the program, and through the fuzzers.
+option(QUADNAV_BUILD_MONTE_CARLO_TESTS "Build the montecarlo- and soak-labelled test executables" ON)
+set(QUADNAV_NUMERICS_TEST_MODULES "math;vehicle;control" CACHE STRING
+    "Test folders that are pure floating-point numerics (left out with QUADNAV_NUMERICS_TESTS=OFF)")
+option(QUADNAV_NUMERICS_TESTS "Build the tests of QUADNAV_NUMERICS_TEST_MODULES" ON)
 option(QUADNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUADNAV_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz)" OFF)
 # The sanitizer tree's optimisation, after the build type's (-O3 in Release): -O1 is the usual level
