@@ -103,7 +103,7 @@ faults:                    # full filter, offline (docs/reliability.md, "Faults"
     max_velocity_sigma_m_s: 1.0           # [m/s] > 0; largest velocity sigma
     max_attitude_sigma_deg: 10.0          # (0, 180] deg; largest attitude sigma
     room_margin_m: 0.5                    # [m] >= 0; position this far outside the room
-    rejection_streak_s: 0.25              # [s] > 0; an axis's IR ranges only rejected by the gate this long
+    rejection_streak_s: 0.25              # [s] > 0; an axis's IR ranges (the magnetometer's readings) only rejected by the gate this long
   supervisor:                             # divergence supervisor: re-initialise from the measurements
     enabled: true
     room_margin_m: 0.5                    # [m] >= 0; position this far outside a wall: diverged

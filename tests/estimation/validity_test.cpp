@@ -44,15 +44,70 @@ TEST(Validity, DeadReckoningLimitEndsPositionAndVelocity) {
   const Validity v = m.update(2 * kSecond + 1, good_view());
   EXPECT_FALSE(v.position);
   EXPECT_FALSE(v.velocity);
-  EXPECT_TRUE(v.attitude);
-  ASSERT_EQ(m.events().size(), 2u);
+  // No axis ranged for as long: the full filter's tilt rests on the gyro and the magnetometer.
+  EXPECT_FALSE(v.attitude);
+  ASSERT_EQ(m.events().size(), 3u);
   EXPECT_EQ(m.events()[0].what, "position_invalid");
   EXPECT_NE(m.events()[0].why.find("no accepted IR range"), std::string::npos) << m.events()[0].why;
-  // A range brings both back, and says so.
+  EXPECT_EQ(m.events()[2].what, "attitude_invalid");
+  EXPECT_NE(m.events()[2].why.find("on any axis"), std::string::npos) << m.events()[2].why;
+  // A range brings all three back, and says so.
   for (int axis = 0; axis < 3; ++axis) m.range_accepted(3 * kSecond, axis);
   EXPECT_TRUE(m.update(3 * kSecond, good_view()).position);
-  EXPECT_EQ(m.events().back().what, "velocity_valid");
+  EXPECT_EQ(m.events().back().what, "attitude_valid");
   EXPECT_NEAR(m.invalid_s()[0], 1.0, 1e-5);
+}
+
+TEST(Validity, OneRangedAxisKeepsTheAttitude) {
+  ValidityMonitor m({}, math::Room{});
+  m.start(0, {true, true, true});
+  for (std::uint64_t t = 0; t <= 3 * kSecond; t += kSecond / 10) m.range_accepted(t, 2);  // z only
+  const Validity v = m.update(3 * kSecond, good_view());
+  EXPECT_FALSE(v.position);  // x and y dead-reckoned past the limit
+  EXPECT_TRUE(v.attitude);
+  // Without a position (the AHRS) the rule does not apply.
+  ValidityMonitor a({}, math::Room{});
+  GroupView attitude_only;
+  attitude_only.attitude_sigma_rad = Eigen::Vector3d::Constant(0.01);
+  EXPECT_TRUE(a.update(10 * kSecond, attitude_only).attitude);
+}
+
+TEST(Validity, MagnetometerRejectedForTheStreakFlagsTheAttitudeUntilAcceptedAsLong) {
+  ValidityConfig c;
+  ValidityMonitor m(c, math::Room{});
+  m.start(0, {true, true, true});
+  const auto streak = static_cast<std::uint64_t>(c.rejection_streak_s * 1e6);
+  const std::uint64_t step = kSecond / 100;
+  // One step at `at`: every axis ranged, the magnetometer's reading accepted or rejected; the
+  // attitude's validity.
+  const auto attitude_at = [&m](std::uint64_t at, bool mag_accepted) {
+    for (int axis = 0; axis < 3; ++axis) m.range_accepted(at, axis);
+    if (mag_accepted) {
+      m.mag_accepted(at);
+    } else {
+      m.mag_rejected(at);
+    }
+    return m.update(at, good_view()).attitude;
+  };
+  // Rejected, but not yet for the streak: valid.
+  std::uint64_t t = 0;
+  for (; t <= streak; t += step) ASSERT_TRUE(attitude_at(t, false)) << t;
+  EXPECT_FALSE(attitude_at(t, false));
+  EXPECT_NE(m.events().back().why.find("magnetometer"), std::string::npos) << m.events().back().why;
+  EXPECT_TRUE(m.last().position);  // the ranges still agree: only the attitude is in doubt
+  // A few readings that pass do not clear it (a rotation about the field's axis is not seen) ...
+  const std::uint64_t back = t + step;
+  for (t = back; t < back + streak / 2; t += step) ASSERT_FALSE(attitude_at(t, true)) << t;
+  EXPECT_FALSE(attitude_at(t, false));
+  // ... readings accepted for the streak do.
+  const std::uint64_t again = t + step;
+  for (t = again; t <= again + streak; t += step) ASSERT_FALSE(attitude_at(t, true)) << t;
+  EXPECT_TRUE(attitude_at(t, true));
+  EXPECT_EQ(m.events().back().what, "attitude_valid");
+  // A re-initialisation starts afresh.
+  m.mag_rejected(t + step);
+  m.start(t + 2 * streak, {true, true, true});
+  EXPECT_TRUE(m.update(t + 2 * streak, good_view()).attitude);
 }
 
 TEST(Validity, AnAxisWithoutRangesOrWithOnlyRejectedOnesIsInvalid) {

@@ -96,6 +96,8 @@ FullStepResult FullStepper::step(const records::SensorSample& r) {
   if (r.mag) {
     out.updates[kFullMag] = filter_.update_mag(*r.mag);
     supervisor_.add_nis(kFullMag, r.time_us, out.updates[kFullMag]->nis, 3);
+    if (out.updates[kFullMag]->status == UpdateStatus::kAccepted) validity_.mag_accepted(r.time_us);
+    if (out.updates[kFullMag]->status == UpdateStatus::kRejected) validity_.mag_rejected(r.time_us);
   }
   for (int i = 0; i < math::kIrSensorCount; ++i) {
     const std::optional<double>& z = r.ir_m[static_cast<std::size_t>(i)];

@@ -65,7 +65,14 @@ bool AhrsRunner::step(const records::SensorSample& r, records::EstimateRow& row)
     filter_.predict(r.time_us, *last_gyro_);
   }
   if (r.acc_m_s2) put(row, 0, filter_.update_accel(*r.acc_m_s2));
-  if (r.mag) put(row, 1, filter_.update_mag(*r.mag));
+  if (r.mag) {
+    const UpdateResult u = filter_.update_mag(*r.mag);
+    put(row, 1, u);
+    // Only the gate's rejections speak against the estimate (a real-data check's has no NIS: it
+    // judged the field on its own).
+    if (u.status == UpdateStatus::kAccepted) validity_.mag_accepted(r.time_us);
+    if (u.status == UpdateStatus::kRejected && std::isfinite(u.nis)) validity_.mag_rejected(r.time_us);
+  }
   if (rest_ && r.gyro_rad_s && r.acc_m_s2) {
     if (const auto res = filter_.update_rest(*r.gyro_rad_s, *r.acc_m_s2)) put(row, 2, *res);
   }

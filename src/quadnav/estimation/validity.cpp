@@ -50,6 +50,9 @@ void ValidityMonitor::start(std::uint64_t time_us, const std::array<bool, 3>& ra
     last_range_us_[k] = ranged[k] ? std::optional<std::uint64_t>(time_us) : std::nullopt;
     rejected_since_us_[k].reset();
   }
+  mag_rejected_since_us_.reset();
+  mag_accepted_since_us_.reset();
+  mag_disagrees_ = false;
 }
 
 void ValidityMonitor::range_accepted(std::uint64_t time_us, int axis) {
@@ -62,6 +65,16 @@ void ValidityMonitor::range_rejected(std::uint64_t time_us, int axis) {
   const auto k = static_cast<std::size_t>(axis);
   if (last_range_us_.at(k) == time_us) return;  // another sensor on the axis was accepted: its gate's business
   if (!rejected_since_us_[k]) rejected_since_us_[k] = time_us;
+}
+
+void ValidityMonitor::mag_accepted(std::uint64_t time_us) {
+  if (!mag_accepted_since_us_) mag_accepted_since_us_ = time_us;
+  mag_rejected_since_us_.reset();
+}
+
+void ValidityMonitor::mag_rejected(std::uint64_t time_us) {
+  if (!mag_rejected_since_us_) mag_rejected_since_us_ = time_us;
+  mag_accepted_since_us_.reset();
 }
 
 void ValidityMonitor::end_dead_reckoning(std::uint64_t /*time_us*/, const std::string& why) { dead_reckoning_ended_ = why; }
@@ -90,10 +103,15 @@ Validity ValidityMonitor::update(std::uint64_t time_us, const GroupView& view) {
     fail(v.attitude, why_att, *dead_reckoning_ended_);
   }
   if (view.position_ned_m) {
+    // Since the latest accepted range on any axis, or the (re-)initialisation, which measured the
+    // tilt from the accelerometer at rest.
+    double ranged_since_s = started_us_ ? math::to_seconds(time_us - std::min(time_us, *started_us_))
+                                        : std::numeric_limits<double>::infinity();
     for (std::size_t k = 0; k < 3; ++k) {
       const std::string axis(1, "xyz"[k]);
       const auto& last = last_range_us_[k];
       const double since_s = last ? math::to_seconds(time_us - std::min(time_us, *last)) : std::numeric_limits<double>::infinity();
+      ranged_since_s = std::min(ranged_since_s, since_s);
       if (since_s > config_.dead_reckoning_limit_s) {
         const std::string why = last ? "no accepted IR range on " + axis + " for " + num(since_s) + " s (limit " +
                                            num(config_.dead_reckoning_limit_s) + " s)"
@@ -115,6 +133,15 @@ Validity ValidityMonitor::update(std::uint64_t time_us, const GroupView& view) {
         fail(v.position, why_pos, "sigma " + num(s) + " m > " + num(config_.max_position_sigma_m) + " m");
       }
     }
+    // The full filter's accelerometer is an input: without any range its tilt is held by the gyro
+    // and the magnetometer alone (a horizontal field observes one tilt axis), and its sigma does
+    // not show it. Measured: all six IR dead in the loop, the vehicle out of the room, 26 deg of
+    // attitude error at a 4-deg sigma (tests/integration/fault_matrix_test.cpp).
+    if (ranged_since_s > config_.dead_reckoning_limit_s) {
+      fail(v.attitude, why_att,
+           "no accepted IR range on any axis for " + num(ranged_since_s) + " s (limit " +
+               num(config_.dead_reckoning_limit_s) + " s)");
+    }
     const double out = outside_by(room_, *view.position_ned_m);
     if (!(out <= config_.room_margin_m)) {
       fail(v.position, why_pos, "outside the room by " + num(out) + " m (margin " + num(config_.room_margin_m) + " m)");
@@ -125,6 +152,21 @@ Validity ValidityMonitor::update(std::uint64_t time_us, const GroupView& view) {
     if (!(s <= config_.max_velocity_sigma_m_s)) {
       fail(v.velocity, why_vel, "sigma " + num(s) + " m/s > " + num(config_.max_velocity_sigma_m_s) + " m/s");
     }
+  }
+  // The magnetometer disagreeing with the attitude for longer than the streak: a gyro that reads
+  // wrong (clipped below its full scale) turns the estimate while its sigma stays small, and only
+  // the magnetometer's gate sees it at once (measured in the loop: 20 deg of error 0.4 s after the
+  // gyro clipped at 3 deg/s, the sigma 1.7 deg; fault_matrix_test.cpp). Cleared only by readings
+  // accepted for as long: there, five passed at 28 deg of error, about the field's axis.
+  const auto lasted = [&](const std::optional<std::uint64_t>& since) {
+    return since && math::to_seconds(time_us - std::min(time_us, *since)) > config_.rejection_streak_s;
+  };
+  if (lasted(mag_rejected_since_us_)) mag_disagrees_ = true;
+  if (lasted(mag_accepted_since_us_)) mag_disagrees_ = false;
+  if (mag_disagrees_) {
+    fail(v.attitude, why_att,
+         "the magnetometer's readings rejected by its gate for longer than " + num(config_.rejection_streak_s) +
+             " s (valid again once accepted for as long)");
   }
   const double sa = view.attitude_sigma_rad.maxCoeff();
   if (!(sa <= config_.max_attitude_sigma_rad)) {

@@ -11,8 +11,15 @@
 //             filter is re-initialised from measurements)
 //   velocity  invalid when its sigma exceeds max_velocity_sigma_m_s, after the same
 //             dead-reckoning limit, or while dead reckoning is ended
-//   attitude  invalid when its sigma (largest angle) exceeds max_attitude_sigma_rad, or while
-//             dead reckoning is ended
+//   attitude  invalid when its sigma (largest angle) exceeds max_attitude_sigma_rad, when the
+//             magnetometer's readings have been rejected by its gate for longer than
+//             rejection_streak_s with none accepted (its one absolute reference disagrees: the
+//             filter cannot tell a disturbed field from a wrong attitude) and until they have been
+//             accepted again for as long with none rejected (a field along one axis does not see a
+//             rotation about it, so a reading that passes now and then proves nothing), in the full filter when
+//             no IR range has been accepted on any axis for dead_reckoning_limit_s (its accelerometer
+//             is an input, not a measurement: the tilt then rests on the gyro and the magnetometer
+//             alone), or while dead reckoning is ended
 //
 // A non-finite state makes every group invalid. The rules only read the estimate; they never
 // change it (the controller and the verdict act on them).
@@ -36,7 +43,7 @@ struct ValidityConfig {
   double max_velocity_sigma_m_s{1.0};  // largest axis sigma [m/s]
   double max_attitude_sigma_rad{0.1745};  // largest angle sigma [rad] (10 deg)
   double room_margin_m{0.5};           // position this far outside a wall: invalid
-  double rejection_streak_s{0.25};     // an axis's ranges only rejected for this long: invalid [s]
+  double rejection_streak_s{0.25};     // an axis's ranges (the magnetometer's readings) only rejected this long: invalid [s]
 };
 
 /// Which groups of the row's estimate are valid.
@@ -73,6 +80,10 @@ class ValidityMonitor {
   /// rejected by its gate, at time_us.
   void range_accepted(std::uint64_t time_us, int axis);
   void range_rejected(std::uint64_t time_us, int axis);
+  /// A magnetometer update was accepted, or rejected by its gate, at time_us (a reading a
+  /// real-data check kept from the update judges the field, not the estimate: not counted).
+  void mag_accepted(std::uint64_t time_us);
+  void mag_rejected(std::uint64_t time_us);
   /// Dead reckoning cannot go on (e.g. an IMU gap): position, velocity and attitude are invalid
   /// until the next start().
   void end_dead_reckoning(std::uint64_t time_us, const std::string& why);
@@ -92,6 +103,8 @@ class ValidityMonitor {
   math::Room room_;
   std::array<std::optional<std::uint64_t>, 3> last_range_us_{};
   std::array<std::optional<std::uint64_t>, 3> rejected_since_us_{};
+  std::optional<std::uint64_t> mag_rejected_since_us_, mag_accepted_since_us_;
+  bool mag_disagrees_{false};  // a rejection streak flagged the attitude, not yet cleared
   std::optional<std::uint64_t> started_us_;
   std::optional<std::string> dead_reckoning_ended_;
   std::optional<std::uint64_t> last_update_us_;
