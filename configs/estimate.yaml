@@ -113,3 +113,4 @@ faults:                    # full filter, offline (docs/reliability.md, "Faults"
     mag_nis: false                        # also the magnetometer's NIS as a trigger
     min_interval_s: 2.0                   # [s] >= 0; no second reset sooner
     reinit_window_s: 0.2                  # [s] > 0; measurements averaged for the reset
+    reinit_acc_tolerance_m_s2: 3.0        # [m/s^2] > 0 or .inf; no reset while the mean accelerometer is farther from g

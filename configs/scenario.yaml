@@ -189,6 +189,7 @@ estimator:                    # the in-loop full filter of fly_on: estimate (doc
       mag_nis: false                        # also the magnetometer's NIS as a trigger
       min_interval_s: 2.0                   # [s] >= 0; no second reset sooner
       reinit_window_s: 0.2                  # [s] > 0; measurements averaged for the reset
+      reinit_acc_tolerance_m_s2: 3.0        # [m/s^2] > 0 or .inf; no reset while the mean accelerometer is farther from g
   imu_guard:                 # as configs/estimate.yaml "full.imu_guard"; nominal period = the gyro sample period
     enabled: true
     gyro_limit_deg_s: 500.0               # [deg/s] > 0; IDG-300 full scale

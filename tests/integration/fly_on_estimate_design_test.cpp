@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -459,14 +460,17 @@ TEST(FlyOnEstimateDesign, SimplifiedModelNeedsTheInnerLoopDamping) {
 }
 
 // X1 and Y1 read 9 m (outside the 4-m room) for 0.4 s at one of 8 start times; the supervisor
-// resets the filter while the readings go on. Per loop set: the flights that complete, and the
-// furthest the vehicle got from its reference before the run completed or stopped.
+// resets the filter while the readings go on. Per loop set: how long after the fault's start the
+// in-loop position is first flagged invalid (the controller stops flying on it: what the run's stop
+// was before the validity flags; since then the supervised flight runs on), and the furthest the
+// vehicle got from its reference until then. What the vehicle does after the flag is the hold's
+// (docs/reliability.md, "Validity and the verdict").
 TEST(FlyOnEstimateDesign, SupervisedOutOfRoomFaults) {
   double mean_worst[2] = {0.0, 0.0};
   for (const bool loops : {false, true}) {
-    int completed = 0;
+    int flown_through = 0;
     double worst_m = 0.0, sum_m = 0.0;
-    std::string stops;
+    std::string flags;
     for (const double start_s : {3.0, 4.0, 4.5, 5.0, 5.5, 6.0, 7.0, 9.0}) {
       Scenario s = on_estimate(1, loops);
       s.duration_s = 14.0;
@@ -480,31 +484,40 @@ TEST(FlyOnEstimateDesign, SupervisedOutOfRoomFaults) {
         ir.ir_sensor = sensor;
         s.faults.faults.push_back(ir);
       }
-      Simulator sim(s, std::make_unique<EstimatorSource>(estimator_source_config(s)));
+      auto source = std::make_unique<EstimatorSource>(estimator_source_config(s));
+      const std::uint64_t fault_us = source->hold_us() + static_cast<std::uint64_t>(start_s * 1e6);
+      std::optional<std::uint64_t> flagged_us;
+      source->set_step_observer([&](const EstimatorStep& step) {
+        if (flagged_us || step.row == nullptr || step.time_us < fault_us) return;
+        if (step.row->cells()[step.row->schema().validity_offset()] != 1.0) flagged_us = step.time_us;  // position_valid
+      });
+      Simulator sim(s, std::move(source));
       double far_m = 0.0;
       SimObservers obs;
       obs.truth = [&](std::uint64_t time_us, const vehicle::VehicleState& x, const sensors::SampleTruth&) {
+        if (flagged_us) return;
         const double t = static_cast<double>(time_us) * 1e-6;
         far_m = std::max(far_m, (x.position_ned_m - sim.trajectory().sample(t).position_ned_m).norm());
       };
+      sim.run(obs);
       char buf[32];
-      try {
-        sim.run(obs);
-        ++completed;
+      if (flagged_us) {
+        std::snprintf(buf, sizeof buf, " %.2f", static_cast<double>(*flagged_us - fault_us) * 1e-6);
+      } else {
+        ++flown_through;
         std::snprintf(buf, sizeof buf, " -");
-      } catch (const EstimatorDiverged& e) {
-        std::snprintf(buf, sizeof buf, " %.2f", static_cast<double>(e.time_us()) * 1e-6 - 1.0 - start_s);
       }
-      stops += buf;
+      flags += buf;
       worst_m = std::max(worst_m, far_m);
       sum_m += far_m / 8.0;
     }
-    std::printf("figure: %s, supervised 9-m X1/Y1 fault at 8 start times: %d complete; stopped this long after the "
-                "fault's start [s]:%s; vehicle from its reference: mean worst %.2f m, worst %.2f m\n",
-                loops ? "estimate loops" : "Table 4-1 loops", completed, stops.c_str(), sum_m, worst_m);
+    std::printf("figure: %s, supervised 9-m X1/Y1 fault at 8 start times: %d never flagged; position flagged invalid "
+                "this long after the fault's start [s]:%s; vehicle from its reference until then: mean worst %.2f m, "
+                "worst %.2f m\n",
+                loops ? "estimate loops" : "Table 4-1 loops", flown_through, flags.c_str(), sum_m, worst_m);
     mean_worst[loops ? 1 : 0] = sum_m;
   }
-  // Neither loop set makes this fault survivable (the estimate leaves the room again), but the
+  // Neither loop set makes this fault survivable (the estimate is dragged out again), but the
   // estimate loops do not follow the wrong estimate further than Table 4-1's do.
   EXPECT_LT(mean_worst[1], mean_worst[0]);
 }

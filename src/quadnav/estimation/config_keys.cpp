@@ -46,6 +46,7 @@ void read_fault_handling(const ConfigNode& n, FaultHandlingConfig& f) {
   n.read_double("ir_min_m", f.ir_min_m, any_or_inf);
   n.read_double("ir_max_m", f.ir_max_m, any_or_inf);
   if (!(f.ir_min_m < f.ir_max_m)) n.fail("ir_max_m", "must be greater than ir_min_m");
+  const Range positive_or_inf{0.0, std::numeric_limits<double>::infinity(), true, false, true};
   if (const auto s = n.optional_child("supervisor")) {
     SupervisorConfig& v = f.supervisor;
     s->read_bool("enabled", v.enabled);
@@ -56,8 +57,8 @@ void read_fault_handling(const ConfigNode& n, FaultHandlingConfig& f) {
     s->read_bool("mag_nis", v.mag_nis);
     s->read_double("min_interval_s", v.min_interval_s, Range::non_negative());
     s->read_double("reinit_window_s", v.reinit_window_s, Range::positive());
+    s->read_double("reinit_acc_tolerance_m_s2", v.reinit_acc_tolerance_m_s2, positive_or_inf);
   }
-  const Range positive_or_inf{0.0, std::numeric_limits<double>::infinity(), true, false, true};
   n.read_double("dead_reckoning_gap_s", f.dead_reckoning_gap_s, positive_or_inf);
   n.read_double("fusion_timeout_s", f.fusion_timeout_s, positive_or_inf);
   if (const auto v = n.optional_child("validity")) {

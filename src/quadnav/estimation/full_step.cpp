@@ -122,7 +122,7 @@ FullStepResult FullStepper::step(const records::SensorSample& r) {
   }
   if (supervisor_.skipped().size() > skipped_seen_) {
     skipped_seen_ = supervisor_.skipped().size();
-    events_.push_back({t_s, "reset_skipped", supervisor_.skipped().back().reason + ": no usable IR range to reset from"});
+    events_.push_back({t_s, "reset_skipped", supervisor_.skipped().back().reason + ": " + supervisor_.skipped().back().why});
   }
   remember_imu(r);
   out.validity = update_validity(r.time_us);
@@ -155,6 +155,12 @@ void FullStepper::fusion_timeout(const records::SensorSample& r, const FullStepR
     }
     const double rejected_s = math::to_seconds(r.time_us - since);
     if (rejected_s <= config_.fusion_timeout_s) continue;
+    // The reset places the position from the ranges through the estimated attitude: with an
+    // attitude that is not valid it would be a made-up position, flagged valid again (measured in
+    // the loop with the gyro clipped at 3 deg/s: x reset at 35 deg of attitude error, the position
+    // valid again 1.2 m off; fault_matrix_test.cpp). The axis stays rejected, and flagged, until
+    // the attitude is valid.
+    if (!validity_.last().attitude) continue;
     // Rejected for longer than the timeout: the estimate, not the sensors, is what is wrong (the
     // gate lockout after a dropout). Reset the axis to this sample's ranges at today's attitude.
     std::array<int, 3> counts{};

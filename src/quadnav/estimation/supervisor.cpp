@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -134,13 +135,28 @@ std::optional<ResetEvent> DivergenceSupervisor::reset_from_recent(std::uint64_t 
   if (still.acc_samples() == 0 || still.mag_samples() == 0 || still.mean_mag().norm() == 0.0) return std::nullopt;
   const StillWindow::Ranges ranges = still.mean_ranges();
   const bool ranged = std::any_of(ranges.begin(), ranges.end(), [](const auto& r) { return r.has_value(); });
-  if (require_range && !ranged) {
+  // The tilt of the reset is the averaged accelerometer read as gravity. A mean far from g is no
+  // gravity: the tilt would be made up (measured in the loop, the gyro clipped at 3 deg/s on the
+  // UKF: a mean 7 m/s^2 from g while the vehicle turned over, the reset's attitude 54 deg off and flagged
+  // valid; tests/integration/fault_matrix_test.cpp). Not reset; the dead-reckoning re-initialisation
+  // (require_range false) tries again at its next step with a later window.
+  const double acc_off = std::abs(still.mean_acc().norm() - filter.setup().gravity_m_s2);
+  const bool gravity = acc_off <= config_.reinit_acc_tolerance_m_s2;
+  if (require_range && (!ranged || !gravity)) {
     // A reset without a range would put the position at the room's centre: a made-up state. The
     // estimate is kept (attitude included) and its position flagged invalid by the validity rules.
-    skipped_.push_back({math::to_seconds(time_us), reason});
+    char why[160];
+    if (!ranged) {
+      std::snprintf(why, sizeof why, "no usable IR range to reset from");
+    } else {
+      std::snprintf(why, sizeof why, "the accelerometer's mean is %.3g m/s^2 from g (tolerance %.3g): no tilt to reset to",
+                    acc_off, config_.reinit_acc_tolerance_m_s2);
+    }
+    skipped_.push_back({math::to_seconds(time_us), reason, why});
     last_reset_us_ = time_us;  // the quiet interval: not retried at every step
     return std::nullopt;
   }
+  if (!gravity) return std::nullopt;
   filter.initialise_from_samples(time_us, still.mean_acc(), still.mean_mag(), ranges, still.acc_samples());
   ResetEvent ev{math::to_seconds(time_us), reason};
   resets_.push_back(ev);

@@ -37,6 +37,10 @@ struct SupervisorConfig {
   bool mag_nis{false};
   double min_interval_s{2.0};      // no second reset sooner (and no NIS trigger) after a reset
   double reinit_window_s{0.2};     // measurements averaged for the reset [s]
+  // The reset takes the averaged accelerometer for gravity (its tilt); a window whose mean norm is
+  // farther than this from g does not measure gravity (the vehicle falls or turns over) and is not
+  // used [m/s^2]. The default flight's windows stay within 1.7 m/s^2 (in the loop, seeds 1 and 7).
+  double reinit_acc_tolerance_m_s2{3.0};
 };
 
 /// The replay's fault handling besides the filter's own (gates: FullTuning; IMU clipping and gaps:
@@ -78,6 +82,7 @@ FaultHandlingConfig profile_faults(Profile p);
 struct ResetEvent {
   double t_s{0.0};
   std::string reason;  // "position_outside_room", "ir_nis", "mag_nis"
+  std::string why{};   // a skipped reset: why it could not be made
 };
 
 /// What the replay did about faults (summary.json "faults").
@@ -87,7 +92,7 @@ struct FaultSummary {
   std::uint64_t time_backwards_rows{0};  // rows older than the filter's time: not used
   bool supervisor_enabled{false};
   std::vector<ResetEvent> resets;
-  std::uint64_t resets_skipped{0};        // divergence with no usable range: position flagged, not reset
+  std::uint64_t resets_skipped{0};        // divergence with no usable range or accelerometer: flagged, not reset
   std::uint64_t fusion_timeout_resets{0};  // axes reset to their ranges after the fusion timeout
   std::uint64_t dead_reckoning_ends{0};    // IMU gaps beyond dead_reckoning_gap_s
   io::JsonObject json() const;
@@ -116,12 +121,13 @@ class DivergenceSupervisor {
   /// Re-initialises `filter` from the recent samples now, whatever the criteria (the end of dead
   /// reckoning after an IMU gap): attitude from the accelerometer and magnetometer, position from
   /// the ranges there are (an axis without one: the room's centre with sigma size/sqrt(12), which
-  /// the validity rules flag). Empty when there is no accelerometer or magnetometer sample.
+  /// the validity rules flag). Empty when there is no accelerometer or magnetometer sample, or
+  /// when the accelerometer's mean is no gravity (reinit_acc_tolerance_m_s2): try again later.
   std::optional<ResetEvent> reinitialise(std::uint64_t time_us, FullFilter& filter, std::uint8_t ir_mask,
                                          const std::string& reason);
 
   const std::vector<ResetEvent>& resets() const { return resets_; }
-  /// Divergences met with no usable range: no reset (the state is kept and flagged).
+  /// Divergences met with no usable range or accelerometer: no reset (the state is kept and flagged).
   const std::vector<ResetEvent>& skipped() const { return skipped_; }
   const SupervisorConfig& config() const { return config_; }
 
