@@ -6,7 +6,8 @@
 # The real-data set for BROAD (modern MEMS IMU, magnetic disturbances) is configs/real-imu.yaml.
 
 profile: robust            # robust | thesis (docs/reliability.md, "Profiles"); read first: sets the full
-                           # filter's gate and the protections of "faults" below, which later keys override
+                           # filter's gate, the AHRS's magnetometer gate and the protections of "faults"
+                           # below, which later keys override
 
 room:                      # the box of (5-9), App. A-2 (both filters)
   x_room_m: 4.0            # [m] 0.01 ... 1e4
@@ -34,7 +35,7 @@ ahrs:                      # App. F-1 tuning (variances of samples at q_sample_p
   mag_var: [3.0e-5, 5.0e-5, 6.0e-6]       # [-] (0, 1e6] (normalised field), F-1 R(4:6)
   q_sample_period_s: 0.01                 # [s] > 0, A-1 dt; Qc = Q * q_sample_period_s
   initial_sigma_gyro_bias_rad_s: 0.05     # [rad/s] > 0
-  gate: false                             # chi-square gate on acc and mag
+  gate: false                             # chi-square gate on acc and mag (robust: mag only, below)
   gate_probability: 0.999                 # (0.5, 1)
   ekf:
     integrator: euler                     # euler (6-10) | rk4
@@ -52,8 +53,8 @@ ahrs:                      # App. F-1 tuning (variances of samples at q_sample_p
     norm_tolerance: .inf                  # [-] > 0 or .inf; reject | |m| / reference_norm - 1 | above
     dip_tolerance_deg: .inf               # [deg] > 0 or .inf; reject |dip - reference dip| above
     recovery_s: 0.0                       # [s] >= 0; keep rejecting this long after a disturbance
-    # gate: false                         # chi-square gate on mag only; overrides ahrs.gate when set
-    # gate_probability: 0.999             # (0.5, 1); overrides ahrs.gate_probability for mag
+    gate: true                            # chi-square gate on mag only; overrides ahrs.gate (the thesis profile: false)
+    gate_probability: 0.999               # (0.5, 1); overrides ahrs.gate_probability for mag
   rest:                                   # rest detection: zero-rate bias measurement (off: thesis)
     enabled: false
     gyro_threshold_rad_s: 0.05            # [rad/s] > 0; |gyro| below this ...

@@ -167,6 +167,20 @@ TEST(EstimateConfig, FaultKeysAreReadAndCheckedWithTheirLine) {
 }
 
 
+TEST(EstimateConfig, TheProfilesSetTheAhrsMagnetometerGate) {
+  // The robust default gates the AHRS's magnetometer (a magnet turned its heading 39 deg with the
+  // attitude flagged valid: tests/integration/fault_matrix_test.cpp); the thesis runs without.
+  const EstimateConfig robust{};
+  EXPECT_TRUE(robust.ahrs_tuning.mag_gate.enabled);
+  EXPECT_EQ(robust.ahrs_tuning.mag_gate.probability, 0.999);
+  EXPECT_FALSE(robust.ahrs_tuning.accel_gate.enabled);
+  EXPECT_TRUE(estimate_config_for(estimation::Profile::kRobust).ahrs_tuning.mag_gate.enabled);
+  EXPECT_FALSE(estimate_config_for(estimation::Profile::kThesis).ahrs_tuning.mag_gate.enabled);
+  const EstimateConfig thesis = load_estimate_config(kConfigs + "thesis.yaml");
+  EXPECT_FALSE(thesis.ahrs_tuning.mag_gate.enabled);
+  EXPECT_FALSE(thesis.ahrs_tuning.accel_gate.enabled);
+}
+
 TEST(EstimateConfig, FilterEngineKeysAreReadAndCheckedWithTheirKey) {
   const EstimateConfig d = load_estimate_config(kConfigs + "estimate.yaml");
   EXPECT_EQ(d.full_tuning.engine, estimation::FilterEngine::kEkf);

@@ -213,6 +213,14 @@ void apply_profile(Profile p, FullTuning& tuning, FaultHandlingConfig& faults) {
   faults.fusion_timeout_s = robust ? 0.5 : kInf;
 }
 
+void apply_profile(Profile p, AhrsTuning& tuning) { tuning.mag_gate.enabled = p == Profile::kRobust; }
+
+AhrsTuning profile_ahrs_tuning(Profile p) {
+  AhrsTuning t;
+  apply_profile(p, t);
+  return t;
+}
+
 FullTuning profile_tuning(Profile p) {
   FullTuning t;
   FaultHandlingConfig f;

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include "quadnav/estimation/ahrs_filter.hpp"
 #include "quadnav/estimation/full_filter.hpp"
 #include "quadnav/estimation/validity.hpp"
 #include "quadnav/io/output.hpp"
@@ -75,9 +76,15 @@ Profile parse_profile(const std::string& name);
 const char* profile_name(Profile p);
 /// Sets the gates of `tuning` and the protections of `faults` to the profile's.
 void apply_profile(Profile p, FullTuning& tuning, FaultHandlingConfig& faults);
+/// The AHRS's protection: robust, the chi-square gate on the magnetometer (p = 0.999; the
+/// accelerometer's stays off: its static model is off by the manoeuvres' acceleration anyway);
+/// thesis: none. Without the gate a magnet turned the heading 39 deg with the attitude flagged
+/// valid (tests/integration/fault_matrix_test.cpp).
+void apply_profile(Profile p, AhrsTuning& tuning);
 /// The thesis's tuning (App. H-1) and the default fault handling with the profile's protections.
 FullTuning profile_tuning(Profile p);
 FaultHandlingConfig profile_faults(Profile p);
+AhrsTuning profile_ahrs_tuning(Profile p);
 
 struct ResetEvent {
   double t_s{0.0};

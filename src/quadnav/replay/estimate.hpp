@@ -36,10 +36,11 @@ struct EstimateConfig {
   FilterKind filter{FilterKind::kFull};
   estimation::IrMask ir{estimation::kAllIr};  // IR sensors the full filter uses
   estimation::AhrsSetup ahrs_setup{};
-  estimation::AhrsTuning ahrs_tuning{};
+  estimation::AhrsTuning ahrs_tuning{estimation::profile_ahrs_tuning(estimation::Profile::kRobust)};
   estimation::FullSetup full_setup{};
-  // The protections (gates, IR plausibility, supervisor, end of dead reckoning, fusion timeout)
-  // of `profile`: robust by default; `profile: thesis` (configs/thesis.yaml) for the reproduction.
+  // The protections (gates, the AHRS's magnetometer gate, IR plausibility, supervisor, end of dead
+  // reckoning, fusion timeout) of `profile`: robust by default; `profile: thesis`
+  // (configs/thesis.yaml) for the reproduction.
   estimation::Profile profile{estimation::Profile::kRobust};
   estimation::FullTuning full_tuning{estimation::profile_tuning(estimation::Profile::kRobust)};
   // Samples averaged to initialise (the vehicle is assumed at rest over this window) [s].

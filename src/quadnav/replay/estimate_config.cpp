@@ -42,6 +42,7 @@ EstimateConfig estimate_config_for(estimation::Profile p) {
   EstimateConfig c;
   c.profile = p;
   estimation::apply_profile(p, c.full_tuning, c.faults);
+  estimation::apply_profile(p, c.ahrs_tuning);
   return c;
 }
 
@@ -52,6 +53,7 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
     root.read_choice("profile", name, {"robust", "thesis"});
     c.profile = estimation::parse_profile(name);
     estimation::apply_profile(c.profile, c.full_tuning, c.faults);
+    estimation::apply_profile(c.profile, c.ahrs_tuning);
   }
   std::optional<ConfigNode> norm_check;  // ahrs.mag_disturbance, if given
   if (const auto r = root.optional_child("room")) {
