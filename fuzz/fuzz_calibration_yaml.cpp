@@ -1,6 +1,7 @@
 // libFuzzer target: arbitrary text -> calibration::load_calibration_config_string (with and
-// without require_every_key, chosen by the input's length). io::InputError and
-// std::invalid_argument are the expected answers to a bad file; anything else (another exception,
+// without require_every_key, chosen by the input's length). io::InputError (naming the
+// file, line and key) is the expected answer to a bad file; anything else (a bare
+// std::invalid_argument, which the program would report as an internal error, another exception,
 // a crash, a sanitizer report, a hang) is a finding. A config that loads must pass validate().
 
 #include <cstddef>
@@ -20,8 +21,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     c = quadnav::calibration::load_calibration_config_string(text, "fuzz.yaml", require_every_key);
   } catch (const quadnav::io::InputError&) {
-    return 0;
-  } catch (const std::invalid_argument&) {
     return 0;
   } catch (const std::exception& e) {
     quadnav::fuzz::unexpected_exception("std::exception (load_calibration_config_string)", e.what());

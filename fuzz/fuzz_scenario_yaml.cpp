@@ -1,5 +1,6 @@
-// libFuzzer target: arbitrary text -> sim::load_scenario_string. io::InputError and
-// std::invalid_argument are the expected answers to a bad file; anything else (another exception,
+// libFuzzer target: arbitrary text -> sim::load_scenario_string. io::InputError (naming the
+// file, line and key) is the expected answer to a bad file; anything else (a bare
+// std::invalid_argument, which the program would report as an internal error, another exception,
 // a crash, a sanitizer report, a hang) is a finding. A scenario that loads must pass validate().
 
 #include <cstddef>
@@ -18,8 +19,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     s = quadnav::sim::load_scenario_string(text, "fuzz.yaml");
   } catch (const quadnav::io::InputError&) {
-    return 0;
-  } catch (const std::invalid_argument&) {
     return 0;
   } catch (const std::exception& e) {
     quadnav::fuzz::unexpected_exception("std::exception (load_scenario_string)", e.what());
