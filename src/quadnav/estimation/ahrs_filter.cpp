@@ -1,5 +1,6 @@
 #include "quadnav/estimation/ahrs_filter.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -84,10 +85,8 @@ void AhrsFilter::initialise_from_samples(std::uint64_t time_us, const Eigen::Vec
                                     tuning_.initial_sigma_acc_bias_m_s2 *
                                         tuning_.initial_sigma_acc_bias_m_s2) / g;
   // Yaw: the horizontal field's noise plus the roll/pitch error leaking through the inclination.
-  const double horizontal = std::hypot(m_ned_.x(), m_ned_.y());
-  const double tan_incl = std::abs(m_ned_.z()) / horizontal;
-  const double sigma_yaw = std::hypot(std::sqrt(tuning_.mag_var.maxCoeff() / n) / horizontal,
-                                      sigma_rp * tan_incl) + tuning_.initial_sigma_min_yaw_rad;
+  const double sigma_yaw =
+      yaw_sigma_from_mag(m_ned_, tuning_.mag_var.maxCoeff() / n, sigma_rp, tuning_.initial_sigma_min_yaw_rad);
   Covariance P = Covariance::Zero();
   P(kAhrsPhi, kAhrsPhi) = sigma_rp * sigma_rp;
   P(kAhrsTheta, kAhrsTheta) = sigma_rp * sigma_rp;
@@ -96,6 +95,19 @@ void AhrsFilter::initialise_from_samples(std::uint64_t time_us, const Eigen::Vec
     P(i, i) = tuning_.initial_sigma_gyro_bias_rad_s * tuning_.initial_sigma_gyro_bias_rad_s;
   }
   initialise(time_us, x, P);
+}
+
+void AhrsFilter::reset_yaw(double psi_rad, double sigma_rad) {
+  ekf_.reset_entry(kAhrsPsi, psi_rad, sigma_rad, "AhrsFilter::reset_yaw");
+}
+
+HeadingReset AhrsFilter::reset_yaw_to_mag(const Eigen::Vector3d& mag_body) {
+  const State& x = ekf_.state();
+  const double tilt_sigma = std::sqrt(std::max(ekf_.covariance()(kAhrsPhi, kAhrsPhi), ekf_.covariance()(kAhrsTheta, kAhrsTheta)));
+  const HeadingReset h = heading_from_mag(mag_body, x.segment<3>(kAhrsPhi), tilt_sigma, m_ned_, tuning_.mag_var.maxCoeff(),
+                                          tuning_.initial_sigma_min_yaw_rad);
+  reset_yaw(h.psi_rad, h.sigma_rad);
+  return h;
 }
 
 void AhrsFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_s) {

@@ -12,6 +12,7 @@
 
 #include "quadnav/estimation/ahrs_model.hpp"
 #include "quadnav/estimation/ekf.hpp"
+#include "quadnav/estimation/initialisation.hpp"
 #include "quadnav/math/room.hpp"
 #include "quadnav/math/rotation.hpp"
 
@@ -131,6 +132,13 @@ class AhrsFilter {
                                const Eigen::Vector3d& mag_body, int n_samples = 1,
                                const std::optional<Eigen::Vector3d>& gyro_bias_rad_s = std::nullopt);
   bool initialised() const { return last_time_us_.has_value(); }
+
+  /// Sets the yaw to psi_rad with standard deviation sigma_rad, uncorrelated with the other
+  /// states: the magnetometer's fusion-timeout reset (docs/reliability.md, "Faults").
+  void reset_yaw(double psi_rad, double sigma_rad);
+  /// reset_yaw to this reading's heading at the current roll and pitch (heading_from_mag, the
+  /// sigma of one reading at the current tilt's sigma); returns what it set.
+  HeadingReset reset_yaw_to_mag(const Eigen::Vector3d& mag_body);
 
   /// Integrates from the last time to time_us with this gyro sample held (6-10).
   void predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_s);

@@ -233,6 +233,21 @@ class EngineCore {
     math::symmetrise(P_);
   }
 
+  /// Sets state i to value with standard deviation sigma, uncorrelated with the other states: the
+  /// fusion-timeout reset of the state a source the gates kept rejecting measures
+  /// (docs/reliability.md, "Faults"). `who` names the caller in the exception.
+  void reset_entry(int i, double value, double sigma, const char* who) {
+    if (i < 0 || i >= x_.size()) throw std::invalid_argument(std::string(who) + ": no such state");
+    if (!std::isfinite(value) || !(sigma > 0.0) || !std::isfinite(sigma)) {
+      throw std::invalid_argument(std::string(who) + ": value and sigma must be finite, sigma > 0");
+    }
+    x_(i) = value;
+    model_.normalise(x_);
+    P_.row(i).setZero();
+    P_.col(i).setZero();
+    P_(i, i) = sigma * sigma;
+  }
+
   void set_gate(int kind, const GateConfig& gate) { ledger_.set_gate(kind, gate); }
   const GateConfig& gate(int kind) const { return ledger_.gate(kind); }
   double gate_threshold(int kind, int dim) const { return ledger_.gate_threshold(kind, dim); }

@@ -74,17 +74,20 @@ void FullFilter::initialise(std::uint64_t time_us, const State& x, const Covaria
 
 void FullFilter::reset_position_axis(int axis, double value_m, double sigma_m) {
   if (axis < 0 || axis > 2) throw std::invalid_argument("FullFilter::reset_position_axis: axis must be 0, 1 or 2");
-  if (!std::isfinite(value_m) || !(sigma_m > 0.0) || !std::isfinite(sigma_m)) {
-    throw std::invalid_argument("FullFilter::reset_position_axis: value and sigma must be finite, sigma > 0");
-  }
-  State x = state();
-  Covariance P = covariance();
-  const int i = kNavX + axis;
-  x(i) = value_m;
-  P.row(i).setZero();
-  P.col(i).setZero();
-  P(i, i) = sigma_m * sigma_m;
-  mutable_core().reset(x, P);
+  mutable_core().reset_entry(kNavX + axis, value_m, sigma_m, "FullFilter::reset_position_axis");
+}
+
+void FullFilter::reset_yaw(double psi_rad, double sigma_rad) {
+  mutable_core().reset_entry(kNavPsi, psi_rad, sigma_rad, "FullFilter::reset_yaw");
+}
+
+HeadingReset FullFilter::reset_yaw_to_mag(const Eigen::Vector3d& mag_body) {
+  const Covariance& P = covariance();
+  const double tilt_sigma = std::sqrt(std::max(P(kNavPhi, kNavPhi), P(kNavTheta, kNavTheta)));
+  const HeadingReset h = heading_from_mag(mag_body, state().segment<3>(kNavPhi), tilt_sigma, m_ned_,
+                                          tuning_.mag_var.maxCoeff(), tuning_.initial_sigma_min_yaw_rad);
+  reset_yaw(h.psi_rad, h.sigma_rad);
+  return h;
 }
 
 void FullFilter::initialise_from_samples(std::uint64_t time_us, const Eigen::Vector3d& acc_m_s2,

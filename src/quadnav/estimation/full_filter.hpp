@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "quadnav/estimation/ekf.hpp"
+#include "quadnav/estimation/initialisation.hpp"
 #include "quadnav/estimation/measurements/ir_range.hpp"
 #include "quadnav/estimation/measurements/mag.hpp"
 #include "quadnav/estimation/nav_model.hpp"
@@ -145,6 +146,12 @@ class FullFilter {
   /// with the other states: the fusion-timeout reset of a source the gates kept rejecting
   /// (docs/reliability.md, "Fusion timeout").
   void reset_position_axis(int axis, double value_m, double sigma_m);
+  /// Sets the yaw to psi_rad with standard deviation sigma_rad, uncorrelated with the other
+  /// states: the magnetometer's fusion-timeout reset (docs/reliability.md, "Faults").
+  void reset_yaw(double psi_rad, double sigma_rad);
+  /// reset_yaw to this reading's heading at the current roll and pitch (heading_from_mag, the
+  /// sigma of one reading at the current tilt's sigma); returns what it set.
+  HeadingReset reset_yaw_to_mag(const Eigen::Vector3d& mag_body);
 
   /// Integrates from the last time to time_us with this IMU sample held (6-10).
   void predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_s,

@@ -34,6 +34,20 @@ double yaw_from_mag(const Eigen::Vector3d& mag_body, double phi, double theta,
                        std::atan2(level.y(), level.x()));
 }
 
+double yaw_sigma_from_mag(const Eigen::Vector3d& reference_ned, double mag_var, double tilt_sigma_rad,
+                          double min_sigma_rad) {
+  const double horizontal = std::hypot(reference_ned.x(), reference_ned.y());
+  const double tan_incl = std::abs(reference_ned.z()) / horizontal;
+  return std::hypot(std::sqrt(mag_var) / horizontal, tilt_sigma_rad * tan_incl) + min_sigma_rad;
+}
+
+HeadingReset heading_from_mag(const Eigen::Vector3d& mag_body, const Eigen::Vector3d& euler_rad, double tilt_sigma_rad,
+                              const Eigen::Vector3d& reference_ned, double mag_var, double min_sigma_rad) {
+  const double psi = yaw_from_mag(mag_body, euler_rad(0), euler_rad(1), reference_ned);
+  return {euler_rad(2) + math::wrap_pi(psi - euler_rad(2)),
+          yaw_sigma_from_mag(reference_ned, mag_var, tilt_sigma_rad, min_sigma_rad)};
+}
+
 Eigen::Vector3d position_from_ranges(const math::Room& room, const Eigen::Vector3d& euler_rad,
                                      const std::array<std::optional<double>, math::kIrSensorCount>& ranges_m,
                                      const std::array<Eigen::Vector3d, math::kIrSensorCount>& offsets_body_m,

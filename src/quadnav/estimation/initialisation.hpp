@@ -31,6 +31,22 @@ Eigen::Vector2d roll_pitch_from_accel(const Eigen::Vector3d& acc_m_s2);
 double yaw_from_mag(const Eigen::Vector3d& mag_body, double phi, double theta,
                     const Eigen::Vector3d& reference_ned);
 
+/// The sigma of a heading from the tilt-compensated field: the horizontal field's noise (variance
+/// mag_var of the normalised field, per axis) and the tilt's sigma leaking through the
+/// inclination, plus min_sigma_rad (the AHRS's initialisation; the fusion-timeout reset).
+double yaw_sigma_from_mag(const Eigen::Vector3d& reference_ned, double mag_var, double tilt_sigma_rad,
+                          double min_sigma_rad);
+
+/// The magnetometer's fusion-timeout reset of the heading (docs/reliability.md, "Faults"): the
+/// reading's heading at the current roll and pitch (yaw_from_mag), moved by whole turns next to
+/// the current yaw (no 2 pi step in the estimate), with yaw_sigma_from_mag of one reading.
+struct HeadingReset {
+  double psi_rad{0.0};
+  double sigma_rad{0.0};
+};
+HeadingReset heading_from_mag(const Eigen::Vector3d& mag_body, const Eigen::Vector3d& euler_rad, double tilt_sigma_rad,
+                              const Eigen::Vector3d& reference_ned, double mag_var, double min_sigma_rad);
+
 /// Position of the CoG from the six ranges (missing ones empty) at known attitude. A coordinate
 /// with no range is the room's centre; `counts` returns the number of ranges used per axis.
 Eigen::Vector3d position_from_ranges(const math::Room& room, const Eigen::Vector3d& euler_rad,
