@@ -98,6 +98,7 @@ faults:                    # full filter, offline (docs/reliability.md, "Faults"
   ir_max_m: 5.5                           # [m] or .inf; the Sharp sensors' union range is [0.2, 5.5] (table 7-2)
   dead_reckoning_gap_s: 0.5               # [s] > 0 or .inf; an IMU gap this long ends dead reckoning (re-initialise)
   fusion_timeout_s: 0.5                   # [s] > 0 or .inf; an axis's IR ranges rejected this long: reset to them
+  mag_fusion_timeout_s: 5.0               # [s] > 0 or .inf; full filter and AHRS: the magnetometer rejected this long: yaw reset to its heading
   validity:                               # when position, velocity, attitude are flagged invalid (estimate.csv *_valid)
     dead_reckoning_limit_s: 2.0           # [s] > 0; position, velocity: no accepted IR range for this long
     max_position_sigma_m: 0.5             # [m] > 0; largest position sigma

@@ -175,6 +175,7 @@ Scored score(const records::EstimateSchema& schema, const std::vector<double>& c
 struct ScoredRun {
   std::vector<Scored> rows;
   std::string stopped;  // in the loop: why the flight was stopped (sim::EstimatorDiverged), if it was
+  estimation::FaultSummary faults;  // what the fault handling did
 };
 
 // ---- offline: `quadnav estimate` on the flight's logs ------------------------------------------
@@ -186,14 +187,16 @@ const sim::FlightLog& offline_flight(const FaultCase& c) {
   return it->second;
 }
 
-ScoredRun run_offline(const FaultCase& c, Filter filter) {
+ScoredRun run_offline(const FaultCase& c, Filter filter, std::optional<double> mag_fusion_timeout_s = std::nullopt) {
   const sim::FlightLog& flight = offline_flight(c);
   replay::EstimateConfig cfg;  // `quadnav estimate`'s defaults: the robust profile
+  if (mag_fusion_timeout_s) cfg.faults.mag_fusion_timeout_s = *mag_fusion_timeout_s;
   cfg.filter = filter == Filter::kAhrs ? replay::FilterKind::kAhrs : replay::FilterKind::kFull;
   if (filter == Filter::kUkf) cfg.full_tuning.engine = estimation::FilterEngine::kUkf;
   (void)replay::resolve_setup(cfg, &flight.metadata, &flight.sensors, replay::IrRequest{}, false);
   const replay::EstimateRun est = replay::run_estimate(flight.sensors, cfg, &flight.truth);
   ScoredRun run;
+  run.faults = est.summary.faults;
   for (const auto& row : est.rows) {
     const records::ReferenceRow* ref = flight.truth.at(math::to_microseconds(row[0]));
     if (ref == nullptr) continue;
@@ -227,6 +230,7 @@ ScoredRun run_in_loop(const FaultCase& c, Filter filter) {
   } catch (const sim::EstimatorDiverged& e) {
     run.stopped = e.what();  // the flight stops rather than fly on garbage: not silent
   }
+  run.faults = est.faults();
   return run;
 }
 
@@ -400,6 +404,11 @@ TEST_P(FaultMatrix, ValidRowsAreBoundedOrFlaggedInTime) {
       EXPECT_LE(*g.first_invalid_s, *g.first_over_s) << "flagged after its error passed the bound";
     }
   }
+  // The magnetometer's fusion timeout outlasts the 3-s disturbed field: the gate's rejections of it
+  // never reset the heading to the disturbed field.
+  if (c.name == "mag_magnet" || c.name == "mag_throttle") {
+    EXPECT_EQ(run.faults.mag_fusion_timeout_resets, 0u);
+  }
   for (int k = 0; k < kGroupCount; ++k) {
     const GroupResult& g = r.groups[static_cast<std::size_t>(k)];
     if (!g.present) continue;
@@ -409,6 +418,23 @@ TEST_P(FaultMatrix, ValidRowsAreBoundedOrFlaggedInTime) {
                                  << " s; the first at t = " << g.first_silent->t_s << " s (error "
                                  << shown(gk, g.first_silent->error[static_cast<std::size_t>(k)]) << " "
                                  << kGroupUnits[k] << ", above the bound for " << g.first_silent_over_for_s << " s)";
+  }
+}
+
+// The magnetometer's fusion timeout against the disturbance the gate is there for, at its longest:
+// a magnet five times the matrix's, every reading of whose 3 s the gate rejects (with a 2.5-s
+// timeout it fires: not a vacuous pass). With the default the heading is never reset to the
+// disturbed field, and the case meets the matrix's criterion.
+TEST(FaultMatrixMagTimeout, DoesNotFireInsideAFullyRejected3sDisturbance) {
+  const FaultCase c{"mag_magnet_strong", "", {entry("type: mag_magnet, field_body: [2.0, 0.0, 1.0]")}};
+  for (const Filter f : {Filter::kAhrs, Filter::kEkf, Filter::kUkf}) {
+    EXPECT_GE(run_offline(c, f, 2.5).faults.mag_fusion_timeout_resets, 1u) << filter_name(f);
+    const ScoredRun run = run_offline(c, f);
+    EXPECT_EQ(run.faults.mag_fusion_timeout_resets, 0u) << filter_name(f);
+    const CaseResult r = evaluate(run);
+    for (int k = 0; k < kGroupCount; ++k) {
+      EXPECT_EQ(r.groups[static_cast<std::size_t>(k)].silent_rows, 0u) << filter_name(f) << " " << kGroupNames[k];
+    }
   }
 }
 

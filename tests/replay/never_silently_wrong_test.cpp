@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "quadnav/estimation/ahrs_model.hpp"
 #include "quadnav/estimation/nav_model.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/time.hpp"
@@ -156,6 +158,115 @@ TEST(NeverSilentlyWrong, AllIrDeadIsFlaggedAndTheGatesDoNotLockTheRangesOut) {
   EXPECT_LT(e.valid_max_over_sigma, 1.0) << "valid max " << e.valid_max_m << " m";
   EXPECT_NE(r.summary.verdict.verdict, Verdict::kOk);
 }
+
+// The magnetometer's fusion timeout (issue 14 item 4): a heading lockout made on purpose. The
+// default flight's log with the field of its init window turned about the vertical, so that the
+// filter starts with a heading wrong by kWrongDeg: every reading after it disagrees with the
+// estimate and the gate rejects it. With the timeout at infinity the heading stays locked out;
+// with the robust default the yaw is reset to the magnetometer's heading once the readings have
+// been rejected for mag_fusion_timeout_s.
+
+constexpr double kWrongDeg = 120.0;
+constexpr double kRecoveredDeg = 10.0;  // a heading within this of the truth has recovered
+
+// The log with the field of the init window turned by kWrongDeg about the body's z axis (the
+// vehicle sits level there): the filter starts with its heading that far off.
+records::SensorLog wrong_initial_heading(double window_s) {
+  records::SensorLog log = default_flight().sensors;
+  const std::uint64_t end_us = log.rows.front().time_us + math::duration_us(window_s);
+  const double a = math::deg_to_rad(kWrongDeg);
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (records::SensorSample& r : log.rows) {
+    if (r.time_us > end_us) break;
+    if (r.mag) r.mag = turn * *r.mag;
+  }
+  return log;
+}
+
+struct Lockout {
+  replay::EstimateRun run;
+  double start_s{0.0};      // the first row's time
+  double recovered_s{std::numeric_limits<double>::quiet_NaN()};  // from the start; NaN: never
+  double end_error_deg{0.0};
+};
+
+// The yaw error over the run: recovered from the first row after which it stays within
+// kRecoveredDeg to the end.
+Lockout run(replay::FilterKind filter, estimation::FilterEngine engine, double timeout_s) {
+  replay::EstimateConfig c = replay::estimate_config_for(estimation::Profile::kRobust);
+  c.filter = filter;
+  c.full_tuning.engine = engine;
+  c.faults.mag_fusion_timeout_s = timeout_s;
+  Lockout l;
+  l.run = replay::run_estimate(wrong_initial_heading(c.init_window_s), c, &default_flight().truth);
+  const int psi = filter == replay::FilterKind::kFull ? int{estimation::kNavPsi} : int{estimation::kAhrsPsi};
+  l.start_s = l.run.rows.front()[0];
+  bool recovered = false;
+  for (const auto& row : l.run.rows) {
+    const records::ReferenceRow* ref = default_flight().truth.at(math::to_microseconds(row[0]));
+    if (ref == nullptr || !ref->euler_rad) continue;
+    const double err = std::abs(math::rad_to_deg(math::wrap_pi(row[1 + psi] - (*ref->euler_rad)(2))));
+    l.end_error_deg = err;
+    if (err > kRecoveredDeg) {
+      recovered = false;
+    } else if (!recovered) {
+      recovered = true;
+      l.recovered_s = row[0] - l.start_s;
+    }
+  }
+  if (!recovered) l.recovered_s = std::numeric_limits<double>::quiet_NaN();
+  return l;
+}
+
+struct Case {
+  const char* name;
+  replay::FilterKind filter;
+  estimation::FilterEngine engine;
+};
+
+class HeadingLockout : public ::testing::TestWithParam<Case> {};
+
+TEST_P(HeadingLockout, StaysLockedOutWithoutTheTimeoutAndRecoversWithIt) {
+  const Case& k = GetParam();
+  const double timeout = estimation::profile_faults(estimation::Profile::kRobust).mag_fusion_timeout_s;
+  const Lockout off = run(k.filter, k.engine, std::numeric_limits<double>::infinity());
+  const Lockout on = run(k.filter, k.engine, timeout);
+  std::printf("%s: timeout off: recovered at %.2f s, end error %.1f deg, resets %llu; timeout %.3g s: recovered at %.2f s, "
+              "end error %.1f deg, resets %llu\n",
+              k.name, off.recovered_s, off.end_error_deg,
+              static_cast<unsigned long long>(off.run.summary.faults.mag_fusion_timeout_resets), timeout, on.recovered_s,
+              on.end_error_deg, static_cast<unsigned long long>(on.run.summary.faults.mag_fusion_timeout_resets));
+  // Without the timeout: still locked out well after it would have fired (the full filter to the
+  // end of the flight, measured ~90 deg off; the AHRS until its yaw sigma has grown enough for the
+  // gate to pass a reading, measured at 21 s).
+  EXPECT_EQ(off.run.summary.faults.mag_fusion_timeout_resets, 0u);
+  EXPECT_FALSE(off.recovered_s <= timeout + 5.0) << "recovered at " << off.recovered_s << " s";
+  if (k.filter == replay::FilterKind::kFull) {
+    EXPECT_GT(off.end_error_deg, 45.0);
+  }
+  // With it: one reset, within the timeout + 1 s (measured 5.01 s), to the end of the flight.
+  EXPECT_EQ(on.run.summary.faults.mag_fusion_timeout_resets, 1u);
+  EXPECT_LE(on.recovered_s, timeout + 1.0);
+  EXPECT_GT(on.recovered_s, timeout);  // not before the timeout: the gate is given its chance
+  EXPECT_LT(on.end_error_deg, kRecoveredDeg);
+  const auto& events = on.run.summary.verdict.events;
+  EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const auto& e) { return e.what == "mag_fusion_timeout_reset"; }));
+  EXPECT_NE(on.run.summary.verdict.verdict, estimation::Verdict::kOk);
+}
+
+TEST(HeadingLockout, TheThesisProfileHasNoTimeout) {
+  EXPECT_FALSE(std::isfinite(estimation::profile_faults(estimation::Profile::kThesis).mag_fusion_timeout_s));
+  replay::EstimateConfig c = replay::estimate_config_for(estimation::Profile::kThesis);
+  c.filter = replay::FilterKind::kFull;
+  const replay::EstimateRun r = replay::run_estimate(wrong_initial_heading(c.init_window_s), c, &default_flight().truth);
+  EXPECT_EQ(r.summary.faults.mag_fusion_timeout_resets, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Filters, HeadingLockout,
+                         ::testing::Values(Case{"full_ekf", replay::FilterKind::kFull, estimation::FilterEngine::kEkf},
+                                           Case{"full_ukf", replay::FilterKind::kFull, estimation::FilterEngine::kUkf},
+                                           Case{"ahrs", replay::FilterKind::kAhrs, estimation::FilterEngine::kEkf}),
+                         [](const ::testing::TestParamInfo<Case>& i) { return std::string(i.param.name); });
 
 }  // namespace
 }  // namespace quadnav

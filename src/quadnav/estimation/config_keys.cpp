@@ -63,6 +63,7 @@ void read_fault_handling(const ConfigNode& n, FaultHandlingConfig& f) {
   }
   n.read_double("dead_reckoning_gap_s", f.dead_reckoning_gap_s, positive_or_inf);
   n.read_double("fusion_timeout_s", f.fusion_timeout_s, positive_or_inf);
+  n.read_double("mag_fusion_timeout_s", f.mag_fusion_timeout_s, positive_or_inf);
   if (const auto v = n.optional_child("validity")) {
     ValidityConfig& c = f.validity;
     v->read_double("dead_reckoning_limit_s", c.dead_reckoning_limit_s, Range::positive());

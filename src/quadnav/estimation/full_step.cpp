@@ -12,7 +12,7 @@ namespace quadnav::estimation {
 
 FullStepper::FullStepper(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir)
     : filter_(filter), config_(faults), ir_(ir), supervisor_(faults.supervisor, filter.setup().room),
-      validity_(faults.validity, filter.setup().room) {}
+      validity_(faults.validity, filter.setup().room), mag_timeout_(faults.mag_fusion_timeout_s) {}
 
 void FullStepper::remember_imu(const records::SensorSample& sample) {
   if (sample.gyro_rad_s) last_gyro_ = sample.gyro_rad_s;
@@ -58,6 +58,7 @@ FullStepResult FullStepper::step(const records::SensorSample& r) {
     const std::array<int, 3>& c = filter_.initial_position_counts();
     validity_.start(*filter_.time_us(), {c[0] > 0, c[1] > 0, c[2] > 0});
     rejected_since_us_ = {kNever, kNever, kNever};
+    mag_timeout_.restart();
   };
   if (filter_.initialisations() != seen_initialisations_) restart_validity();
 
@@ -98,6 +99,10 @@ FullStepResult FullStepper::step(const records::SensorSample& r) {
     supervisor_.add_nis(kFullMag, r.time_us, out.updates[kFullMag]->nis, 3);
     if (out.updates[kFullMag]->status == UpdateStatus::kAccepted) validity_.mag_accepted(r.time_us);
     if (out.updates[kFullMag]->status == UpdateStatus::kRejected) validity_.mag_rejected(r.time_us);
+    if (const auto rejected_s = mag_timeout_.due(r.time_us, *out.updates[kFullMag], validity_.tilt_valid())) {
+      events_.push_back(mag_timeout_.reset_made(r.time_us, *rejected_s, filter_.reset_yaw_to_mag(*r.mag)));
+      validity_.mag_accepted(r.time_us);
+    }
   }
   for (int i = 0; i < math::kIrSensorCount; ++i) {
     const std::optional<double>& z = r.ir_m[static_cast<std::size_t>(i)];
@@ -193,6 +198,7 @@ FaultSummary FullStepper::faults() const {
   f.resets = supervisor_.resets();
   f.resets_skipped = supervisor_.skipped().size();
   f.fusion_timeout_resets = fusion_timeout_resets_;
+  f.mag_fusion_timeout_resets = mag_timeout_.resets();
   f.dead_reckoning_ends = dead_reckoning_ends_;
   return f;
 }

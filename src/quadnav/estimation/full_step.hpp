@@ -8,8 +8,10 @@
 //                  across it, every group invalid) until the filter is re-initialised from the
 //                  measurements of the supervisor's reinit window after the gap
 //                  predict_guarded to the sample's time with the last IMU sample held (6-10)
-//                  update the magnetometer, then each IR range in the mask that passes the
-//                  plausibility range (FaultHandlingConfig::ir_min_m/ir_max_m)
+//                  update the magnetometer (its fusion timeout: a heading the gate rejected
+//                  for longer than mag_fusion_timeout_s is reset to this reading's), then each
+//                  IR range in the mask that passes the plausibility range
+//                  (FaultHandlingConfig::ir_min_m/ir_max_m)
 //                  the fusion timeout: an axis whose ranges the gates rejected for longer than
 //                  fusion_timeout_s is reset to this sample's ranges
 //                  the divergence supervisor: NIS windows, recent samples, reset if diverged
@@ -84,6 +86,7 @@ class FullStepper {
   // Per axis (x, y, z): since when its ranges have only been rejected (kNever: one was accepted).
   std::array<std::uint64_t, 3> rejected_since_us_{kNever, kNever, kNever};
   std::uint64_t fusion_timeout_resets_{0};
+  MagFusionTimeout mag_timeout_;
   std::size_t skipped_seen_{0};
   std::size_t validity_events_seen_{0};
   std::vector<RunEvent> events_;

@@ -1,6 +1,8 @@
 #include "quadnav/estimation/runner.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 
 namespace quadnav::estimation {
 namespace {
@@ -36,8 +38,9 @@ KindReport report(const std::string& name, const MeasurementStats& stats) {
 // ---------------------------------------------------------------------------------------------
 // AHRS
 
-AhrsRunner::AhrsRunner(AhrsFilter& filter, GyroHold hold, const ValidityConfig& validity)
-    : filter_(filter), hold_(hold), rest_(filter.tuning().rest.enabled), validity_(validity, math::Room{}) {
+AhrsRunner::AhrsRunner(AhrsFilter& filter, GyroHold hold, const ValidityConfig& validity, double mag_fusion_timeout_s)
+    : filter_(filter), hold_(hold), rest_(filter.tuning().rest.enabled), validity_(validity, math::Room{}),
+      mag_timeout_(mag_fusion_timeout_s) {
   schema_.states = kAhrsStateNames;
   schema_.validity = {"attitude"};
   schema_.kinds.push_back({"acc", kAxes});
@@ -72,6 +75,10 @@ bool AhrsRunner::step(const records::SensorSample& r, records::EstimateRow& row)
     // judged the field on its own).
     if (u.status == UpdateStatus::kAccepted) validity_.mag_accepted(r.time_us);
     if (u.status == UpdateStatus::kRejected && std::isfinite(u.nis)) validity_.mag_rejected(r.time_us);
+    if (const auto rejected_s = mag_timeout_.due(r.time_us, u, validity_.tilt_valid())) {
+      reset_events_.push_back(mag_timeout_.reset_made(r.time_us, *rejected_s, filter_.reset_yaw_to_mag(*r.mag)));
+      validity_.mag_accepted(r.time_us);
+    }
   }
   if (rest_ && r.gyro_rad_s && r.acc_m_s2) {
     if (const auto res = filter_.update_rest(*r.gyro_rad_s, *r.acc_m_s2)) put(row, 2, *res);
@@ -101,7 +108,17 @@ std::vector<KindReport> AhrsRunner::kinds() const {
 FaultSummary AhrsRunner::faults() const {
   FaultSummary f;
   f.time_backwards_rows = time_backwards_;
+  f.mag_fusion_timeout_resets = mag_timeout_.resets();
   return f;
+}
+
+std::vector<RunEvent> AhrsRunner::events() const {
+  const std::vector<RunEvent>& changes = validity_.events();
+  std::vector<RunEvent> all;
+  all.reserve(changes.size() + reset_events_.size());
+  std::merge(changes.begin(), changes.end(), reset_events_.begin(), reset_events_.end(), std::back_inserter(all),
+             [](const RunEvent& a, const RunEvent& b) { return a.t_s < b.t_s; });
+  return all;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -11,6 +11,7 @@
 // FullStepper with its fault handling.
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -78,11 +79,14 @@ class FilterRunner {
 };
 
 /// The AHRS (6-3) over samples: gyro held over each prediction per `hold`, then the accelerometer,
-/// the magnetometer and (if tuning().rest) the zero-rate measurement at rest.
+/// the magnetometer (with its fusion timeout, MagFusionTimeout) and (if tuning().rest) the
+/// zero-rate measurement at rest.
 class AhrsRunner final : public FilterRunner {
  public:
   /// `filter` must be initialised before the first step() and outlive the runner.
-  AhrsRunner(AhrsFilter& filter, GyroHold hold, const ValidityConfig& validity = {});
+  /// mag_fusion_timeout_s: FaultHandlingConfig::mag_fusion_timeout_s (infinite: never).
+  AhrsRunner(AhrsFilter& filter, GyroHold hold, const ValidityConfig& validity = {},
+             double mag_fusion_timeout_s = std::numeric_limits<double>::infinity());
   const records::EstimateSchema& schema() const override { return schema_; }
   const std::vector<StateGroup>& groups() const override { return groups_; }
   void hold(const records::SensorSample& sample) override;
@@ -91,7 +95,7 @@ class AhrsRunner final : public FilterRunner {
   Eigen::MatrixXd covariance() const override { return filter_.covariance(); }
   std::vector<KindReport> kinds() const override;
   FaultSummary faults() const override;
-  std::vector<RunEvent> events() const override { return validity_.events(); }
+  std::vector<RunEvent> events() const override;
   Validity validity() const override { return validity_.last(); }
   const AhrsFilter& filter() const { return filter_; }
 
@@ -104,6 +108,8 @@ class AhrsRunner final : public FilterRunner {
   std::optional<Eigen::Vector3d> last_gyro_;
   std::uint64_t time_backwards_{0};
   ValidityMonitor validity_;
+  MagFusionTimeout mag_timeout_;
+  std::vector<RunEvent> reset_events_;  // the magnetometer's fusion-timeout resets
 };
 
 /// The full filter (6-4) over samples through the FullStepper (IMU guard, IR plausibility range,

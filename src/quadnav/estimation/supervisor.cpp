@@ -177,6 +177,7 @@ io::JsonObject FaultSummary::json() const {
   j.add("beyond_limit_imu", static_cast<unsigned long long>(imu.beyond_limit_imu));
   j.add("dead_reckoning_ends", static_cast<unsigned long long>(dead_reckoning_ends));
   j.add("fusion_timeout_resets", static_cast<unsigned long long>(fusion_timeout_resets));
+  j.add("mag_fusion_timeout_resets", static_cast<unsigned long long>(mag_fusion_timeout_resets));
   j.add("ir_out_of_range", static_cast<unsigned long long>(ir_out_of_range));
   j.add("time_backwards_rows", static_cast<unsigned long long>(time_backwards_rows));
   io::JsonObject sup;
@@ -211,6 +212,7 @@ void apply_profile(Profile p, FullTuning& tuning, FaultHandlingConfig& faults) {
   faults.supervisor.enabled = robust;
   faults.dead_reckoning_gap_s = robust ? 0.5 : kInf;
   faults.fusion_timeout_s = robust ? 0.5 : kInf;
+  faults.mag_fusion_timeout_s = robust ? 5.0 : kInf;  // > the 3-s disturbances of the fault matrix
 }
 
 void apply_profile(Profile p, AhrsTuning& tuning) { tuning.mag_gate.enabled = p == Profile::kRobust; }
@@ -233,6 +235,31 @@ FaultHandlingConfig profile_faults(Profile p) {
   FaultHandlingConfig f;
   apply_profile(p, t, f);
   return f;
+}
+
+std::optional<double> MagFusionTimeout::due(std::uint64_t time_us, const UpdateResult& u, bool tilt_valid) {
+  if (!std::isfinite(timeout_s_)) return std::nullopt;
+  if (u.status == UpdateStatus::kAccepted) {
+    rejected_since_us_.reset();
+    return std::nullopt;
+  }
+  // Only the gate's rejections speak against the heading (a real-data check's has no NIS).
+  if (u.status != UpdateStatus::kRejected || !std::isfinite(u.nis)) return std::nullopt;
+  if (!rejected_since_us_) rejected_since_us_ = time_us;
+  const double rejected_s = math::to_seconds(time_us - *rejected_since_us_);
+  if (!(rejected_s > timeout_s_) || !tilt_valid) return std::nullopt;
+  return rejected_s;
+}
+
+RunEvent MagFusionTimeout::reset_made(std::uint64_t time_us, double rejected_s, const HeadingReset& h) {
+  ++resets_;
+  rejected_since_us_.reset();
+  char why[200];
+  std::snprintf(why, sizeof why,
+                "magnetometer rejected by the gate for %.3g s (timeout %.3g s): yaw reset to its heading, %.1f deg "
+                "(sigma %.2g deg)",
+                rejected_s, timeout_s_, math::rad_to_deg(h.psi_rad), math::rad_to_deg(h.sigma_rad));
+  return {math::to_seconds(time_us), "mag_fusion_timeout_reset", why};
 }
 
 void add_fault_degradations(const FaultSummary& f, std::uint64_t skipped_rows, VerdictBuilder& v) {

@@ -60,6 +60,13 @@ struct FaultHandlingConfig {
   // Fusion timeout (PX4 EKF2's): an axis whose IR ranges the gates have rejected for longer than
   // this, with none accepted, is reset to its measurement (no gate lockout). Infinite: never.
   double fusion_timeout_s{std::numeric_limits<double>::infinity()};
+  // The magnetometer's fusion timeout (full filter and AHRS): its readings rejected by the gate for
+  // longer than this, none accepted, while the tilt is valid: the heading, not the field, is what
+  // is wrong (a heading lockout after a yaw jump, a long gyro saturation or a reset with a wrong
+  // heading), and the yaw is reset to the reading's heading (MagFusionTimeout). Longer than the
+  // disturbances the gate is there to reject (a magnet, the motors' field: 3 s in the fault
+  // matrix). Infinite: never.
+  double mag_fusion_timeout_s{std::numeric_limits<double>::infinity()};
   ValidityConfig validity{};
 };
 
@@ -67,7 +74,7 @@ struct FaultHandlingConfig {
 /// `quadnav estimate`, `--fly-on estimate` and `sweep`: chi-square gates on the magnetometer and
 /// every IR range (p = 0.999), the IR plausibility range [0.2, 5.5] m (the union of the Sharp
 /// sensors' ranges, Table 7-2), the divergence supervisor, the end of dead reckoning after a
-/// 0.5-s IMU gap and the 0.5-s fusion timeout. thesis: none of them, the thesis's filter, which
+/// 0.5-s IMU gap, the 0.5-s fusion timeout of the IR ranges and the 5-s one of the magnetometer. thesis: none of them, the thesis's filter, which
 /// applies every reading (the reproduction of its figures). The IMU guard and the validity
 /// flags are the same in both: neither changes an estimate the thesis's filter makes.
 enum class Profile { kRobust, kThesis };
@@ -101,8 +108,34 @@ struct FaultSummary {
   std::vector<ResetEvent> resets;
   std::uint64_t resets_skipped{0};        // divergence with no usable range or accelerometer: flagged, not reset
   std::uint64_t fusion_timeout_resets{0};  // axes reset to their ranges after the fusion timeout
+  std::uint64_t mag_fusion_timeout_resets{0};  // headings reset to the magnetometer after its timeout
   std::uint64_t dead_reckoning_ends{0};    // IMU gaps beyond dead_reckoning_gap_s
   io::JsonObject json() const;
+};
+
+/// The magnetometer's fusion timeout (FaultHandlingConfig::mag_fusion_timeout_s), for either
+/// filter: per magnetometer update due() says when its readings have only been rejected by the gate
+/// (a reading a real-data check refused, or an invalid one, neither starts nor ends the streak)
+/// for longer than the timeout with the tilt valid; the caller then resets the yaw to this
+/// reading (reset_yaw_to_mag) and reports it with reset_made(). Not while the tilt is invalid: the
+/// heading is levelled through it (the streak goes on, the attitude stays flagged).
+class MagFusionTimeout {
+ public:
+  explicit MagFusionTimeout(double timeout_s) : timeout_s_(timeout_s) {}
+  /// After a magnetometer update at time_us: how long the readings have only been rejected, when
+  /// the heading is to be reset now.
+  std::optional<double> due(std::uint64_t time_us, const UpdateResult& update, bool tilt_valid);
+  /// The heading was reset at time_us after rejected_s: counted, the streak restarts; returns the
+  /// verdict's event ("mag_fusion_timeout_reset").
+  RunEvent reset_made(std::uint64_t time_us, double rejected_s, const HeadingReset& reset);
+  /// The filter was (re-)initialised: the streak restarts.
+  void restart() { rejected_since_us_.reset(); }
+  std::uint64_t resets() const { return resets_; }
+
+ private:
+  double timeout_s_;
+  std::optional<std::uint64_t> rejected_since_us_;
+  std::uint64_t resets_{0};
 };
 
 /// The faults of a run that degrade its verdict without an event of their own: rejected or

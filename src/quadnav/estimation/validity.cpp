@@ -163,6 +163,8 @@ Validity ValidityMonitor::update(std::uint64_t time_us, const GroupView& view) {
   };
   if (lasted(mag_rejected_since_us_)) mag_disagrees_ = true;
   if (lasted(mag_accepted_since_us_)) mag_disagrees_ = false;
+  // The tilt: every attitude rule so far but the magnetometer's, and roll and pitch's sigma.
+  tilt_valid_ = v.attitude && view.attitude_sigma_rad.head<2>().maxCoeff() <= config_.max_attitude_sigma_rad;
   if (mag_disagrees_) {
     fail(v.attitude, why_att,
          "the magnetometer's readings rejected by its gate for longer than " + num(config_.rejection_streak_s) +
@@ -289,8 +291,8 @@ VerdictBuilder::Result VerdictBuilder::finish() const {
   for (const auto& d : degradations_) worse(Verdict::kDegraded, d);
   // Resets and other events of the fault handling degrade the run.
   for (const RunEvent& e : events_) {
-    if (e.what == "supervisor_reset" || e.what == "fusion_timeout_reset" || e.what == "dead_reckoning_ended" ||
-        e.what == "reset_skipped") {
+    if (e.what == "supervisor_reset" || e.what == "fusion_timeout_reset" || e.what == "mag_fusion_timeout_reset" ||
+        e.what == "dead_reckoning_ended" || e.what == "reset_skipped") {
       worse(Verdict::kDegraded, e.what + " at " + time_s(e.t_s) + " s");
     }
   }

@@ -95,6 +95,10 @@ class ValidityMonitor {
   /// Seconds each group spent invalid (position, velocity, attitude), up to the last update.
   const std::array<double, 3>& invalid_s() const { return invalid_s_; }
   const Validity& last() const { return last_; }
+  /// Whether the last update's roll and pitch could be trusted: the attitude's rules without the
+  /// magnetometer's and without the yaw's sigma (a heading the gate keeps rejecting says nothing
+  /// about the tilt). The magnetometer's fusion timeout resets the heading only on a valid tilt.
+  bool tilt_valid() const { return tilt_valid_; }
 
  private:
   void note(std::uint64_t time_us, const char* group, bool was, bool now, const std::string& why);
@@ -109,6 +113,7 @@ class ValidityMonitor {
   std::optional<std::string> dead_reckoning_ended_;
   std::optional<std::uint64_t> last_update_us_;
   Validity last_{};
+  bool tilt_valid_{true};
   bool first_{true};
   std::array<double, 3> invalid_s_{};
   std::vector<RunEvent> events_;

@@ -192,7 +192,8 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
     ahrs->initialise_from_samples(init.time_us, init.acc, init.mag, init.n_acc, bias);
     s.mag_reference_ned = ahrs_setup.reference_ned();
     if (ahrs_setup.mag_reference_norm) s.mag_reference_norm = *ahrs_setup.mag_reference_norm;
-    runner = std::make_unique<estimation::AhrsRunner>(*ahrs, config.gyro_hold);
+    runner = std::make_unique<estimation::AhrsRunner>(*ahrs, config.gyro_hold, estimation::ValidityConfig{},
+                                                      config.faults.mag_fusion_timeout_s);
   }
   run.schema = runner->schema();
   const auto n_states = static_cast<Eigen::Index>(run.schema.states.size());
