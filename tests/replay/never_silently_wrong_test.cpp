@@ -252,6 +252,8 @@ TEST_P(HeadingLockout, StaysLockedOutWithoutTheTimeoutAndRecoversWithIt) {
   const auto& events = on.run.summary.verdict.events;
   EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const auto& e) { return e.what == "mag_fusion_timeout_reset"; }));
   EXPECT_NE(on.run.summary.verdict.verdict, estimation::Verdict::kOk);
+  // summary.json counts it, either filter.
+  EXPECT_NE(on.run.summary.json().str().find("\"mag_fusion_timeout_resets\": 1"), std::string::npos);
 }
 
 TEST(HeadingLockout, TheThesisProfileHasNoTimeout) {

@@ -374,7 +374,15 @@ io::JsonObject EstimateSummary::json() const {
     meas.add(k.name, m);
   }
   j.add("measurements", meas);
-  if (filter == "full") j.add("faults", faults.json());
+  if (filter == "full") {
+    j.add("faults", faults.json());
+  } else {
+    // The AHRS's fault handling: rows back in time, the magnetometer's fusion timeout.
+    io::JsonObject f;
+    f.add("mag_fusion_timeout_resets", static_cast<unsigned long long>(faults.mag_fusion_timeout_resets));
+    f.add("time_backwards_rows", static_cast<unsigned long long>(faults.time_backwards_rows));
+    j.add("faults", f);
+  }
   j.add("profile", profile);
   j.add("verdict", estimation::verdict_name(verdict.verdict));
   j.add("verdict_detail", verdict.json());
