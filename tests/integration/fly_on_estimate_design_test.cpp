@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/math/time.hpp"
 #include "quadnav/sim/estimator_source.hpp"
 #include "quadnav/sim/flight.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -85,7 +86,7 @@ Tracking track(const Scenario& s, std::unique_ptr<StateSource> source) {
   SimObservers obs;
   obs.truth = [&](std::uint64_t time_us, const vehicle::VehicleState& x, const sensors::SampleTruth&) {
     if (time_us < sim.hold_us()) return;
-    const Eigen::Vector3d e = x.position_ned_m - sim.trajectory().sample(static_cast<double>(time_us) * 1e-6).position_ned_m;
+    const Eigen::Vector3d e = x.position_ned_m - sim.trajectory().sample(math::to_seconds(time_us)).position_ned_m;
     sq += e.cwiseProduct(e);
     const double norm = e.norm();  // summed as sim::fly does
     sq_total += norm * norm;
@@ -293,7 +294,7 @@ Activity measure(const Scenario& s) {
   };
   obs.truth = [&](std::uint64_t time_us, const vehicle::VehicleState& x, const sensors::SampleTruth&) {
     if (time_us < sim.hold_us()) return;
-    const double e = (x.position_ned_m - sim.trajectory().sample(static_cast<double>(time_us) * 1e-6).position_ned_m).norm();
+    const double e = (x.position_ned_m - sim.trajectory().sample(math::to_seconds(time_us)).position_ned_m).norm();
     sq_e += e * e;
     ++tracked;
   };
@@ -485,7 +486,7 @@ TEST(FlyOnEstimateDesign, SupervisedOutOfRoomFaults) {
         s.faults.faults.push_back(ir);
       }
       auto source = std::make_unique<EstimatorSource>(estimator_source_config(s));
-      const std::uint64_t fault_us = source->hold_us() + static_cast<std::uint64_t>(start_s * 1e6);
+      const std::uint64_t fault_us = source->hold_us() + math::to_microseconds(start_s);
       std::optional<std::uint64_t> flagged_us;
       source->set_step_observer([&](const EstimatorStep& step) {
         if (flagged_us || step.row == nullptr || step.time_us < fault_us) return;
@@ -496,13 +497,13 @@ TEST(FlyOnEstimateDesign, SupervisedOutOfRoomFaults) {
       SimObservers obs;
       obs.truth = [&](std::uint64_t time_us, const vehicle::VehicleState& x, const sensors::SampleTruth&) {
         if (flagged_us) return;
-        const double t = static_cast<double>(time_us) * 1e-6;
+        const double t = math::to_seconds(time_us);
         far_m = std::max(far_m, (x.position_ned_m - sim.trajectory().sample(t).position_ned_m).norm());
       };
       sim.run(obs);
       char buf[32];
       if (flagged_us) {
-        std::snprintf(buf, sizeof buf, " %.2f", static_cast<double>(*flagged_us - fault_us) * 1e-6);
+        std::snprintf(buf, sizeof buf, " %.2f", math::to_seconds(*flagged_us - fault_us));
       } else {
         ++flown_through;
         std::snprintf(buf, sizeof buf, " -");
