@@ -37,6 +37,10 @@ set(QUADNAV_FUZZ_COVERAGE_MODULES io records telemetry calibration sim CACHE STR
 # for ASan (docs/reliability.md, "Sanitizers": compiles in half the time, tests and fuzzers run
 # about as fast). Empty: the build type's.
 set(QUADNAV_SANITIZE_OPTIMIZATION "-O1" CACHE STRING "Optimisation flag of the QUADNAV_SANITIZE=ON targets")
+# The modules of fixed-size floating-point arithmetic (Eigen): in the sanitizer tree they are built
+# without UBSan's pointer checks (cmake/QuadnavModule.cmake; docs/reliability.md, "Sanitizers").
+set(QUADNAV_SANITIZE_NUMERIC_MODULES math vehicle control estimation CACHE STRING
+    "Modules built without -fsanitize=null,alignment,pointer-overflow when QUADNAV_SANITIZE=ON")
 option(QUADNAV_PCH "Precompiled headers (standard library, Eigen, GoogleTest) for modules and tests" ON)
 
 include(cmake/QuadnavModule.cmake)

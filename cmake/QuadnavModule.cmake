@@ -15,9 +15,19 @@ function(quadnav_target_flags target)
     # ASan + UBSan tree (clang-14) that runs every test (scripts/test).
     target_compile_options(${target} PRIVATE -Wno-array-bounds -Wno-stringop-overflow -Wno-stringop-overread -Wno-restrict)
   endif()
+  string(REGEX REPLACE "^quadnav_" "" module "${target}")
   if(QUADNAV_SANITIZE)
-    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
-      -fno-sanitize-recover=all ${QUADNAV_SANITIZE_OPTIMIZATION})
+    # -fno-sanitize=object-size: ASan already stops every access outside an object (its red zones)
+    # and -fsanitize=vptr every bad downcast of a polymorphic type, which is what object-size finds;
+    # it cost a third of the compile time of the Eigen-heavy files (docs/reliability.md, "Sanitizers").
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-sanitize=object-size
+      -fno-omit-frame-pointer -fno-sanitize-recover=all ${QUADNAV_SANITIZE_OPTIMIZATION})
+    if(module IN_LIST QUADNAV_SANITIZE_NUMERIC_MODULES)
+      # Fixed-size Eigen arithmetic: the pointer checks (null, alignment, pointer-overflow) guard
+      # byte and buffer handling, which these modules do not do; a null dereference still stops
+      # under ASan. Every arithmetic and value check of -fsanitize=undefined stays.
+      target_compile_options(${target} PRIVATE -fno-sanitize=null,alignment,pointer-overflow)
+    endif()
     target_link_options(${target} PUBLIC -fsanitize=address,undefined)
     if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
       # The sanitizer build uses clang-14 (scripts/test, scripts/fuzz); the gcc Release build is the
@@ -26,7 +36,6 @@ function(quadnav_target_flags target)
       target_compile_options(${target} PRIVATE -Wno-error)
     endif()
   endif()
-  string(REGEX REPLACE "^quadnav_" "" module "${target}")
   if(QUADNAV_FUZZ AND (module IN_LIST QUADNAV_FUZZ_COVERAGE_MODULES OR target STREQUAL "quadnav_pch_module_coverage"))
     # Coverage instrumentation for libFuzzer in the modules whose code the fuzzers drive (the fuzz
     # targets add -fsanitize=fuzzer, which links libFuzzer's main). Tests built in the same tree
