@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "flight_driver.hpp"
+#include "numerics.hpp"
 #include "quadnav/estimation/observability.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/math/time.hpp"
@@ -103,8 +104,10 @@ McResult monte_carlo(Walks walks, bool with_ahrs, estimation::FilterEngine engin
   };
   for (int run = 0; run < kRuns; ++run) {
     const sim::FlightLog flight = sim::fly_in_memory(scenario(1000 + static_cast<std::uint64_t>(run), walks));
-    // run_estimate scores the run (what `quadnav estimate` reports) ...
-    const replay::EstimateRun est = replay::run_estimate(flight.sensors, cfg, &flight.truth);
+    // run_estimate scores the run (what `quadnav estimate` reports) and, through its observer,
+    // keeps P at the truth times for NEES per time (snapshots every 0.1 s).
+    replay::EstimateRun est;
+    const FullRun fr = run_full(flight.sensors, cfg, flight.truth, 10, nullptr, &est);
     pos_sq += est.summary.position_rmse_m * est.summary.position_rmse_m;
     const double rp_full = std::hypot(rmse_of(est.summary, "phi_rad"), rmse_of(est.summary, "theta_rad"));
     full_sq += rp_full * rp_full;
@@ -115,9 +118,7 @@ McResult monte_carlo(Walks walks, bool with_ahrs, estimation::FilterEngine engin
       mean_n += add_mean(ahrs, flight.truth, 1, ahrs_mean);
       add_mean(est, flight.truth, 1 + kNavPhi, full_mean);
     }
-    // ... and the same pipeline with P kept gives NEES per time (snapshots every 0.1 s).
-    const FullRun fr = run_full(flight.sensors, cfg, flight.truth, 10);
-    if (run == 0) {
+    if (run == 0) {  // the observer saw the rows estimate.csv holds
       const std::vector<double>& last = est.rows.back();
       for (int i = 0; i < 15; ++i) {
         EXPECT_EQ(fr.final_state(i), last[static_cast<std::size_t>(1 + i)]) << "state " << i;

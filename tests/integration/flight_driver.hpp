@@ -1,12 +1,13 @@
 #pragma once
-// Runs the full filter over a simulated flight exactly as replay::run_estimate does (same
-// initialisation window, the same step: estimation::FullStepper), but keeps the full
-// covariance at the truth times so that NEES can be averaged over runs per time. The tests check
-// that the final state equals run_estimate's last row bit for bit, so this is the same pipeline.
+// Runs the full filter over a simulated flight through replay::run_estimate (its StepObserver)
+// and keeps the full covariance at the truth times, so that NEES can be averaged over runs per
+// time, and the filter after every step (for a smoother's backward pass).
 
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -63,49 +64,55 @@ struct StepRecord {
   Eigen::Matrix<double, 6, 1> imu_held;  // gyro, acc
 };
 
-/// The full filter over `log` with `config` (its full_setup, full_tuning, ir mask and
-/// init_window_s), recording errors and P at every `stride`-th row of `truth` it meets, and, with
-/// `steps`, the filter after the initialisation and after every step.
+/// The full filter over `log` through replay::run_estimate itself (config's full_setup,
+/// full_tuning, ir mask, init window; `truth` as its reference), recording errors and P at every
+/// `stride`-th row of `truth` it meets, with `steps` the filter after the initialisation and after
+/// every step, and with `estimate` what run_estimate returned (estimate.csv's rows, the summary).
 inline FullRun run_full(const records::SensorLog& log, const replay::EstimateConfig& config,
-                        const records::ReferenceLog& truth, int stride, std::vector<StepRecord>* steps = nullptr) {
-  // Started as run_estimate starts it (init window, reference field, IMU period).
-  replay::StartedFullFilter started = replay::start_full_filter(log, config);
-  FullFilter& filter = started.filter;
-  const std::size_t k0 = started.next_row;
-  const std::uint64_t init_us = *filter.time_us();
-  // The step of run_estimate itself (estimation::FullStepper).
-  estimation::FullStepper stepper(filter, config.faults, config.ir);
-  for (std::size_t j = 0; j < k0; ++j) stepper.hold(log.rows[j]);
-
+                        const records::ReferenceLog& truth, int stride, std::vector<StepRecord>* steps = nullptr,
+                        replay::EstimateRun* estimate = nullptr) {
+  if (config.filter != replay::FilterKind::kFull) throw std::invalid_argument("run_full: config.filter must be the full filter");
   FullRun run;
   std::size_t next_truth = 0;
-  if (steps != nullptr) {
-    steps->push_back({init_us, filter.state(), filter.covariance(), Eigen::Matrix<double, 6, 1>::Zero()});
-  }
-  for (std::size_t k = k0; k < log.rows.size(); ++k) {
-    const records::SensorSample& r = log.rows[k];
-    Eigen::Matrix<double, 6, 1> held = Eigen::Matrix<double, 6, 1>::Zero();
-    if (stepper.last_gyro() && stepper.last_acc()) held << *stepper.last_gyro(), *stepper.last_acc();
-    const bool used = stepper.step(r).used;
-    if (steps != nullptr && used && r.time_us > steps->back().time_us) {
-      steps->push_back({r.time_us, filter.state(), filter.covariance(), held});
+  // The IMU sample held over the prediction into the next step: the stepper's latest one, read
+  // after the previous step (or the init window).
+  Eigen::Matrix<double, 6, 1> held = Eigen::Matrix<double, 6, 1>::Zero();
+  const auto latest_imu = [](const estimation::FullStepper& stepper) {
+    Eigen::Matrix<double, 6, 1> imu = Eigen::Matrix<double, 6, 1>::Zero();
+    if (stepper.last_gyro() && stepper.last_acc()) imu << *stepper.last_gyro(), *stepper.last_acc();
+    return imu;
+  };
+  const auto observe = [&](const records::SensorSample* r, const estimation::FilterRunner& runner) {
+    const auto& full = dynamic_cast<const estimation::FullRunner&>(runner);
+    const FullFilter& filter = full.filter();
+    if (r == nullptr) {  // initialised
+      if (steps != nullptr) steps->push_back({*filter.time_us(), filter.state(), filter.covariance(), Eigen::Matrix<double, 6, 1>::Zero()});
+      held = latest_imu(full.stepper());
+      run.final_state = filter.state();
+      return;
     }
+    if (steps != nullptr && r->time_us > steps->back().time_us) {
+      steps->push_back({r->time_us, filter.state(), filter.covariance(), held});
+    }
+    held = latest_imu(full.stepper());
     // Truth rows at or before this time that were not met exactly are skipped.
-    while (next_truth < truth.rows.size() && truth.rows[next_truth].time_us < r.time_us) {
+    while (next_truth < truth.rows.size() && truth.rows[next_truth].time_us < r->time_us) {
       next_truth += static_cast<std::size_t>(stride);
     }
-    if (next_truth < truth.rows.size() && truth.rows[next_truth].time_us == r.time_us) {
+    if (next_truth < truth.rows.size() && truth.rows[next_truth].time_us == r->time_us) {
       FullSnapshot snap;
-      snap.time_us = r.time_us;
+      snap.time_us = r->time_us;
       snap.truth = truth_state(truth.rows[next_truth]);
       snap.error = wrapped_error(filter.state() - snap.truth);
-      if (stepper.last_gyro() && stepper.last_acc()) snap.imu << *stepper.last_gyro(), *stepper.last_acc();
+      snap.imu = held;
       snap.P = filter.covariance();
       run.snapshots.push_back(snap);
       next_truth += static_cast<std::size_t>(stride);
     }
-  }
-  run.final_state = filter.state();
+    run.final_state = filter.state();
+  };
+  replay::EstimateRun est = replay::run_estimate(log, config, &truth, observe);
+  if (estimate != nullptr) *estimate = std::move(est);
   return run;
 }
 

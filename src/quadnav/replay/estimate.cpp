@@ -157,7 +157,8 @@ StartedFullFilter start_full_filter(const records::SensorLog& log, const Estimat
   return {started_full_filter(log, config, init), init.next_row};
 }
 
-EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference) {
+EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference,
+                         const StepObserver& observe) {
   EstimateRun run;
   const InitSamples init = collect_init(log, config.init_window_s);
   const bool full = config.filter == FilterKind::kFull;
@@ -198,6 +199,7 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   run.schema = runner->schema();
   const auto n_states = static_cast<Eigen::Index>(run.schema.states.size());
   for (std::size_t k = 0; k < init.next_row; ++k) runner->hold(log.rows[k]);
+  if (observe) observe(nullptr, *runner);
   const std::uint64_t score_from_us = init.time_us + math::duration_us(config.score_after_s);
   s.init_max_rate_rad_s = init.max_rate;
   s.init_gyro_mean_rad_s = init.gyro;
@@ -216,6 +218,7 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   for (std::size_t k = init.next_row; k < log.rows.size(); ++k) {
     const records::SensorSample& r = log.rows[k];
     if (!runner->step(r, row)) continue;
+    if (observe) observe(&r, *runner);
     run.rows.push_back(row.cells());
     // The row's validity flags and NIS for the verdict; its NEES is added below when scored.
     const std::vector<double>& cells = row.cells();

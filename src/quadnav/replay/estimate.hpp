@@ -4,6 +4,7 @@
 // and against a reference the errors, RMSE per state, NEES and NIS with their chi-square bounds.
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <map>
 #include <optional>
@@ -150,7 +151,14 @@ struct StartedFullFilter {
 };
 StartedFullFilter start_full_filter(const records::SensorLog& log, const EstimateConfig& config);
 
-EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference = nullptr);
+/// What a caller of run_estimate sees of the run beyond estimate.csv: called once when the filter
+/// has been initialised (sample: nullptr) and after every step that used its sample, with the
+/// runner as that step left it (the filter with its full covariance; for the full filter,
+/// FullRunner::stepper). The Monte Carlo and smoother tests keep P there, from the one pipeline.
+using StepObserver = std::function<void(const records::SensorSample* sample, const estimation::FilterRunner& runner)>;
+
+EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference = nullptr,
+                         const StepObserver& observe = nullptr);
 
 /// estimate.csv and summary.json in out_dir, atomically.
 void write_estimate(const EstimateRun& run, const std::string& out_dir);
