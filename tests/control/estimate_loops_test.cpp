@@ -8,12 +8,12 @@
 #include <random>
 #include <stdexcept>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include "quadnav/control/controller.hpp"
 #include "quadnav/control/velocity_observer.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "numerics.hpp"
 #include "test_plant.hpp"
 
 namespace quadnav::control {
@@ -245,7 +245,7 @@ InnerLoop inner_loop(const PidParams& pid, double c, double k) {
   Eigen::Matrix4d companion = Eigen::Matrix4d::Zero();
   for (int i = 0; i < 4; ++i) companion(0, i) = -a[i + 1] / a[0];
   for (int i = 1; i < 4; ++i) companion(i, i - 1) = 1.0;
-  const Eigen::Vector4cd poles = companion.eigenvalues();
+  const Eigen::VectorXcd poles = quadnav::test::eigenvalues(companion);
   InnerLoop r{1.0, std::numeric_limits<double>::infinity(), 0.0};
   for (int i = 0; i < 4; ++i) {
     const std::complex<double> p = poles(i);

@@ -4,8 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
-
 #include <cmath>
 #include <random>
 #include <vector>
@@ -14,6 +12,7 @@
 #include "quadnav/math/linalg.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "linear_models.hpp"
+#include "numerics.hpp"
 #include "test_support.hpp"
 
 namespace quadnav::estimation {
@@ -49,11 +48,9 @@ TEST(EkfEngine, JosephUpdateKeepsCovarianceSymmetricPositiveDefinite) {
               UpdateStatus::kAccepted);
     const Eigen::Matrix4d& Pn = ekf.covariance();
     EXPECT_EQ((Pn - Pn.transpose()).cwiseAbs().maxCoeff(), 0.0);
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(Pn);
-    EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0) << "trial " << trial;
+    EXPECT_GT(quadnav::test::min_symmetric_eigenvalue(Pn), 0.0) << "trial " << trial;
     // Information added: P_new <= P_old in the PSD order.
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> diff(P - Pn);
-    EXPECT_GT(diff.eigenvalues().minCoeff(), -1e-9 * P.norm());
+    EXPECT_GT(quadnav::test::min_symmetric_eigenvalue(P - Pn), -1e-9 * P.norm());
   }
 }
 

@@ -20,6 +20,7 @@
 #include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
+#include "numerics.hpp"
 #include "test_support.hpp"
 
 namespace quadnav::estimation {

@@ -4,7 +4,7 @@
 
 #include <Eigen/Core>
 
-#include "expm_sizes.hpp"
+#include "numerics.hpp"
 #include "quadnav/estimation/ekf.hpp"
 
 namespace quadnav::estimation::test {

@@ -10,7 +10,6 @@
 #include <numbers>
 #include <random>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include "quadnav/estimation/ahrs_filter.hpp"
@@ -18,6 +17,7 @@
 #include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
+#include "numerics.hpp"
 
 namespace quadnav::estimation {
 namespace {
@@ -112,8 +112,7 @@ void expect_spd(const Matrix& P, std::uint64_t step, double& min_eig_seen) {
   ASSERT_TRUE(P.allFinite()) << "step " << step;
   const double asym = (P - P.transpose()).cwiseAbs().maxCoeff();
   ASSERT_LE(asym, 1e-12 * P.cwiseAbs().maxCoeff()) << "step " << step;
-  Eigen::SelfAdjointEigenSolver<Matrix> es(P, Eigen::EigenvaluesOnly);
-  const double lo = es.eigenvalues().minCoeff();
+  const double lo = quadnav::test::min_symmetric_eigenvalue(P);
   min_eig_seen = std::min(min_eig_seen, lo);
   ASSERT_GT(lo, 0.0) << "step " << step;
 }

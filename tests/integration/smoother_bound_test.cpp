@@ -1,7 +1,7 @@
 // How far below the filter can roll/pitch go on the default flight with the App. A-2 walks if the
 // estimate may also use the future? A Rauch-Tung-Striebel pass over the full filter's posteriors
 // (the unscented engine forward, consistent there; backward linearised at each posterior:
-// A = e^{F dt}, prior = Euler step and A P A^T + Qd by Van Loan). A smoother uses strictly more data
+// A = e^{F dt}, prior = Euler step and A P A^T + Qd by Van Loan, evaluated as the EKF does). A smoother uses strictly more data
 // than any causal filter; if even it stays above 1 deg, issue 3 item 7's 1-deg target with the A-2
 // walks is beyond what this flight's sensors carry under the model (docs/estimation.md, Open points).
 
@@ -15,6 +15,7 @@
 #include <Eigen/Cholesky>
 
 #include "flight_driver.hpp"
+#include "numerics.hpp"
 #include "quadnav/math/linalg.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/replay/estimate.hpp"
@@ -39,19 +40,34 @@ Smoothed rts(const std::vector<StepRecord>& f, const NavModel& model) {
   Smoothed s{std::vector<State>(n), std::vector<Covariance>(n)};
   s.x[n - 1] = f[n - 1].x;
   s.P[n - 1] = f[n - 1].P;
-  const Eigen::Matrix<double, 12, 12> qc = model.noise_psd().asDiagonal();
+  const NavModel::NoiseVector qc = model.noise_psd();
+  const estimation::EkfOptions options;
+  const double kSeriesTolerance = options.series_tolerance;
+  const int kSeriesTerms = options.series_max_terms;
   for (std::size_t i = n - 1; i-- > 0;) {
     const double dt = static_cast<double>(f[i + 1].time_us - f[i].time_us) * 1e-6;
     const NavModel::InputVector& u = f[i + 1].imu_held;
     NavModel::StateMatrix F;
     NavModel::NoiseMatrix G;
     model.jacobians(f[i].x, u, F, G);
-    const math::DiscreteSystem<15> d = math::van_loan<15, 12>(F, G, qc, dt);
+    // A = e^{F dt} and P_prior = A P A^T + Qd (Van Loan), by the series of the EKF's predict
+    // (ExpmMethod::kAuto; Pade where they do not converge).
+    Eigen::Matrix<double, 15, 15> A;
+    Covariance P_prior = f[i].P;
+    math::ThesisDiscreteSystem<15, 12> series;
+    if (math::thesis_discretisation_series<15, 12>(F, G, qc, dt, kSeriesTolerance, kSeriesTerms, series) &&
+        math::propagate_covariance_series<15>(P_prior, F, G * qc.asDiagonal() * G.transpose(), dt, kSeriesTolerance,
+                                              kSeriesTerms).converged) {
+      A = series.A;
+    } else {
+      const math::DiscreteSystem<15> d = math::van_loan<15, 12>(F, G, Eigen::Matrix<double, 12, 12>(qc.asDiagonal()), dt);
+      A = d.A;
+      P_prior = d.A * f[i].P * d.A.transpose() + d.Qd;
+    }
     State x_prior = f[i].x + model.derivative(f[i].x, u, NavModel::NoiseVector::Zero()) * dt;  // (6-10)
     model.normalise(x_prior);
-    const Covariance P_prior = d.A * f[i].P * d.A.transpose() + d.Qd;
     // Smoother gain G_k = P_k A^T (P_prior)^-1.
-    const Covariance gain = P_prior.ldlt().solve(d.A * f[i].P).transpose();
+    const Covariance gain = P_prior.ldlt().solve(A * f[i].P).transpose();
     s.x[i] = f[i].x + gain * wrapped_error(s.x[i + 1] - x_prior);
     model.normalise(s.x[i]);
     s.P[i] = f[i].P + gain * (s.P[i + 1] - P_prior) * gain.transpose();

@@ -1,2 +1,2 @@
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-quadnav_add_test(math_test SOURCES ${test_sources} DEPS quadnav::math quadnav_test_expm LABELS math)
+quadnav_add_test(math_test SOURCES ${test_sources} DEPS quadnav::math quadnav_test_numerics LABELS math)

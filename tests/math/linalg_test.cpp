@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "expm_sizes.hpp"
+#include "numerics.hpp"
 #include "quadnav/math/linalg.hpp"
 #include "quadnav/math/statistics.hpp"
 

@@ -1,4 +1,17 @@
-#include "expm_sizes.hpp"
+#include "numerics.hpp"
+
+#include <Eigen/Eigenvalues>
+
+namespace quadnav::test {
+
+double min_symmetric_eigenvalue(const Eigen::MatrixXd& s) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(s, Eigen::EigenvaluesOnly);
+  return es.eigenvalues().minCoeff();
+}
+
+Eigen::VectorXcd eigenvalues(const Eigen::MatrixXd& a) { return a.eigenvalues(); }
+
+}  // namespace quadnav::test
 
 namespace quadnav::math {
 
@@ -9,5 +22,14 @@ template SquareMatrix<6> expm<SquareMatrix<6>>(const Eigen::MatrixBase<SquareMat
 template SquareMatrix<8> expm<SquareMatrix<8>>(const Eigen::MatrixBase<SquareMatrix<8>>&);
 template SquareMatrix<10> expm<SquareMatrix<10>>(const Eigen::MatrixBase<SquareMatrix<10>>&);
 template SquareMatrix<16> expm<SquareMatrix<16>>(const Eigen::MatrixBase<SquareMatrix<16>>&);
+
+template double normalised_squared_error<ColumnVector<3>, SquareMatrix<3>>(
+    const Eigen::MatrixBase<ColumnVector<3>>&, const Eigen::MatrixBase<SquareMatrix<3>>&);
+template double normalised_squared_error<ColumnVector<4>, SquareMatrix<4>>(
+    const Eigen::MatrixBase<ColumnVector<4>>&, const Eigen::MatrixBase<SquareMatrix<4>>&);
+template double normalised_squared_error<ColumnVector<6>, SquareMatrix<6>>(
+    const Eigen::MatrixBase<ColumnVector<6>>&, const Eigen::MatrixBase<SquareMatrix<6>>&);
+template double normalised_squared_error<ColumnVector<15>, SquareMatrix<15>>(
+    const Eigen::MatrixBase<ColumnVector<15>>&, const Eigen::MatrixBase<SquareMatrix<15>>&);
 
 }  // namespace quadnav::math

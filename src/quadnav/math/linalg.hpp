@@ -323,7 +323,7 @@ Eigen::MatrixXd expm_dynamic(const Eigen::MatrixXd& a);
 /// 12; the navigation filter's thesis block N + L = 27 and Van Loan block 2N = 30) are
 /// instantiated once, in linalg.cpp: each took seconds of compile time in every file that used it
 /// (issue 13 item 8, CI time). Same code, same flags: the same bits. The sizes of the tests' own
-/// models are instantiated once for the tests (tests/support/expm_sizes.hpp).
+/// models are instantiated once for the tests (tests/support/numerics.hpp).
 template <int N>
 using SquareMatrix = Eigen::Matrix<double, N, N>;
 extern template SquareMatrix<12> expm<SquareMatrix<12>>(const Eigen::MatrixBase<SquareMatrix<12>>&);
