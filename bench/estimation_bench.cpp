@@ -1,7 +1,7 @@
-// Estimation benchmarks (issue 3 item 9): one full-filter step (predict + 3 magnetometer + 6 IR
-// scalar updates) and one AHRS step, and a naive dense implementation of the same full step
-// (dynamic-size Eigen, full matrix products, Pade expm of the 30 x 30 Van Loan block each step,
-// one batch 9-row Joseph update) for comparison. Run with --benchmark_repetitions=10 and read
+// Estimation benchmarks (issue 3 item 9, issue 15 item 8): one full-filter step (predict + 3
+// magnetometer + 6 IR scalar updates), one AHRS step (Euler and error-state), and a naive dense
+// implementation of the same full step (dynamic-size Eigen, full matrix products, Pade expm of the
+// 30 x 30 Van Loan block each step, one batch 9-row Joseph update) for comparison. Run with --benchmark_repetitions=10 and read
 // the median.
 
 #include <benchmark/benchmark.h>
@@ -98,9 +98,10 @@ void BM_FullFilterPredict(benchmark::State& state) {
 }
 BENCHMARK(BM_FullFilterPredict);
 
-void BM_AhrsStep(benchmark::State& state) {
+// One AHRS step per iteration: predict, the accelerometer, the magnetometer.
+void ahrs_steps(benchmark::State& state, const AhrsTuning& tuning) {
   const AhrsSetup setup;
-  AhrsFilter filter(setup);
+  AhrsFilter filter(setup, tuning);
   const Eigen::Matrix3d R = math::dcm_from_euler(0.12, -0.08, 0.25);
   const Eigen::Vector3d acc = math::specific_force_at_rest(R, setup.gravity_m_s2);
   const Eigen::Vector3d mag = R.transpose() * setup.reference_ned();
@@ -116,7 +117,28 @@ void BM_AhrsStep(benchmark::State& state) {
     benchmark::DoNotOptimize(filter.covariance().data());
   }
 }
+
+// The thesis's Euler AHRS (6-3) with the 3-D magnetometer.
+void BM_AhrsStep(benchmark::State& state) { ahrs_steps(state, AhrsTuning{}); }
 BENCHMARK(BM_AhrsStep);
+
+// The error-state (quaternion) AHRS of issue 15 (`ahrs.formulation: mekf`, which takes the
+// magnetometer as a heading): the same step, with its Euler view of x and P refreshed each update.
+void BM_AhrsStepErrorState(benchmark::State& state) {
+  AhrsTuning tuning;
+  tuning.formulation = AhrsFormulation::kMekf;
+  tuning.mag_disturbance.heading_only = true;
+  ahrs_steps(state, tuning);
+}
+BENCHMARK(BM_AhrsStepErrorState);
+
+// The same with the Euler AHRS taking the magnetometer as a heading, the like-for-like comparison.
+void BM_AhrsStepEulerHeading(benchmark::State& state) {
+  AhrsTuning tuning;
+  tuning.mag_disturbance.heading_only = true;
+  ahrs_steps(state, tuning);
+}
+BENCHMARK(BM_AhrsStepEulerHeading);
 
 // The same full step written the naive way.
 void BM_FullFilterStepNaiveDense(benchmark::State& state) {
