@@ -84,6 +84,7 @@ std::string summary_writer(const std::string& summary_json) {
   if (m[1] == "filter") return "estimate";
   if (m[1] == "scenario") return "simulate";
   if (m[1] == "config_hash") return "sweep";
+  if (m[1] == "sensed_along") return "sense";
   return "another program";
 }
 
@@ -169,6 +170,7 @@ int main(int argc, char** argv) {
   quadnav::app::add_merge(app, global, run);
   quadnav::app::add_report(app, global, run);
   quadnav::app::add_export(app, global, run);
+  quadnav::app::add_sense(app, global, run);
 
   try {
     app.parse(argc, argv);

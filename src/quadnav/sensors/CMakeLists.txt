@@ -1,2 +1,2 @@
 file(GLOB sensors_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-quadnav_add_module(sensors SOURCES ${sensors_sources} DEPS quadnav::math quadnav::records Eigen3::Eigen)
+quadnav_add_module(sensors SOURCES ${sensors_sources} DEPS quadnav::io quadnav::math quadnav::records Eigen3::Eigen)

@@ -49,6 +49,11 @@ std::optional<IrRangeModel::Reading> IrRangeModel::sample(std::uint64_t time_us,
   return Reading{d + channel.noise_sigma_m * (use_near ? near_noise : far_noise), hit->wall};  // (5-11)
 }
 
+void IrRangeModel::skip(std::uint64_t time_us, Generator& gen, Generator& near_gen) {
+  if (schedule_.poll(time_us)) (void)math::standard_normal(gen);
+  if (config_.fused_pair && near_schedule_.poll(time_us)) (void)math::standard_normal(near_gen);
+}
+
 std::uint64_t IrRangeModel::next_due_us() const {
   return config_.fused_pair ? std::min(schedule_.next_due_us(), near_schedule_.next_due_us())
                             : schedule_.next_due_us();

@@ -68,6 +68,10 @@ class IrRangeModel {
                                 const Eigen::Matrix3d& R_ned_body, Generator& gen,
                                 Generator& near_gen);
 
+  /// A tick without a pose (a recorded trajectory's gap, `quadnav sense`): polls and draws as
+  /// sample() does, so the noise of the ticks after it is the same as with the pose known.
+  void skip(std::uint64_t time_us, Generator& gen, Generator& near_gen);
+
   math::IrSensor sensor() const { return sensor_; }
   const IrConfig& config() const { return config_; }
   const RateScheduler& schedule() const { return schedule_; }

@@ -336,6 +336,13 @@ std::vector<control::Waypoint> read_waypoints(const ConfigNode& traj, const math
   return wps;
 }
 
+void read_room(const ConfigNode& r, math::Room& room) {
+  r.read_double("x_room_m", room.x_room_m, Range::room_m());
+  r.read_double("y_room_m", room.y_room_m, Range::room_m());
+  r.read_double("z_room_m", room.z_room_m, Range::room_m());
+  read_angle_deg(r, "psi_room_deg", room.psi_room_rad, Range::between(-360.0, 360.0));
+}
+
 Scenario parse(const ConfigNode& root, const std::string& source) {
   Scenario s = default_scenario();
   s.source = source;
@@ -347,12 +354,7 @@ Scenario parse(const ConfigNode& root, const std::string& source) {
     r->read_double("controller_hz", s.rates.controller_hz, {0.1, 1e6, false, false});
     r->read_double("log_hz", s.rates.log_hz, {0.1, 1e6, false, false});
   }
-  if (const auto r = root.optional_child("room")) {
-    r->read_double("x_room_m", s.room.x_room_m, Range::room_m());
-    r->read_double("y_room_m", s.room.y_room_m, Range::room_m());
-    r->read_double("z_room_m", s.room.z_room_m, Range::room_m());
-    read_angle_deg(*r, "psi_room_deg", s.room.psi_room_rad, Range::between(-360.0, 360.0));
-  }
+  if (const auto r = root.optional_child("room")) read_room(*r, s.room);
   if (const auto v = root.optional_child("vehicle")) read_vehicle(*v, s.vehicle);
   if (const auto c = root.optional_child("controller")) {
     read_controller(*c, s.controller);
@@ -495,6 +497,26 @@ void validate(const Scenario& s) {
 }
 
 Scenario load_scenario(const std::string& path) { return parse(ConfigNode::load_file(path), path); }
+
+SensorSetup load_sensor_setup(const std::string& path) {
+  const ConfigNode root = ConfigNode::load_file(path);
+  const Scenario defaults = default_scenario();
+  SensorSetup s{std::nullopt, defaults.sensors, defaults.seed};
+  root.read_uint64("seed", s.seed);
+  if (const auto r = root.optional_child("room")) {
+    s.room = defaults.room;
+    read_room(*r, *s.room);
+  }
+  if (const auto sn = root.optional_child("sensors")) read_sensors(*sn, s.sensors);
+  s.sensors.room = s.room.value_or(defaults.room);
+  root.check_unknown_keys();
+  try {
+    sensors::validate(s.sensors);
+  } catch (const std::invalid_argument& e) {
+    throw io::InputError(path, 0, "sensors", e.what());
+  }
+  return s;
+}
 
 Scenario load_scenario_string(const std::string& yaml, const std::string& source_name) {
   return parse(ConfigNode::load_string(yaml, source_name), source_name);

@@ -3,6 +3,7 @@
 // the commented template with every key) or the built-in default flight.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -123,6 +124,15 @@ Scenario default_scenario();
 /// missing, mistyped, non-finite or out-of-range values, waypoints outside the room, etc.
 Scenario load_scenario(const std::string& path);
 Scenario load_scenario_string(const std::string& yaml, const std::string& source_name);
+
+/// A sensor setup alone, in the scenario format (`quadnav sense --setup`): the keys `room`,
+/// `sensors` and `seed` over default_scenario()'s, no other key (io::InputError as load_scenario).
+struct SensorSetup {
+  std::optional<math::Room> room;  // the file's `room`, if it has one
+  sensors::SensorConfig sensors;   // its room: `room`, else default_scenario()'s
+  std::uint64_t seed{1};
+};
+SensorSetup load_sensor_setup(const std::string& path);
 
 /// Checks the cross-field rules (rates, waypoints inside the room, initial state inside the room)
 /// and the parameter structs' own validate(); throws std::invalid_argument.
