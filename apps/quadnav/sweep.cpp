@@ -34,31 +34,36 @@ std::string format_duration(double s) {
   return fmt::format("{}s", t);
 }
 
-// A one-line progress display on a terminal: done/total, rate, ETA; redrawn at most 5 times a
-// second (and at the end).
+// Progress on stderr: done/total, rate, ETA. On a terminal one line redrawn at most 5 times a
+// second; otherwise (a batch job's log, e.g. Slurm's) a line of its own every 30 s and at the end,
+// so that a log shows how far a run got without a redraw character per update.
 class Progress {
  public:
-  explicit Progress(bool enabled) : enabled_(enabled), start_(Clock::now()), last_(start_) {}
+  enum class Mode { kOff, kTerminal, kLines };
+  explicit Progress(Mode mode) : mode_(mode), start_(Clock::now()), last_(start_) {}
   void update(std::size_t done, std::size_t total) {
-    if (!enabled_) return;
+    if (mode_ == Mode::kOff) return;
     const auto now = Clock::now();
-    if (done != total && now - last_ < std::chrono::milliseconds(200)) return;
+    const auto every = mode_ == Mode::kTerminal ? std::chrono::milliseconds(200) : std::chrono::milliseconds(30'000);
+    if (done != total && now - last_ < every) return;
     last_ = now;
     const double elapsed = std::chrono::duration<double>(now - start_).count();
     const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
     const double eta = rate > 0 ? static_cast<double>(total - done) / rate : -1.0;
-    std::fprintf(stderr, "\rsweep: %zu/%zu runs (%.0f %%), %.1f runs/s, ETA %s   ", done, total,
-                 total ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0, rate,
-                 format_duration(eta).c_str());
-    if (done == total) std::fprintf(stderr, "\n");
+    std::fprintf(stderr, "%ssweep: %zu/%zu runs (%.0f %%), %.1f runs/s, ETA %s%s", mode_ == Mode::kTerminal ? "\r" : "",
+                 done, total, total ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0, rate,
+                 format_duration(eta).c_str(), mode_ == Mode::kTerminal && done != total ? "   " : "\n");
     std::fflush(stderr);
   }
 
  private:
   using Clock = std::chrono::steady_clock;
-  bool enabled_;
+  Mode mode_;
   Clock::time_point start_, last_;
 };
+
+// Worker threads beyond this are refused: a typo (1000 for 100), not a machine.
+constexpr unsigned kMaxThreads = 1024;
 
 // tools/plot_sweep.py: next to the source tree the binary was built from, or under
 // QUADNAV_TOOLS_DIR.
@@ -107,33 +112,42 @@ void add_sweep(CLI::App& app, const GlobalOptions& global, Command& run) {
   struct Options {
     std::string config, out, shard;
     unsigned threads{0};
-    bool quiet{false}, no_plot{false};
+    bool no_plot{false};
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand("sweep", "Monte Carlo over IR sensor sets: N seeded runs of one flight per set");
   sub->add_option("config", opt->config, "sweep config YAML (configs/sweep.yaml)")->required();
   sub->add_option("--out", opt->out, "Output directory")->required();
-  sub->add_option("--threads", opt->threads, "Worker threads (default: all cores)");
+  sub->add_option("--threads", opt->threads,
+                  fmt::format("Worker threads, 1 ... {} (default: all cores; never more than the runs to do)", kMaxThreads))
+      ->check(CLI::Range(1u, kMaxThreads));
   sub->add_option("--shard", opt->shard, "Run only slice i of n (0-based), writing DIR/shard-i-of-n.txt for `quadnav merge`");
-  sub->add_flag("--quiet", opt->quiet, "No progress line or table");
   sub->add_flag("--no-plot", opt->no_plot, "Do not draw sweep.png");
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
-      const bool quiet = global.quiet || opt->quiet;
+      const bool quiet = global.quiet;  // -q / --quiet, before or after the subcommand
       if (opt->shard.empty()) check_summary_owner(opt->out, "sweep");
       const sweep::SweepConfig cfg = sweep::load_sweep_config(opt->config);
       sweep::RunOptions ro;
       ro.threads = opt->threads;
       if (!opt->shard.empty()) ro.shard = sweep::parse_shard(opt->shard);
       make_output_dir(opt->out);
-      const unsigned threads = ro.threads ? ro.threads : std::max(1u, std::thread::hardware_concurrency());
       const sweep::ItemRange range = sweep::shard_range(sweep::item_count(cfg), ro.shard);
+      const std::size_t items = range.end - range.first;
+      unsigned threads = ro.threads ? ro.threads : std::max(1u, std::thread::hardware_concurrency());
+      if (items > 0 && threads > items) {
+        if (!quiet && ro.threads) fmt::print("sweep: --threads {} for {} runs: {} threads\n", ro.threads, items, items);
+        threads = static_cast<unsigned>(items);
+      }
+      ro.threads = threads;
       if (!quiet) {
         fmt::print("sweep over '{}' ({}): {} sets x {} runs, items {}..{} of {}, {} threads, config hash {}\n",
                    cfg.scenario.name, cfg.scenario.source, cfg.sets.size(), cfg.runs, range.first, range.end,
                    sweep::item_count(cfg), threads, cfg.config_hash);
       }
-      auto progress = std::make_shared<Progress>(!quiet && ::isatty(STDERR_FILENO));
+      auto progress = std::make_shared<Progress>(quiet                      ? Progress::Mode::kOff
+                                                 : ::isatty(STDERR_FILENO) ? Progress::Mode::kTerminal
+                                                                           : Progress::Mode::kLines);
       ro.progress = [progress](std::size_t done, std::size_t total) { progress->update(done, total); };
       const auto t0 = std::chrono::steady_clock::now();
       sweep::ShardResult result = sweep::run_sweep(cfg, ro);

@@ -66,9 +66,10 @@ TEST(SenseCli, MergesTheSetupsRangersIntoTheLogThatEstimateThenReads) {
   EXPECT_TRUE(fs::exists(out + "/summary.json"));
   r = run_quadnav("-q estimate " + out + "/sensors.csv --filter full --out " + out + "/est");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  // Again into the same directory: the same command may rerun there.
-  r = run_quadnav("-q sense " + sim + "/truth.csv --log " + sim + "/sensors.csv --out " + out);
+  // Again into the same directory (the same command may rerun there), -q after the subcommand.
+  r = run_quadnav("sense " + sim + "/truth.csv --log " + sim + "/sensors.csv --out " + out + " -q");
   EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output, "");
 }
 
 TEST(SenseCli, ASetupRoomContradictingTheLogsMetadataIsBadInputNamingBoth) {

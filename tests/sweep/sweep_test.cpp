@@ -374,16 +374,27 @@ TEST(Sweep, RankEqualsQuadnavObserveForAll63Sets) {
 }
 
 // The command line: shards written by `quadnav sweep --shard`, joined by `quadnav merge`; the
-// merge refuses overlapping or missing shards with exit code 2; --quiet prints nothing.
+// merge refuses overlapping or missing shards with exit code 2; --quiet prints nothing, before or
+// after the subcommand; progress off a terminal is whole lines; --threads 0 and 5000 are refused.
 TEST(SweepCli, ShardsMergeToTheSingleRunAndBadMergesExitWith2) {
   const fs::path d = small_setup("cli");
   const std::string cfg = (d / "sweep.yaml").string();
   const auto single = run_quadnav("sweep " + cfg + " --out " + (d / "single").string() + " --threads 2 --no-plot");
   ASSERT_EQ(single.exit_code, 0) << single.output;
-  EXPECT_EQ(single.output.find('\r'), std::string::npos);  // no progress line when stderr is no terminal
+  EXPECT_EQ(single.output.find('\r'), std::string::npos);  // no redrawn line when stderr is no terminal
+  EXPECT_NE(single.output.find("runs (100 %)"), std::string::npos) << single.output;  // but the last line
   const auto quiet = run_quadnav("-q sweep " + cfg + " --out " + (d / "quiet").string() + " --no-plot");
   ASSERT_EQ(quiet.exit_code, 0) << quiet.output;
   EXPECT_EQ(quiet.output, "");
+  const auto quiet_after = run_quadnav("sweep " + cfg + " --out " + (d / "quiet").string() + " --no-plot -q");
+  ASSERT_EQ(quiet_after.exit_code, 0) << quiet_after.output;
+  EXPECT_EQ(quiet_after.output, "");
+  EXPECT_EQ(slurp(d / "quiet" / "sweep.csv"), slurp(d / "single" / "sweep.csv"));
+  for (const char* threads : {"0", "5000"}) {
+    const auto r = run_quadnav("sweep " + cfg + " --out " + (d / "threads").string() + " --threads " + threads);
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("--threads"), std::string::npos) << r.output;
+  }
   for (const char* s : {"0/2", "1/2"}) {
     const auto r = run_quadnav("-q sweep " + cfg + " --out " + (d / "shards").string() + " --shard " + s);
     ASSERT_EQ(r.exit_code, 0) << r.output;
