@@ -18,8 +18,10 @@ scenario: ""
 estimator: ""
 
 # "all" (the 63 non-empty subsets, ordered by mask: bit 0 = X1 ... bit 5 = Z2) or a list of
-# names, e.g. [X1-X2-Y1-Y2-Z1-Z2, X1-X2-Y1-Y2-Z1, X1-X2-Y1-Z1, X1-Y1-Y2-Z1, X1-Y1-Z1-Z2, X1-Y1-Z1]
-# (the thesis's six experiments, H-1 ... H-6).
+# sets, e.g. [X1-X2-Y1-Y2-Z1-Z2, X1-X2-Y1-Y2-Z1, X1-X2-Y1-Z1, X1-Y1-Y2-Z1, X1-Y1-Z1-Z2, X1-Y1-Z1]
+# (the thesis's six experiments, H-1 ... H-6). A set is written as --ir writes it ('X1,Y1,Z1',
+# quoted in a list, or X1-Y1-Z1) or as a list of names ([X1, Y1, Z1]); a flat list of single names
+# such as [X1, Y1, Z1] is refused as ambiguous (one set or three?): write [[X1], [Y1], [Z1]].
 ir_sets: all
 
 # Seeded runs per set (N >= 1).

@@ -113,6 +113,9 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"duplicate_set", "ir_sets: [X1-Y1-Z1, Z1-Y1-X1]\n", "ir_sets[1]", 1},
                       BadCase{"not_all", "\nir_sets: some\n", "ir_sets", 2},
                       BadCase{"empty_list", "ir_sets: []\n", "ir_sets", 1},
+                      // [X1,Y1,Z1] is --ir X1,Y1,Z1's one set, not three: ambiguous, refused.
+                      BadCase{"flat_single_names", "runs: 2\nir_sets: [X1,Y1,Z1]\n", "reads as 3 sets of one sensor", 2},
+                      BadCase{"nested_bad_name", "ir_sets: [[X1, Q7]]\n", "ir_sets[0]", 1},
                       BadCase{"zero_runs", "base_seed: 1\nruns: 0\n", "runs", 2},
                       BadCase{"negative_seed", "base_seed: -1\n", "base_seed", 1},
                       BadCase{"score_after_flight", "scenario: flight.yaml\nscore_after_s: 7.0\n", "score_after_s", 2},
@@ -120,6 +123,17 @@ INSTANTIATE_TEST_SUITE_P(
                       BadCase{"missing_estimator", "estimator: nowhere.yaml\n", "estimator", 1},
                       BadCase{"observability_period", "observability_every_s: 0\n", "observability_every_s", 1}),
     [](const ::testing::TestParamInfo<BadCase>& p) { return std::string(p.param.name); });
+
+TEST(SweepConfig, ASetIsWrittenAsTheIrOptionWritesItOrAsAListOfNames) {
+  const fs::path d = small_setup("set_syntax");
+  write_file(d / "s.yaml", "ir_sets: ['X1,Y1,Z1', X1-X2-Z1, [Y1, Z2], [Z1]]\n");
+  const SweepConfig c = load_sweep_config((d / "s.yaml").string());
+  ASSERT_EQ(c.sets.size(), 4u);
+  EXPECT_EQ(c.sets[0], estimation::parse_ir_mask("X1,Y1,Z1"));
+  EXPECT_EQ(c.sets[1], estimation::parse_ir_mask("X1,X2,Z1"));
+  EXPECT_EQ(c.sets[2], estimation::parse_ir_mask("Y1,Z2"));
+  EXPECT_EQ(c.sets[3], estimation::parse_ir_mask("Z1"));
+}
 
 TEST(SweepConfig, ErrorsInsideTheEstimatorFileNameThatFile) {
   const fs::path d = small_setup("estimator_error");

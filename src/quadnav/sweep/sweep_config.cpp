@@ -112,21 +112,42 @@ SweepConfig load_sweep_config_string(const std::string& yaml, const std::string&
     const io::ConfigNode list = root.child("ir_sets");
     const auto elems = list.elements();
     if (elems.empty()) list.fail("", "the list of IR sets is empty");
+    // A set is written as `--ir` writes it (X1,Y1,Z1 or X1-Y1-Z1) or as a list of names
+    // ([X1, Y1, Z1]). A flat list of single names, [X1, Y1, Z1], would be as many one-sensor sets:
+    // read as `--ir X1,Y1,Z1` reads, that is one set, so such a list is refused as ambiguous.
+    std::size_t single_scalars = 0;
     for (std::size_t i = 0; i < elems.size(); ++i) {
       const YAML::Node e = raw["ir_sets"][i];
       const std::string where = "ir_sets[" + std::to_string(i) + "]";
-      if (!e.IsScalar()) throw io::InputError(source_name, elems[i].line(), where, "expected a set name such as X1-Y1-Z1");
+      std::string text;
+      if (e.IsScalar()) {
+        text = e.Scalar();
+      } else if (e.IsSequence()) {
+        for (const YAML::Node& name : e) {
+          if (!name.IsScalar()) throw io::InputError(source_name, elems[i].line(), where, "expected sensor names such as [X1, Y1, Z1]");
+          text += (text.empty() ? "" : ",") + name.Scalar();
+        }
+      } else {
+        throw io::InputError(source_name, elems[i].line(), where, "expected a set such as X1-Y1-Z1, X1,Y1,Z1 or [X1, Y1, Z1]");
+      }
       estimation::IrMask m = 0;
       try {
-        m = estimation::parse_ir_mask(e.Scalar());
+        m = estimation::parse_ir_mask(text);
       } catch (const std::invalid_argument& ex) {
         throw io::InputError(source_name, elems[i].line(), where, ex.what());
       }
+      if (e.IsScalar() && (m & (m - 1)) == 0) ++single_scalars;
       if (m == 0) throw io::InputError(source_name, elems[i].line(), where, "a set needs at least one sensor");
       for (const auto prev : c.sets) {
         if (prev == m) throw io::InputError(source_name, elems[i].line(), where, "set " + estimation::ir_mask_name(m) + " given twice");
       }
       c.sets.push_back(m);
+    }
+    if (elems.size() > 1 && single_scalars == elems.size()) {
+      std::string names;
+      for (const auto m : c.sets) names += (names.empty() ? "" : ",") + estimation::ir_mask_name(m);
+      list.fail("", "[" + names + "] reads as " + std::to_string(elems.size()) + " sets of one sensor each; write one set as ['" +
+                        names + "'] or [[" + names + "]] (as --ir " + names + "), one-sensor sets as [[X1], [Y1], ...]");
     }
   } else {
     std::string all = "all";
