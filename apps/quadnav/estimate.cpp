@@ -42,7 +42,7 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
   CLI::App* sub = app.add_subcommand("estimate", "Run the AHRS or the full navigation filter over a sensors.csv");
   sub->add_option("sensors", opt->sensors, "sensors.csv (design schema)")->required();
   sub->add_option("--reference", opt->reference, "truth.csv or reference.csv to score against");
-  sub->add_option("--filter", opt->filter, "ahrs | full")->check(CLI::IsMember({"ahrs", "full"}));
+  sub->add_option("--filter", opt->filter, "ahrs | full (default: full, the 15-state filter)")->check(CLI::IsMember({"ahrs", "full"}));
   sub->add_option("--ir", opt->ir, "IR sensors the full filter uses, e.g. X1,Y1,Z1 (default: every IR sensor the log has)");
   sub->add_option("--config", opt->config, "estimation config YAML (configs/estimate.yaml)");
   sub->add_option("--meta", opt->meta,

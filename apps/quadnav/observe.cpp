@@ -151,7 +151,7 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
   };
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand("observe", "Observability rank and condition number along a flight");
-  sub->add_option("--filter", opt->filter, "ahrs | full")->check(CLI::IsMember({"ahrs", "full"}));
+  sub->add_option("--filter", opt->filter, "ahrs | full (default: full)")->check(CLI::IsMember({"ahrs", "full"}));
   sub->add_option("--ir", opt->ir, "IR sensors of the full filter, e.g. X1,Y1,Z1 (default: every IR sensor of the flight)");
   sub->add_flag("--all", opt->all, "The table of all 63 IR subsets");
   sub->add_option("--scenario", opt->scenario, "Scenario to fly (default: the built-in default flight)");
@@ -162,15 +162,17 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->add_option("--meta", opt->meta, "With --trajectory: the log's metadata (default: beside it, docs/log-format.md)");
   sub->add_option("--every-n", opt->every_n, "With --trajectory: every N-th row (default: about 10 Hz)")
       ->check(CLI::PositiveNumber);
-  sub->add_option("--out", opt->out, "Write DIR/observability.csv (t_s, rank, states, condition) per point");
+  sub->add_option("--out", opt->out,
+                  "Write DIR/observability.csv (t_s, rank, states, condition) per point; with --all "
+                  "DIR/observability_sets.csv, the table");
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
       const sim::Scenario s = opt->scenario.empty() ? sim::default_scenario() : sim::load_scenario(opt->scenario);
       if (!opt->trajectory.empty() && (opt->filter != "full" || opt->all)) {
         throw io::InputError("", 0, "--trajectory", "works with --filter full and one --ir set (not --all)");
       }
-      if (!opt->out.empty() && (opt->filter != "full" || opt->all)) {
-        throw io::InputError("", 0, "--out", "works with --filter full and one --ir set (not --all)");
+      if (!opt->out.empty() && opt->filter != "full") {
+        throw io::InputError("", 0, "--out", "works with --filter full (one --ir set, or --all)");
       }
       if (!opt->meta.empty() && opt->trajectory.empty()) {
         throw io::InputError("", 0, "--meta", "goes with --trajectory (a flown scenario's setup is the scenario's)");
@@ -233,8 +235,10 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
         return 0;
       }
       const auto pts = sim::sample_flight(s, opt->every_s);
-      fmt::print("observability along '{}' ({}), {} points every {} s, relative SVD tolerance 1e-10\n", s.name,
-                 s.source, pts.size(), opt->every_s);
+      if (!global.quiet) {
+        fmt::print("observability along '{}' ({}), {} points every {} s, relative SVD tolerance 1e-10\n", s.name,
+                   s.source, pts.size(), opt->every_s);
+      }
       if (opt->filter == "ahrs") {
         estimation::AhrsSetup as;
         estimation::apply_metadata(*meta, as);
@@ -249,23 +253,42 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
           max_rank = std::max(max_rank, r.rank);
           max_cond = std::max(max_cond, r.condition);
         }
-        fmt::print("ahrs: rank {} (min) .. {} (max) of 6, max condition number {:.3g}\n", min_rank, max_rank, max_cond);
+        if (!global.quiet) {
+          fmt::print("ahrs: rank {} (min) .. {} (max) of 6, max condition number {:.3g}\n", min_rank, max_rank, max_cond);
+        }
         return 0;
       }
       if (opt->all) {
-        fmt::print("{:<20s} {:>7s} {:>9s} {:>9s} {:>12s} {:>12s}\n", "IR set", "sensors", "min rank", "max rank",
-                   "median cond", "max cond");
+        if (!global.quiet) {
+          fmt::print("{:<20s} {:>7s} {:>9s} {:>9s} {:>12s} {:>12s}\n", "IR set", "sensors", "min rank", "max rank",
+                     "median cond", "max cond");
+        }
+        // DIR/observability_sets.csv: the table, with sweep.csv's column names for the same numbers;
+        // an infinite condition number (sigma_min = 0) is an empty cell, as in observability.csv.
+        const auto cell = [](double v) { return std::isfinite(v) ? io::format_double(v) : std::string(); };
+        std::string csv = "set,mask,n_sensors,rank_min,rank_max,condition_median,condition_max\n";
         for (estimation::IrMask m = 1; m <= estimation::kAllIr; ++m) {
           const Along a = along_flight(pts, setup, m);
-          fmt::print("{:<20s} {:>7d} {:>9d} {:>9d} {:>12.3g} {:>12.3g}\n", estimation::ir_mask_name(m),
-                     __builtin_popcount(m), a.min_rank, a.max_rank, a.median_condition, a.max_condition);
+          if (!global.quiet) {
+            fmt::print("{:<20s} {:>7d} {:>9d} {:>9d} {:>12.3g} {:>12.3g}\n", estimation::ir_mask_name(m),
+                       __builtin_popcount(m), a.min_rank, a.max_rank, a.median_condition, a.max_condition);
+          }
+          csv += fmt::format("{},{},{},{},{},{},{}\n", estimation::ir_mask_name(m), m, __builtin_popcount(m), a.min_rank,
+                             a.max_rank, cell(a.median_condition), cell(a.max_condition));
+        }
+        if (!opt->out.empty()) {
+          make_output_dir(opt->out);
+          io::write_text_file(opt->out + "/observability_sets.csv", csv);
+          if (!global.quiet) fmt::print("wrote {}/observability_sets.csv\n", opt->out);
         }
         return 0;
       }
       const estimation::IrMask mask = replay::requested_ir(request, meta->ir_mask(), flight);
       const Along a = along_flight(pts, setup, mask);
-      fmt::print("full, IR {}: rank {} (min) .. {} (max) of 15, condition number median {:.3g}, max {:.3g}\n",
-                 estimation::ir_mask_name(mask), a.min_rank, a.max_rank, a.median_condition, a.max_condition);
+      if (!global.quiet) {
+        fmt::print("full, IR {}: rank {} (min) .. {} (max) of 15, condition number median {:.3g}, max {:.3g}\n",
+                   estimation::ir_mask_name(mask), a.min_rank, a.max_rank, a.median_condition, a.max_condition);
+      }
       if (!opt->out.empty()) {
         std::vector<double> ts;
         std::vector<estimation::ObservabilityReport> reports;
@@ -275,7 +298,7 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
           reports.push_back(estimation::full_observability(setup, l.x, l.u, mask));
         }
         write_observability_csv(opt->out, ts, reports);
-        fmt::print("wrote {}/observability.csv\n", opt->out);
+        if (!global.quiet) fmt::print("wrote {}/observability.csv\n", opt->out);
       }
       return 0;
     };

@@ -385,6 +385,34 @@ TEST(Sweep, RankEqualsQuadnavObserveForAll63Sets) {
   EXPECT_EQ(compared, 63u) << r.output;
   for (const auto& o : obs) full += o.rank_max == 15 ? 1 : 0;
   EXPECT_EQ(full, 19);
+  // The same table as CSV with --out (quiet: nothing printed), the numbers in full.
+  const fs::path d = fresh_dir("observe_all_csv");
+  const auto q = run_quadnav("observe --filter full --all -q --out " + d.string());
+  ASSERT_EQ(q.exit_code, 0) << q.output;
+  EXPECT_EQ(q.output, "");
+  std::ifstream csv(d / "observability_sets.csv");
+  std::getline(csv, line);
+  EXPECT_EQ(line, "set,mask,n_sensors,rank_min,rank_max,condition_median,condition_max");
+  std::size_t rows = 0;
+  while (std::getline(csv, line)) {
+    std::istringstream f(line);
+    std::string name, mask, sensors, rmin, rmax, median;
+    ASSERT_TRUE(std::getline(f, name, ',') && std::getline(f, mask, ',') && std::getline(f, sensors, ',') &&
+                std::getline(f, rmin, ',') && std::getline(f, rmax, ',') && std::getline(f, median, ','))
+        << line;
+    const SetObservability& o = obs[rows];
+    EXPECT_EQ(estimation::parse_ir_mask(name), o.mask) << line;
+    EXPECT_EQ(std::stoi(mask), o.mask) << line;
+    EXPECT_EQ(std::stoi(rmin), o.rank_min) << line;
+    EXPECT_EQ(std::stoi(rmax), o.rank_max) << line;
+    if (std::isfinite(o.condition_median)) {
+      EXPECT_NEAR(std::stod(median), o.condition_median, 1e-9 * o.condition_median) << line;
+    } else {
+      EXPECT_EQ(median, "") << line;  // infinite: an empty cell
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 63u);
 }
 
 // The command line: shards written by `quadnav sweep --shard`, joined by `quadnav merge`; the
