@@ -709,7 +709,7 @@ def validity_lines(validity):
     return ["From estimate.csv's validity columns:\n\n" + "\n".join(lines) + "\n"]
 
 
-def summary_tables(summary, sim_summary, calib, decode_errors, ref_path):
+def summary_tables(summary, sim_summary, calib, decode_errors, ref_path, rel=lambda p: p):
     md = []
     if summary:
         md.append(f"## Estimate: {summary.get('filter', '?')} filter\n")
@@ -771,7 +771,10 @@ def summary_tables(summary, sim_summary, calib, decode_errors, ref_path):
         md.append("")
     if calib:
         md.append("## Calibration\n")
-        md.append(f"Source `{calib.get('source', '?')}`: {calib.get('rows_in', '?')} rows in, "
+        source = calib.get('source', '?')
+        if isinstance(source, str) and os.path.isabs(source):
+            source = rel(source)  # relative to the report, as its inputs
+        md.append(f"Source `{source}`: {calib.get('rows_in', '?')} rows in, "
                   f"{calib.get('rows_out', '?')} out, {calib.get('faulty_samples', 0)} faulty samples; "
                   f"static segment: {calib.get('static_segment', {}).get('mode', '?')}.\n")
     if decode_errors:
@@ -927,9 +930,12 @@ def main():
     if not w.figures:
         raise BadInput(f"{d}: found {', '.join(os.path.basename(p) for p in known)} but nothing to draw from them")
 
-    md = [f"# quadnav report: `{d}`\n"]
-    md.append("Inputs: " + ", ".join(f"`{p}`" for p in known) +
-              (f"; reference `{ref_p}` ({ref_how})" if ref_p else "") + ".\n")
+    # Paths relative to the report's own directory: the report and its run move together.
+    def rel(p):
+        return os.path.relpath(p, out)
+    md = [f"# quadnav report: `{rel(d)}`\n"]
+    md.append("Inputs: " + ", ".join(f"`{rel(p)}`" for p in known) +
+              (f"; reference `{rel(ref_p)}` ({ref_how})" if ref_p else "") + ".\n")
     md.append(f"Room {room[0]:g} × {room[1]:g} × {room[2]:g} m ({a.room_source}).\n")
     md.append(f"Figures are {int(FIG_SIZE_IN[0] * FIG_DPI)} × {int(FIG_SIZE_IN[1] * FIG_DPI)} px PNG"
               + ("" if a.no_pdf else " (with a PDF of each alongside)") + "; angles in degrees, everything else SI. "
@@ -941,7 +947,7 @@ def main():
         md.extend(verdict_section(est_summary or in_loop, "the in-loop estimate" if in_loop else "the estimate",
                                   validity))
     md.extend(summary_tables(est_summary, sim_summary, read_json(calib_p) if calib_p else None,
-                             read_json(decode_p) if decode_p else None, ref_p))
+                             read_json(decode_p) if decode_p else None, rel(ref_p) if ref_p else None, rel))
     md.append("## Figures\n")
     for stem, caption, note in w.figures:
         md.append(f"### {caption}\n\n![{caption}]({stem}.png)\n" + ("" if a.no_pdf else f"\n[PDF]({stem}.pdf)\n") +

@@ -108,6 +108,9 @@ void expect_figures(const fs::path& dir, const std::vector<std::string>& stems) 
   for (const auto& e : fs::directory_iterator(dir)) {
     EXPECT_EQ(e.path().filename().string().find(".part-"), std::string::npos) << "temporary left: " << e.path();
   }
+  // Its inputs named relative to the report (the run and its report move together).
+  EXPECT_EQ(md.find("`/"), std::string::npos) << "an absolute path in report.md:\n" << md.substr(0, 600);
+  EXPECT_NE(md.find("Inputs: `../"), std::string::npos) << md.substr(0, 600);
 }
 
 // The number of intervals in which estimate.csv's `column` is 0 (a run of invalid rows).
