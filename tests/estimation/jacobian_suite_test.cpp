@@ -32,11 +32,14 @@
 #include "quadnav/estimation/measurements/accel.hpp"
 #include "quadnav/estimation/measurements/error_state_accel.hpp"
 #include "quadnav/estimation/measurements/error_state_heading.hpp"
+#include "quadnav/estimation/measurements/error_state_ir_range.hpp"
+#include "quadnav/estimation/measurements/error_state_mag.hpp"
 #include "quadnav/estimation/measurements/gyro_rest.hpp"
 #include "quadnav/estimation/measurements/ir_range.hpp"
 #include "quadnav/estimation/measurements/mag.hpp"
 #include "quadnav/estimation/measurements/mag_heading.hpp"
 #include "quadnav/estimation/mekf_model.hpp"
+#include "quadnav/estimation/nav_mekf_model.hpp"
 #include "quadnav/estimation/nav_model.hpp"
 #include "test_support.hpp"
 
@@ -234,6 +237,68 @@ struct MekfProcess {
   std::vector<Check> checks(const Case& c) const { return ahrs_process_checks(c, false); }
 };
 
+// The error-state full filter: any nominal attitude, any specific force, error states with
+// attitude errors up to 0.5 rad (F carries Exp(dtheta) and J_l(dtheta) in the velocity rows).
+NavMekfModel::StateVector random_nav_error_state(std::mt19937_64& rng) {
+  NavMekfModel::StateVector x;
+  for (int i = 0; i < 3; ++i) x(kNavX + i) = test::uniform(rng, -0.1, 0.1);
+  for (int i = 0; i < 3; ++i) x(kNavU + i) = test::uniform(rng, -0.2, 0.2);
+  for (int i = 0; i < 3; ++i) x(kNavBiasAx + i) = test::uniform(rng, -0.3, 0.3);
+  for (int i = 0; i < 3; ++i) x(kNavPhi + i) = test::uniform(rng, -0.5, 0.5);
+  for (int i = 0; i < 3; ++i) x(kNavBiasP + i) = test::uniform(rng, -0.05, 0.05);
+  return x;
+}
+
+struct NavMekfProcess {
+  static std::string name() { return "NavMekfModel"; }
+  using M = NavMekfModel;
+  struct Case {
+    M model;
+    M::StateVector x;
+    M::InputVector u;
+    M::NoiseVector w;
+  };
+  Case draw(std::mt19937_64& rng) const {
+    M model(M::NoiseVector::Ones());
+    const Eigen::Vector3d force(test::uniform(rng, -15, 15), test::uniform(rng, -15, 15), test::uniform(rng, -15, 15));
+    model.set_nominal(random_rotation(rng), force);
+    Case c{std::move(model), random_nav_error_state(rng), test::random_nav_input(rng), {}};
+    for (int i = 0; i < M::kNoise; ++i) c.w(i) = test::uniform(rng, -0.5, 0.5);
+    return c;
+  }
+  std::vector<Check> checks(const Case& c) const {
+    M::StateMatrix F;
+    M::NoiseMatrix G;
+    c.model.jacobians(c.x, c.u, F, G);
+    const M::NoiseVector w0 = M::NoiseVector::Zero();
+    const auto f_x = c.model.derivative(variables(c.x), constants(c.u), constants(w0));
+    const auto f_w = c.model.derivative(constants(c.x), constants(c.u), variables(w0));
+    const auto f_at_w = c.model.derivative(constants(c.x), constants(c.u), constants(c.w));
+    // At x = 0 (where the engine evaluates them) F and G are the first-order model of
+    // nav_mekf_model.hpp, written out here from its derivation, and f(0, u, 0) = 0.
+    M::StateMatrix F0, F0_expected = M::StateMatrix::Zero();
+    M::NoiseMatrix G0, G0_expected = M::NoiseMatrix::Zero();
+    c.model.jacobians(M::StateVector::Zero(), c.u, F0, G0);
+    const Eigen::Matrix3d& R = c.model.nominal_attitude();
+    const Eigen::Vector3d f_earth = R * c.model.force_body();
+    F0_expected.block<3, 3>(kNavX, kNavU).setIdentity();
+    F0_expected.block<3, 3>(kNavU, kNavBiasAx) = -R;
+    F0_expected.block<3, 3>(kNavU, kNavPhi) = -math::skew(f_earth);
+    F0_expected.block<3, 3>(kNavPhi, kNavBiasP) = -R;
+    G0_expected.block<3, 3>(kNavU, kNavNoiseAcc) = -R;
+    G0_expected.block<3, 3>(kNavPhi, kNavNoiseGyro) = -R;
+    G0_expected.block<3, 3>(kNavBiasAx, kNavNoiseAccWalk).setIdentity();
+    G0_expected.block<3, 3>(kNavBiasP, kNavNoiseGyroWalk).setIdentity();
+    return {{Check::kJacobian, "F", F, jacobian_of<15>(f_x)},
+            {Check::kJacobian, "G", G, jacobian_of<12>(f_w)},
+            {Check::kJacobian, "F at x = 0 (first-order model)", F0, F0_expected},
+            {Check::kJacobian, "G at x = 0 (first-order model)", G0, G0_expected},
+            {Check::kValue, "f(x, u, w)", c.model.derivative(c.x, c.u, c.w), value_of(f_at_w)},
+            {Check::kValue, "f(0, u, 0) = 0", c.model.derivative(M::StateVector::Zero(), c.u, w0),
+             M::StateVector::Zero(), 0.0}};
+  }
+};
+
 // ---------------------------------------------------------------------------------------------
 // Measurement models: H of evaluate() against d predict(x) / dx, and evaluate()'s h against
 // predict's value. `expected_h` lets a model whose H is by design not dh/dx (the yaw-only heading)
@@ -316,6 +381,62 @@ struct MakeErrorStateHeading {
 };
 using ErrorStateAccel = ErrorStateMeasurement<MakeErrorStateAccel>;
 using ErrorStateHeading = ErrorStateMeasurement<MakeErrorStateHeading>;
+
+/// The full filter's error-state magnetometer: a random nominal attitude, a random error state, an
+/// inclined field.
+struct ErrorStateMagNav {
+  static std::string name() { return "ErrorStateMagNav"; }
+  struct Case {
+    NavMekfModel::StateVector x;
+    ErrorStateMagMeasurement<15, kNavPhi> meas;
+  };
+  Case draw(std::mt19937_64& rng) const {
+    const NavMekfModel::StateVector x = random_nav_error_state(rng);
+    const Eigen::Vector3d m_ned = math::magnetic_reference_ned(math::Room{}, 1.0, test::uniform(rng, -3.0, 3.0));
+    return {x, ErrorStateMagMeasurement<15, kNavPhi>(random_rotation(rng), m_ned, Eigen::Vector3d::Ones(), 0)};
+  }
+  std::vector<Check> checks(const Case& c) const { return measurement_checks(c.meas, c.x); }
+};
+
+/// The full filter's error-state IR range of one sensor: a nominal position inside the room, any
+/// nominal attitude (through the Euler singularity), a random error state; the ray meets every
+/// kind of wall, and one case in four is at grazing incidence (|d_k| <= 0.1).
+template <int kSensor>
+struct ErrorStateIr {
+  using Meas = ErrorStateIrRangeMeasurement<15, kNavX, kNavPhi>;
+  static std::string name() {
+    static const char* const kSensorName[6] = {"X1", "X2", "Y1", "Y2", "Z1", "Z2"};
+    return std::string("ErrorStateIr") + kSensorName[kSensor];
+  }
+  struct Case {
+    NavMekfModel::StateVector x;
+    Meas meas;
+  };
+  const FullSetup setup{};
+  mutable int drawn = 0;
+  Case draw(std::mt19937_64& rng) const {
+    const bool grazing = drawn++ % 4 == 3;
+    const math::Room& room = setup.room;
+    for (;;) {
+      const Eigen::Vector3d p(test::uniform(rng, 0.3, room.x_room_m - 0.3), test::uniform(rng, 0.3, room.y_room_m - 0.3),
+                              -test::uniform(rng, 0.3, room.z_room_m - 0.3));
+      const Eigen::Matrix3d R = random_rotation(rng);
+      NavMekfModel::StateVector x = random_nav_error_state(rng);
+      if (grazing) x.segment<3>(kNavPhi) *= 0.1;  // keep the drawn grazing ray grazing
+      const Meas meas(room, static_cast<math::IrSensor>(kSensor), setup.ir_offsets_body_m[static_cast<std::size_t>(kSensor)],
+                      p, R, 0.01, 0);
+      Eigen::Matrix<double, 1, 1> h = Eigen::Matrix<double, 1, 1>::Zero();
+      Eigen::Matrix<double, 1, 15> H = Eigen::Matrix<double, 1, 15>::Zero();
+      if (!meas.evaluate(x, h, H)) continue;
+      const Eigen::Matrix3d R_true = rotation_from_vector<double>(Eigen::Vector3d(x.segment<3>(kNavPhi))) * R;
+      const double d = std::abs((R_true * math::ir_axis_body(static_cast<math::IrSensor>(kSensor)))(
+          math::wall_axis(meas.assigned_wall())));
+      if (grazing && !(d <= 0.1)) continue;
+      return {x, meas};
+    }
+  }
+  std::vector<Check> checks(const Case& c) const { return measurement_checks(c.meas, c.x); }
+};
 
 /// The heading of a tilt-compensated body field; any body field (here unrelated to the state, as a
 /// disturbed sample is) and any reference heading.
@@ -427,7 +548,8 @@ struct IrHeldWall {
 
 using Models = ::testing::Types<
     NavProcess, AhrsProcess, MekfProcess, Mag<15, kNavPhi>, Mag<6, kAhrsPhi>, StaticAccel, GyroRest,
-    MagHeading<false>, MagHeading<true>, ErrorStateAccel, ErrorStateHeading,
+    MagHeading<false>, MagHeading<true>, ErrorStateAccel, ErrorStateHeading, NavMekfProcess, ErrorStateMagNav,
+    ErrorStateIr<0>, ErrorStateIr<1>, ErrorStateIr<2>, ErrorStateIr<3>, ErrorStateIr<4>, ErrorStateIr<5>,
     IrRange<0, IrModelForm::kExact>, IrRange<1, IrModelForm::kExact>, IrRange<2, IrModelForm::kExact>,
     IrRange<3, IrModelForm::kExact>, IrRange<4, IrModelForm::kExact>, IrRange<5, IrModelForm::kExact>,
     IrRange<0, IrModelForm::kSmallAngle>, IrRange<1, IrModelForm::kSmallAngle>,

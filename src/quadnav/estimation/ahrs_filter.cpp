@@ -82,16 +82,6 @@ AhrsFilter::AhrsFilter(const AhrsSetup& setup, const AhrsTuning& tuning)
   }
 }
 
-namespace {
-
-// d theta = R B(phi, theta) d eta: an Euler-angle error as the earth-frame rotation error
-// (B = math::body_rate_matrix maps Euler rates to body rates, R turns them into the earth frame).
-Eigen::Matrix3d euler_to_error(const Eigen::Vector3d& euler) {
-  return math::dcm_from_euler(euler) * math::body_rate_matrix(euler(0), euler(1));
-}
-
-}  // namespace
-
 void AhrsFilter::initialise(std::uint64_t time_us, const State& x, const Covariance& P) {
   if (mekf_) {
     detail::check_reset(x, P, "AhrsFilter");
@@ -99,7 +89,7 @@ void AhrsFilter::initialise(std::uint64_t time_us, const State& x, const Covaria
     q_gyro_ = q_nominal_;
     bias_nominal_ = x.segment<3>(kAhrsBiasP);
     Covariance T = Covariance::Identity();
-    T.block<3, 3>(kMekfAttitude, kMekfAttitude) = euler_to_error(x.segment<3>(kAhrsPhi));
+    T.block<3, 3>(kMekfAttitude, kMekfAttitude) = rotation_error_from_euler_error(x.segment<3>(kAhrsPhi));
     mekf_->reset(MekfModel::StateVector::Zero(), T * P * T.transpose());
     refresh_euler_view();
   } else {
@@ -111,10 +101,9 @@ void AhrsFilter::initialise(std::uint64_t time_us, const State& x, const Covaria
 void AhrsFilter::refresh_euler_view() {
   const Eigen::Vector3d euler = math::euler_from_quat(q_nominal_);
   euler_state_ << euler, bias_nominal_;
-  // d eta = E(phi, theta) R^T d theta, the inverse of euler_to_error.
+  // d eta = E(phi, theta) R^T d theta (so3.hpp).
   Covariance T = Covariance::Identity();
-  T.block<3, 3>(kAhrsPhi, kAhrsPhi) =
-      math::euler_rate_matrix(euler(0), euler(1)) * q_nominal_.toRotationMatrix().transpose();
+  T.block<3, 3>(kAhrsPhi, kAhrsPhi) = euler_error_from_rotation_error(euler, q_nominal_.toRotationMatrix());
   euler_covariance_ = T * mekf_->covariance() * T.transpose();
   math::symmetrise(euler_covariance_);
 }
@@ -162,7 +151,7 @@ Eigen::Quaterniond AhrsFilter::attitude() const {
 
 Eigen::Matrix3d AhrsFilter::attitude_error_covariance() const {
   if (mekf_) return mekf_->covariance().block<3, 3>(kMekfAttitude, kMekfAttitude);
-  const Eigen::Matrix3d T = euler_to_error(ekf_.state().segment<3>(kAhrsPhi));
+  const Eigen::Matrix3d T = rotation_error_from_euler_error(ekf_.state().segment<3>(kAhrsPhi));
   return T * ekf_.covariance().block<3, 3>(kAhrsPhi, kAhrsPhi) * T.transpose();
 }
 

@@ -74,4 +74,17 @@ inline Eigen::Vector3d vector_from_quaternion(const Eigen::Quaterniond& q_in) {
   return (2.0 * std::atan2(n, q.w()) / n) * q.vec();
 }
 
+/// d theta = R B(phi, theta) d eta: an Euler-angle error as the earth-frame rotation error of
+/// R_true = Exp(d theta) R (B = math::body_rate_matrix maps Euler rates to body rates, R turns them
+/// into the earth frame); the error-state filters' map from the Euler covariance they are given.
+inline Eigen::Matrix3d rotation_error_from_euler_error(const Eigen::Vector3d& euler) {
+  return math::dcm_from_euler(euler) * math::body_rate_matrix(euler(0), euler(1));
+}
+
+/// d eta = E(phi, theta) R^T d theta, the inverse of rotation_error_from_euler_error: the map to
+/// the Euler view's covariance, which grows without bound near theta = +-90 deg.
+inline Eigen::Matrix3d euler_error_from_rotation_error(const Eigen::Vector3d& euler, const Eigen::Matrix3d& R_ned_body) {
+  return math::euler_rate_matrix(euler(0), euler(1)) * R_ned_body.transpose();
+}
+
 }  // namespace quadnav::estimation
