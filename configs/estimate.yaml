@@ -71,6 +71,8 @@ full:                      # App. H-1 tuning of the 15-state filter
   mag_var: [3.0e-5, 5.0e-5, 6.0e-6]       # [-] (0, 1e6], H-1 R(1:3)
   ir_var_m2: 0.01                         # [m^2] (0, 1e6], every IR sensor, H-1 R(4:9)
   ir_form: exact                          # exact | small_angle (6-34d..i verbatim)
+  formulation: euler                      # euler (6-29, the thesis) | mekf (error state, unit quaternion;
+                                          # needs engine ekf and ir_form exact; docs/estimation.md)
   gate: true                              # chi-square gate on mag and IR (the thesis profile: false)
   gate_probability: 0.999                 # (0.5, 1)
   ekf:

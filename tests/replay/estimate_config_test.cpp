@@ -229,6 +229,26 @@ TEST(EstimateConfig, FilterEngineKeysAreReadAndCheckedWithTheirKey) {
   }
 }
 
+TEST(EstimateConfig, FullFormulationKeyIsReadAndChecked) {
+  const EstimateConfig d = load_estimate_config(kConfigs + "estimate.yaml");
+  EXPECT_EQ(d.full_tuning.formulation, estimation::FullFormulation::kEuler);
+  EXPECT_EQ(d.full_tuning.formulation, estimation::FullTuning{}.formulation);
+  EXPECT_FALSE(d.full_tuning.mag_heading_only);
+  const EstimateConfig m = load_estimate_config(write_temp(
+      "quadnav_cfg_mekf.yaml", "full:\n  formulation: mekf\n  mag_heading_only: true\n  mag_heading_var_rad2: 0.5\n"));
+  EXPECT_EQ(m.full_tuning.formulation, estimation::FullFormulation::kMekf);
+  EXPECT_TRUE(m.full_tuning.mag_heading_only);
+  EXPECT_EQ(m.full_tuning.mag_heading_var_rad2, 0.5);
+  try {
+    load_estimate_config(write_temp("quadnav_cfg_bad.yaml", "full: {formulation: quaternion}\n"));
+    ADD_FAILURE() << "accepted formulation: quaternion";
+  } catch (const io::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("formulation"), std::string::npos) << what;
+    EXPECT_NE(what.find(":1"), std::string::npos) << what;
+  }
+}
+
 TEST(EstimateConfig, NewKeysAreParsedAndValidated) {
   const std::string ok = write_temp("quadnav_cfg_ok.yaml",
                                     "gyro_hold: current\n"

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "quadnav/estimation/constrained_update.hpp"
 #include "quadnav/estimation/initialisation.hpp"
 #include "quadnav/estimation/measurements/accel.hpp"
 #include "quadnav/estimation/measurements/error_state_accel.hpp"
@@ -355,52 +356,10 @@ UpdateResult AhrsFilter::update_heading(const Eigen::Vector3d& mag_body) {
 
 template <class EngineT, class Meas>
 UpdateResult AhrsFilter::heading_update(EngineT& engine, const Meas& meas) {
-  // The engine's scalar update with one constraint: the tilt rows of the gain (roll/pitch, or
-  // dtheta_x,y; both states 0 and 1) are zero. Rows of K are independent in the trace of the
-  // Joseph-form P+, so the other rows keep their optimal value P H^T / S and P+ below is exact for
-  // this gain; the tilt variances are unchanged.
-  MeasurementStats& st = heading_stats_;
-  UpdateResult result;
-  result.dof = 1;
-  Eigen::Matrix<double, 1, 1> h;
-  Eigen::Matrix<double, 1, 6> H;
-  const State& x = engine.state();
-  const Covariance& P = engine.covariance();
-  if (!meas.evaluate(x, h, H) || !std::isfinite(h(0))) {
-    ++st.invalid;
-    return result;
-  }
-  const double r = meas.noise_variance()(0);
-  const double y = meas.z()(0) - h(0);
-  const State pht = P * H.transpose();
-  const double s = H.dot(pht) + r;
-  const double nis = y * y / s;
-  result.nis = nis;
-  result.innovation = Eigen::Matrix<double, 1, 1>::Constant(y);
-  result.innovation_variance = Eigen::Matrix<double, 1, 1>::Constant(s);
-  st.last_innovation = Eigen::Matrix<double, 1, 1>::Constant(y);
-  st.last_nis = nis;
-  st.last_dof = 1;
-  st.nis_sum += nis;
-  ++st.nis_count;
-  if (engine.gate(kAhrsMag).enabled && nis > engine.gate_threshold(kAhrsMag, 1)) {
-    ++st.rejected;
-    result.status = UpdateStatus::kRejected;
-    return result;
-  }
+  // The engine's scalar update with the tilt rows of the gain (roll/pitch, or dtheta_x,y; both
+  // states 0 and 1) held at zero (constrained_update.hpp).
   static_assert(kAhrsPhi == 0 && kAhrsTheta == 1 && kMekfAttitude == 0, "tilt rows of both state layouts");
-  State k = pht / s;
-  k(0) = 0.0;
-  k(1) = 0.0;
-  Covariance ikh = Covariance::Identity();
-  ikh.noalias() -= k * H;
-  Covariance P_new = ikh * P * ikh.transpose();
-  P_new.noalias() += r * k * k.transpose();
-  P_new = 0.5 * (P_new + P_new.transpose());
-  engine.reset(State(x + k * y), P_new);
-  ++st.accepted;
-  result.status = UpdateStatus::kAccepted;
-  return result;
+  return update_holding_two_states(engine, meas, heading_stats_, kAhrsMag, 0);
 }
 
 std::optional<UpdateResult> AhrsFilter::update_rest(const Eigen::Vector3d& gyro_rad_s,

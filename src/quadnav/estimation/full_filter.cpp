@@ -5,8 +5,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "quadnav/estimation/constrained_update.hpp"
 #include "quadnav/estimation/initialisation.hpp"
+#include "quadnav/estimation/measurements/error_state_heading.hpp"
 #include "quadnav/estimation/measurements/mag.hpp"
+#include "quadnav/estimation/so3.hpp"
+#include "quadnav/math/kinematics.hpp"
 #include "quadnav/math/time.hpp"
 
 namespace quadnav::estimation {
@@ -36,6 +40,20 @@ std::variant<FullFilter::Engine, FullFilter::UnscentedEngine> make_engine(const 
   return FullFilter::Engine(std::move(model), tuning.ekf);
 }
 
+// The first-order map of an Euler-state error (6-29) at x to the error state of
+// nav_mekf_model.hpp: dp = dp, dlambda = dlambda, dtheta = R B(phi, theta) d eta (so3.hpp), and from
+// v = R u with R_true = Exp(dtheta) R, dv = R du - [v x] dtheta.
+FullFilter::Covariance error_from_euler(const FullFilter::State& x) {
+  const Eigen::Vector3d euler = x.segment<3>(kNavPhi);
+  const Eigen::Matrix3d R = math::dcm_from_euler(euler);
+  const Eigen::Matrix3d to_rotation = rotation_error_from_euler_error(euler);
+  FullFilter::Covariance T = FullFilter::Covariance::Identity();
+  T.block<3, 3>(kNavU, kNavU) = R;
+  T.block<3, 3>(kNavU, kNavPhi) = -math::skew(Eigen::Vector3d(R * x.segment<3>(kNavU))) * to_rotation;
+  T.block<3, 3>(kNavPhi, kNavPhi) = to_rotation;
+  return T;
+}
+
 }  // namespace
 
 FullFilter::FullFilter(const FullSetup& setup, const FullTuning& tuning)
@@ -43,9 +61,27 @@ FullFilter::FullFilter(const FullSetup& setup, const FullTuning& tuning)
   EngineCore<NavModel, kFullKinds>& core = mutable_core();
   core.set_gate(kFullMag, tuning.mag_gate);
   for (int s = 0; s < 6; ++s) core.set_gate(ir_kind(s), tuning.ir_gates[static_cast<std::size_t>(s)]);
+  if (tuning.formulation == FullFormulation::kMekf) {
+    if (tuning.engine != FilterEngine::kEkf) {
+      throw std::invalid_argument("FullTuning: formulation mekf runs on the EKF engine (engine: ekf)");
+    }
+    if (tuning.ir_form != IrModelForm::kExact) {
+      throw std::invalid_argument("FullTuning: formulation mekf needs ir_form exact (the small-angle form (6-34) is "
+                                  "written in Euler angles)");
+    }
+    if (!(tuning.mag_heading_var_rad2 > 0.0) || !std::isfinite(tuning.mag_heading_var_rad2)) {
+      throw std::invalid_argument("FullTuning: mag_heading_var_rad2 must be finite and > 0");
+    }
+    mekf_.emplace(NavMekfModel(tuning.noise_psd()), tuning.ekf);
+    mekf_->set_gate(kFullMag, tuning.mag_gate);
+    for (int s = 0; s < 6; ++s) mekf_->set_gate(ir_kind(s), tuning.ir_gates[static_cast<std::size_t>(s)]);
+  } else if (tuning.mag_heading_only) {
+    throw std::invalid_argument("FullTuning: mag_heading_only is an option of formulation mekf");
+  }
 }
 
 const EngineCore<NavModel, kFullKinds>& FullFilter::core() const {
+  if (mekf_) throw std::logic_error("FullFilter::core: this filter runs the error-state engine");
   return std::visit([](const auto& e) -> const EngineCore<NavModel, kFullKinds>& { return e; }, engine_);
 }
 
@@ -53,7 +89,83 @@ EngineCore<NavModel, kFullKinds>& FullFilter::mutable_core() {
   return std::visit([](auto& e) -> EngineCore<NavModel, kFullKinds>& { return e; }, engine_);
 }
 
+const FullFilter::ErrorStateEngine& FullFilter::error_state_engine() const {
+  if (!mekf_) throw std::logic_error("FullFilter::error_state_engine: this filter runs the Euler formulation");
+  return *mekf_;
+}
+
+NavModel::NoiseVector FullFilter::noise_psd() const {
+  return mekf_ ? mekf_->model().noise_psd() : core().model().noise_psd();
+}
+
+void FullFilter::set_noise_psd(const NavModel::NoiseVector& psd) {
+  if (mekf_) {
+    mekf_->mutable_model().set_noise_psd(psd);
+  } else {
+    mutable_core().mutable_model().set_noise_psd(psd);
+  }
+}
+
+Eigen::Quaterniond FullFilter::attitude() const {
+  return mekf_ ? q_nominal_ : math::quat_from_euler(Eigen::Vector3d(state().segment<3>(kNavPhi)));
+}
+
+Eigen::Vector3d FullFilter::velocity_ned() const {
+  if (mekf_) return v_nominal_;
+  return math::dcm_from_euler(Eigen::Vector3d(state().segment<3>(kNavPhi))) * state().segment<3>(kNavU);
+}
+
+FullFilter::Covariance FullFilter::error_covariance() const {
+  if (mekf_) return mekf_->covariance();
+  const Covariance T = error_from_euler(state());
+  Covariance P = T * covariance() * T.transpose();
+  math::symmetrise(P);
+  return P;
+}
+
+const FullFilter::State& FullFilter::state() const {
+  if (!mekf_) return core().state();
+  if (view_stale_) refresh_euler_view();
+  return euler_state_;
+}
+
+const FullFilter::Covariance& FullFilter::covariance() const {
+  if (!mekf_) return core().covariance();
+  if (view_stale_) refresh_euler_view();
+  return euler_covariance_;
+}
+
+void FullFilter::refresh_euler_view() const {
+  const Eigen::Matrix3d R = q_nominal_.toRotationMatrix();
+  const Eigen::Vector3d euler = math::euler_from_quat(q_nominal_);
+  euler_state_ << p_nominal_, R.transpose() * v_nominal_, acc_bias_nominal_, euler, gyro_bias_nominal_;
+  // The inverse of error_from_euler: u = R^T v with R_true = Exp(dtheta) R gives du = R^T dv +
+  // R^T [v x] dtheta; d eta = E(phi, theta) R^T dtheta (so3.hpp).
+  Covariance T = Covariance::Identity();
+  T.block<3, 3>(kNavU, kNavU) = R.transpose();
+  T.block<3, 3>(kNavU, kNavPhi) = R.transpose() * math::skew(v_nominal_);
+  T.block<3, 3>(kNavPhi, kNavPhi) = euler_error_from_rotation_error(euler, R);
+  euler_covariance_ = T * mekf_->covariance() * T.transpose();
+  math::symmetrise(euler_covariance_);
+  view_stale_ = false;
+}
+
+void FullFilter::inject_error() {
+  const NavMekfModel::StateVector& dx = mekf_->state();
+  // The true state of nav_mekf_model.hpp: p + dp, v + dv, lambda + dlambda, Exp(dtheta) R. P is
+  // kept: the reset Jacobian differs from I by I - [dtheta / 2 x] on the attitude (Sola 2017,
+  // sec. 7.2), a second-order term in the error, as the error-state AHRS (ahrs_filter.cpp).
+  p_nominal_ += dx.segment<3>(kNavX);
+  v_nominal_ += dx.segment<3>(kNavU);
+  acc_bias_nominal_ += dx.segment<3>(kNavBiasAx);
+  q_nominal_ = (quaternion_from_vector(dx.segment<3>(kNavPhi)) * q_nominal_).normalized();
+  gyro_bias_nominal_ += dx.segment<3>(kNavBiasP);
+  mekf_->reset(NavMekfModel::StateVector::Zero(), mekf_->covariance());
+  view_stale_ = true;
+}
+
 const FullFilter::Engine& FullFilter::engine() const {
+  if (mekf_) throw std::logic_error("FullFilter::engine: this filter runs the error-state engine");
   const Engine* e = std::get_if<Engine>(&engine_);
   if (e == nullptr) throw std::logic_error("FullFilter::engine: this filter runs the unscented engine");
   return *e;
@@ -66,7 +178,21 @@ const FullFilter::UnscentedEngine& FullFilter::unscented_engine() const {
 }
 
 void FullFilter::initialise(std::uint64_t time_us, const State& x, const Covariance& P) {
-  mutable_core().reset(x, P);
+  if (mekf_) {
+    detail::check_reset(x, P, "FullFilter");
+    q_nominal_ = math::quat_from_euler(Eigen::Vector3d(x.segment<3>(kNavPhi)));
+    p_nominal_ = x.segment<3>(kNavX);
+    v_nominal_ = q_nominal_.toRotationMatrix() * x.segment<3>(kNavU);
+    acc_bias_nominal_ = x.segment<3>(kNavBiasAx);
+    gyro_bias_nominal_ = x.segment<3>(kNavBiasP);
+    const Covariance T = error_from_euler(x);
+    Covariance P_error = T * P * T.transpose();
+    math::symmetrise(P_error);
+    mekf_->reset(NavMekfModel::StateVector::Zero(), P_error);
+    view_stale_ = true;
+  } else {
+    mutable_core().reset(x, P);
+  }
   last_time_us_ = time_us;
   ++initialisations_;
   initial_position_counts_ = {0, 0, 0};
@@ -74,11 +200,27 @@ void FullFilter::initialise(std::uint64_t time_us, const State& x, const Covaria
 
 void FullFilter::reset_position_axis(int axis, double value_m, double sigma_m) {
   if (axis < 0 || axis > 2) throw std::invalid_argument("FullFilter::reset_position_axis: axis must be 0, 1 or 2");
-  mutable_core().reset_entry(kNavX + axis, value_m, sigma_m, "FullFilter::reset_position_axis");
+  if (!mekf_) {
+    mutable_core().reset_entry(kNavX + axis, value_m, sigma_m, "FullFilter::reset_position_axis");
+    return;
+  }
+  mekf_->reset_entry(kNavX + axis, 0.0, sigma_m, "FullFilter::reset_position_axis");
+  p_nominal_(axis) = value_m;
+  view_stale_ = true;
 }
 
 void FullFilter::reset_yaw(double psi_rad, double sigma_rad) {
-  mutable_core().reset_entry(kNavPsi, psi_rad, sigma_rad, "FullFilter::reset_yaw");
+  if (!mekf_) {
+    mutable_core().reset_entry(kNavPsi, psi_rad, sigma_rad, "FullFilter::reset_yaw");
+    return;
+  }
+  // As the error-state AHRS: a turn about the earth's vertical changes psi by its angle
+  // (R = Rz(psi) Ry Rx, (3-5)), and its error is dtheta_z. The NED velocity is kept (the ranges
+  // measure it in the room frame, whatever the heading).
+  mekf_->reset_entry(kNavPsi, 0.0, sigma_rad, "FullFilter::reset_yaw");
+  const double turn = math::wrap_pi(psi_rad - state()(kNavPsi));
+  q_nominal_ = (Eigen::Quaterniond(Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ())) * q_nominal_).normalized();
+  view_stale_ = true;
 }
 
 HeadingReset FullFilter::reset_yaw_to_mag(const Eigen::Vector3d& mag_body) {
@@ -186,15 +328,46 @@ void FullFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_
   const double dt = math::to_seconds(time_us - *last_time_us_);
   NavModel::InputVector u;
   u << gyro_rad_s, acc_m_s2;  // (6-31)
-  std::visit([&](auto& e) { e.predict(u, dt); }, engine_);
+  if (mekf_) {
+    const Eigen::Vector3d rate = gyro_rad_s - gyro_bias_nominal_;  // (5-2)
+    const Eigen::Vector3d force = acc_m_s2 - acc_bias_nominal_;   // (5-5)
+    // F and G at the step's mid-point attitude; the nominal turns by rate dt about the body axis
+    // (exact for the rate held over the step), and the specific force, rotated by the mid-point
+    // attitude, is integrated into v and p with the input held (6-10).
+    const Eigen::Matrix3d R_mid = (q_nominal_ * quaternion_from_vector(0.5 * dt * rate)).toRotationMatrix();
+    mekf_->mutable_model().set_nominal(R_mid, force);
+    mekf_->predict(u, dt);
+    const Eigen::Vector3d a = R_mid * force + math::gravity_ned(setup_.gravity_m_s2);
+    p_nominal_ += dt * v_nominal_ + 0.5 * dt * dt * a;
+    v_nominal_ += dt * a;
+    q_nominal_ = (q_nominal_ * quaternion_from_vector(dt * rate)).normalized();
+    view_stale_ = true;
+  } else {
+    std::visit([&](auto& e) { e.predict(u, dt); }, engine_);
+  }
   last_time_us_ = time_us;
 }
 
 UpdateResult FullFilter::update_mag(const Eigen::Vector3d& mag_body) {
-  const FullMagMeasurement meas(m_ned_, tuning_.mag_var, kFullMag);
   const double n = mag_body.norm();
   const Eigen::Vector3d z = n > 0.0 ? Eigen::Vector3d(mag_body / n)
                                     : Eigen::Vector3d::Constant(std::nan(""));
+  if (mekf_ && tuning_.mag_heading_only) {
+    // A zero or non-finite sample has no heading: counted as invalid by the measurement.
+    const ErrorStateHeadingMeasurement<15, kNavPhi> meas(mag_body, q_nominal_.toRotationMatrix(), m_ned_,
+                                                         tuning_.mag_heading_var_rad2, kFullMag);
+    static_assert(kNavTheta == kNavPhi + 1, "the tilt errors dtheta_x,y are adjacent");
+    const UpdateResult r = update_holding_two_states(*mekf_, meas, heading_stats_, kFullMag, kNavPhi);
+    if (r.status == UpdateStatus::kAccepted) inject_error();
+    return r;
+  }
+  if (mekf_) {
+    const FullErrorStateMagMeasurement meas(q_nominal_.toRotationMatrix(), m_ned_, tuning_.mag_var, kFullMag);
+    const UpdateResult r = mekf_->update(meas, z);
+    if (r.status == UpdateStatus::kAccepted) inject_error();
+    return r;
+  }
+  const FullMagMeasurement meas(m_ned_, tuning_.mag_var, kFullMag);
   return std::visit([&](auto& e) { return e.update(meas, z); }, engine_);
 }
 
@@ -211,6 +384,16 @@ FullIrMeasurement FullFilter::ir_measurement(int sensor_index) const {
 UpdateResult FullFilter::update_ir(int sensor_index, double range_m) {
   const auto meas = ir_measurement(sensor_index);
   const Eigen::Matrix<double, 1, 1> z(range_m);
+  if (mekf_) {
+    const auto s = static_cast<std::size_t>(sensor_index);  // checked by ir_measurement
+    const FullErrorStateIrMeasurement error_meas(setup_.room, static_cast<math::IrSensor>(sensor_index),
+                                                 setup_.ir_offsets_body_m[s], p_nominal_,
+                                                 q_nominal_.toRotationMatrix(), tuning_.ir_var_m2[s],
+                                                 ir_kind(sensor_index));
+    const UpdateResult r = mekf_->update(error_meas, z);
+    if (r.status == UpdateStatus::kAccepted) inject_error();
+    return r;
+  }
   return std::visit([&](auto& e) { return e.update(meas, z); }, engine_);
 }
 
@@ -262,8 +445,7 @@ void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_u
     predict(time_us, *good_gyro_, *good_acc_);
     return;
   }
-  NavModel& model = mutable_core().mutable_model();
-  const NavModel::NoiseVector base = model.noise_psd();
+  const NavModel::NoiseVector base = noise_psd();
   NavModel::NoiseVector q = base;
   for (int k = 0; k < 3; ++k) {
     if (guard_clipped_[static_cast<std::size_t>(k)]) {
@@ -274,14 +456,14 @@ void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_u
     }
   }
   if (gap) q *= g.gap_q_scale;
-  model.set_noise_psd(q);
+  set_noise_psd(q);
   try {
     predict(time_us, *good_gyro_, *good_acc_);
   } catch (...) {
-    model.set_noise_psd(base);
+    set_noise_psd(base);
     throw;
   }
-  model.set_noise_psd(base);
+  set_noise_psd(base);
 }
 
 }  // namespace quadnav::estimation

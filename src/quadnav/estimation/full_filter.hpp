@@ -10,10 +10,15 @@
 
 #include <Eigen/Core>
 
+#include <Eigen/Geometry>
+
 #include "quadnav/estimation/ekf.hpp"
 #include "quadnav/estimation/initialisation.hpp"
+#include "quadnav/estimation/measurements/error_state_ir_range.hpp"
+#include "quadnav/estimation/measurements/error_state_mag.hpp"
 #include "quadnav/estimation/measurements/ir_range.hpp"
 #include "quadnav/estimation/measurements/mag.hpp"
+#include "quadnav/estimation/nav_mekf_model.hpp"
 #include "quadnav/estimation/nav_model.hpp"
 #include "quadnav/estimation/ukf.hpp"
 #include "quadnav/math/room.hpp"
@@ -79,6 +84,13 @@ struct ImuGuardCounters {
 /// the unscented filter its section 6-6 recommends (docs/estimation.md, "Sigma-point engine").
 enum class FilterEngine { kEkf, kUkf };
 
+/// The attitude's parametrisation. kEuler: the thesis's state (6-29), Euler angles, singular at
+/// theta = +-90 deg. kMekf: the error-state (multiplicative) filter of nav_mekf_model.hpp, the
+/// nominal position, NED velocity, biases and a unit quaternion outside the filter and their
+/// 15-state error inside it (EKF engine, exact IR rays). Both take the same Q, R and initial sigmas
+/// and show the same state() (the Euler state of (6-29)).
+enum class FullFormulation { kEuler, kMekf };
+
 /// Q as printed in App. H-1 (the variances of the thesis's noise samples at dt = 0.01 s, A-1;
 /// Qc = Q * q_sample_period_s), R as printed in H-1.
 struct FullTuning {
@@ -98,6 +110,14 @@ struct FullTuning {
   double initial_sigma_min_position_m{0.02};
   EkfOptions ekf{};                           // integrator and discretisation of either engine
   FilterEngine engine{FilterEngine::kEkf};
+  FullFormulation formulation{FullFormulation::kEuler};  // kMekf: engine kEkf, ir_form kExact
+  /// kMekf only: the magnetometer as the heading of the field in the nominal earth frame
+  /// (ErrorStateHeadingMeasurement, R = mag_heading_var_rad2) with the tilt rows of the gain held
+  /// at zero (constrained_update.hpp), instead of the 3-D field (6-27d..f): on real data the
+  /// field's direction varies by degrees across a room, and its dip would tilt the estimate in the
+  /// direction the accelerometer bias hides (docs/estimation.md).
+  bool mag_heading_only{false};
+  double mag_heading_var_rad2{1e-2};  // [rad^2]
   UkfOptions ukf{};                           // engine == kUkf only
   GateConfig mag_gate{};                      // off by default (thesis reproduction)
   std::array<GateConfig, math::kIrSensorCount> ir_gates{};
@@ -109,6 +129,8 @@ struct FullTuning {
 /// The full filter's measurement models, as FullFilter builds them.
 using FullMagMeasurement = MagMeasurement<15, kNavPhi>;
 using FullIrMeasurement = IrRangeMeasurement<15, kNavX, kNavPhi>;
+using FullErrorStateMagMeasurement = ErrorStateMagMeasurement<15, kNavPhi>;
+using FullErrorStateIrMeasurement = ErrorStateIrRangeMeasurement<15, kNavX, kNavPhi>;
 
 // The two engines of the full filter are instantiated once, each in its own source file
 // (full_filter_ekf.cpp, full_filter_ukf.cpp), not in every translation unit that uses them:
@@ -119,11 +141,16 @@ extern template UpdateResult Ekf<NavModel, kFullKinds>::update(const FullIrMeasu
 extern template class Ukf<NavModel, kFullKinds>;
 extern template UpdateResult Ukf<NavModel, kFullKinds>::update(const FullMagMeasurement&, const Eigen::Vector3d&);
 extern template UpdateResult Ukf<NavModel, kFullKinds>::update(const FullIrMeasurement&, const Eigen::Matrix<double, 1, 1>&);
+extern template class Ekf<NavMekfModel, kFullKinds>;
+extern template UpdateResult Ekf<NavMekfModel, kFullKinds>::update(const FullErrorStateMagMeasurement&, const Eigen::Vector3d&);
+extern template UpdateResult Ekf<NavMekfModel, kFullKinds>::update(const FullErrorStateIrMeasurement&,
+                                                                    const Eigen::Matrix<double, 1, 1>&);
 
 class FullFilter {
  public:
   using Engine = Ekf<NavModel, kFullKinds>;
   using UnscentedEngine = Ukf<NavModel, kFullKinds>;
+  using ErrorStateEngine = Ekf<NavMekfModel, kFullKinds>;
   using State = NavModel::StateVector;
   using Covariance = NavModel::StateMatrix;
   using Ranges = std::array<std::optional<double>, math::kIrSensorCount>;
@@ -169,17 +196,38 @@ class FullFilter {
   /// The measurement model of one IR sensor with this filter's setup and tuning.
   FullIrMeasurement ir_measurement(int sensor_index) const;
 
-  const State& state() const { return core().state(); }
-  const Covariance& covariance() const { return core().covariance(); }
-  const MeasurementStats& stats(FullMeasurementKind kind) const { return core().stats(kind); }
+  /// The state of (6-29) in either formulation; kMekf: the nominal position, the body velocity
+  /// R^T v, the nominal biases and the Euler angles of the nominal quaternion.
+  const State& state() const;
+  /// The covariance of state(); kMekf: the error state's mapped to first order (du = R^T dv +
+  /// R^T [v x] dtheta, d eta = E(phi, theta) R^T dtheta; docs/estimation.md), which grows without
+  /// bound near theta = +-90 deg where the Euler angles are singular.
+  const Covariance& covariance() const;
+  /// Per-kind counters; kFullMag counts the heading updates when mag_heading_only.
+  const MeasurementStats& stats(FullMeasurementKind kind) const {
+    if (kind == kFullMag && tuning_.mag_heading_only) return heading_stats_;
+    return mekf_ ? mekf_->stats(kind) : core().stats(kind);
+  }
+  FullFormulation formulation() const { return tuning_.formulation; }
+  /// The attitude q_ned_body: the nominal quaternion (kMekf) or that of the Euler angles.
+  Eigen::Quaterniond attitude() const;
+  /// The velocity in NED: the nominal (kMekf) or R v_body.
+  Eigen::Vector3d velocity_ned() const;
+  /// The covariance of the error [dp, dv (NED), dlambda_A, dtheta (earth frame), dlambda_g]
+  /// (nav_mekf_model.hpp): the error state's (kMekf) or the Euler covariance mapped to it (kEuler).
+  /// Defined at every attitude (the consistency tests' NEES).
+  Covariance error_covariance() const;
   std::optional<std::uint64_t> time_us() const { return last_time_us_; }
   const FullSetup& setup() const { return setup_; }
   const FullTuning& tuning() const { return tuning_; }
-  /// The EKF engine (tuning().engine == kEkf; throws std::logic_error otherwise).
+  /// The EKF engine (tuning().engine == kEkf; throws std::logic_error otherwise and with kMekf).
   const Engine& engine() const;
   /// The unscented engine (tuning().engine == kUkf; throws std::logic_error otherwise).
   const UnscentedEngine& unscented_engine() const;
-  /// What both engines share (x, P, the model, gates and counters).
+  /// The error-state engine (kMekf; throws std::logic_error otherwise).
+  const ErrorStateEngine& error_state_engine() const;
+  /// What both Euler engines share (x, P, the model, gates and counters); throws
+  /// std::logic_error with kMekf.
   const EngineCore<NavModel, kFullKinds>& core() const;
   const Eigen::Vector3d& mag_reference_ned() const { return m_ned_; }
 
@@ -187,8 +235,25 @@ class FullFilter {
   FullSetup setup_;
   FullTuning tuning_;
   Eigen::Vector3d m_ned_;
-  std::variant<Engine, UnscentedEngine> engine_;  // the one tuning.engine names
+  std::variant<Engine, UnscentedEngine> engine_;  // the one tuning.engine names (unused with kMekf)
   EngineCore<NavModel, kFullKinds>& mutable_core();
+  // kMekf: the error-state engine, the nominal and the Euler view of it.
+  std::optional<ErrorStateEngine> mekf_;
+  MeasurementStats heading_stats_{};  // mag_heading_only
+  Eigen::Vector3d p_nominal_{0.0, 0.0, 0.0};
+  Eigen::Vector3d v_nominal_{0.0, 0.0, 0.0};  // NED
+  Eigen::Vector3d acc_bias_nominal_{0.0, 0.0, 0.0};
+  Eigen::Quaterniond q_nominal_{1.0, 0.0, 0.0, 0.0};
+  Eigen::Vector3d gyro_bias_nominal_{0.0, 0.0, 0.0};
+  // The Euler view, computed when asked for (a 15 x 15 congruence: not after every step).
+  mutable State euler_state_{State::Zero()};
+  mutable Covariance euler_covariance_{Covariance::Identity()};
+  mutable bool view_stale_{true};
+  // kMekf: moves the error state into the nominal and zeroes it; the Euler view of the nominal.
+  void inject_error();
+  void refresh_euler_view() const;
+  NavModel::NoiseVector noise_psd() const;
+  void set_noise_psd(const NavModel::NoiseVector& psd);
   std::optional<std::uint64_t> last_time_us_;
   std::uint64_t initialisations_{0};
   std::array<int, 3> initial_position_counts_{};

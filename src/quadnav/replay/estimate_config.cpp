@@ -169,6 +169,11 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
     std::string form = t.ir_form == estimation::IrModelForm::kExact ? "exact" : "small_angle";
     f->read_choice("ir_form", form, {"exact", "small_angle"});
     t.ir_form = form == "exact" ? estimation::IrModelForm::kExact : estimation::IrModelForm::kSmallAngle;
+    std::string formulation = t.formulation == estimation::FullFormulation::kMekf ? "mekf" : "euler";
+    f->read_choice("formulation", formulation, {"euler", "mekf"});
+    t.formulation = formulation == "mekf" ? estimation::FullFormulation::kMekf : estimation::FullFormulation::kEuler;
+    f->read_bool("mag_heading_only", t.mag_heading_only);
+    f->read_double("mag_heading_var_rad2", t.mag_heading_var_rad2, Range::positive_variance());
     bool gate = t.mag_gate.enabled;
     f->read_bool("gate", gate);
     t.mag_gate.enabled = gate;
