@@ -387,6 +387,14 @@ TEST(FullFilter, UnscentedEngineMonteCarloNeesAndIrNisAreConsistent) {
   expect_full_monte_carlo_consistent(tuning);
 }
 
+// The error-state formulation on the same flights and thesis tuning: the Euler view it shows
+// (the nominal, the error covariance mapped to first order) passes the same test.
+TEST(FullFilter, ErrorStateMonteCarloNeesAndIrNisAreConsistentWithTheThesisTuning) {
+  FullTuning tuning;
+  tuning.formulation = FullFormulation::kMekf;
+  expect_full_monte_carlo_consistent(tuning);
+}
+
 TEST(FullFilter, BiasesConvergeWithTheReducedRandomWalkOfH7) {
   FullTuning tuning;
   tuning.gyro_bias_walk_var = Eigen::Vector3d(0.0008, 0.0008, 0.0003);  // H-7 Q(4:6)
