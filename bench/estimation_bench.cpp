@@ -85,6 +85,20 @@ void BM_FullFilterStepUnscented(benchmark::State& state) {
 }
 BENCHMARK(BM_FullFilterStepUnscented);
 
+// The same step on the error-state formulation of issue 15 (`full.formulation: mekf`: the
+// nominal state and quaternion outside the filter, its 15-state error inside, exact IR rays).
+void BM_FullFilterStepErrorState(benchmark::State& state) {
+  const Scene scene;
+  FullTuning tuning;
+  tuning.formulation = FullFormulation::kMekf;
+  FullFilter filter(scene.setup, tuning);
+  full_steps(state, filter, scene);
+  // Every update taken (not rejected as invalid): the step timed is the whole one.
+  state.counters["ir_x1_accepted_share"] =
+      static_cast<double>(filter.stats(kFullIrX1).accepted) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_FullFilterStepErrorState);
+
 void BM_FullFilterPredict(benchmark::State& state) {
   const Scene scene;
   FullFilter filter(scene.setup);
