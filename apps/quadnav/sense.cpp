@@ -43,12 +43,8 @@ bool same_room(const math::Room& a, const math::Room& b) {
 
 io::JsonObject sense_counts_json(const sensors::SenseCounts& c) {
   io::JsonObject o;
-  o.add("ticks", static_cast<unsigned long long>(c.ticks));
-  o.add("readings", static_cast<unsigned long long>(c.readings));
-  o.add("no_pose", static_cast<unsigned long long>(c.no_pose));
-  o.add("no_reading", static_cast<unsigned long long>(c.no_reading));
-  o.add("replaced", static_cast<unsigned long long>(c.replaced));
-  o.add("superseded", static_cast<unsigned long long>(c.superseded));
+  o.add("ticks", c.ticks).add("readings", c.readings).add("no_pose", c.no_pose).add("no_reading", c.no_reading);
+  o.add("replaced", c.replaced).add("superseded", c.superseded);
   return o;
 }
 
@@ -83,13 +79,7 @@ void add_sense(CLI::App& app, const GlobalOptions& global, Command& run) {
     run = [opt, &global] {
       check_summary_owner(opt->out, "sense");
       const bool have_setup = !opt->setup.empty();
-      sim::SensorSetup setup;
-      if (have_setup) {
-        setup = sim::load_sensor_setup(opt->setup);
-      } else {
-        const sim::Scenario defaults = sim::default_scenario();
-        setup = {std::nullopt, defaults.sensors, defaults.seed};
-      }
+      const sim::SensorSetup setup = have_setup ? sim::load_sensor_setup(opt->setup) : sim::default_sensor_setup();
       const records::ReferenceLog reference = records::read_reference_log(opt->reference);
       const records::SensorLog log = records::read_sensor_log(opt->log);
       const std::optional<records::LogMetadata> meta =
@@ -159,7 +149,7 @@ void add_sense(CLI::App& app, const GlobalOptions& global, Command& run) {
       summary.add("sensed_along", opt->reference);  // the first key names the command (summary_writer)
       summary.add("log", opt->log);
       summary.add("room_from", room_from);
-      summary.add("seed", static_cast<unsigned long long>(cfg.seed));
+      summary.add("seed", cfg.seed);
       summary.add("ir", per_sensor);
       writer.commit();
       records::write_metadata((dir / "meta.yaml").string(), result.meta);

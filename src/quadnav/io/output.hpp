@@ -97,6 +97,8 @@ class JsonObject {
   JsonObject& add(const std::string& key, double value);
   JsonObject& add(const std::string& key, long long value);
   JsonObject& add(const std::string& key, unsigned long long value);
+  /// std::uint64_t and std::size_t (unsigned long on LP64), the counters' type, without a cast.
+  JsonObject& add(const std::string& key, unsigned long value) { return add(key, static_cast<unsigned long long>(value)); }
   JsonObject& add(const std::string& key, int value) { return add(key, static_cast<long long>(value)); }
   JsonObject& add(const std::string& key, bool value);
   JsonObject& add(const std::string& key, const std::string& value);

@@ -498,10 +498,15 @@ void validate(const Scenario& s) {
 
 Scenario load_scenario(const std::string& path) { return parse(ConfigNode::load_file(path), path); }
 
+SensorSetup default_sensor_setup() {
+  const Scenario defaults = default_scenario();
+  return {std::nullopt, defaults.sensors, defaults.seed};
+}
+
 SensorSetup load_sensor_setup(const std::string& path) {
   const ConfigNode root = ConfigNode::load_file(path);
   const Scenario defaults = default_scenario();
-  SensorSetup s{std::nullopt, defaults.sensors, defaults.seed};
+  SensorSetup s = default_sensor_setup();
   root.read_uint64("seed", s.seed);
   if (const auto r = root.optional_child("room")) {
     s.room = defaults.room;

@@ -132,6 +132,8 @@ struct SensorSetup {
   sensors::SensorConfig sensors;   // its room: `room`, else default_scenario()'s
   std::uint64_t seed{1};
 };
+/// default_scenario()'s sensors and seed, no room of its own.
+SensorSetup default_sensor_setup();
 SensorSetup load_sensor_setup(const std::string& path);
 
 /// Checks the cross-field rules (rates, waypoints inside the room, initial state inside the room)
