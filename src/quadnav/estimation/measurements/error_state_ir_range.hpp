@@ -51,7 +51,7 @@ class ErrorStateIrRangeMeasurement {
     const Eigen::Vector3d p = p_nominal_ + x.template segment<3>(PositionIndex);
     const int k = math::wall_axis(wall_);
     const double dk = dir(k);
-    const double t = math::ray_distance_to_wall(room_, wall_, Eigen::Vector3d(p + arm), dir);
+    const double t = math::ray_distance_to_wall(room_, wall_, math::ir_origin_ned(p, R, offset_), dir);
     if (!(std::abs(dk) >= kMinDirectionComponent) || !(t > 0.0) || !std::isfinite(t)) return false;
     h(0) = t;
     H.setZero();
