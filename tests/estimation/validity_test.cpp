@@ -10,6 +10,9 @@
 namespace quadnav::estimation {
 namespace {
 
+// "no value" for a row's RMSE or NEES (the NAN macro is a float: -Wdouble-promotion)
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
 constexpr std::uint64_t kSecond = 1'000'000;
 
 GroupView good_view() {
@@ -199,7 +202,7 @@ TEST(Verdict, AGroupInvalidForAWhileDegradesAtTheEndInvalidates) {
   {
     VerdictBuilder b = builder();
     for (std::uint64_t t = 0; t <= 20 * kSecond; t += kSecond / 100) {
-      b.add_row(t, {!(t > 5 * kSecond && t < 7 * kSecond), true}, NAN, 0, {NAN});
+      b.add_row(t, {!(t > 5 * kSecond && t < 7 * kSecond), true}, kNan, 0, {kNan});
     }
     const auto r = b.finish();
     EXPECT_EQ(r.verdict, Verdict::kDegraded);
@@ -208,13 +211,13 @@ TEST(Verdict, AGroupInvalidForAWhileDegradesAtTheEndInvalidates) {
   }
   {
     VerdictBuilder b = builder();
-    for (std::uint64_t t = 0; t <= 20 * kSecond; t += kSecond / 100) b.add_row(t, {t < 19 * kSecond, true}, NAN, 0, {NAN});
+    for (std::uint64_t t = 0; t <= 20 * kSecond; t += kSecond / 100) b.add_row(t, {t < 19 * kSecond, true}, kNan, 0, {kNan});
     EXPECT_EQ(b.finish().verdict, Verdict::kInvalid);
   }
   {
     VerdictBuilder b = builder();  // invalid for 15 s of 20, valid again at the end
     for (std::uint64_t t = 0; t <= 20 * kSecond; t += kSecond / 100) {
-      b.add_row(t, {!(t > 2 * kSecond && t < 17 * kSecond), true}, NAN, 0, {NAN});
+      b.add_row(t, {!(t > 2 * kSecond && t < 17 * kSecond), true}, kNan, 0, {kNan});
     }
     EXPECT_EQ(b.finish().verdict, Verdict::kInvalid);
   }
@@ -240,7 +243,7 @@ TEST(Verdict, NeesBeyondItsBoundLongerThanTheWindowDegrades) {
 
 TEST(Verdict, NisAboveItsBoundForMostOfTheRunInvalidates) {
   VerdictBuilder b = builder();
-  for (std::uint64_t t = 0; t <= 20 * kSecond; t += kSecond / 50) b.add_row(t, {true, true}, NAN, 0, {25.0});
+  for (std::uint64_t t = 0; t <= 20 * kSecond; t += kSecond / 50) b.add_row(t, {true, true}, kNan, 0, {25.0});
   const auto r = b.finish();
   EXPECT_EQ(r.verdict, Verdict::kInvalid);
   EXPECT_NE(r.line().find("NIS ir"), std::string::npos) << r.line();
@@ -248,7 +251,7 @@ TEST(Verdict, NisAboveItsBoundForMostOfTheRunInvalidates) {
 
 TEST(Verdict, EventsOfTheFaultHandlingDegradeAndAreListedInTimeOrder) {
   VerdictBuilder b = builder();
-  for (std::uint64_t t = 0; t <= 10 * kSecond; t += kSecond / 10) b.add_row(t, {true, true}, NAN, 0, {NAN});
+  for (std::uint64_t t = 0; t <= 10 * kSecond; t += kSecond / 10) b.add_row(t, {true, true}, kNan, 0, {kNan});
   b.add_event({7.0, "supervisor_reset", "ir_nis"});
   b.add_event({3.0, "fusion_timeout_reset", "x"});
   const auto r = b.finish();
