@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/core.h>
@@ -106,6 +107,11 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
             fmt::print("mean NEES {:.2f} ({} states; 95 % bounds for a consistent filter [{:.2f}, {:.2f}])\n", s.mean_nees,
                        s.nees_dof, s.nees_bounds.lower, s.nees_bounds.upper);
           }
+          for (const auto& [name, c] : {std::pair{"attitude", &s.attitude_consistency}, std::pair{"position", &s.position_consistency}}) {
+            if (c->rows == 0) continue;
+            fmt::print("{} NEES (3 dof): mean {:.2f}, {:.1f} % of {} scored rows inside the 99 % bound of a row\n", name,
+                       c->mean_nees, 100.0 * c->inside_99, c->rows);
+          }
         }
         for (const auto& k : s.measurements) {
           if (k.accepted + k.rejected + k.invalid + k.ambiguous == 0) continue;
@@ -114,7 +120,8 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
           fmt::print("  mean NIS {:.2f} (dof {}, 95 % [{:.2f}, {:.2f}])\n", k.mean_nis, k.dof, k.nis_bounds.lower,
                      k.nis_bounds.upper);
         }
-        fmt::print("wrote {0}/estimate.csv {0}/summary.json\n", opt->out);
+        fmt::print("wrote {0}/estimate.csv {0}/summary.json{1}\n", opt->out,
+                   result.error_rows.empty() ? std::string() : " " + opt->out + "/errors.csv");
       }
       // The verdict is the last line (with -q, summary.json and --strict's exit code carry it).
       if (!global.quiet) fmt::print("{}\n", result.summary.verdict.line());

@@ -54,18 +54,6 @@ AhrsSetup inclined_setup() {
   return s;
 }
 
-// Earth-frame error of the BROAD metric: heading and inclination [rad].
-struct AttitudeError {
-  double heading{0}, inclination{0};
-};
-AttitudeError attitude_error(const Eigen::Vector3d& euler_est, const Eigen::Quaterniond& q_true) {
-  const Eigen::Quaterniond e = math::quat_from_euler(euler_est) * q_true.conjugate();
-  AttitudeError out;
-  out.heading = 2.0 * std::atan(std::abs(e.z() / e.w()));
-  out.inclination = 2.0 * std::acos(std::min(1.0, std::sqrt(e.w() * e.w() + e.z() * e.z())));
-  return out;
-}
-
 struct Motion {
   std::function<Eigen::Vector3d(double)> rate_body;   // true body rate [rad/s]
   std::function<Eigen::Vector3d(double)> acc_ned;     // true acceleration [m/s^2]
@@ -123,11 +111,13 @@ RunResult run(const Motion& m, const AhrsSetup& setup, const AhrsTuning& tuning,
     filter.update_mag(mag);
     filter.update_rest(gyro, acc);
     if (t < score_from_s) continue;
-    const AttitudeError e = attitude_error(filter.state().segment<3>(kAhrsPhi), q);
-    si += e.inclination * e.inclination;
-    sh += e.heading * e.heading;
-    out.inclination_max = std::max(out.inclination_max, e.inclination);
-    out.heading_max = std::max(out.heading_max, e.heading);
+    // The BROAD metric's split of the earth-frame error.
+    const math::EarthAttitudeError e =
+        math::attitude_error_earth(math::quat_from_euler(Eigen::Vector3d(filter.state().segment<3>(kAhrsPhi))), q);
+    si += e.inclination_rad * e.inclination_rad;
+    sh += e.heading_rad * e.heading_rad;
+    out.inclination_max = std::max(out.inclination_max, e.inclination_rad);
+    out.heading_max = std::max(out.heading_max, e.heading_rad);
     ++n;
   }
   out.inclination_rms = std::sqrt(si / n);

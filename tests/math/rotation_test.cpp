@@ -101,5 +101,25 @@ TEST(Rotation, WrapPi) {
   }
 }
 
+
+TEST(AttitudeErrorEarth, SplitsAYawFromATilt) {
+  // The BROAD metric: a pure heading error is all heading, a pure tilt all inclination, and the
+  // total is the whole angle whatever the reference attitude.
+  const Eigen::Quaterniond ref = quat_from_euler(Eigen::Vector3d(0.3, -0.2, 1.1));
+  const Eigen::Quaterniond yawed = Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitZ())) * ref;
+  const EarthAttitudeError y = attitude_error_earth(yawed, ref);
+  EXPECT_NEAR(y.total_rad, 0.2, 1e-12);
+  EXPECT_NEAR(y.heading_rad, 0.2, 1e-12);
+  EXPECT_NEAR(y.inclination_rad, 0.0, 1e-7);  // acos near 1: sqrt of the rounding
+  const Eigen::Quaterniond tilted =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d(1, 1, 0).normalized())) * ref;
+  const EarthAttitudeError t = attitude_error_earth(tilted, ref);
+  EXPECT_NEAR(t.total_rad, 0.1, 1e-12);
+  EXPECT_NEAR(t.heading_rad, 0.0, 1e-12);
+  EXPECT_NEAR(t.inclination_rad, 0.1, 1e-12);
+  // q and -q are one attitude.
+  EXPECT_NEAR(attitude_error_earth(Eigen::Quaterniond(-tilted.coeffs()), ref).total_rad, 0.1, 1e-12);
+}
+
 }  // namespace
 }  // namespace quadnav::math

@@ -114,7 +114,8 @@ TEST(EstimateCsv, SchemaPlacesEveryGroupAndTheRowFillsIt) {
   const std::vector<std::string> want = {"t_s",          "x_m",          "phi_rad",      "sigma_x_m",
                                          "sigma_phi_rad", "nis_mag",     "nis_ir_x1",    "innov_mag_x",
                                          "innov_mag_y",  "innov_mag_z",  "innov_ir_x1",  "innov_var_mag_x",
-                                         "innov_var_mag_y", "innov_var_mag_z", "innov_var_ir_x1"};
+                                         "innov_var_mag_y", "innov_var_mag_z", "innov_var_ir_x1", "status_mag",
+                                         "status_ir_x1"};
   EXPECT_EQ(c, want);
   EXPECT_EQ(s.width(), want.size());
   EstimateRow row(s);
@@ -127,6 +128,9 @@ TEST(EstimateCsv, SchemaPlacesEveryGroupAndTheRowFillsIt) {
   EXPECT_EQ(row.cells()[10], 0.3);
   EXPECT_EQ(row.cells()[14], 0.04);
   EXPECT_TRUE(std::isnan(row.cells()[5]));  // the magnetometer did not update
+  row.set_status(1, MeasurementStatus::kRejectedByGate);
+  EXPECT_EQ(row.cells()[16], 2.0);          // status_ir_x1: the file's code of a gate rejection
+  EXPECT_TRUE(std::isnan(row.cells()[15]));  // status_mag: no sample
   EXPECT_THROW(row.set_measurement(0, 1.0, Eigen::VectorXd::Zero(1), Eigen::VectorXd::Zero(1)), std::logic_error);
 }
 

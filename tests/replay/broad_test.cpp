@@ -108,9 +108,8 @@ constexpr RealTrial kRealTrials[] = {{"broad", "07_undisturbed_fast_rotation_B",
                                      {"broad-ranges", "16_undisturbed_fast_translation_B", 0.74}};
 
 struct AttitudeScore {
-  double total_rmse_rad{0.0};      // run_estimate's BROAD total
-  double own_total_rmse_rad{0.0};  // the same from this file's run
-  double inside_99{0.0};           // fraction of the scored rows with NEES < chi2inv(0.99, 3)
+  double total_rmse_rad{0.0};  // run_estimate's BROAD total
+  double inside_99{0.0};       // share of the scored rows with NEES <= chi2inv(0.99, 3) (summary.json's)
   double mean_nees{0.0};
   std::uint64_t rows{0};
 };
@@ -119,60 +118,22 @@ AttitudeScore score_real_trial(const RealTrial& t, const EstimateConfig& cfg) {
   const std::string stem = std::string(QUADNAV_DATA_DIR) + "/" + t.folder + "/" + t.name;
   const SensorLog log = read_sensor_log(stem + ".sensors.csv");
   const ReferenceLog ref = read_reference_log(stem + ".reference.csv");
+  const EstimateRun run = run_estimate(log, cfg, &ref);
+  const EstimateSummary& s = run.summary;
+  // estimate.csv's status_<kind> places each sample the summary counts: here the real-data checks'
+  // refusals (the magnetometer's norm, dip and recovery tests), which have no NIS.
+  for (std::size_t k = 0; k < run.schema.kinds.size(); ++k) {
+    std::uint64_t by_check = 0;
+    for (const auto& row : run.rows) {
+      by_check += row[run.schema.status_offset() + k] == static_cast<double>(records::MeasurementStatus::kRejectedByCheck) ? 1 : 0;
+    }
+    EXPECT_EQ(by_check, s.measurements[k].rejected_by_check) << t.name << " " << run.schema.kinds[k].name;
+  }
   AttitudeScore out;
-  out.total_rmse_rad = run_estimate(log, cfg, &ref).summary.attitude_total_rmse_rad;
-
-  // The init window (replay/estimate.cpp, collect_init and reference_from_still).
-  const std::uint64_t end = log.rows.front().time_us + math::to_microseconds(cfg.init_window_s);
-  estimation::StillWindow still;
-  Eigen::Vector3d gyro = Eigen::Vector3d::Zero();
-  double mag_norm = 0.0;
-  int n_gyro = 0;
-  std::size_t k = 0;
-  std::uint64_t t0 = 0;
-  for (; k < log.rows.size() && log.rows[k].time_us <= end; ++k) {
-    const records::SensorSample& r = log.rows[k];
-    still.add_acc(*r.acc_m_s2);
-    still.add_unit_mag(r.mag->normalized());
-    mag_norm += r.mag->norm();
-    gyro += *r.gyro_rad_s;
-    ++n_gyro;
-    t0 = r.time_us;
-  }
-  estimation::AhrsSetup setup = cfg.ahrs_setup;
-  const Eigen::Vector2d rp = estimation::roll_pitch_from_accel(still.mean_acc());
-  const Eigen::Vector3d level = math::dcm_from_euler(rp(0), rp(1), 0.0) * still.mean_mag().normalized();
-  const double inclination = std::atan2(level.z(), std::hypot(level.x(), level.y()));
-  setup.mag_reference_ned = Eigen::Vector3d(std::cos(inclination), 0.0, std::sin(inclination));
-  setup.mag_reference_norm = mag_norm / still.mag_samples();
-  estimation::AhrsFilter filter(setup, cfg.ahrs_tuning);
-  filter.initialise_from_samples(t0, still.mean_acc(), still.mean_mag(), still.acc_samples(),
-                                 Eigen::Vector3d(gyro / n_gyro));
-  estimation::AhrsRunner runner(filter, cfg.gyro_hold, estimation::ValidityConfig{}, cfg.faults.mag_fusion_timeout_s);
-  for (std::size_t i = 0; i < k; ++i) runner.hold(log.rows[i]);
-
-  const double bound = math::chi2_quantile(0.99, 3);
-  records::EstimateRow row(runner.schema());
-  double sq = 0.0, nees_sum = 0.0;
-  std::uint64_t inside = 0;
-  for (; k < log.rows.size(); ++k) {
-    if (!runner.step(log.rows[k], row)) continue;
-    const records::ReferenceRow* r = ref.at(log.rows[k].time_us);
-    if (r == nullptr || !r->q_ned_body || (r->moving && !*r->moving)) continue;
-    const Eigen::Quaterniond q = filter.attitude();
-    // The BROAD total error, and the earth-frame rotation error R_ref = Exp(e) R (mekf_model.hpp).
-    const double w = std::min(1.0, std::abs((q * r->q_ned_body->conjugate()).w()));
-    sq += std::pow(2.0 * std::acos(w), 2);
-    const Eigen::Vector3d e = estimation::vector_from_quaternion(*r->q_ned_body * q.conjugate());
-    const double nees = math::nees(e, filter.attitude_error_covariance());
-    nees_sum += nees;
-    inside += nees < bound ? 1 : 0;
-    ++out.rows;
-  }
-  const double n = static_cast<double>(out.rows);
-  out.own_total_rmse_rad = std::sqrt(sq / n);
-  out.inside_99 = static_cast<double>(inside) / n;
-  out.mean_nees = nees_sum / n;
+  out.total_rmse_rad = s.attitude_total_rmse_rad;
+  out.inside_99 = s.attitude_consistency.inside_99;
+  out.mean_nees = s.attitude_consistency.mean_nees;
+  out.rows = s.attitude_consistency.rows;
   return out;
 }
 
@@ -197,7 +158,6 @@ std::vector<AttitudeScore> table(const EstimateConfig& cfg, const std::string& l
                 "mean NEES %.2f | rows %llu\n",
                 label.c_str(), t.name, s.total_rmse_rad / kDeg, t.vqf_total_deg, 1.25 * t.vqf_total_deg,
                 100.0 * s.inside_99, s.mean_nees, static_cast<unsigned long long>(s.rows));
-    EXPECT_NEAR(s.own_total_rmse_rad, s.total_rmse_rad, 1e-9 * s.total_rmse_rad) << t.name << ": not run_estimate's run";
     mean_deg += s.total_rmse_rad / kDeg / 4.0;
     scores.push_back(s);
   }
@@ -228,8 +188,7 @@ TEST(BroadReal, ErrorStateAhrsIsAheadOfVqfWithAnHonestSigmaOnTheFourTrials) {
   EXPECT_LE(mean_deg, 1.81);  // item 3: 10 % below VQF's mean
 }
 
-// The table of any config (tools/broad_ahrs_table.py sets QUADNAV_AHRS_CONFIG); asserts nothing
-// beyond the two runs being one.
+// The table of any config (tools/broad_ahrs_table.py sets QUADNAV_AHRS_CONFIG); asserts nothing.
 TEST(BroadReal, TableOfTheConfigInTheEnvironment) {
   const char* path = std::getenv("QUADNAV_AHRS_CONFIG");
   if (path == nullptr) GTEST_SKIP() << "QUADNAV_AHRS_CONFIG not set";

@@ -3,10 +3,14 @@
 
 #include "quadnav/replay/estimate.hpp"
 
+#include <cmath>
 #include <filesystem>
 
 #include <gtest/gtest.h>
 
+#include "quadnav/estimation/so3.hpp"
+#include "quadnav/math/rotation.hpp"
+#include "quadnav/math/statistics.hpp"
 #include "quadnav/sim/flight.hpp"
 #include "quadnav/sim/scenario.hpp"
 
@@ -64,6 +68,55 @@ TEST(Estimate, SameInputSameEstimate) {
       const double x = a.rows[i][j], y = b.rows[i][j];
       EXPECT_TRUE((std::isnan(x) && std::isnan(y)) || x == y) << i << "," << j;
     }
+  }
+}
+
+
+TEST(Estimate, ErrorRowsAndConsistencyAreTheScoredRowsOwn) {
+  // errors.csv has one row per scored row; its attitude NEES, the share inside one row's 99 % bound
+  // and the mean are those of the filter as the step left it (the observer's own computation from the
+  // runner), and the statuses of estimate.csv count what the summary's counters count.
+  const Flown f = fly_default(5, 20.0);
+  EstimateConfig cfg;
+  cfg.init_window_s = 1.0;
+  std::vector<double> own;  // NEES of the attitude at each step that has a reference row
+  const auto observe = [&](const records::SensorSample* r, const estimation::FilterRunner& runner) {
+    if (r == nullptr) return;
+    const records::ReferenceRow* ref = f.truth.at(r->time_us);
+    if (ref == nullptr || !ref->q_ned_body) return;
+    const Eigen::Vector3d e = estimation::vector_from_quaternion(*ref->q_ned_body * runner.attitude().conjugate());
+    own.push_back(math::nees(e, runner.attitude_error_covariance()));
+  };
+  const EstimateRun run = run_estimate(f.log, cfg, &f.truth, observe);
+  const EstimateSummary& s = run.summary;
+  ASSERT_EQ(run.error_rows.size(), s.scored_rows);
+  ASSERT_EQ(own.size(), s.scored_rows);  // the default score_after_s is 0: every step is scored
+  ASSERT_EQ(s.attitude_consistency.rows, s.scored_rows);
+  ASSERT_EQ(s.position_consistency.rows, s.scored_rows);
+  const records::ErrorSchema& es = run.error_schema;
+  EXPECT_EQ(es.columns()[es.nees_offset()], "nees_attitude");
+  double sum = 0.0;
+  std::uint64_t inside = 0;
+  for (std::size_t i = 0; i < own.size(); ++i) {
+    EXPECT_NEAR(run.error_rows[i][es.nees_offset()], own[i], 1e-12 * (1.0 + own[i])) << i;
+    sum += own[i];
+    inside += own[i] <= math::chi2_quantile(0.99, 3) ? 1 : 0;
+    EXPECT_GE(run.error_rows[i][es.attitude_offset()], run.error_rows[i][es.attitude_offset() + 2]);  // total >= inclination
+  }
+  EXPECT_NEAR(s.attitude_consistency.mean_nees, sum / static_cast<double>(own.size()), 1e-9);
+  EXPECT_DOUBLE_EQ(s.attitude_consistency.inside_99, static_cast<double>(inside) / static_cast<double>(own.size()));
+  EXPECT_GT(s.position_consistency.inside_99, 0.5);  // a working filter on its own model's data
+
+  // status_<kind>: 1 accepted, 2 rejected by the gate ... per row, summing to the counters.
+  for (std::size_t k = 0; k < run.schema.kinds.size(); ++k) {
+    std::uint64_t accepted = 0, gated = 0;
+    for (const auto& row : run.rows) {
+      const double c = row[run.schema.status_offset() + k];
+      accepted += c == static_cast<double>(records::MeasurementStatus::kAccepted) ? 1 : 0;
+      gated += c == static_cast<double>(records::MeasurementStatus::kRejectedByGate) ? 1 : 0;
+    }
+    EXPECT_EQ(accepted, s.measurements[k].accepted) << run.schema.kinds[k].name;
+    EXPECT_EQ(gated, s.measurements[k].rejected) << run.schema.kinds[k].name;
   }
 }
 

@@ -15,9 +15,23 @@ const std::vector<std::string> kAhrsStateNames = {"phi_rad",           "theta_ra
                                                   "gyro_bias_x_rad_s", "gyro_bias_y_rad_s", "gyro_bias_z_rad_s"};
 const std::vector<std::string> kAxes = {"x", "y", "z"};
 
-// Kind k of the row from an update's result: its NIS, and where the update got as far as the
-// innovation, y and diag(S).
+// What the summary's counters call the update's outcome (MeasurementLedger; the real-data checks
+// of the AHRS refuse a sample before the gate and leave its NIS empty).
+records::MeasurementStatus status_of(const UpdateResult& u) {
+  switch (u.status) {
+    case UpdateStatus::kAccepted: return records::MeasurementStatus::kAccepted;
+    case UpdateStatus::kRejected:
+      return std::isfinite(u.nis) ? records::MeasurementStatus::kRejectedByGate : records::MeasurementStatus::kRejectedByCheck;
+    case UpdateStatus::kInvalid: return records::MeasurementStatus::kInvalid;
+    case UpdateStatus::kAmbiguous: return records::MeasurementStatus::kAmbiguous;
+  }
+  return records::MeasurementStatus::kInvalid;
+}
+
+// Kind k of the row from an update's result: its status, its NIS, and where the update got as far
+// as the innovation, y and diag(S).
 void put(records::EstimateRow& row, std::size_t kind, const UpdateResult& u) {
+  row.set_status(kind, status_of(u));
   const auto dim = static_cast<Eigen::Index>(row.schema().kinds[kind].dim());
   if (u.innovation.size() == dim && u.innovation_variance.size() == dim) {
     row.set_measurement(kind, u.nis, u.innovation, u.innovation_variance);
@@ -137,7 +151,7 @@ const records::EstimateSchema& full_filter_schema() {
 }
 
 FullRunner::FullRunner(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir)
-    : filter_(filter), stepper_(filter, faults, ir) {}
+    : filter_(filter), stepper_(filter, faults, ir), ir_(ir), ir_min_m_(faults.ir_min_m), ir_max_m_(faults.ir_max_m) {}
 
 const records::EstimateSchema& FullRunner::schema() const { return full_filter_schema(); }
 
@@ -157,6 +171,14 @@ bool FullRunner::step(const records::SensorSample& sample, records::EstimateRow&
   row.start(sample.time_us);
   for (std::size_t k = 0; k < r.updates.size(); ++k) {
     if (r.updates[k]) put(row, k, *r.updates[k]);
+  }
+  // A range of a used sensor outside the plausibility range, which the stepper does not apply (faults'
+  // ir_out_of_range): refused by a check, not absent.
+  for (int i = 0; i < math::kIrSensorCount; ++i) {
+    const std::optional<double>& z = sample.ir_m[static_cast<std::size_t>(i)];
+    if (z && ((ir_ >> i) & 1u) && !(*z >= ir_min_m_ && *z <= ir_max_m_)) {
+      row.set_status(static_cast<std::size_t>(ir_kind(i)), records::MeasurementStatus::kRejectedByCheck);
+    }
   }
   row.set_state(filter_.state(), filter_.covariance());
   last_validity_ = r.validity;

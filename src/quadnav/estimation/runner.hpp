@@ -68,6 +68,10 @@ class FilterRunner {
   virtual bool step(const records::SensorSample& sample, records::EstimateRow& row) = 0;
   virtual Eigen::VectorXd state() const = 0;
   virtual Eigen::MatrixXd covariance() const = 0;
+  /// The attitude q_ned_body and the covariance of its earth-frame error dtheta, R_true = Exp(dtheta) R
+  /// (defined at every attitude, unlike the Euler block of covariance(); the attitude NEES).
+  virtual Eigen::Quaterniond attitude() const = 0;
+  virtual Eigen::Matrix3d attitude_error_covariance() const = 0;
   /// Per measurement kind, in the schema's kind order.
   virtual std::vector<KindReport> kinds() const = 0;
   /// Fault counts (IMU guard, IR plausibility, samples back in time, supervisor resets).
@@ -93,6 +97,8 @@ class AhrsRunner final : public FilterRunner {
   bool step(const records::SensorSample& sample, records::EstimateRow& row) override;
   Eigen::VectorXd state() const override { return filter_.state(); }
   Eigen::MatrixXd covariance() const override { return filter_.covariance(); }
+  Eigen::Quaterniond attitude() const override { return filter_.attitude(); }
+  Eigen::Matrix3d attitude_error_covariance() const override { return filter_.attitude_error_covariance(); }
   std::vector<KindReport> kinds() const override;
   FaultSummary faults() const override;
   std::vector<RunEvent> events() const override;
@@ -124,6 +130,10 @@ class FullRunner final : public FilterRunner {
   bool step(const records::SensorSample& sample, records::EstimateRow& row) override;
   Eigen::VectorXd state() const override { return filter_.state(); }
   Eigen::MatrixXd covariance() const override { return filter_.covariance(); }
+  Eigen::Quaterniond attitude() const override { return filter_.attitude(); }
+  Eigen::Matrix3d attitude_error_covariance() const override {
+    return filter_.error_covariance().block<3, 3>(kNavPhi, kNavPhi);
+  }
   std::vector<KindReport> kinds() const override;
   FaultSummary faults() const override { return stepper_.faults(); }
   std::vector<RunEvent> events() const override { return stepper_.events(); }
@@ -136,6 +146,8 @@ class FullRunner final : public FilterRunner {
  private:
   FullFilter& filter_;
   FullStepper stepper_;
+  IrMask ir_;  // the ranges the filter uses (a masked-off sensor's readings are not refused: unused)
+  double ir_min_m_, ir_max_m_;  // the stepper's plausibility range (FaultHandlingConfig)
   std::optional<ResetEvent> last_reset_;
   Validity last_validity_{};
 };

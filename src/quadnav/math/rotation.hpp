@@ -5,6 +5,7 @@
 // vectors (6-22), (6-29). Every function is templated on the scalar so that the
 // estimation models can differentiate through it.
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -185,6 +186,24 @@ Eigen::Matrix<T, 4, 1> quat_derivative(const Eigen::Quaternion<T>& q, const Vec3
   d << T(0.5) * (-x * p - y * qq - z * r), T(0.5) * (w * p + y * r - z * qq),
       T(0.5) * (w * qq + z * p - x * r), T(0.5) * (w * r + x * qq - y * p);
   return d;
+}
+
+/// The attitude error of the BROAD benchmark (Laidig, Caruso, Cereatti, Seel 2021; the metric of
+/// ../shared/data/broad/README.md): the error quaternion in the earth frame e = q_est q_ref^-1, its
+/// whole angle, its heading part (the rotation about the vertical, e's z and w) and its inclination
+/// part (the rest). Angles in [0, pi] [rad].
+struct EarthAttitudeError {
+  double total_rad{0.0};
+  double heading_rad{0.0};
+  double inclination_rad{0.0};
+};
+inline EarthAttitudeError attitude_error_earth(const Eigen::Quaterniond& q_est, const Eigen::Quaterniond& q_ref) {
+  const Eigen::Quaterniond e = q_est * q_ref.conjugate();
+  EarthAttitudeError out;
+  out.total_rad = 2.0 * std::acos(std::min(1.0, std::abs(e.w())));
+  out.heading_rad = 2.0 * std::atan(std::abs(e.z() / e.w()));
+  out.inclination_rad = 2.0 * std::acos(std::min(1.0, std::sqrt(e.w() * e.w() + e.z() * e.z())));
+  return out;
 }
 
 }  // namespace quadnav::math

@@ -24,6 +24,17 @@ std::vector<std::string> EstimateSchema::columns() const {
     }
   }
   for (const auto& g : validity) c.push_back(g + "_valid");
+  for (const auto& k : kinds) c.push_back("status_" + k.name);
+  return c;
+}
+
+std::vector<std::string> ErrorSchema::columns() const {
+  std::vector<std::string> c{"t_s"};
+  for (const auto& s : states) c.push_back("e_" + s);
+  for (const char* a : {"attitude_total_rad", "attitude_heading_rad", "attitude_inclination_rad", "nees_attitude",
+                        "nees_position", "nees", "nees_dof"}) {
+    c.push_back(a);
+  }
   return c;
 }
 
@@ -63,6 +74,10 @@ void EstimateRow::set_nis(std::size_t kind, double nis) { cells_[schema_->nis_of
 
 void EstimateRow::set_valid(std::size_t group, bool valid) {
   cells_[schema_->validity_offset() + group] = valid ? 1.0 : 0.0;
+}
+
+void EstimateRow::set_status(std::size_t kind, MeasurementStatus status) {
+  cells_[schema_->status_offset() + kind] = static_cast<double>(static_cast<int>(status));
 }
 
 void EstimateRow::set_measurement(std::size_t kind, double nis, const Eigen::VectorXd& y, const Eigen::VectorXd& s_diag) {

@@ -5,8 +5,11 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <optional>
+#include <utility>
 
 #include "quadnav/estimation/initialisation.hpp"
+#include "quadnav/estimation/so3.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
@@ -88,14 +91,33 @@ struct Scorer {
     sq[static_cast<std::size_t>(i)] += e * e;
     ++n[static_cast<std::size_t>(i)];
   }
-  void add_attitude(const Eigen::Quaterniond& est, const Eigen::Quaterniond& ref) {
-    const Eigen::Quaterniond e = est * ref.conjugate();  // earth-frame error (BROAD metric)
-    const double w = std::min(1.0, std::abs(e.w()));
-    q_total += std::pow(2.0 * std::acos(w), 2);
-    q_heading += std::pow(2.0 * std::atan(std::abs(e.z() / e.w())), 2);
-    q_incl += std::pow(2.0 * std::acos(std::min(1.0, std::sqrt(e.w() * e.w() + e.z() * e.z()))), 2);
+  void add_attitude(const math::EarthAttitudeError& e) {
+    q_total += e.total_rad * e.total_rad;
+    q_heading += e.heading_rad * e.heading_rad;
+    q_incl += e.inclination_rad * e.inclination_rad;
     ++q_n;
   }
+  // One row's NEES of a 3-dof group against the 99 % bound of one row.
+  struct Consistency {
+    double sum{0};
+    std::uint64_t n{0}, inside{0};
+    void add(double nees) {
+      sum += nees;
+      ++n;
+      if (nees <= kBound99) ++inside;
+    }
+    EstimateSummary::Consistency summary() const {
+      EstimateSummary::Consistency c;
+      c.rows = n;
+      if (n) {
+        c.mean_nees = sum / static_cast<double>(n);
+        c.inside_99 = static_cast<double>(inside) / static_cast<double>(n);
+      }
+      return c;
+    }
+    static inline const double kBound99 = math::chi2_quantile(0.99, 3);
+  };
+  Consistency attitude, position;
   /// The RMS over the group's three components from `first` times sqrt(per): per 3 gives the RMS
   /// of the 3-D error norm, per 1 the RMS over the components (NaN if it was never scored).
   double group_rmse(int first, double per) const {
@@ -197,6 +219,7 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
                                                       config.faults.mag_fusion_timeout_s);
   }
   run.schema = runner->schema();
+  run.error_schema.states = run.schema.states;
   const auto n_states = static_cast<Eigen::Index>(run.schema.states.size());
   for (std::size_t k = 0; k < init.next_row; ++k) runner->hold(log.rows[k]);
   if (observe) observe(nullptr, *runner);
@@ -250,17 +273,34 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
         score.add(g.first + i, e(g.first + i));
       }
     }
-    // The BROAD attitude metric wherever the reference has an attitude.
-    for (const estimation::StateGroup& g : runner->groups()) {
-      if (g.quantity == estimation::Quantity::kEuler && ref->q_ned_body) {
-        score.add_attitude(math::quat_from_euler(Eigen::Vector3d(x.segment<3>(g.first))), *ref->q_ned_body);
-      }
+    std::vector<double> error_row{math::to_seconds(r.time_us)};
+    error_row.resize(run.error_schema.width(), kNaN);
+    for (Eigen::Index i = 0; i < n_states; ++i) error_row[1 + static_cast<std::size_t>(i)] = e(i);
+    // The BROAD attitude metric and the attitude NEES wherever the reference has an attitude: the
+    // earth-frame error R_ref = Exp(dtheta) R and its covariance, defined at any tilt.
+    if (ref->q_ned_body) {
+      const Eigen::Quaterniond q = runner->attitude();
+      const math::EarthAttitudeError ae = math::attitude_error_earth(q, *ref->q_ned_body);
+      score.add_attitude(ae);
+      error_row[run.error_schema.attitude_offset()] = ae.total_rad;
+      error_row[run.error_schema.attitude_offset() + 1] = ae.heading_rad;
+      error_row[run.error_schema.attitude_offset() + 2] = ae.inclination_rad;
+      const Eigen::Vector3d dtheta = estimation::vector_from_quaternion(*ref->q_ned_body * q.conjugate());
+      const double nees = math::nees(dtheta, runner->attitude_error_covariance());
+      score.attitude.add(nees);
+      error_row[run.error_schema.nees_offset()] = nees;
     }
     // NEES over the states the reference has.
     std::vector<Eigen::Index> have;
     for (Eigen::Index i = 0; i < e.size(); ++i) if (!std::isnan(e(i))) have.push_back(i);
+    const Eigen::MatrixXd P = runner->covariance();
+    for (const estimation::StateGroup& g : runner->groups()) {
+      if (g.quantity != estimation::Quantity::kPosition || std::isnan(e(g.first))) continue;
+      const double nees = math::nees(Eigen::Vector3d(e.segment<3>(g.first)), Eigen::Matrix3d(P.block<3, 3>(g.first, g.first)));
+      score.position.add(nees);
+      error_row[run.error_schema.nees_offset() + 1] = nees;
+    }
     if (!have.empty()) {
-      const Eigen::MatrixXd P = runner->covariance();
       Eigen::VectorXd es(static_cast<Eigen::Index>(have.size()));
       Eigen::MatrixXd Ps(es.size(), es.size());
       for (std::size_t a = 0; a < have.size(); ++a) {
@@ -272,7 +312,10 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
       score.nees_sum += row_nees;
       ++score.nees_n;
       score.nees_dof = row_nees_dof;
+      error_row[run.error_schema.nees_offset() + 2] = row_nees;
+      error_row[run.error_schema.nees_offset() + 3] = row_nees_dof;
     }
+    run.error_rows.push_back(std::move(error_row));
     add_verdict_row();
   }
 
@@ -316,6 +359,8 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   } else {
     s.mean_nees = kNaN;
   }
+  s.attitude_consistency = score.attitude.summary();
+  s.position_consistency = score.position.summary();
   for (const estimation::KindReport& k : runner->kinds()) {
     KindStats ks;
     ks.name = k.name;
@@ -363,6 +408,15 @@ io::JsonObject EstimateSummary::json() const {
   io::JsonObject nees;
   nees.add("mean", mean_nees).add("dof", nees_dof).add("lower_95", nees_bounds.lower).add("upper_95", nees_bounds.upper);
   j.add("nees", nees);
+  // The attitude and position on their own: how often their 3-dof NEES is inside one row's 99 % bound.
+  io::JsonObject consistency;
+  for (const auto& [name, c] : {std::pair{"attitude", &attitude_consistency}, std::pair{"position", &position_consistency}}) {
+    if (c->rows == 0) continue;
+    io::JsonObject o;
+    o.add("rows", c->rows).add("mean_nees", c->mean_nees).add("inside_99", c->inside_99);
+    consistency.add(name, o);
+  }
+  j.add("consistency", consistency);
   io::JsonObject meas;
   for (const auto& k : measurements) {
     io::JsonObject m;
@@ -412,7 +466,13 @@ io::JsonObject EstimateSummary::json() const {
 void write_estimate(const EstimateRun& run, const std::string& out_dir) {
   records::EstimateCsvWriter csv(out_dir + "/estimate.csv", run.schema);
   for (const auto& r : run.rows) csv.write(r);
+  std::optional<io::CsvWriter> errors;
+  if (!run.error_rows.empty()) {
+    errors.emplace(out_dir + "/errors.csv", run.error_schema.columns());
+    for (const auto& r : run.error_rows) errors->row(r.data(), r.size());
+  }
   csv.commit();
+  if (errors) errors->commit();
   io::write_text_file(out_dir + "/summary.json", run.summary.json().str() + "\n");
 }
 

@@ -119,6 +119,15 @@ struct EstimateSummary {
   double mean_nees{0.0};
   int nees_dof{0};
   math::Interval nees_bounds{};
+  // The attitude (earth-frame error, 3 dof) and the position (3 dof) on their own, over the scored
+  // rows that have them: the mean NEES and the share of rows inside the 99 % chi-square bound of
+  // one row (a filter whose sigma means something has about 99 % there; issue 15 item 4).
+  struct Consistency {
+    std::uint64_t rows{0};
+    double mean_nees{std::numeric_limits<double>::quiet_NaN()};
+    double inside_99{std::numeric_limits<double>::quiet_NaN()};
+  };
+  Consistency attitude_consistency, position_consistency;
   std::vector<KindStats> measurements;
   std::uint64_t skipped_rows{0};
   Eigen::Vector3d mag_reference_ned{0, 0, 0};
@@ -136,6 +145,8 @@ struct EstimateSummary {
 struct EstimateRun {
   records::EstimateSchema schema;         // the filter's (FilterRunner::schema)
   std::vector<std::vector<double>> rows;  // schema.columns() order; NaN = empty cell
+  records::ErrorSchema error_schema;      // errors.csv: one row per scored row (none without a reference)
+  std::vector<std::vector<double>> error_rows;
   EstimateSummary summary;
 };
 
