@@ -328,6 +328,162 @@ def plot_errors(w, est, ref, kind, score_from_s, validity=None):
              shading_note(validity, shaded, {GROUP_OF_STATE.get(s[0]) for s in states}))
 
 
+# estimate.csv's status_<kind> codes (records/estimate_csv.hpp, MeasurementStatus; empty: no sample)
+STATUS = {"accepted": 1, "rejected by the gate": 2, "rejected by a check": 3, "invalid": 4, "ambiguous": 5}
+# the 99 % chi-square quantile of one row's 3-dof NEES (the summary's "inside_99")
+CHI2_99_3 = 11.345
+
+
+def spans(t, mask, join_s):
+    """The [t0, t1] runs where mask holds, runs closer than join_s merged (a run of one row is dt wide)."""
+    out = []
+    idx = np.flatnonzero(mask)
+    if idx.size == 0:
+        return out
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    start = prev = idx[0]
+    for i in idx[1:]:
+        if t[i] - t[prev] > join_s:
+            out.append((t[start], t[prev] + dt))
+            start = i
+        prev = i
+    out.append((t[start], t[prev] + dt))
+    return out
+
+
+def robust_top(values, pct=99.5, pad=1.3):
+    """An upper y-limit that a few wild rows (a corrupted log, a divergence) cannot flatten the panel by."""
+    v = values[np.isfinite(values)]
+    return pad * float(np.percentile(v, pct)) if v.size else None
+
+
+def plot_against_reference(w, est, errs, summary):
+    """Real data (any run scored against a reference): the attitude error of the BROAD metric, the
+    filter's own attitude and position NEES per row against one row's 99 % bound, and when the filter
+    fused what: rest phases, magnetic-disturbance phases (magnetometer refused), every refused sample
+    per measurement kind. From errors.csv (the run's own scores) and estimate.csv's status columns."""
+    t = errs["t_s"]
+    kinds = [c[len("status_"):] for c in est.columns if c.startswith("status_")]
+    has_position = errs.has("nees_position") and np.isfinite(errs["nees_position"]).any()
+    rows = 3 + (1 if has_position else 0)
+    title = f"{(summary or {}).get('filter', '?')} filter against the reference: error, consistency, phases and refused samples"
+    fig, axes = new_figure(rows, 1, title)
+    axes = axes[:, 0]
+    # 1. Attitude error, BROAD metric.
+    ax = axes[0]
+    for col, label, colour in (("attitude_total_rad", "total", "tab:blue"), ("attitude_heading_rad", "heading", "tab:orange"),
+                               ("attitude_inclination_rad", "inclination", "tab:green")):
+        if errs.has(col):
+            ax.plot(t, errs[col] * DEG, lw=0.6, color=colour, label=label)
+    top = robust_top(errs["attitude_total_rad"] * DEG) if errs.has("attitude_total_rad") else None
+    if top:
+        ax.set_ylim(0, top)
+    agg = (summary or {}).get("rmse_summary", {})
+    rmse = agg.get("attitude_total_rad")
+    ax.set_title("attitude error (BROAD metric)" + (f": total RMSE {rmse * DEG:.2f} deg" if isinstance(rmse, (int, float)) else ""),
+                 fontsize=9)
+    ax.set_ylabel("error [deg]")
+    # 2. Consistency: the NEES of each row, log scale, with one row's 99 % bound.
+    ax = axes[1]
+    cons = (summary or {}).get("consistency", {})
+    panels = [("nees_attitude", "attitude", "tab:blue")] + ([("nees_position", "position", "tab:purple")] if has_position else [])
+    for col, label, colour in panels:
+        c = cons.get(label, {})
+        share = c.get("inside_99")
+        lab = label + (f" ({100 * share:.1f} % inside, mean {c.get('mean_nees', float('nan')):.2f})"
+                       if isinstance(share, (int, float)) else "")
+        ax.plot(t, np.clip(errs[col], 1e-4, None), lw=0.5, color=colour, label=lab, rasterized=True)
+    ax.axhline(CHI2_99_3, color="tab:red", lw=1.0, ls="--", label="99 % bound of a row (3 dof)")
+    ax.set_yscale("log")
+    ax.set_ylabel("NEES (3 dof)")
+    ax.set_title("the filter's own σ against its error: a consistent filter has 99 % of the rows under the bound",
+                 fontsize=9)
+    # 3. Position error with the filter's 3σ of the norm (full filter against a positioned reference).
+    if has_position:
+        ax = axes[2]
+        e = np.sqrt(sum(errs[f"e_{c}"] ** 2 for c in ("x_m", "y_m", "z_m")))
+        s3 = 3.0 * np.sqrt(sum(np.interp(t, est["t_s"], est[f"sigma_{c}"]) ** 2 for c in ("x_m", "y_m", "z_m")))
+        ax.fill_between(t, 0, s3, color="tab:red", alpha=0.12, lw=0, label="3σ (of the 3-D norm)", rasterized=True)
+        ax.plot(t, e, lw=0.6, color="tab:blue", label="position error (3-D)")
+        top = robust_top(np.concatenate([e, s3]))
+        if top:
+            ax.set_ylim(0, top)
+        pos = agg.get("position_m")
+        ax.set_title("position error" + (f": RMSE {100 * pos:.1f} cm" if isinstance(pos, (int, float)) else ""), fontsize=9)
+        ax.set_ylabel("error [m]")
+    # 4. Phases and refused samples, one line per measurement kind.
+    ax = axes[-1]
+    te = est["t_s"]
+    join = 0.1
+    legend = {}
+    if "rest" in kinds:
+        for a, b in spans(te, est["status_rest"] == STATUS["accepted"], join):
+            legend["rest (zero-rate updates)"] = ax.axvspan(a, b, color="tab:green", alpha=0.15, lw=0)
+    if "mag" in kinds:
+        refused = (est["status_mag"] == STATUS["rejected by the gate"]) | (est["status_mag"] == STATUS["rejected by a check"])
+        for a, b in spans(te, refused, join):
+            legend["magnetometer refused (disturbance)"] = ax.axvspan(a, b, color="tab:orange", alpha=0.15, lw=0)
+    marks = (("rejected by the gate", "x", "tab:red"), ("rejected by a check", "|", "tab:orange"),
+             ("invalid", ".", "0.4"), ("ambiguous", "+", "tab:purple"))
+    for y, k in enumerate(kinds):
+        code = est[f"status_{k}"]
+        for name, marker, colour in marks:
+            sel = code == STATUS[name]
+            if sel.any():
+                legend[name] = ax.scatter(te[sel], np.full(int(sel.sum()), y), marker=marker, s=12, color=colour, lw=0.8,
+                                          rasterized=True)
+    ax.set_yticks(range(len(kinds)))
+    ax.set_yticklabels([f"{k} ({int(np.sum(est[f'status_{k}'] >= 2))} refused)" for k in kinds], fontsize=8)
+    ax.set_ylim(-0.7, len(kinds) - 0.3)
+    ax.set_title("when the filter fused what: shaded phases, refused samples marked", fontsize=9)
+    for a in axes:
+        a.grid(True, alpha=0.3)
+        a.set_xlim(float(te[0]), float(te[-1]))
+    axes[-1].set_xlabel("t [s]")
+    # One legend per panel, outside the data (right of the axes).
+    for a in axes[:-1]:
+        a.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, borderaxespad=0.0)
+    if legend:
+        axes[-1].legend(list(legend.values()), list(legend.keys()), loc="upper left", bbox_to_anchor=(1.005, 1.0),
+                        fontsize=7, borderaxespad=0.0)
+    finish(fig)
+    fig.subplots_adjust(left=0.09, right=0.82)  # room for the kinds' labels and the legends
+    w.figure(fig, "reference", "Against the reference: error, consistency, rest and disturbance phases, refused samples")
+
+
+def reference_section(summary, est, errs):
+    """report.md's real-data section: consistency and what the filter refused, in numbers."""
+    md = ["## Against the reference\n"]
+    cons = summary.get("consistency", {}) if summary else {}
+    if cons:
+        md.append("| group | scored rows | mean NEES (3 dof) | rows inside the 99 % bound of a row |\n| --- | ---: | ---: | ---: |")
+        for name, c in cons.items():
+            share = c.get("inside_99")
+            md.append(f"| {name} | {c.get('rows')} | {fmt_num(c.get('mean_nees'))} | "
+                      f"{fmt_num(100 * share if isinstance(share, (int, float)) else None)} % |")
+        md.append("\nA consistent filter has about 99 % of its rows inside and a mean NEES of about 3; far fewer "
+                  "inside means its σ is too small to trust, a mean far below 3 a σ too large to be useful.\n")
+    kinds = [c[len("status_"):] for c in est.columns if c.startswith("status_")]
+    if kinds:
+        te = est["t_s"]
+        dt = float(np.median(np.diff(te))) if len(te) > 1 else 0.0
+        md.append("| measurement | samples | accepted | rejected by the gate | rejected by a check | invalid | ambiguous | "
+                  "time refused [s] |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+        for k in kinds:
+            code = est[f"status_{k}"]
+            counts = [int(np.sum(code == STATUS[n])) for n in STATUS]
+            md.append(f"| {k} | {int(np.sum(np.isfinite(code)))} | " + " | ".join(str(c) for c in counts) +
+                      f" | {fmt_num(sum(b - a for a, b in spans(te, code >= 2, 0.1)), 3)} |")
+        if "rest" in kinds:
+            rest_s = sum(b - a for a, b in spans(te, est["status_rest"] == STATUS["accepted"], 0.1))
+            md.append(f"\nAt rest (zero-rate updates fused) {fmt_num(rest_s, 3)} s of {fmt_num(float(te[-1] - te[0]) + dt, 3)} s.")
+        md.append("")
+    skipped = summary.get("skipped_input_rows", 0) if summary else 0
+    md.append(f"{skipped} input rows were rejected by the log reader (malformed, out of order or out of range; "
+              "`quadnav estimate` names each).\n")
+    return md
+
+
 # The sensors.csv columns of each component of a measurement kind of estimate.csv: what the filter
 # was given (the magnetometer triad is normalised first, as the filters do, 5-3-3).
 def measured_columns(sensors, kind, comps):
@@ -902,6 +1058,11 @@ def main():
         if tab is not None and len(tab) == 0:
             raise BadInput(f"{tab.path}: no data rows")
 
+    # errors.csv: the run's own scores against the reference, one row per scored row (quadnav estimate).
+    errors_p = here("errors.csv") if is_estimate else None
+    errs = Table(errors_p) if errors_p else None
+    if errs is not None and (len(errs) == 0 or not errs.has("t_s", "nees_attitude")):
+        errs = None
     validity = Validity(est) if est is not None else None
     if est is not None:
         plot_states(w, est, ref, kind, validity)
@@ -911,6 +1072,8 @@ def main():
             plot_errors(w, est, ref, kind, float(est["t_s"][0]), validity)
         if sensors is not None:
             plot_measurements(w, est, sensors, est_summary, kind)
+        if errs is not None:
+            plot_against_reference(w, est, errs, est_summary)
     elif truth is not None:
         fig_states_truth(w, truth)
     if obs_p:
@@ -948,6 +1111,8 @@ def main():
                                   validity))
     md.extend(summary_tables(est_summary, sim_summary, read_json(calib_p) if calib_p else None,
                              read_json(decode_p) if decode_p else None, rel(ref_p) if ref_p else None, rel))
+    if errs is not None:
+        md.extend(reference_section(est_summary, est, errs))
     md.append("## Figures\n")
     for stem, caption, note in w.figures:
         md.append(f"### {caption}\n\n![{caption}]({stem}.png)\n" + ("" if a.no_pdf else f"\n[PDF]({stem}.pdf)\n") +

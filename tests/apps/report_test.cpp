@@ -153,8 +153,14 @@ TEST_F(ReportCli, EstimateReportHasEveryFigureAsPngOfTheStatedSizeAndPdf) {
   const CliResult r = run_quadnav("report " + (root_ / "sim" / "full").string() + " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find((out / "report.md").string()), std::string::npos) << r.output;
-  expect_figures(out, {"states", "errors", "measurements", "observability", "track3d", "topview", "commands"});
+  expect_figures(out, {"states", "errors", "measurements", "reference", "observability", "track3d", "topview", "commands"});
   const std::string md = read_file(out / "report.md");
+  // The section against the reference (errors.csv, estimate.csv's statuses): the consistency of
+  // attitude and position, and every kind's samples by what became of them.
+  EXPECT_NE(md.find("## Against the reference"), std::string::npos) << md;
+  EXPECT_NE(md.find("| attitude | "), std::string::npos) << md;
+  EXPECT_NE(md.find("| position | "), std::string::npos) << md;
+  EXPECT_NE(md.find("| ir_x1 | "), std::string::npos) << md;
   // The summary table carries the RMSE and NIS of summary.json.
   EXPECT_NE(md.find("| roll φ |"), std::string::npos);
   EXPECT_NE(md.find("| ir_z1 |"), std::string::npos);
