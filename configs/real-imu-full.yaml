@@ -10,7 +10,9 @@
 # motion (scale factor and misalignment, the hand's vibration) are correlated over tau_c, and a
 # correlated error acts on a filter like white noise of C = 2 tau_c / dt times its variance; C = 100
 # is tau_c = 0.175 s, inside the 0.04-0.28 s measured for the horizontal accelerations
-# (configs/real-imu.yaml). Measured: trial 10 2.3 cm, 0.53 deg; trial 16 2.4 cm, 1.14 deg.
+# (configs/real-imu.yaml). Measured (`quadnav estimate` as above; tests/replay/broad_test.cpp,
+# BroadReal.ErrorStateFullFilter*): trial 10 2.3 cm, 0.55 deg; trial 16 2.5 cm, 1.18 deg; position
+# NEES 2.5 / 2.9 with 99.9 / 98.3 % of the moving rows inside one row's 99 % bound.
 
 init_window_s: 1.0           # [s] both logs start with >= 1 s at rest
 
@@ -24,6 +26,10 @@ full:
   acc_bias_walk_var: [1.75e-9, 1.75e-9, 1.75e-9]  # [(m/s^2)^2] sigma 0.01 m/s^2 after 200 s (57000
                              # samples): the bias against the optical attitude moves by 0.002-0.013
                              # m/s^2 between the first and the last still phase of the two trials
+  gyro_scale_sigma: 0.02     # [-] the gyro's scale-factor and misalignment error, as configs/real-imu.yaml
+                             # (same IMU): (0.02 |omega|)^2 added to the gyro noise of each step. It
+                             # leaves the RMSE as it was and makes the attitude's sigma honest where the
+                             # hand turns fast (trial 16's attitude NEES 64 -> 17)
   mag_heading_only: true     # the field turns the heading only: its dip varies across the room
   mag_heading_var_rad2: 3.04 # [rad^2] configs/real-imu.yaml's heading: C = 400 x (5 deg)^2, a 0.75
                              # uT-noisy 15 uT horizontal field (2.9 deg) plus the room's distortions

@@ -188,6 +188,41 @@ TEST(BroadReal, ErrorStateAhrsIsAheadOfVqfWithAnHonestSigmaOnTheFourTrials) {
   EXPECT_LE(mean_deg, 1.81);  // item 3: 10 % below VQF's mean
 }
 
+// The error-state full filter on the two semi-real trials (real IMU, ranges from the optical truth),
+// configs/real-imu-full.yaml over each trial's room.yaml: issue 15 item 4 for the position (>= 95 % of
+// the moving rows inside one row's 99 % bound, mean NEES >= 1) and the parts of item 5 that hold
+// (position <= 3 cm on both; on trial 10 the attitude below the AHRS's and VQF's). Trial 16's attitude
+// (1.2 deg against the AHRS's 0.66) and its verdict (no range in its last 5.5 s) do not: printed,
+// not asserted (docs/estimation.md, "Error-state full filter").
+TEST(BroadReal, ErrorStateFullFilterPositionIsWithinThreeCentimetresWithAnHonestSigma) {
+  if (!real_data_present()) GTEST_SKIP() << "BROAD data folders not found under " << QUADNAV_DATA_DIR;
+  for (const RealTrial& t : kRealTrials) {
+    if (std::string(t.folder) != "broad-ranges") continue;
+    const std::string stem = std::string(QUADNAV_DATA_DIR) + "/" + t.folder + "/" + t.name;
+    EstimateConfig cfg = load_estimate_config(std::string(QUADNAV_SOURCE_DIR) + "/configs/real-imu-full.yaml",
+                                              load_estimate_config(stem + ".room.yaml"));
+    cfg.filter = FilterKind::kFull;
+    const SensorLog log = read_sensor_log(stem + ".sensors.csv");
+    const ReferenceLog ref = read_reference_log(stem + ".reference.csv");
+    const EstimateSummary s = run_estimate(log, cfg, &ref).summary;
+    const double ahrs_deg = score_real_trial(t, real_imu_config()).total_rmse_rad / kDeg;
+    const double total_deg = s.attitude_total_rmse_rad / kDeg;
+    std::printf("[ full     ] %.2s | position %.1f cm, NEES %.2f, %.1f %% inside | attitude %.2f deg (AHRS %.2f, VQF %.2f), "
+                "NEES %.2f, %.1f %% inside | verdict %s\n",
+                t.name, 100.0 * s.position_rmse_m, s.position_consistency.mean_nees, 100.0 * s.position_consistency.inside_99,
+                total_deg, ahrs_deg, t.vqf_total_deg, s.attitude_consistency.mean_nees, 100.0 * s.attitude_consistency.inside_99,
+                estimation::verdict_name(s.verdict.verdict));
+    std::fflush(stdout);
+    EXPECT_LE(s.position_rmse_m, 0.03) << t.name;
+    EXPECT_GE(s.position_consistency.inside_99, 0.95) << t.name;
+    EXPECT_GE(s.position_consistency.mean_nees, 1.0) << t.name;
+    if (std::string(t.name).substr(0, 2) == "10") {
+      EXPECT_LT(total_deg, std::min(ahrs_deg, t.vqf_total_deg)) << t.name;
+      EXPECT_EQ(s.verdict.verdict, estimation::Verdict::kOk) << t.name;
+    }
+  }
+}
+
 // The table of any config (tools/broad_ahrs_table.py sets QUADNAV_AHRS_CONFIG); asserts nothing.
 TEST(BroadReal, TableOfTheConfigInTheEnvironment) {
   const char* path = std::getenv("QUADNAV_AHRS_CONFIG");

@@ -75,8 +75,14 @@ FullFilter::FullFilter(const FullSetup& setup, const FullTuning& tuning)
     mekf_.emplace(NavMekfModel(tuning.noise_psd()), tuning.ekf);
     mekf_->set_gate(kFullMag, tuning.mag_gate);
     for (int s = 0; s < 6; ++s) mekf_->set_gate(ir_kind(s), tuning.ir_gates[static_cast<std::size_t>(s)]);
-  } else if (tuning.mag_heading_only) {
-    throw std::invalid_argument("FullTuning: mag_heading_only is an option of formulation mekf");
+  } else if (tuning.mag_heading_only || tuning.gyro_scale_sigma != 0.0 || tuning.acc_scale_sigma != 0.0) {
+    throw std::invalid_argument("FullTuning: mag_heading_only, gyro_scale_sigma and acc_scale_sigma are options of "
+                                "formulation mekf");
+  }
+  for (const double s : {tuning.gyro_scale_sigma, tuning.acc_scale_sigma}) {
+    if (!(s >= 0.0) || !std::isfinite(s)) {
+      throw std::invalid_argument("FullTuning: gyro_scale_sigma and acc_scale_sigma must be finite and >= 0");
+    }
   }
 }
 
@@ -336,7 +342,28 @@ void FullFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_
     // attitude, is integrated into v and p with the input held (6-10).
     const Eigen::Matrix3d R_mid = (q_nominal_ * quaternion_from_vector(0.5 * dt * rate)).toRotationMatrix();
     mekf_->mutable_model().set_nominal(R_mid, force);
-    mekf_->predict(u, dt);
+    if (tuning_.gyro_scale_sigma > 0.0 || tuning_.acc_scale_sigma > 0.0) {
+      // Scale factor and misalignment: rate and force errors of sigma |omega| and sigma |f| per
+      // sample, on top of this step's white noise (FullTuning::gyro_scale_sigma; predict_guarded may
+      // have raised it), for this step only.
+      const double sg = tuning_.gyro_scale_sigma * rate.norm();
+      const double sa = tuning_.acc_scale_sigma * force.norm();
+      NavMekfModel& model = mekf_->mutable_model();
+      const NavModel::NoiseVector base = model.noise_psd();
+      NavModel::NoiseVector q = base;
+      q.segment<3>(kNavNoiseGyro).array() += sg * sg * tuning_.q_sample_period_s;
+      q.segment<3>(kNavNoiseAcc).array() += sa * sa * tuning_.q_sample_period_s;
+      model.set_noise_psd(q);
+      try {
+        mekf_->predict(u, dt);
+      } catch (...) {
+        model.set_noise_psd(base);
+        throw;
+      }
+      model.set_noise_psd(base);
+    } else {
+      mekf_->predict(u, dt);
+    }
     const Eigen::Vector3d a = R_mid * force + math::gravity_ned(setup_.gravity_m_s2);
     p_nominal_ += dt * v_nominal_ + 0.5 * dt * dt * a;
     v_nominal_ += dt * a;

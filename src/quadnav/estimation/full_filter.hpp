@@ -118,6 +118,13 @@ struct FullTuning {
   /// direction the accelerometer bias hides (docs/estimation.md).
   bool mag_heading_only{false};
   double mag_heading_var_rad2{1e-2};  // [rad^2]
+  /// kMekf only: the IMU's scale-factor and misalignment errors as noise that grows with the signal:
+  /// (gyro_scale_sigma |omega|)^2 is added to every gyro noise variance of the step and
+  /// (acc_scale_sigma |f|)^2 to every accelerometer one (as AhrsTuning::gyro_scale_sigma). A MEMS
+  /// IMU's ~1-2 % of a hand-held log's 600 deg/s and 9 g are rate and force errors the white noise
+  /// of a still window does not hold (docs/estimation.md, "Error-state full filter"). 0: off.
+  double gyro_scale_sigma{0.0};  // [-]
+  double acc_scale_sigma{0.0};   // [-]
   UkfOptions ukf{};                           // engine == kUkf only
   GateConfig mag_gate{};                      // off by default (thesis reproduction)
   std::array<GateConfig, math::kIrSensorCount> ir_gates{};

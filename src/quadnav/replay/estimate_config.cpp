@@ -174,6 +174,8 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
     t.formulation = formulation == "mekf" ? estimation::FullFormulation::kMekf : estimation::FullFormulation::kEuler;
     f->read_bool("mag_heading_only", t.mag_heading_only);
     f->read_double("mag_heading_var_rad2", t.mag_heading_var_rad2, Range::positive_variance());
+    f->read_double("gyro_scale_sigma", t.gyro_scale_sigma, Range::non_negative());
+    f->read_double("acc_scale_sigma", t.acc_scale_sigma, Range::non_negative());
     bool gate = t.mag_gate.enabled;
     f->read_bool("gate", gate);
     t.mag_gate.enabled = gate;
