@@ -3,7 +3,8 @@
 // from a start at theta = 0.3 rad, so that many runs come within a few degrees of theta = +-90 deg
 // where the Euler state (6-29) is singular. Monte Carlo NEES of the 15-state error [dp, dv (NED),
 // dlambda_A, dtheta, dlambda_g] against its covariance, a negative control with a wrong Q, and
-// the same output for the same seed.
+// the same output for the same seed. The unscented engine on the same flights:
+// error_state_full_ukf_test.cpp.
 
 #include <gtest/gtest.h>
 
@@ -95,11 +96,8 @@ TEST(FullFilter, ErrorStateEulerViewMapsBackToTheErrorCovariance) {
             1e-9 * f.error_covariance().cwiseAbs().maxCoeff());
 }
 
-TEST(FullFilter, ErrorStateNeedsTheEkfEngineAndTheExactRays) {
+TEST(FullFilter, ErrorStateNeedsTheExactRays) {
   FullTuning t = tumbling_tuning();
-  t.engine = FilterEngine::kUkf;
-  EXPECT_THROW(FullFilter(FullSetup{}, t), std::invalid_argument);
-  t = tumbling_tuning();
   t.ir_form = IrModelForm::kSmallAngle;
   EXPECT_THROW(FullFilter(FullSetup{}, t), std::invalid_argument);
   FullTuning euler;
@@ -108,6 +106,8 @@ TEST(FullFilter, ErrorStateNeedsTheEkfEngineAndTheExactRays) {
   const FullFilter f(FullSetup{}, tumbling_tuning());
   EXPECT_THROW(static_cast<void>(f.engine()), std::logic_error);
   EXPECT_THROW(static_cast<void>(f.core()), std::logic_error);
+  EXPECT_THROW(static_cast<void>(f.error_state_unscented_engine()), std::logic_error);
+  EXPECT_NO_THROW(static_cast<void>(f.error_state_engine()));
 }
 
 // The heading-only magnetometer (mag_heading_only): a field sample whose dip is 10 deg off the

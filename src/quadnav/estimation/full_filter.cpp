@@ -40,6 +40,16 @@ std::variant<FullFilter::Engine, FullFilter::UnscentedEngine> make_engine(const 
   return FullFilter::Engine(std::move(model), tuning.ekf);
 }
 
+// The error-state engine of formulation mekf: the same choice of engine, on NavMekfModel.
+std::variant<FullFilter::ErrorStateEngine, FullFilter::ErrorStateUnscentedEngine> make_error_state_engine(
+    const FullTuning& tuning) {
+  NavMekfModel model(tuning.noise_psd());
+  if (tuning.engine == FilterEngine::kUkf) {
+    return FullFilter::ErrorStateUnscentedEngine(std::move(model), tuning.ekf, tuning.ukf);
+  }
+  return FullFilter::ErrorStateEngine(std::move(model), tuning.ekf);
+}
+
 // The first-order map of an Euler-state error (6-29) at x to the error state of
 // nav_mekf_model.hpp: dp = dp, dlambda = dlambda, dtheta = R B(phi, theta) d eta (so3.hpp), and from
 // v = R u with R_true = Exp(dtheta) R, dv = R du - [v x] dtheta.
@@ -62,9 +72,6 @@ FullFilter::FullFilter(const FullSetup& setup, const FullTuning& tuning)
   core.set_gate(kFullMag, tuning.mag_gate);
   for (int s = 0; s < 6; ++s) core.set_gate(ir_kind(s), tuning.ir_gates[static_cast<std::size_t>(s)]);
   if (tuning.formulation == FullFormulation::kMekf) {
-    if (tuning.engine != FilterEngine::kEkf) {
-      throw std::invalid_argument("FullTuning: formulation mekf runs on the EKF engine (engine: ekf)");
-    }
     if (tuning.ir_form != IrModelForm::kExact) {
       throw std::invalid_argument("FullTuning: formulation mekf needs ir_form exact (the small-angle form (6-34) is "
                                   "written in Euler angles)");
@@ -72,9 +79,10 @@ FullFilter::FullFilter(const FullSetup& setup, const FullTuning& tuning)
     if (!(tuning.mag_heading_var_rad2 > 0.0) || !std::isfinite(tuning.mag_heading_var_rad2)) {
       throw std::invalid_argument("FullTuning: mag_heading_var_rad2 must be finite and > 0");
     }
-    mekf_.emplace(NavMekfModel(tuning.noise_psd()), tuning.ekf);
-    mekf_->set_gate(kFullMag, tuning.mag_gate);
-    for (int s = 0; s < 6; ++s) mekf_->set_gate(ir_kind(s), tuning.ir_gates[static_cast<std::size_t>(s)]);
+    mekf_.emplace(make_error_state_engine(tuning));
+    ErrorStateCore& error_core = mutable_error_state_core();
+    error_core.set_gate(kFullMag, tuning.mag_gate);
+    for (int s = 0; s < 6; ++s) error_core.set_gate(ir_kind(s), tuning.ir_gates[static_cast<std::size_t>(s)]);
   } else if (tuning.mag_heading_only) {
     throw std::invalid_argument("FullTuning: mag_heading_only is an option of formulation mekf");
   }
@@ -89,18 +97,36 @@ EngineCore<NavModel, kFullKinds>& FullFilter::mutable_core() {
   return std::visit([](auto& e) -> EngineCore<NavModel, kFullKinds>& { return e; }, engine_);
 }
 
+const FullFilter::ErrorStateCore& FullFilter::error_state_core() const {
+  if (!mekf_) throw std::logic_error("FullFilter::error_state_core: this filter runs the Euler formulation");
+  return std::visit([](const auto& e) -> const ErrorStateCore& { return e; }, *mekf_);
+}
+
+FullFilter::ErrorStateCore& FullFilter::mutable_error_state_core() {
+  return std::visit([](auto& e) -> ErrorStateCore& { return e; }, *mekf_);
+}
+
 const FullFilter::ErrorStateEngine& FullFilter::error_state_engine() const {
   if (!mekf_) throw std::logic_error("FullFilter::error_state_engine: this filter runs the Euler formulation");
-  return *mekf_;
+  const ErrorStateEngine* e = std::get_if<ErrorStateEngine>(&*mekf_);
+  if (e == nullptr) throw std::logic_error("FullFilter::error_state_engine: this filter runs the unscented engine");
+  return *e;
+}
+
+const FullFilter::ErrorStateUnscentedEngine& FullFilter::error_state_unscented_engine() const {
+  if (!mekf_) throw std::logic_error("FullFilter::error_state_unscented_engine: this filter runs the Euler formulation");
+  const ErrorStateUnscentedEngine* e = std::get_if<ErrorStateUnscentedEngine>(&*mekf_);
+  if (e == nullptr) throw std::logic_error("FullFilter::error_state_unscented_engine: this filter runs the EKF engine");
+  return *e;
 }
 
 NavModel::NoiseVector FullFilter::noise_psd() const {
-  return mekf_ ? mekf_->model().noise_psd() : core().model().noise_psd();
+  return mekf_ ? error_state_core().model().noise_psd() : core().model().noise_psd();
 }
 
 void FullFilter::set_noise_psd(const NavModel::NoiseVector& psd) {
   if (mekf_) {
-    mekf_->mutable_model().set_noise_psd(psd);
+    mutable_error_state_core().mutable_model().set_noise_psd(psd);
   } else {
     mutable_core().mutable_model().set_noise_psd(psd);
   }
@@ -116,7 +142,7 @@ Eigen::Vector3d FullFilter::velocity_ned() const {
 }
 
 FullFilter::Covariance FullFilter::error_covariance() const {
-  if (mekf_) return mekf_->covariance();
+  if (mekf_) return error_state_core().covariance();
   const Covariance T = error_from_euler(state());
   Covariance P = T * covariance() * T.transpose();
   math::symmetrise(P);
@@ -145,13 +171,14 @@ void FullFilter::refresh_euler_view() const {
   T.block<3, 3>(kNavU, kNavU) = R.transpose();
   T.block<3, 3>(kNavU, kNavPhi) = R.transpose() * math::skew(v_nominal_);
   T.block<3, 3>(kNavPhi, kNavPhi) = euler_error_from_rotation_error(euler, R);
-  euler_covariance_ = T * mekf_->covariance() * T.transpose();
+  euler_covariance_ = T * error_state_core().covariance() * T.transpose();
   math::symmetrise(euler_covariance_);
   view_stale_ = false;
 }
 
 void FullFilter::inject_error() {
-  const NavMekfModel::StateVector& dx = mekf_->state();
+  ErrorStateCore& error_core = mutable_error_state_core();
+  const NavMekfModel::StateVector dx = error_core.state();
   // The true state of nav_mekf_model.hpp: p + dp, v + dv, lambda + dlambda, Exp(dtheta) R. P is
   // kept: the reset Jacobian differs from I by I - [dtheta / 2 x] on the attitude (Sola 2017,
   // sec. 7.2), a second-order term in the error, as the error-state AHRS (ahrs_filter.cpp).
@@ -160,7 +187,7 @@ void FullFilter::inject_error() {
   acc_bias_nominal_ += dx.segment<3>(kNavBiasAx);
   q_nominal_ = (quaternion_from_vector(dx.segment<3>(kNavPhi)) * q_nominal_).normalized();
   gyro_bias_nominal_ += dx.segment<3>(kNavBiasP);
-  mekf_->reset(NavMekfModel::StateVector::Zero(), mekf_->covariance());
+  error_core.reset(NavMekfModel::StateVector::Zero(), error_core.covariance());
   view_stale_ = true;
 }
 
@@ -172,6 +199,7 @@ const FullFilter::Engine& FullFilter::engine() const {
 }
 
 const FullFilter::UnscentedEngine& FullFilter::unscented_engine() const {
+  if (mekf_) throw std::logic_error("FullFilter::unscented_engine: this filter runs the error-state engine");
   const UnscentedEngine* e = std::get_if<UnscentedEngine>(&engine_);
   if (e == nullptr) throw std::logic_error("FullFilter::unscented_engine: this filter runs the EKF engine");
   return *e;
@@ -188,7 +216,7 @@ void FullFilter::initialise(std::uint64_t time_us, const State& x, const Covaria
     const Covariance T = error_from_euler(x);
     Covariance P_error = T * P * T.transpose();
     math::symmetrise(P_error);
-    mekf_->reset(NavMekfModel::StateVector::Zero(), P_error);
+    mutable_error_state_core().reset(NavMekfModel::StateVector::Zero(), P_error);
     view_stale_ = true;
   } else {
     mutable_core().reset(x, P);
@@ -204,7 +232,7 @@ void FullFilter::reset_position_axis(int axis, double value_m, double sigma_m) {
     mutable_core().reset_entry(kNavX + axis, value_m, sigma_m, "FullFilter::reset_position_axis");
     return;
   }
-  mekf_->reset_entry(kNavX + axis, 0.0, sigma_m, "FullFilter::reset_position_axis");
+  mutable_error_state_core().reset_entry(kNavX + axis, 0.0, sigma_m, "FullFilter::reset_position_axis");
   p_nominal_(axis) = value_m;
   view_stale_ = true;
 }
@@ -217,7 +245,7 @@ void FullFilter::reset_yaw(double psi_rad, double sigma_rad) {
   // As the error-state AHRS: a turn about the earth's vertical changes psi by its angle
   // (R = Rz(psi) Ry Rx, (3-5)), and its error is dtheta_z. The NED velocity is kept (the ranges
   // measure it in the room frame, whatever the heading).
-  mekf_->reset_entry(kNavPsi, 0.0, sigma_rad, "FullFilter::reset_yaw");
+  mutable_error_state_core().reset_entry(kNavPsi, 0.0, sigma_rad, "FullFilter::reset_yaw");
   const double turn = math::wrap_pi(psi_rad - state()(kNavPsi));
   q_nominal_ = (Eigen::Quaterniond(Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ())) * q_nominal_).normalized();
   view_stale_ = true;
@@ -335,13 +363,18 @@ void FullFilter::predict(std::uint64_t time_us, const Eigen::Vector3d& gyro_rad_
     // (exact for the rate held over the step), and the specific force, rotated by the mid-point
     // attitude, is integrated into v and p with the input held (6-10).
     const Eigen::Matrix3d R_mid = (q_nominal_ * quaternion_from_vector(0.5 * dt * rate)).toRotationMatrix();
-    mekf_->mutable_model().set_nominal(R_mid, force);
-    mekf_->predict(u, dt);
+    mutable_error_state_core().mutable_model().set_nominal(R_mid, force);
+    std::visit([&](auto& e) { e.predict(u, dt); }, *mekf_);
     const Eigen::Vector3d a = R_mid * force + math::gravity_ned(setup_.gravity_m_s2);
     p_nominal_ += dt * v_nominal_ + 0.5 * dt * dt * a;
     v_nominal_ += dt * a;
     q_nominal_ = (q_nominal_ * quaternion_from_vector(dt * rate)).normalized();
     view_stale_ = true;
+    // The EKF's error mean stays exactly 0 (f(0, u, 0) = 0). The unscented one does not: the mean
+    // of Exp(dtheta) R f over the sigma points is R f shortened by the attitude's spread (second
+    // order, nav_mekf_model.hpp), so it moves into the nominal as after an update, and every
+    // update and the next prediction start from a zero error again.
+    if (error_state_core().state() != NavMekfModel::StateVector::Zero()) inject_error();
   } else {
     std::visit([&](auto& e) { e.predict(u, dt); }, engine_);
   }
@@ -357,13 +390,14 @@ UpdateResult FullFilter::update_mag(const Eigen::Vector3d& mag_body) {
     const ErrorStateHeadingMeasurement<15, kNavPhi> meas(mag_body, q_nominal_.toRotationMatrix(), m_ned_,
                                                          tuning_.mag_heading_var_rad2, kFullMag);
     static_assert(kNavTheta == kNavPhi + 1, "the tilt errors dtheta_x,y are adjacent");
-    const UpdateResult r = update_holding_two_states(*mekf_, meas, heading_stats_, kFullMag, kNavPhi);
+    const UpdateResult r =
+        update_holding_two_states(mutable_error_state_core(), meas, heading_stats_, kFullMag, kNavPhi);
     if (r.status == UpdateStatus::kAccepted) inject_error();
     return r;
   }
   if (mekf_) {
     const FullErrorStateMagMeasurement meas(q_nominal_.toRotationMatrix(), m_ned_, tuning_.mag_var, kFullMag);
-    const UpdateResult r = mekf_->update(meas, z);
+    const UpdateResult r = std::visit([&](auto& e) { return e.update(meas, z); }, *mekf_);
     if (r.status == UpdateStatus::kAccepted) inject_error();
     return r;
   }
@@ -390,7 +424,7 @@ UpdateResult FullFilter::update_ir(int sensor_index, double range_m) {
                                                  setup_.ir_offsets_body_m[s], p_nominal_,
                                                  q_nominal_.toRotationMatrix(), tuning_.ir_var_m2[s],
                                                  ir_kind(sensor_index));
-    const UpdateResult r = mekf_->update(error_meas, z);
+    const UpdateResult r = std::visit([&](auto& e) { return e.update(error_meas, z); }, *mekf_);
     if (r.status == UpdateStatus::kAccepted) inject_error();
     return r;
   }

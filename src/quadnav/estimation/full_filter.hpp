@@ -81,14 +81,16 @@ struct ImuGuardCounters {
 };
 
 /// Which engine runs the full filter: the EKF of chapter 6 (default, the thesis reproduction) or
-/// the unscented filter its section 6-6 recommends (docs/estimation.md, "Sigma-point engine").
+/// the unscented filter its section 6-6 recommends (docs/estimation.md, "Sigma-point engine"), in
+/// either formulation.
 enum class FilterEngine { kEkf, kUkf };
 
 /// The attitude's parametrisation. kEuler: the thesis's state (6-29), Euler angles, singular at
 /// theta = +-90 deg. kMekf: the error-state (multiplicative) filter of nav_mekf_model.hpp, the
 /// nominal position, NED velocity, biases and a unit quaternion outside the filter and their
-/// 15-state error inside it (EKF engine, exact IR rays). Both take the same Q, R and initial sigmas
-/// and show the same state() (the Euler state of (6-29)).
+/// 15-state error inside it (exact IR rays; on the EKF, or with kUkf the sigma points of the error
+/// around the nominal, docs/estimation.md "Unscented error-state full filter"). Both take the same
+/// Q, R and initial sigmas and show the same state() (the Euler state of (6-29)).
 enum class FullFormulation { kEuler, kMekf };
 
 /// Q as printed in App. H-1 (the variances of the thesis's noise samples at dt = 0.01 s, A-1;
@@ -110,7 +112,7 @@ struct FullTuning {
   double initial_sigma_min_position_m{0.02};
   EkfOptions ekf{};                           // integrator and discretisation of either engine
   FilterEngine engine{FilterEngine::kEkf};
-  FullFormulation formulation{FullFormulation::kEuler};  // kMekf: engine kEkf, ir_form kExact
+  FullFormulation formulation{FullFormulation::kEuler};  // kMekf: ir_form kExact, either engine
   /// kMekf only: the magnetometer as the heading of the field in the nominal earth frame
   /// (ErrorStateHeadingMeasurement, R = mag_heading_var_rad2) with the tilt rows of the gain held
   /// at zero (constrained_update.hpp), instead of the 3-D field (6-27d..f): on real data the
@@ -132,8 +134,8 @@ using FullIrMeasurement = IrRangeMeasurement<15, kNavX, kNavPhi>;
 using FullErrorStateMagMeasurement = ErrorStateMagMeasurement<15, kNavPhi>;
 using FullErrorStateIrMeasurement = ErrorStateIrRangeMeasurement<15, kNavX, kNavPhi>;
 
-// The two engines of the full filter are instantiated once, each in its own source file
-// (full_filter_ekf.cpp, full_filter_ukf.cpp), not in every translation unit that uses them:
+// The four engines of the full filter are instantiated once, each in its own source file
+// (full_filter_ekf.cpp, full_filter_ukf.cpp, full_filter_mekf.cpp, full_filter_mekf_ukf.cpp), not in every translation unit that uses them:
 // their predict and update are most of the build's compile time (docs/architecture.md, "Build").
 extern template class Ekf<NavModel, kFullKinds>;
 extern template UpdateResult Ekf<NavModel, kFullKinds>::update(const FullMagMeasurement&, const Eigen::Vector3d&);
@@ -145,12 +147,18 @@ extern template class Ekf<NavMekfModel, kFullKinds>;
 extern template UpdateResult Ekf<NavMekfModel, kFullKinds>::update(const FullErrorStateMagMeasurement&, const Eigen::Vector3d&);
 extern template UpdateResult Ekf<NavMekfModel, kFullKinds>::update(const FullErrorStateIrMeasurement&,
                                                                     const Eigen::Matrix<double, 1, 1>&);
+extern template class Ukf<NavMekfModel, kFullKinds>;
+extern template UpdateResult Ukf<NavMekfModel, kFullKinds>::update(const FullErrorStateMagMeasurement&, const Eigen::Vector3d&);
+extern template UpdateResult Ukf<NavMekfModel, kFullKinds>::update(const FullErrorStateIrMeasurement&,
+                                                                    const Eigen::Matrix<double, 1, 1>&);
 
 class FullFilter {
  public:
   using Engine = Ekf<NavModel, kFullKinds>;
   using UnscentedEngine = Ukf<NavModel, kFullKinds>;
   using ErrorStateEngine = Ekf<NavMekfModel, kFullKinds>;
+  using ErrorStateUnscentedEngine = Ukf<NavMekfModel, kFullKinds>;
+  using ErrorStateCore = EngineCore<NavMekfModel, kFullKinds>;
   using State = NavModel::StateVector;
   using Covariance = NavModel::StateMatrix;
   using Ranges = std::array<std::optional<double>, math::kIrSensorCount>;
@@ -206,7 +214,7 @@ class FullFilter {
   /// Per-kind counters; kFullMag counts the heading updates when mag_heading_only.
   const MeasurementStats& stats(FullMeasurementKind kind) const {
     if (kind == kFullMag && tuning_.mag_heading_only) return heading_stats_;
-    return mekf_ ? mekf_->stats(kind) : core().stats(kind);
+    return mekf_ ? error_state_core().stats(kind) : core().stats(kind);
   }
   FullFormulation formulation() const { return tuning_.formulation; }
   /// The attitude q_ned_body: the nominal quaternion (kMekf) or that of the Euler angles.
@@ -222,10 +230,15 @@ class FullFilter {
   const FullTuning& tuning() const { return tuning_; }
   /// The EKF engine (tuning().engine == kEkf; throws std::logic_error otherwise and with kMekf).
   const Engine& engine() const;
-  /// The unscented engine (tuning().engine == kUkf; throws std::logic_error otherwise).
+  /// The unscented engine (tuning().engine == kUkf with kEuler; throws std::logic_error otherwise).
   const UnscentedEngine& unscented_engine() const;
-  /// The error-state engine (kMekf; throws std::logic_error otherwise).
+  /// The error-state EKF engine (kMekf with kEkf; throws std::logic_error otherwise).
   const ErrorStateEngine& error_state_engine() const;
+  /// The error-state unscented engine (kMekf with kUkf; throws std::logic_error otherwise).
+  const ErrorStateUnscentedEngine& error_state_unscented_engine() const;
+  /// What both error-state engines share (the error x, its P, the model, gates and counters);
+  /// throws std::logic_error with kEuler.
+  const ErrorStateCore& error_state_core() const;
   /// What both Euler engines share (x, P, the model, gates and counters); throws
   /// std::logic_error with kMekf.
   const EngineCore<NavModel, kFullKinds>& core() const;
@@ -237,8 +250,9 @@ class FullFilter {
   Eigen::Vector3d m_ned_;
   std::variant<Engine, UnscentedEngine> engine_;  // the one tuning.engine names (unused with kMekf)
   EngineCore<NavModel, kFullKinds>& mutable_core();
-  // kMekf: the error-state engine, the nominal and the Euler view of it.
-  std::optional<ErrorStateEngine> mekf_;
+  // kMekf: the error-state engine tuning.engine names, the nominal and the Euler view of it.
+  std::optional<std::variant<ErrorStateEngine, ErrorStateUnscentedEngine>> mekf_;
+  ErrorStateCore& mutable_error_state_core();
   MeasurementStats heading_stats_{};  // mag_heading_only
   Eigen::Vector3d p_nominal_{0.0, 0.0, 0.0};
   Eigen::Vector3d v_nominal_{0.0, 0.0, 0.0};  // NED

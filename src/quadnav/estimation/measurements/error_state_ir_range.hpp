@@ -9,9 +9,13 @@
 //   dt/ddp = -e_k^T / d_k,  dt/ddtheta = e_k^T [(R r_s + t R e_s) x] J_l(dtheta) / d_k.
 // The wall is chosen at the nominal (dp = 0, dtheta = 0), as the Euler filter's model chooses it
 // at its estimate; the thesis's small-angle form (6-34) is written in Euler angles and has no
-// error-state counterpart.
+// error-state counterpart. association() / with_association() give the unscented engine the data
+// association of ir_range.hpp (ukf.hpp: a sample whose sigma points' rays meet different walls
+// first is ambiguous).
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -40,8 +44,25 @@ class ErrorStateIrRangeMeasurement {
         wall_(math::first_hit(room, math::ir_origin_ned(p_nominal, R_nominal, offset_body_m),
                               Eigen::Vector3d(R_nominal * axis_)).wall) {}
 
-  /// The wall the ray meets first at the nominal.
+  /// The wall the ray meets first at the nominal (or the one with_association held it to).
   math::Wall assigned_wall() const { return wall_; }
+
+  /// Data association for the sigma-point engine (ukf.hpp): the wall the ray meets first at the
+  /// error x (p + dp, Exp(dtheta) R_nominal).
+  int association(const State& x) const {
+    const Eigen::Matrix3d R = rotation_from_vector<double>(x.template segment<3>(AttitudeIndex)) * R_nominal_;
+    const Eigen::Vector3d p = p_nominal_ + x.template segment<3>(PositionIndex);
+    return static_cast<int>(math::first_hit(room_, math::ir_origin_ned(p, R, offset_), Eigen::Vector3d(R * axis_)).wall);
+  }
+  /// This model held to one wall: evaluate() then gives the distance to that wall's plane at any x.
+  ErrorStateIrRangeMeasurement with_association(int wall) const {
+    if (wall < 0 || wall > static_cast<int>(math::Wall::kCeiling)) {
+      throw std::out_of_range("ErrorStateIrRangeMeasurement: wall index " + std::to_string(wall) + " out of range");
+    }
+    ErrorStateIrRangeMeasurement held = *this;
+    held.wall_ = static_cast<math::Wall>(wall);
+    return held;
+  }
 
   bool evaluate(const State& x, Vector& h, Jacobian& H) const {
     const Eigen::Vector3d dtheta = x.template segment<3>(AttitudeIndex);
