@@ -395,6 +395,14 @@ TEST(FullFilter, ErrorStateMonteCarloNeesAndIrNisAreConsistentWithTheThesisTunin
   expect_full_monte_carlo_consistent(tuning);
 }
 
+// And on the unscented engine (the sigma points of the error around the nominal).
+TEST(FullFilter, ErrorStateUnscentedMonteCarloNeesAndIrNisAreConsistentWithTheThesisTuning) {
+  FullTuning tuning;
+  tuning.formulation = FullFormulation::kMekf;
+  tuning.engine = FilterEngine::kUkf;
+  expect_full_monte_carlo_consistent(tuning);
+}
+
 TEST(FullFilter, BiasesConvergeWithTheReducedRandomWalkOfH7) {
   FullTuning tuning;
   tuning.gyro_bias_walk_var = Eigen::Vector3d(0.0008, 0.0008, 0.0003);  // H-7 Q(4:6)
