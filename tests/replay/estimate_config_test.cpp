@@ -249,6 +249,32 @@ TEST(EstimateConfig, FullFormulationKeyIsReadAndChecked) {
   }
 }
 
+// Either engine runs either formulation; what FullFilter refuses is named with its key and line.
+TEST(EstimateConfig, ErrorStateOnTheUnscentedEngineIsAcceptedAndBadCombinationsNamed) {
+  const EstimateConfig u = load_estimate_config(
+      write_temp("quadnav_cfg_mekf_ukf.yaml", "full:\n  formulation: mekf\n  engine: ukf\n  ukf: {alpha: 0.5}\n"));
+  EXPECT_EQ(u.full_tuning.formulation, estimation::FullFormulation::kMekf);
+  EXPECT_EQ(u.full_tuning.engine, estimation::FilterEngine::kUkf);
+  EXPECT_EQ(u.full_tuning.ukf.alpha, 0.5);
+  EXPECT_NO_THROW(estimation::FullFilter(u.full_setup, u.full_tuning));
+  const struct {
+    const char* yaml;
+    const char* key;
+    const char* line;
+  } bad[] = {{"full:\n  formulation: mekf\n  engine: ukf\n  ir_form: small_angle\n", "full.ir_form", ":4"},
+             {"full:\n  engine: ukf\n  mag_heading_only: true\n", "full.mag_heading_only", ":3"}};
+  for (const auto& b : bad) {
+    try {
+      load_estimate_config(write_temp("quadnav_cfg_bad.yaml", b.yaml));
+      ADD_FAILURE() << "accepted: " << b.yaml;
+    } catch (const io::InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(b.key), std::string::npos) << what;
+      EXPECT_NE(what.find(b.line), std::string::npos) << what;
+    }
+  }
+}
+
 TEST(EstimateConfig, NewKeysAreParsedAndValidated) {
   const std::string ok = write_temp("quadnav_cfg_ok.yaml",
                                     "gyro_hold: current\n"

@@ -184,6 +184,16 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
     for (auto& g : t.ir_gates) g.probability = p;
     if (const auto e = f->optional_child("ekf")) read_ekf(*e, t.ekf);
     estimation::read_filter_engine(*f, t.engine, t.ukf);
+    // Combinations FullFilter refuses, named here with their key and line (either engine runs
+    // either formulation; docs/estimation.md, "Unscented error-state full filter").
+    if (t.formulation == estimation::FullFormulation::kMekf && t.ir_form != estimation::IrModelForm::kExact) {
+      f->fail(f->has("ir_form") ? "ir_form" : "formulation",
+              "formulation mekf needs ir_form exact (the small-angle form (6-34) is written in Euler angles)");
+    }
+    if (t.formulation == estimation::FullFormulation::kEuler && t.mag_heading_only) {
+      f->fail(f->has("mag_heading_only") ? "mag_heading_only" : "formulation",
+              "mag_heading_only is an option of formulation mekf");
+    }
     if (const auto g = f->optional_child("imu_guard")) {
       estimation::read_imu_guard(*g, t.imu_guard);
       remember_keys(*g, {"gyro_limit_deg_s", "acc_limit_m_s2"}, c);
