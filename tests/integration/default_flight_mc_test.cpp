@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <numbers>
 #include <vector>
@@ -43,10 +44,12 @@ sim::Scenario scenario(std::uint64_t seed, Walks walks) {
   return sc;
 }
 
-replay::EstimateConfig full_config(Walks walks, estimation::FilterEngine engine = estimation::FilterEngine::kEkf) {
+replay::EstimateConfig full_config(Walks walks, estimation::FilterEngine engine = estimation::FilterEngine::kEkf,
+                                   estimation::FullFormulation formulation = estimation::FullFormulation::kEuler) {
   replay::EstimateConfig cfg;
   cfg.filter = replay::FilterKind::kFull;
   cfg.full_tuning.engine = engine;
+  cfg.full_tuning.formulation = formulation;
   if (walks == Walks::kH7) {
     cfg.full_tuning.gyro_bias_walk_var /= 100.0;  // H-7: 0.0008, 0.0008, 0.0003
     cfg.full_tuning.acc_bias_walk_var /= 100.0;   // H-7: 0.01
@@ -75,11 +78,17 @@ struct McResult {
   Eigen::Vector2d full_mean_error_rad{0, 0};
   double ahrs_roll_pitch_rmse_rad{0.0};
   double full_roll_pitch_rmse_rad{0.0};
+  // Per kind (mag, X1..Z2): the mean NIS over every run's accepted and rejected samples, its 95 %
+  // interval for that many samples of its dof, and the samples.
+  std::vector<double> mean_nis;
+  std::vector<math::Interval> nis_bounds;
+  std::vector<std::uint64_t> nis_samples;
 };
 
-McResult monte_carlo(Walks walks, bool with_ahrs, estimation::FilterEngine engine = estimation::FilterEngine::kEkf) {
+McResult monte_carlo(Walks walks, bool with_ahrs, estimation::FilterEngine engine = estimation::FilterEngine::kEkf,
+                     estimation::FullFormulation formulation = estimation::FullFormulation::kEuler) {
   McResult out;
-  const replay::EstimateConfig cfg = full_config(walks, engine);
+  const replay::EstimateConfig cfg = full_config(walks, engine, formulation);
   replay::EstimateConfig ahrs_cfg;
   ahrs_cfg.filter = replay::FilterKind::kAhrs;
   if (walks == Walks::kH7) ahrs_cfg.ahrs_tuning.gyro_bias_walk_var /= 100.0;
@@ -109,6 +118,20 @@ McResult monte_carlo(Walks walks, bool with_ahrs, estimation::FilterEngine engin
     replay::EstimateRun est;
     const FullRun fr = run_full(flight.sensors, cfg, flight.truth, 10, nullptr, &est);
     pos_sq += est.summary.position_rmse_m * est.summary.position_rmse_m;
+    if (out.mean_nis.empty()) {
+      out.mean_nis.assign(est.summary.measurements.size(), 0.0);
+      out.nis_samples.assign(est.summary.measurements.size(), 0);
+      out.nis_bounds.resize(est.summary.measurements.size());
+    }
+    for (std::size_t k = 0; k < est.summary.measurements.size() && k < out.mean_nis.size(); ++k) {
+      const replay::KindStats& ks = est.summary.measurements[k];
+      const std::uint64_t n = ks.accepted + ks.rejected;
+      out.mean_nis[k] += ks.mean_nis * static_cast<double>(n);
+      out.nis_samples[k] += n;
+      if (ks.dof > 0 && out.nis_samples[k] > 0) {
+        out.nis_bounds[k] = math::chi2_average_interval(0.95, ks.dof, static_cast<int>(out.nis_samples[k]));
+      }
+    }
     const double rp_full = std::hypot(rmse_of(est.summary, "phi_rad"), rmse_of(est.summary, "theta_rad"));
     full_sq += rp_full * rp_full;
     if (with_ahrs) {
@@ -166,16 +189,27 @@ McResult monte_carlo(Walks walks, bool with_ahrs, estimation::FilterEngine engin
     out.full_mean_error_rad = full_mean / mean_n;
   }
   out.full_roll_pitch_rmse_rad = std::sqrt(full_sq / kRuns);
+  for (std::size_t k = 0; k < out.mean_nis.size(); ++k) {
+    if (out.nis_samples[k] > 0) out.mean_nis[k] /= static_cast<double>(out.nis_samples[k]);
+  }
   std::printf("%s, %s walks, %d runs: ANEES grand %.2f, per time inside [%.2f, %.2f] at %.1f %% of %zu times\n"
               "  position RMSE %.4f m; roll/pitch/yaw RMSE %.3f %.3f %.3f deg, RMS sigma %.3f %.3f %.3f deg\n"
               "  gyro bias within 3 sigma after 30 s: %.2f %%\n",
-              engine == estimation::FilterEngine::kEkf ? "EKF" : "UKF", walks == Walks::kA2 ? "A-2" : "H-7", kRuns,
+              formulation == estimation::FullFormulation::kMekf
+                  ? (engine == estimation::FilterEngine::kEkf ? "error-state EKF" : "error-state UKF")
+                  : (engine == estimation::FilterEngine::kEkf ? "EKF" : "UKF"),
+              walks == Walks::kA2 ? "A-2" : "H-7", kRuns,
               out.grand_anees, out.per_time_bounds.lower,
               out.per_time_bounds.upper, 100.0 * out.inside_fraction, nees_sum.size(), out.position_rmse_m,
               kRadToDeg * out.attitude_rmse_rad(0), kRadToDeg * out.attitude_rmse_rad(1),
               kRadToDeg * out.attitude_rmse_rad(2), kRadToDeg * out.attitude_sigma_rad(0),
               kRadToDeg * out.attitude_sigma_rad(1), kRadToDeg * out.attitude_sigma_rad(2),
               100.0 * out.gyro_bias_within_3sigma);
+  std::printf("  mean NIS over the runs:");
+  for (std::size_t k = 0; k < out.mean_nis.size(); ++k) {
+    std::printf(" %.3f [%.3f, %.3f]", out.mean_nis[k], out.nis_bounds[k].lower, out.nis_bounds[k].upper);
+  }
+  std::printf("\n");
   if (with_ahrs) {
     std::printf("  roll/pitch RMSE AHRS %.3f deg, full %.3f deg (factor %.2f); mean error after 5 s "
                 "AHRS [%.3f %.3f] deg, full [%.3f %.3f] deg\n",
@@ -241,8 +275,9 @@ TEST(DefaultFlightMonteCarlo, A2WalksThesisFindingAndAttitudeAgainstSigma) {
   EXPECT_LT(r.grand_anees, 20.0);
 }
 
-TEST(DefaultFlightMonteCarlo, UnscentedA2WalksConsistent) {
-  const McResult r = monte_carlo(Walks::kA2, false, estimation::FilterEngine::kUkf);
+// The unscented engine with the A-2 walks: consistent (grand ANEES inside its interval), < 5 cm,
+// RMSE/sigma in [0.9, 1.1], biases within 3 sigma.
+void expect_unscented_a2(const McResult& r) {
   EXPECT_TRUE(r.per_time_bounds.contains(r.grand_anees)) << r.grand_anees;
   EXPECT_LT(r.position_rmse_m, 0.05);
   for (int i = 0; i < 3; ++i) {
@@ -252,8 +287,29 @@ TEST(DefaultFlightMonteCarlo, UnscentedA2WalksConsistent) {
   EXPECT_GE(r.gyro_bias_within_3sigma, 0.97);
 }
 
+TEST(DefaultFlightMonteCarlo, UnscentedA2WalksConsistent) {
+  expect_unscented_a2(monte_carlo(Walks::kA2, false, estimation::FilterEngine::kUkf));
+}
+
 TEST(DefaultFlightMonteCarlo, UnscentedH7WalksConsistentSubDegreeAttitude) {
   expect_item7_h7(monte_carlo(Walks::kH7, false, estimation::FilterEngine::kUkf));
+}
+
+// The error-state formulation on the unscented engine (issue 15 item 1), A-2 walks: the Euler
+// view it shows passes the Euler UKF's test, and every IR sensor's mean NIS over the 50 runs (~4200
+// samples each) lies inside its 95 % interval. The magnetometer's does not, on either formulation:
+// H-1's R is larger than the simulated sensor's noise (measured mean NIS 2.00 here, 1.99 on the
+// Euler UKF, of 3 dof), asserted as measured.
+TEST(DefaultFlightMonteCarlo, ErrorStateUnscentedA2WalksConsistent) {
+  const McResult r = monte_carlo(Walks::kA2, false, estimation::FilterEngine::kUkf, estimation::FullFormulation::kMekf);
+  expect_unscented_a2(r);
+  ASSERT_EQ(r.mean_nis.size(), static_cast<std::size_t>(estimation::kFullKinds));
+  for (int s = 0; s < 6; ++s) {
+    const auto k = static_cast<std::size_t>(estimation::ir_kind(s));
+    EXPECT_TRUE(r.nis_bounds[k].contains(r.mean_nis[k])) << "IR sensor " << s << ": " << r.mean_nis[k];
+  }
+  EXPECT_GT(r.mean_nis[estimation::kFullMag], 1.8);
+  EXPECT_LT(r.mean_nis[estimation::kFullMag], 2.2);
 }
 
 TEST(DefaultFlight, WithX1Y1Z1TheWeakestDirectionDoesNotShrink) {
