@@ -1,8 +1,8 @@
-// Estimation benchmarks (issue 3 item 9, issue 15 item 8): one full-filter step (predict + 3
-// magnetometer + 6 IR scalar updates), one AHRS step (Euler and error-state), and a naive dense
-// implementation of the same full step (dynamic-size Eigen, full matrix products, Pade expm of the
-// 30 x 30 Van Loan block each step, one batch 9-row Joseph update) for comparison. Run with --benchmark_repetitions=10 and read
-// the median.
+// Estimation benchmarks (issue 3 item 9, issue 15 items 1, 8): one full-filter step (predict + 3
+// magnetometer + 6 IR scalar updates; Euler or error state, EKF or UKF), one AHRS step (Euler and
+// error-state), and a naive dense implementation of the same full step (dynamic-size Eigen, full
+// matrix products, Pade expm of the 30 x 30 Van Loan block each step, one batch 9-row Joseph
+// update) for comparison. Run with --benchmark_repetitions=10 and read the median.
 
 #include <benchmark/benchmark.h>
 
@@ -98,6 +98,24 @@ void BM_FullFilterStepErrorState(benchmark::State& state) {
       static_cast<double>(filter.stats(kFullIrX1).accepted) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_FullFilterStepErrorState);
+
+// The error-state step on the unscented engine (`full: {formulation: mekf, engine: ukf}`): 31
+// sigma points of the 15-state error through NavMekfModel::derivative in the prediction and
+// through each of the seven updates, the error mean moved into the nominal after each.
+void BM_FullFilterStepErrorStateUnscented(benchmark::State& state) {
+  const Scene scene;
+  FullTuning tuning;
+  tuning.formulation = FullFormulation::kMekf;
+  tuning.engine = FilterEngine::kUkf;
+  FullFilter filter(scene.setup, tuning);
+  full_steps(state, filter, scene);
+  // As above: the share of X1 updates taken (not skipped as ambiguous or invalid).
+  state.counters["ir_x1_accepted_share"] =
+      static_cast<double>(filter.stats(kFullIrX1).accepted) / static_cast<double>(state.iterations());
+  state.counters["ambiguous"] = static_cast<double>(filter.stats(kFullIrX1).ambiguous);
+  state.counters["root_fallbacks"] = static_cast<double>(filter.error_state_unscented_engine().root_fallbacks());
+}
+BENCHMARK(BM_FullFilterStepErrorStateUnscented);
 
 void BM_FullFilterPredict(benchmark::State& state) {
   const Scene scene;
