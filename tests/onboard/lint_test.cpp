@@ -1,6 +1,9 @@
 // The onboard sources stay freestanding: no floating point, heap, exceptions, RTTI or C++
 // library headers (the AVR toolchain has none), checked on the source text itself. The
-// host-only helpers (host_*.hpp) are exempt.
+// host-only helpers (host_*.hpp) are exempt. The navigation filter (nav_filter.*) is the one
+// float code: float, never double (double is float on the AVR and 64 bits on the host, so the
+// two builds would compute different things); the 381-Hz slot's sources and nav_accumulator.hpp
+// stay integer.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -56,11 +59,13 @@ TEST(OnboardLint, SourcesAreFreestandingIntegerCode) {
     const std::string name = entry.path().filename().string();
     const std::string ext = entry.path().extension().string();
     if ((ext != ".hpp" && ext != ".cpp") || name.rfind("host_", 0) == 0) continue;
+    const bool float_code = name.rfind("nav_filter.", 0) == 0;
     std::ifstream f(entry.path());
     std::stringstream ss;
     ss << f.rdbuf();
     const std::string code = strip_comments(ss.str());
     for (const std::string& id : identifiers(code)) {
+      if (float_code && id == "float") continue;
       EXPECT_EQ(forbidden.count(id), 0u) << name << " uses '" << id << "'";
     }
     std::istringstream lines(code);
@@ -73,6 +78,29 @@ TEST(OnboardLint, SourcesAreFreestandingIntegerCode) {
     ++files;
   }
   EXPECT_GE(files, 10);
+}
+
+// The float code is only where it is allowed: nothing of the slot includes the navigation filter.
+TEST(OnboardLint, OnlyTheNavigationFilterUsesFloat) {
+  const std::filesystem::path dir =
+      std::filesystem::path(QUADNAV_SOURCE_DIR) / "src/quadnav/onboard";
+  int float_files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("host_", 0) == 0) continue;
+    std::ifstream f(entry.path());
+    std::stringstream ss;
+    ss << f.rdbuf();
+    const std::string code = strip_comments(ss.str());
+    if (identifiers(code).count("float") != 0) {
+      ++float_files;
+      EXPECT_EQ(name.rfind("nav_filter.", 0), 0u) << name << " uses float";
+    }
+    if (name.rfind("nav_filter.", 0) != 0) {
+      EXPECT_EQ(code.find("nav_filter.hpp"), std::string::npos) << name << " includes the float filter";
+    }
+  }
+  EXPECT_EQ(float_files, 2);
 }
 
 }  // namespace

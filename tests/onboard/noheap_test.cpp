@@ -8,6 +8,7 @@
 #include <new>
 
 #include "quadnav/onboard/main_loop.hpp"
+#include "quadnav/onboard/nav_filter.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -98,6 +99,41 @@ TEST(NoHeap, OnboardCodeNeverAllocates) {
   const long after = g_allocations.load();
   EXPECT_GT(events, 3000);
   EXPECT_EQ(after - before, 0);
+}
+
+TEST(NoHeap, NavigationFilterNeverAllocates) {
+  const NavParams prm;
+  NavState s;
+  NavNominal x;
+  x.p[0] = 2.0f;
+  x.p[1] = 2.0f;
+  x.p[2] = -1.5f;
+  const float sigma[kNavStates] = {0.05f, 0.05f, 0.05f, 0.1f, 0.1f, 0.1f, 0.2f, 0.2f, 0.2f,
+                                   0.05f, 0.05f, 0.05f, 0.05f, 0.05f, 0.05f};
+  float P[kNavPSize];
+  const long before = g_allocations.load();
+  nav_diagonal_covariance(sigma, P);
+  nav_init(s, x, P);
+  NavAccumulator acc;
+  const int16_t g[3] = {1, -2, 3};
+  const int16_t a[3] = {0, 0, -100};
+  for (int k = 0; k < 200; ++k) {
+    for (int j = 0; j < 32; ++j) nav_accumulate(acc, g, a);
+    NavMeasurements m;
+    m.mag_count = 1;
+    m.mag[0] = 1000.0f;
+    m.mag[1] = 1732.0f;
+    const float ranges[6] = {2.04f, 2.04f, 2.04f, 2.04f, 1.51f, 2.51f};
+    for (int i = 0; i < 6; ++i) {
+      m.ir_m[i] = ranges[i];
+      m.ir_count[i] = 4;
+      m.ir_age_s[i] = 0.04f;
+    }
+    nav_step(s, prm, nav_imu_from_counts(prm, acc), m);
+    nav_accumulator_reset(acc);
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_GT(s.ir[0].accepted, 100u);
 }
 
 }  // namespace
