@@ -11,8 +11,10 @@
 //
 // Per record: "O <index> <outputs in hex>" and, on the AVR, "C <index> <configuration>
 // <cycles, decimal>" with the cycles of: one filter step (roll), tilt-compensated yaw,
-// small-angle yaw, one controller step with mixing, and the whole 381-Hz slot (both filters,
-// yaw, controller, mixing). Configuration 0 is the thesis's, 1 has every option on.
+// small-angle yaw, one controller step with mixing, the whole 381-Hz slot (both filters,
+// yaw, controller, mixing) and nav_accumulate (the navigation filter's share of the slot: the
+// IMU counts summed; every 32 slots "A <index> <the six sums>"). Configuration 0 is the
+// thesis's, 1 has every option on.
 //
 // The downlink (telemetry/downlink_encoder.hpp, 8-1, Table 8-2): per record one pair of frames
 // (the work of one main-loop iteration without the slot; pair i % 10) of a pack made from the
@@ -22,6 +24,7 @@
 #include <stdint.h>
 
 #include "quadnav/onboard/flight_slot.hpp"
+#include "quadnav/onboard/nav_accumulator.hpp"
 #include "quadnav/onboard/rom.hpp"
 #include "quadnav/telemetry/downlink_encoder.hpp"
 
@@ -145,6 +148,8 @@ void downlink_values(uint16_t i, bool stress, const SlotInput& in, int32_t value
 FlightParams g_params;
 FlightParams g_stress_params;
 FlightState g_state;
+NavAccumulator g_nav_acc;
+constexpr uint16_t kNavSlots = 34;  // slots per navigation step (docs/onboard.md)
 
 }  // namespace
 
@@ -216,6 +221,26 @@ int main() {
     t0 = cycles_now();
     flight_slot_step(prm, g_state, in, out);
     const uint16_t c_slot = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+
+    // The navigation filter's share of the slot: the IMU counts summed (nav_accumulator.hpp).
+    // acc_z is not a slot input: the record's word 5, or a value derived from acc_x.
+    const uint16_t acc_z = stress ? static_cast<uint16_t>((in.acc_x ^ 0x155u) & 0x3FFu)
+                                  : rom_read_u16(kBenchInput + static_cast<uint32_t>(i) * kRecordWords + 5);
+    const int16_t nav_g[3] = {counts_minus_zero(in.gyro_x, prm.zero.gyro_x), counts_minus_zero(in.gyro_y, prm.zero.gyro_y),
+                              counts_minus_zero(in.gyro_z, prm.zero.gyro_z)};
+    const int16_t nav_a[3] = {counts_minus_zero(in.acc_x, prm.zero.acc_x), counts_minus_zero(in.acc_y, prm.zero.acc_y),
+                              counts_minus_zero(acc_z, 512)};
+    t0 = cycles_now();
+    nav_accumulate(g_nav_acc, nav_g, nav_a);
+    const uint16_t c_acc = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+    if (g_nav_acc.slots == kNavSlots) {
+      out_char('A');
+      out_u16(i);
+      for (uint8_t k = 0; k < 3; ++k) out_i32(g_nav_acc.gyro_counts[k]);
+      for (uint8_t k = 0; k < 3; ++k) out_i32(g_nav_acc.acc_counts[k]);
+      out_char('\n');
+      nav_accumulator_reset(g_nav_acc);
+    }
 
     out_char('O');
     out_u16(i);
@@ -293,8 +318,10 @@ int main() {
     out_dec(c_yaw_small);
     out_dec(c_ctrl);
     out_dec(c_slot);
+    out_dec(c_acc);
     out_char('\n');
 #else
+    (void)c_acc;
     (void)c_filter;
     (void)c_yaw;
     (void)c_yaw_small;
