@@ -592,6 +592,46 @@ TEST(NavFilter, IntegerAndConversionHelpersMatchTheirArithmetic) {
   EXPECT_NEAR(imu.dvel_m_s[2], -3264 * 9.8065 / 100 * dt, 1e-6);
   EXPECT_NEAR(imu.dvel_m_s[2] / imu.dt_s, -10.0, 0.01);
 
+  // Readings pushed during a period: sums, counts, slot indices; their means and ages.
+  nav_accumulator_reset(acc);
+  double mag_sum[3] = {0, 0, 0}, mag_idx = 0, ir_sum = 0, ir_idx = 0;
+  int mag_n = 0, ir_n = 0;
+  const std::int16_t zero3[3] = {0, 0, 0};
+  for (int k = 0; k < 34; ++k) {
+    nav_accumulate(acc, zero3, zero3);
+    if (k % 4 == 1) {
+      const std::int16_t m[3] = {static_cast<std::int16_t>(1000 + k), static_cast<std::int16_t>(-32768 + k),
+                                 static_cast<std::int16_t>(32767 - k)};
+      nav_accumulate_mag(acc, m);
+      for (int i = 0; i < 3; ++i) mag_sum[i] += m[i];
+      mag_idx += acc.slots;
+      ++mag_n;
+    }
+    if (k % 5 == 0) {
+      const auto c = static_cast<std::uint16_t>(300 + 7 * k);
+      nav_accumulate_ir(acc, 3, c);
+      nav_accumulate_ir(acc, 4, 0);  // nothing seen: not a reading
+      ir_sum += c;
+      ir_idx += acc.slots;
+      ++ir_n;
+    }
+  }
+  EXPECT_EQ(acc.mag_n, mag_n);
+  EXPECT_EQ(acc.ir_n[3], ir_n);
+  EXPECT_EQ(acc.ir_n[4], 0);
+  NavMeasurements meas;
+  nav_measurements_from_counts(prm, acc, meas);
+  EXPECT_EQ(meas.mag_count, mag_n);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(meas.mag[i], mag_sum[i] / mag_n, 1e-3);
+  EXPECT_NEAR(meas.mag_age_s, (34.0 - mag_idx / mag_n) * dt, 1e-7);
+  EXPECT_EQ(meas.ir_count[3], ir_n);
+  EXPECT_EQ(meas.ir_count[4], 0);
+  EXPECT_NEAR(meas.ir_m[3], 905.65 / (ir_sum / ir_n) - 0.015, 1e-6);
+  EXPECT_NEAR(meas.ir_age_s[3], (34.0 - ir_idx / ir_n) * dt, 1e-7);
+  for (int k = 0; k < 300; ++k) nav_accumulate_ir(acc, 0, 1023);
+  EXPECT_EQ(acc.ir_n[0], 255);  // saturates: the sum stays a sum of 255 readings
+  EXPECT_EQ(acc.ir_counts[0], 255 * 1023);
+
   // The IR curve inverted (App. C) and 1/sqrt.
   for (std::uint16_t c = 1; c <= 1023; ++c) {
     EXPECT_NEAR(nav_ir_range_from_counts(c, 905.65f, -0.015f), 905.65 / c - 0.015, 1e-6 * (905.65 / c));

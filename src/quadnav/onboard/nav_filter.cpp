@@ -572,5 +572,23 @@ float nav_ir_range_from_counts(uint16_t counts, float a, float b) {
   return a / static_cast<float>(counts) + b;  // (9-1) inverted, App. C
 }
 
+void nav_measurements_from_counts(const NavParams& prm, const NavAccumulator& acc, NavMeasurements& m) {
+  const float slots = static_cast<float>(acc.slots);
+  m.mag_count = acc.mag_n;
+  if (acc.mag_n != 0) {
+    const float inv = 1.0f / static_cast<float>(acc.mag_n);
+    for (uint8_t i = 0; i < 3; ++i) m.mag[i] = static_cast<float>(acc.mag_counts[i]) * inv;
+    // A reading pushed when `slots` slots had been summed is (slots_total - that) slots old.
+    m.mag_age_s = (slots - static_cast<float>(acc.mag_slot_sum) * inv) * prm.slot_dt_s;
+  }
+  for (uint8_t s = 0; s < 6; ++s) {
+    m.ir_count[s] = acc.ir_n[s];
+    if (acc.ir_n[s] == 0) continue;
+    const float inv = 1.0f / static_cast<float>(acc.ir_n[s]);
+    m.ir_m[s] = prm.ir_curve_a[s] / (static_cast<float>(acc.ir_counts[s]) * inv) + prm.ir_curve_b[s];  // (9-1) inverted
+    m.ir_age_s[s] = (slots - static_cast<float>(acc.ir_slot_sum[s]) * inv) * prm.slot_dt_s;
+  }
+}
+
 }  // namespace onboard
 }  // namespace quadnav

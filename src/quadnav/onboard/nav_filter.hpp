@@ -67,6 +67,8 @@ struct NavParams {
   float gyro_rad_s_per_count[3]{0.027497529f, 0.028755997f, 0.018055130f};  // 720 pi / (457, 437, 696 * 180)
   float acc_m_s2_per_count{0.098065f};                                // 9.8065 / 100
   float slot_dt_s{2620.8e-6f};
+  float ir_curve_a[6]{905.65f, 905.65f, 905.65f, 905.65f, 905.65f, 905.65f};  // App. C GP2Y0A700K0F
+  float ir_curve_b[6]{-0.015f, -0.015f, -0.015f, -0.015f, -0.015f, -0.015f};  // d = a / counts + b
 };
 
 // The nominal state; R is R_ned_body of q (3-5), row-major, kept with q.
@@ -184,6 +186,13 @@ void nav_step(NavState& s, const NavParams& prm, const NavImu& imu, const NavMea
 // App. C IR curve inverted: d = a / counts + b (GP2Y0A700K0F: a = 905.65, b = -0.015);
 // counts 0 (nothing seen) gives -1 (not a range).
 float nav_ir_range_from_counts(uint16_t counts, float a, float b);
+
+// The period's magnetometer and IR readings summed in the slot (nav_accumulator.hpp) as the
+// measurements of a step: the mean magnetometer counts, the range of each sensor's mean counts
+// (the curve applied to the mean: d is convex in counts, so this is the range of a harmonic-like
+// mean, below the mean range by ~ d (sigma_c / c)^2, 5 mm at 2 m with the A-2 noise), the counts
+// and their mean ages from the slot indices.
+void nav_measurements_from_counts(const NavParams& prm, const NavAccumulator& acc, NavMeasurements& m);
 
 }  // namespace onboard
 }  // namespace quadnav
