@@ -12,8 +12,9 @@
 // Per record: "O <index> <outputs in hex>" and, on the AVR, "C <index> <configuration>
 // <cycles, decimal>" with the cycles of: one filter step (roll), tilt-compensated yaw,
 // small-angle yaw, one controller step with mixing, the whole 381-Hz slot (both filters,
-// yaw, controller, mixing) and nav_accumulate (the navigation filter's share of the slot: the
-// IMU counts summed; every 32 slots "A <index> <the six sums>"). Configuration 0 is the
+// yaw, controller, mixing), the navigation filter's share of the slot (nav_accumulator.hpp: the
+// IMU counts summed) and its share of the other main-loop iterations (a magnetometer and six IR
+// readings pushed); every 34 slots "A <index> <the sums>". Configuration 0 is the
 // thesis's, 1 has every option on.
 //
 // The downlink (telemetry/downlink_encoder.hpp, 8-1, Table 8-2): per record one pair of frames
@@ -151,6 +152,24 @@ FlightState g_state;
 NavAccumulator g_nav_acc;
 constexpr uint16_t kNavSlots = 34;  // slots per navigation step (docs/onboard.md)
 
+// The slot's share of the navigation filter, one call as the slot would make it: the IMU counts
+// minus their zeros summed.
+__attribute__((noinline)) void nav_slot_share(const SensorZero& zero, const SlotInput& in, uint16_t acc_z) {
+  const int16_t g[3] = {counts_minus_zero(in.gyro_x, zero.gyro_x), counts_minus_zero(in.gyro_y, zero.gyro_y),
+                        counts_minus_zero(in.gyro_z, zero.gyro_z)};
+  const int16_t a[3] = {counts_minus_zero(in.acc_x, zero.acc_x), counts_minus_zero(in.acc_y, zero.acc_y),
+                        counts_minus_zero(acc_z, 512)};
+  nav_accumulate(g_nav_acc, g, a);
+}
+
+// Outside the slot, where the main loop reads them (Table 8-1): a magnetometer reading and a new
+// reading of every IR sensor pushed (the worst case: all in one main-loop iteration).
+__attribute__((noinline)) void nav_reading_pushes(const SlotInput& in, const uint16_t ir[6]) {
+  const int16_t m[3] = {in.mag_x, in.mag_y, in.mag_z};
+  nav_accumulate_mag(g_nav_acc, m);
+  for (uint8_t k = 0; k < 6; ++k) nav_accumulate_ir(g_nav_acc, k, ir[k]);
+}
+
 }  // namespace
 
 int main() {
@@ -222,22 +241,28 @@ int main() {
     flight_slot_step(prm, g_state, in, out);
     const uint16_t c_slot = static_cast<uint16_t>(cycles_now() - t0 - overhead);
 
-    // The navigation filter's share of the slot: the IMU counts summed (nav_accumulator.hpp).
-    // acc_z is not a slot input: the record's word 5, or a value derived from acc_x.
+    // The navigation filter's share of the slot (nav_accumulator.hpp), as one call the way the
+    // slot would make it. acc_z is not a slot input: the record's word 5, or a value derived from
+    // acc_x; IR counts from the downlink stream's second generator.
     const uint16_t acc_z = stress ? static_cast<uint16_t>((in.acc_x ^ 0x155u) & 0x3FFu)
                                   : rom_read_u16(kBenchInput + static_cast<uint32_t>(i) * kRecordWords + 5);
-    const int16_t nav_g[3] = {counts_minus_zero(in.gyro_x, prm.zero.gyro_x), counts_minus_zero(in.gyro_y, prm.zero.gyro_y),
-                              counts_minus_zero(in.gyro_z, prm.zero.gyro_z)};
-    const int16_t nav_a[3] = {counts_minus_zero(in.acc_x, prm.zero.acc_x), counts_minus_zero(in.acc_y, prm.zero.acc_y),
-                              counts_minus_zero(acc_z, 512)};
+    uint16_t ir[6];
+    for (uint8_t k = 0; k < 6; ++k) ir[k] = static_cast<uint16_t>(downlink_random() & 0x3FFu);
     t0 = cycles_now();
-    nav_accumulate(g_nav_acc, nav_g, nav_a);
+    nav_slot_share(prm.zero, in, acc_z);
     const uint16_t c_acc = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+    t0 = cycles_now();
+    nav_reading_pushes(in, ir);
+    const uint16_t c_push = static_cast<uint16_t>(cycles_now() - t0 - overhead);
     if (g_nav_acc.slots == kNavSlots) {
       out_char('A');
       out_u16(i);
       for (uint8_t k = 0; k < 3; ++k) out_i32(g_nav_acc.gyro_counts[k]);
       for (uint8_t k = 0; k < 3; ++k) out_i32(g_nav_acc.acc_counts[k]);
+      for (uint8_t k = 0; k < 3; ++k) out_i32(g_nav_acc.mag_counts[k]);
+      for (uint8_t k = 0; k < 6; ++k) out_i32(g_nav_acc.ir_counts[k]);
+      out_u16(g_nav_acc.mag_slot_sum);
+      out_u16(g_nav_acc.ir_slot_sum[5]);
       out_char('\n');
       nav_accumulator_reset(g_nav_acc);
     }
@@ -319,9 +344,11 @@ int main() {
     out_dec(c_ctrl);
     out_dec(c_slot);
     out_dec(c_acc);
+    out_dec(c_push);
     out_char('\n');
 #else
     (void)c_acc;
+    (void)c_push;
     (void)c_filter;
     (void)c_yaw;
     (void)c_yaw_small;

@@ -9,7 +9,7 @@
 // Input: nav_bench_input.inc (firmware/make_nav_bench_input.py), one record per navigation step
 // of the simulated default flight: the gyro and accelerometer counts summed over the step's
 // 381-Hz slots, the latest magnetometer reading and the IR readings of the step (ADC counts,
-// 0 = none).
+// 0 = none) with their ages, pushed into a NavAccumulator as the main loop would.
 //
 // Per record: "N <index> <p v ba q bg: 16 floats>", "V <index> <the 15 variances>" (float bits
 // in hex) and on the AVR "T <index> <cycles: predict, magnetometer (its 3 axes as 2 scalar
@@ -78,25 +78,30 @@ uint32_t read_u32(const uint16_t* r) {
 }
 
 // Record i: 6 x int32 (gyro, acc sums, low word first), slots, mag x y z (int16), IR counts x 6,
-// the ages of the mag and IR readings [ms]. One reading of each (count 1).
-void read_record(uint16_t i, NavAccumulator& acc, NavMeasurements& m) {
+// the ages of the mag and IR readings [ms]: one reading of each, pushed into the accumulator at
+// the slot of its age (as the main loop would), so that the step takes them through
+// nav_measurements_from_counts().
+void read_record(uint16_t i, NavAccumulator& acc) {
   const uint16_t* r = kNavBenchInput + static_cast<uint32_t>(i) * kNavRecordWords;
+  nav_accumulator_reset(acc);
   for (uint8_t k = 0; k < 3; ++k) {
     acc.gyro_counts[k] = static_cast<int32_t>(read_u32(r + 2 * k));
     acc.acc_counts[k] = static_cast<int32_t>(read_u32(r + 6 + 2 * k));
   }
-  acc.slots = rom_read_u16(r + 12);
-  m.mag_count = 1;
-  m.mag_age_s = 1e-3f * static_cast<float>(rom_read_u16(r + 22));
-  for (uint8_t k = 0; k < 3; ++k) m.mag[k] = static_cast<float>(static_cast<int16_t>(rom_read_u16(r + 13 + k)));
+  const uint16_t slots = rom_read_u16(r + 12);
+  const auto slot_of_age = [slots](uint16_t age_ms) {
+    const uint16_t ago = static_cast<uint16_t>((static_cast<uint32_t>(age_ms) * 10000u + 13104u) / 26208u);
+    return static_cast<uint16_t>(ago >= slots ? 0 : slots - ago);
+  };
+  int16_t mag[3];
+  for (uint8_t k = 0; k < 3; ++k) mag[k] = static_cast<int16_t>(rom_read_u16(r + 13 + k));
+  acc.slots = slot_of_age(rom_read_u16(r + 22));
+  nav_accumulate_mag(acc, mag);
   for (uint8_t k = 0; k < 6; ++k) {
-    const uint16_t c = rom_read_u16(r + 16 + k);
-    m.ir_count[k] = 0;
-    if (c == 0) continue;
-    m.ir_m[k] = nav_ir_range_from_counts(c, kIrCurveA, kIrCurveB);
-    m.ir_count[k] = 1;
-    m.ir_age_s[k] = 1e-3f * static_cast<float>(rom_read_u16(r + 23 + k));
+    acc.slots = slot_of_age(rom_read_u16(r + 23 + k));
+    nav_accumulate_ir(acc, k, rom_read_u16(r + 16 + k));
   }
+  acc.slots = slots;
 }
 
 #if defined(__AVR__)
@@ -168,15 +173,16 @@ int main() {
 
   for (uint16_t i = 0; i < kNavRecordCount; ++i) {
     NavAccumulator acc;
-    NavMeasurements m;
-    read_record(i, acc, m);
+    read_record(i, acc);
     uint32_t cyc[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
     uint32_t t0 = cycles32();
     const NavImu imu = nav_imu_from_counts(g_params, acc);
+    NavMeasurements m;
+    nav_measurements_from_counts(g_params, acc, m);
     nav_predict(g_state, g_params, imu);
     cyc[0] = elapsed(t0);
     t0 = cycles32();
-    nav_update_mag(g_state, g_params, m.mag, m.mag_count, m.mag_age_s);
+    if (m.mag_count != 0) nav_update_mag(g_state, g_params, m.mag, m.mag_count, m.mag_age_s);
     cyc[1] = elapsed(t0);
     for (uint8_t k = 0; k < 6; ++k) {
       if (m.ir_count[k] == 0) continue;
