@@ -154,12 +154,8 @@ constexpr uint16_t kNavSlots = 34;  // slots per navigation step (docs/onboard.m
 
 // The slot's share of the navigation filter, one call as the slot would make it: the IMU counts
 // minus their zeros summed.
-__attribute__((noinline)) void nav_slot_share(const SensorZero& zero, const SlotInput& in, uint16_t acc_z) {
-  const int16_t g[3] = {counts_minus_zero(in.gyro_x, zero.gyro_x), counts_minus_zero(in.gyro_y, zero.gyro_y),
-                        counts_minus_zero(in.gyro_z, zero.gyro_z)};
-  const int16_t a[3] = {counts_minus_zero(in.acc_x, zero.acc_x), counts_minus_zero(in.acc_y, zero.acc_y),
-                        counts_minus_zero(acc_z, 512)};
-  nav_accumulate(g_nav_acc, g, a);
+__attribute__((noinline)) void nav_slot_share(const uint16_t raw[6], const uint16_t zero[6]) {
+  nav_accumulate_adc(g_nav_acc, raw, zero);
 }
 
 // Outside the slot, where the main loop reads them (Table 8-1): a magnetometer reading and a new
@@ -248,8 +244,10 @@ int main() {
                                   : rom_read_u16(kBenchInput + static_cast<uint32_t>(i) * kRecordWords + 5);
     uint16_t ir[6];
     for (uint8_t k = 0; k < 6; ++k) ir[k] = static_cast<uint16_t>(downlink_random() & 0x3FFu);
+    const uint16_t raw[6] = {in.gyro_x, in.gyro_y, in.gyro_z, in.acc_x, in.acc_y, acc_z};
+    const uint16_t zero[6] = {prm.zero.gyro_x, prm.zero.gyro_y, prm.zero.gyro_z, prm.zero.acc_x, prm.zero.acc_y, 512};
     t0 = cycles_now();
-    nav_slot_share(prm.zero, in, acc_z);
+    nav_slot_share(raw, zero);
     const uint16_t c_acc = static_cast<uint16_t>(cycles_now() - t0 - overhead);
     t0 = cycles_now();
     nav_reading_pushes(in, ir);

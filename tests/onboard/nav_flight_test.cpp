@@ -58,16 +58,19 @@ double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return Eigen::AngleAxisd((a * b.conjugate()).normalized()).angle();
 }
 
+Vec3 vec(const float v[3]) { return Vec3(static_cast<double>(v[0]), static_cast<double>(v[1]), static_cast<double>(v[2])); }
+
 Snapshot onboard_snapshot(std::uint64_t t, const NavState& s) {
   Snapshot o;
   o.time_us = t;
-  o.p = Vec3(s.x.p[0], s.x.p[1], s.x.p[2]);
-  o.v = Vec3(s.x.v[0], s.x.v[1], s.x.v[2]);
-  o.ba = Vec3(s.x.ba[0], s.x.ba[1], s.x.ba[2]);
-  o.bg = Vec3(s.x.bg[0], s.x.bg[1], s.x.bg[2]);
-  o.q = Eigen::Quaterniond(s.x.q[0], s.x.q[1], s.x.q[2], s.x.q[3]);
+  o.p = vec(s.x.p);
+  o.v = vec(s.x.v);
+  o.ba = vec(s.x.ba);
+  o.bg = vec(s.x.bg);
+  o.q = Eigen::Quaterniond(static_cast<double>(s.x.q[0]), static_cast<double>(s.x.q[1]), static_cast<double>(s.x.q[2]),
+                           static_cast<double>(s.x.q[3]));
   for (std::uint8_t i = 0; i < 15; ++i) {
-    for (std::uint8_t j = 0; j < 15; ++j) o.P(i, j) = s.P[nav_pidx(i, j)];
+    for (std::uint8_t j = 0; j < 15; ++j) o.P(i, j) = static_cast<double>(s.P[nav_pidx(i, j)]);
   }
   return o;
 }

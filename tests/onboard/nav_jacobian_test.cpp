@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "quadnav/onboard/flight_slot.hpp"
 #include "quadnav/onboard/nav_accumulator.hpp"
 #include "quadnav/onboard/nav_filter.hpp"
 
@@ -24,6 +25,9 @@ using Mat15 = Eigen::Matrix<double, 15, 15>;
 using Vec15 = Eigen::Matrix<double, 15, 1>;
 
 constexpr int kDraws = 200;
+
+// float to double, explicitly (clang's -Wdouble-promotion refuses the implicit promotion).
+constexpr double dbl(float v) { return static_cast<double>(v); }
 
 // The nominal state in double.
 struct Nominal {
@@ -90,11 +94,11 @@ NavNominal to_float(const Nominal& x) {
 }
 Nominal to_double(const NavNominal& f) {
   Nominal x;
-  x.p = Vec3(f.p[0], f.p[1], f.p[2]);
-  x.v = Vec3(f.v[0], f.v[1], f.v[2]);
-  x.ba = Vec3(f.ba[0], f.ba[1], f.ba[2]);
-  x.bg = Vec3(f.bg[0], f.bg[1], f.bg[2]);
-  x.q = Eigen::Quaterniond(f.q[0], f.q[1], f.q[2], f.q[3]);
+  x.p = Vec3(dbl(f.p[0]), dbl(f.p[1]), dbl(f.p[2]));
+  x.v = Vec3(dbl(f.v[0]), dbl(f.v[1]), dbl(f.v[2]));
+  x.ba = Vec3(dbl(f.ba[0]), dbl(f.ba[1]), dbl(f.ba[2]));
+  x.bg = Vec3(dbl(f.bg[0]), dbl(f.bg[1]), dbl(f.bg[2]));
+  x.q = Eigen::Quaterniond(dbl(f.q[0]), dbl(f.q[1]), dbl(f.q[2]), dbl(f.q[3]));
   return x;
 }
 
@@ -114,7 +118,7 @@ Draw random_draw(std::mt19937_64& rng, const NavParams& prm) {
   d.x.q = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
   d.T = 0.02 + 0.08 * 0.5 * (u(rng) + 1);  // 12..50 Hz
   const Vec3 rate = 2.0 * Vec3(u(rng), u(rng), u(rng));                           // rad/s
-  const Vec3 f = d.x.q.conjugate() * Vec3(0, 0, -prm.gravity_m_s2) + 3.0 * Vec3(u(rng), u(rng), u(rng));
+  const Vec3 f = d.x.q.conjugate() * Vec3(0, 0, -dbl(prm.gravity_m_s2)) + 3.0 * Vec3(u(rng), u(rng), u(rng));
   d.dtheta = rate * d.T;
   d.dvel = f * d.T;
   return d;
@@ -137,7 +141,7 @@ Mat15 onboard_phi(const NavPredictTerms& t) {
     float e[kNavStates] = {};
     e[j] = 1.0f;
     nav_transition_apply(t, e);
-    for (int i = 0; i < 15; ++i) Phi(i, j) = e[i];
+    for (int i = 0; i < 15; ++i) Phi(i, j) = dbl(e[i]);
   }
   return Phi;
 }
@@ -145,7 +149,7 @@ Mat15 onboard_phi(const NavPredictTerms& t) {
 Mat15 unpack(const float P[kNavPSize]) {
   Mat15 M;
   for (std::uint8_t i = 0; i < 15; ++i) {
-    for (std::uint8_t j = 0; j < 15; ++j) M(i, j) = P[nav_pidx(i, j)];
+    for (std::uint8_t j = 0; j < 15; ++j) M(i, j) = dbl(P[nav_pidx(i, j)]);
   }
   return M;
 }
@@ -175,7 +179,7 @@ TEST(NavFilter, NominalPredictionMatchesTheDoubleReference) {
     const Draw d = random_draw(rng, prm);
     NavNominal f = to_float(d.x);
     nav_predict_nominal(f, prm, imu_of(d));
-    const Nominal ref = predict_ref(to_double(to_float(d.x)), d.dtheta, d.dvel, d.T, prm.gravity_m_s2);
+    const Nominal ref = predict_ref(to_double(to_float(d.x)), d.dtheta, d.dvel, d.T, dbl(prm.gravity_m_s2));
     const Vec15 e = difference(to_double(f), ref);
     worst = std::max(worst, e.cwiseAbs().maxCoeff());
   }
@@ -199,14 +203,14 @@ TEST(NavFilter, TransitionMatchesNumericalDifferentiation) {
     const NavPredictTerms t = nav_predict_nominal(f, prm, imu_of(d));
     const Mat15 Phi = onboard_phi(t);
     const Nominal x0 = d.x;
-    const Nominal y0 = predict_ref(x0, d.dtheta, d.dvel, d.T, prm.gravity_m_s2);
+    const Nominal y0 = predict_ref(x0, d.dtheta, d.dvel, d.T, dbl(prm.gravity_m_s2));
     Mat15 num;
     const double eps = 1e-6;
     for (int j = 0; j < 15; ++j) {
       Vec15 e = Vec15::Zero();
       e(j) = eps;
-      const Vec15 up = difference(predict_ref(inject(x0, e), d.dtheta, d.dvel, d.T, prm.gravity_m_s2), y0);
-      const Vec15 dn = difference(predict_ref(inject(x0, -e), d.dtheta, d.dvel, d.T, prm.gravity_m_s2), y0);
+      const Vec15 up = difference(predict_ref(inject(x0, e), d.dtheta, d.dvel, d.T, dbl(prm.gravity_m_s2)), y0);
+      const Vec15 dn = difference(predict_ref(inject(x0, -e), d.dtheta, d.dvel, d.T, dbl(prm.gravity_m_s2)), y0);
       num.col(j) = (up - dn) / (2 * eps);
     }
     const Vec3 dvb = d.dvel - d.x.ba * d.T;
@@ -273,8 +277,8 @@ TEST(NavFilter, ProcessNoiseMatchesVanLoanToLeadingOrder) {
     nav_predict_covariance(P, prm, t);
     const Mat15 Q = unpack(P);
     Mat3 R;
-    for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = t.Rmid[i];
-    const Vec3 a(t.dv_ned[0] / t.T, t.dv_ned[1] / t.T, t.dv_ned[2] / t.T);
+    for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = dbl(t.Rmid[i]);
+    const Vec3 a = Vec3(dbl(t.dv_ned[0]), dbl(t.dv_ned[1]), dbl(t.dv_ned[2])) / dbl(t.T);
     Mat15 F = Mat15::Zero();
     F.block<3, 3>(kNavDp, kNavDv) = Mat3::Identity();
     Mat3 ax;
@@ -289,10 +293,10 @@ TEST(NavFilter, ProcessNoiseMatchesVanLoanToLeadingOrder) {
     G.block<3, 3>(kNavDbg, 9) = Mat3::Identity();
     Eigen::Matrix<double, 12, 1> qc;
     for (int i = 0; i < 3; ++i) {
-      qc(i) = prm.acc_noise_psd[i];
-      qc(3 + i) = prm.gyro_noise_psd[i];
-      qc(6 + i) = prm.acc_bias_walk_psd[i];
-      qc(9 + i) = prm.gyro_bias_walk_psd[i];
+      qc(i) = dbl(prm.acc_noise_psd[i]);
+      qc(3 + i) = dbl(prm.gyro_noise_psd[i]);
+      qc(6 + i) = dbl(prm.acc_bias_walk_psd[i]);
+      qc(9 + i) = dbl(prm.gyro_bias_walk_psd[i]);
     }
     const Mat15 GQG = G * qc.asDiagonal() * G.transpose();
     Mat15 VL = Mat15::Zero();
@@ -336,8 +340,8 @@ TEST(NavFilter, MagnetometerRowsMatchNumericalDifferentiation) {
     float R[9], b[3], H[9];
     nav_rotation_from_quaternion(qf, R);
     nav_mag_model(R, prm, b, H);
-    const Eigen::Quaterniond qd(qf[0], qf[1], qf[2], qf[3]);
-    const Vec3 md(prm.mag_ned[0], prm.mag_ned[1], prm.mag_ned[2]);
+    const Eigen::Quaterniond qd(dbl(qf[0]), dbl(qf[1]), dbl(qf[2]), dbl(qf[3]));
+    const Vec3 md(dbl(prm.mag_ned[0]), dbl(prm.mag_ned[1]), dbl(prm.mag_ned[2]));
     const auto h = [&](const Vec3& dth) { return Vec3((exp_q(dth) * qd).toRotationMatrix().transpose() * md); };
     const Vec3 h0 = h(Vec3::Zero());
     for (int i = 0; i < 3; ++i) worst_h = std::max(worst_h, std::abs(static_cast<double>(b[i]) - h0(i)));
@@ -363,7 +367,7 @@ RayRef first_wall(const NavParams& prm, const Vec3& p, const Mat3& R, int sensor
   e(sensor / 2) = sensor % 2 == 0 ? 1.0 : -1.0;
   const Vec3 d = R * e;
   const Vec3 o = p + prm.ir_offset_m[sensor] * d;
-  const double high[3] = {prm.room_m[0], prm.room_m[1], 0.0};
+  const double high[3] = {dbl(prm.room_m[0]), dbl(prm.room_m[1]), 0.0};
   const double low[3] = {0.0, 0.0, -static_cast<double>(prm.room_m[2])};
   RayRef best{-1, 0.0, 0.0};
   for (int k = 0; k < 3; ++k) {
@@ -414,7 +418,7 @@ TEST(NavFilter, IrRowsMatchNumericalDifferentiationOnEveryWall) {
     ++walls[ref.axis][ref.plane == 0.0 ? 0 : 1];
     worst_h = std::max(worst_h, std::abs(static_cast<double>(h) - ref.t) / std::max(1.0, ref.t));
     Vec15 Hf = Vec15::Zero();
-    for (int k = 0; k < H.n; ++k) Hf(H.idx[k]) = H.val[k];
+    for (int k = 0; k < H.n; ++k) Hf(H.idx[k]) = dbl(H.val[k]);
     Vec15 Hn = Vec15::Zero();
     for (int j = 0; j < 15; ++j) {
       Vec15 d = Vec15::Zero();
@@ -449,7 +453,7 @@ TEST(NavFilter, ScalarUpdateIsTheKalmanUpdate) {
     for (int i = 0; i < 15; ++i) s.dx[i] = static_cast<float>(0.1 * nd(rng));
     const Mat15 Pf = unpack(s.P);
     Vec15 dx0;
-    for (int i = 0; i < 15; ++i) dx0(i) = s.dx[i];
+    for (int i = 0; i < 15; ++i) dx0(i) = dbl(s.dx[i]);
     NavRow row;
     row.n = 3;
     bool used[15] = {};
@@ -462,7 +466,7 @@ TEST(NavFilter, ScalarUpdateIsTheKalmanUpdate) {
       used[idx] = true;
       row.idx[k] = idx;
       row.val[k] = static_cast<float>(nd(rng));
-      h(idx) = row.val[k];
+      h(idx) = dbl(row.val[k]);
     }
     const double y0 = nd(rng), r = 0.05;
     ASSERT_EQ(nav_scalar_update(s, row, static_cast<float>(y0), static_cast<float>(r), 0.0f), NavUpdate::accepted);
@@ -570,6 +574,29 @@ TEST(NavFilter, IntegerAndConversionHelpersMatchTheirArithmetic) {
     EXPECT_EQ(acc.acc_counts[i], as[i]);
   }
   EXPECT_EQ(acc.slots, 65535u);
+  // The raw-ADC form equals nav_accumulate of counts_minus_zero over the whole 10-bit range.
+  {
+    NavAccumulator a1, a2;
+    for (int k = 0; k < 5000; ++k) {
+      std::uint16_t raw[6], zero[6];
+      std::int16_t g[3], a[3];
+      for (int i = 0; i < 6; ++i) {
+        raw[i] = static_cast<std::uint16_t>(rng() % 1024);
+        zero[i] = static_cast<std::uint16_t>(k % 7 == 0 ? (i % 2 == 0 ? 0 : 1023) : rng() % 1024);
+      }
+      for (int i = 0; i < 3; ++i) {
+        g[i] = counts_minus_zero(raw[i], zero[i]);
+        a[i] = counts_minus_zero(raw[3 + i], zero[3 + i]);
+      }
+      nav_accumulate(a1, g, a);
+      nav_accumulate_adc(a2, raw, zero);
+    }
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(a1.gyro_counts[i], a2.gyro_counts[i]);
+      EXPECT_EQ(a1.acc_counts[i], a2.acc_counts[i]);
+    }
+    EXPECT_EQ(a1.slots, a2.slots);
+  }
   nav_accumulator_reset(acc);
   EXPECT_EQ(acc.slots, 0u);
   EXPECT_EQ(acc.gyro_counts[2], 0);

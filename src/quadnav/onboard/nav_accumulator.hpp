@@ -40,6 +40,18 @@ inline void nav_accumulate(NavAccumulator& acc, const int16_t gyro[3], const int
   if (acc.slots != 0xFFFFu) ++acc.slots;
 }
 
+// The same from raw 10-bit ADC readings and their zeros, both in 0..1023 (so the difference is
+// in -1023..1023 and needs no saturation): the slot's form, gyro x y z then acc x y z.
+inline void nav_accumulate_adc(NavAccumulator& acc, const uint16_t raw[6], const uint16_t zero[6]) {
+  acc.gyro_counts[0] += static_cast<int16_t>(raw[0] - zero[0]);
+  acc.gyro_counts[1] += static_cast<int16_t>(raw[1] - zero[1]);
+  acc.gyro_counts[2] += static_cast<int16_t>(raw[2] - zero[2]);
+  acc.acc_counts[0] += static_cast<int16_t>(raw[3] - zero[3]);
+  acc.acc_counts[1] += static_cast<int16_t>(raw[4] - zero[4]);
+  acc.acc_counts[2] += static_cast<int16_t>(raw[5] - zero[5]);
+  if (acc.slots != 0xFFFFu) ++acc.slots;
+}
+
 // A new magnetometer reading (all three axes, counts) during the current period.
 inline void nav_accumulate_mag(NavAccumulator& acc, const int16_t mag[3]) {
   if (acc.mag_n == 0xFFu) return;
