@@ -1,4 +1,4 @@
-// The onboard navigation filter (nav_filter.hpp, float, at the navigation rate) against the host
+// The onboard navigation filter (nav_filter.hpp, float, at 11.1 Hz) against the host
 // full filter (estimation::FullFilter, thesis profile, every sample at 100 Hz) on the same
 // simulated default flight (sim::default_scenario): state agreement, RMSE against the truth, and
 // the 15-state NEES over seeded runs. The onboard filter starts from the host's initial estimate
@@ -30,7 +30,9 @@ using Vec3 = Eigen::Vector3d;
 using Vec15 = Eigen::Matrix<double, 15, 1>;
 using Mat15 = Eigen::Matrix<double, 15, 15>;
 constexpr double kRadToDeg = 57.29577951308232;
-constexpr std::uint64_t kStepUs = 80000;  // 12.5 Hz: 8 IMU periods (the AVR's 32 slots: 83.9 ms)
+// 11.1 Hz: 9 IMU periods, the multiple of the simulator's 10-ms IMU nearest to the AVR's 34 slots
+// (89.1 ms, 11.22 Hz; scripts/avr-bench), and slightly slower.
+constexpr std::uint64_t kStepUs = 90000;
 constexpr double kScoreAfterS = 5.0;
 
 // A filter's estimate at one navigation step, in the error-state coordinates.
@@ -269,6 +271,7 @@ FlightResult fly(std::uint64_t seed, estimation::FullFormulation formulation, bo
 struct Scores {
   double pos_rmse_m{0}, att_rmse_deg{0}, tilt_rmse_deg{0}, yaw_rmse_deg{0}, nees{0};
   double block_nees[5]{0, 0, 0, 0, 0};  // p, v, ba, theta, bg (3 dof each, marginal)
+  std::size_t not_positive{0};           // steps whose P is not positive definite
   std::size_t n{0};
 };
 
@@ -281,7 +284,9 @@ Scores score(const std::vector<Snapshot>& est, const std::vector<records::Refere
     s.att_rmse_deg += e.segment<3>(kNavDtheta).squaredNorm();
     s.tilt_rmse_deg += e.segment<2>(kNavDtheta).squaredNorm();
     s.yaw_rmse_deg += e(kNavDtheta + 2) * e(kNavDtheta + 2);
-    s.nees += e.dot(est[k].P.ldlt().solve(e));
+    const Eigen::LDLT<Mat15> ldlt = est[k].P.ldlt();
+    if (!ldlt.isPositive() || ldlt.vectorD().minCoeff() <= 0.0) ++s.not_positive;
+    s.nees += e.dot(ldlt.solve(e));
     for (int b = 0; b < 5; ++b) {
       const Eigen::Matrix3d Pb = est[k].P.block<3, 3>(3 * b, 3 * b);
       s.block_nees[b] += e.segment<3>(3 * b).dot(Pb.ldlt().solve(Eigen::Vector3d(e.segment<3>(3 * b))));
@@ -305,11 +310,11 @@ void print(const char* name, const Scores& s) {
               s.block_nees[1], s.block_nees[2], s.block_nees[3], s.block_nees[4]);
 }
 
-// Seed 1: the onboard filter at 12.5 Hz agrees with the host's error-state filter at 100 Hz, and
+// Seed 1: the onboard filter at 11.1 Hz agrees with the host's error-state filter at 100 Hz, and
 // its errors against the truth are close to the host's.
 TEST(NavFilterFlight, AgreesWithTheHostErrorStateFilterOnTheDefaultFlight) {
   const FlightResult r = fly(1, estimation::FullFormulation::kMekf);
-  ASSERT_GT(r.onboard.size(), 600u);  // 60 s at 12.5 Hz
+  ASSERT_GT(r.onboard.size(), 600u);  // 60 s at 11.1 Hz
   double dp2 = 0.0, dth2 = 0.0, dp_max = 0.0, dth_max = 0.0;
   std::size_t n = 0;
   for (std::size_t k = 0; k < r.onboard.size(); ++k) {
@@ -325,17 +330,18 @@ TEST(NavFilterFlight, AgreesWithTheHostErrorStateFilterOnTheDefaultFlight) {
   const double dp_rms = std::sqrt(dp2 / static_cast<double>(n));
   const double dth_rms_deg = kRadToDeg * std::sqrt(dth2 / static_cast<double>(n));
   const Scores on = score(r.onboard, r.truth), host = score(r.host, r.truth);
-  std::printf("seed 1, onboard (12.5 Hz) vs host error-state filter (100 Hz), from %.0f s:\n", kScoreAfterS);
+  std::printf("seed 1, onboard (11.1 Hz) vs host error-state filter (100 Hz), from %.0f s:\n", kScoreAfterS);
   std::printf("  onboard - host: position rms %.4f m (max %.4f), attitude rms %.3f deg (max %.3f)\n", dp_rms, dp_max,
               dth_rms_deg, kRadToDeg * dth_max);
   print("onboard vs truth:", on);
   print("host vs truth:", host);
   std::printf("  updates: %llu magnetometer, %llu IR\n", static_cast<unsigned long long>(r.mag_used),
               static_cast<unsigned long long>(r.ir_used));
-  EXPECT_LT(dp_rms, 0.03);
+  EXPECT_LT(dp_rms, 0.015);
   EXPECT_LT(dth_rms_deg, 1.0);
   EXPECT_LT(on.pos_rmse_m, 1.3 * host.pos_rmse_m);
   EXPECT_LT(on.att_rmse_deg, 1.3 * host.att_rmse_deg);
+  EXPECT_EQ(on.not_positive, 0u);  // float, P - k c^T without Joseph: P stays positive definite
 }
 
 // The same flight against the thesis's own filter (Euler angles, 6-29): the onboard form is not
@@ -377,6 +383,7 @@ TEST(NavFilterFlight, NeesOverSeededRunsMatchesTheHost) {
     const Scores on = score(r.onboard, r.truth), host = score(r.host, r.truth);
     on_sum += on.nees;
     host_sum += host.nees;
+    EXPECT_EQ(on.not_positive, 0u) << "seed " << 100 + run;
     std::printf("seed %d: mean NEES onboard %.2f, host %.2f (15 dof); position RMSE %.4f / %.4f m, attitude %.3f / %.3f deg\n",
                 100 + run, on.nees, host.nees, on.pos_rmse_m, host.pos_rmse_m, on.att_rmse_deg, host.att_rmse_deg);
   }
