@@ -268,6 +268,33 @@ FlightResult fly(std::uint64_t seed, estimation::FullFormulation formulation, bo
   return out;
 }
 
+// e^T P^-1 e by a plain Cholesky of the n x n block at `at` (false: not positive definite).
+// Plain loops rather than Eigen's LDLT: one small function instead of its templates in this file.
+bool normalised_square(const Mat15& P, const Vec15& e, int at, int n, double& out) {
+  double L[15][15] = {};
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      double s = P(at + i, at + j);
+      for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k];
+      if (i == j) {
+        if (!(s > 0.0)) return false;
+        L[i][i] = std::sqrt(s);
+      } else {
+        L[i][j] = s / L[j][j];
+      }
+    }
+  }
+  double z[15], sum = 0.0;
+  for (int i = 0; i < n; ++i) {
+    double s = e(at + i);
+    for (int k = 0; k < i; ++k) s -= L[i][k] * z[k];
+    z[i] = s / L[i][i];
+    sum += z[i] * z[i];
+  }
+  out = sum;
+  return true;
+}
+
 struct Scores {
   double pos_rmse_m{0}, att_rmse_deg{0}, tilt_rmse_deg{0}, yaw_rmse_deg{0}, nees{0};
   double block_nees[5]{0, 0, 0, 0, 0};  // p, v, ba, theta, bg (3 dof each, marginal)
@@ -284,12 +311,11 @@ Scores score(const std::vector<Snapshot>& est, const std::vector<records::Refere
     s.att_rmse_deg += e.segment<3>(kNavDtheta).squaredNorm();
     s.tilt_rmse_deg += e.segment<2>(kNavDtheta).squaredNorm();
     s.yaw_rmse_deg += e(kNavDtheta + 2) * e(kNavDtheta + 2);
-    const Eigen::LDLT<Mat15> ldlt = est[k].P.ldlt();
-    if (!ldlt.isPositive() || ldlt.vectorD().minCoeff() <= 0.0) ++s.not_positive;
-    s.nees += e.dot(ldlt.solve(e));
+    double q = 0.0;
+    if (!normalised_square(est[k].P, e, 0, 15, q)) ++s.not_positive;
+    s.nees += q;
     for (int b = 0; b < 5; ++b) {
-      const Eigen::Matrix3d Pb = est[k].P.block<3, 3>(3 * b, 3 * b);
-      s.block_nees[b] += e.segment<3>(3 * b).dot(Pb.ldlt().solve(Eigen::Vector3d(e.segment<3>(3 * b))));
+      if (normalised_square(est[k].P, e, 3 * b, 3, q)) s.block_nees[b] += q;
     }
     ++s.n;
   }

@@ -26,6 +26,61 @@ using Vec15 = Eigen::Matrix<double, 15, 1>;
 
 constexpr int kDraws = 200;
 
+// 15 x 15 products by plain loops: Eigen's fixed-size product templates would be instantiated
+// for every expression here and make this file slow to compile.
+Mat15 mul(const Mat15& a, const Mat15& b) {
+  Mat15 c;
+  for (int i = 0; i < 15; ++i) {
+    for (int j = 0; j < 15; ++j) {
+      double s = 0.0;
+      for (int k = 0; k < 15; ++k) s += a(i, k) * b(k, j);
+      c(i, j) = s;
+    }
+  }
+  return c;
+}
+Mat15 mul_t(const Mat15& a, const Mat15& b) {  // a b^T
+  Mat15 c;
+  for (int i = 0; i < 15; ++i) {
+    for (int j = 0; j < 15; ++j) {
+      double s = 0.0;
+      for (int k = 0; k < 15; ++k) s += a(i, k) * b(j, k);
+      c(i, j) = s;
+    }
+  }
+  return c;
+}
+Vec15 mul(const Mat15& a, const Vec15& x) {
+  Vec15 y;
+  for (int i = 0; i < 15; ++i) {
+    double s = 0.0;
+    for (int k = 0; k < 15; ++k) s += a(i, k) * x(k);
+    y(i) = s;
+  }
+  return y;
+}
+Mat15 outer(const Vec15& a, const Vec15& b) {
+  Mat15 c;
+  for (int i = 0; i < 15; ++i) {
+    for (int j = 0; j < 15; ++j) c(i, j) = a(i) * b(j);
+  }
+  return c;
+}
+
+// Largest |entry| of a matrix or of a difference (one instantiation each).
+double max_abs(const Mat15& a) {
+  double m = 0.0;
+  for (int i = 0; i < 15; ++i) {
+    for (int j = 0; j < 15; ++j) m = std::max(m, std::abs(a(i, j)));
+  }
+  return m;
+}
+double max_abs(const Vec15& a) {
+  double m = 0.0;
+  for (int i = 0; i < 15; ++i) m = std::max(m, std::abs(a(i)));
+  return m;
+}
+
 // float to double, explicitly (clang's -Wdouble-promotion refuses the implicit promotion).
 constexpr double dbl(float v) { return static_cast<double>(v); }
 
@@ -181,7 +236,7 @@ TEST(NavFilter, NominalPredictionMatchesTheDoubleReference) {
     nav_predict_nominal(f, prm, imu_of(d));
     const Nominal ref = predict_ref(to_double(to_float(d.x)), d.dtheta, d.dvel, d.T, dbl(prm.gravity_m_s2));
     const Vec15 e = difference(to_double(f), ref);
-    worst = std::max(worst, e.cwiseAbs().maxCoeff());
+    worst = std::max(worst, max_abs(e));
   }
   // float rounding of positions of a few metres (1e-7 relative) and of the Exp series (< 1e-7
   // at the 0.1 rad of these draws).
@@ -249,14 +304,14 @@ TEST(NavFilter, CovarianceMapsArePhiPPhiTransposed) {
     for (int i = 0; i < 15; ++i) {
       for (int j = 0; j < 15; ++j) A(i, j) = nd(rng);
     }
-    const Mat15 P0 = A * A.transpose() / 15.0 + 0.01 * Mat15::Identity();
+    const Mat15 P0 = mul_t(A, A) / 15.0 + 0.01 * Mat15::Identity();
     float P[kNavPSize];
     pack(P0, P);
     const Mat15 P0f = unpack(P);
     nav_predict_covariance(P, prm, t);
     const Mat15 Phi = onboard_phi(t);
-    const Mat15 expected = Phi * P0f * Phi.transpose();
-    worst = std::max(worst, (unpack(P) - expected).cwiseAbs().maxCoeff() / expected.cwiseAbs().maxCoeff());
+    const Mat15 expected = mul_t(mul(Phi, P0f), Phi);
+    worst = std::max(worst, max_abs(Mat15(unpack(P) - expected)) / max_abs(expected));
   }
   EXPECT_LT(worst, 1e-5);
 }
@@ -298,20 +353,32 @@ TEST(NavFilter, ProcessNoiseMatchesVanLoanToLeadingOrder) {
       qc(6 + i) = dbl(prm.acc_bias_walk_psd[i]);
       qc(9 + i) = dbl(prm.gyro_bias_walk_psd[i]);
     }
-    const Mat15 GQG = G * qc.asDiagonal() * G.transpose();
+    Mat15 GQG = Mat15::Zero();
+    for (int i = 0; i < 15; ++i) {
+      for (int j = 0; j < 15; ++j) {
+        for (int k = 0; k < 12; ++k) GQG(i, j) += G(i, k) * qc(k) * G(j, k);
+      }
+    }
     Mat15 VL = Mat15::Zero();
     const int steps = 64;
     for (int k = 0; k <= steps; ++k) {
       const double s = static_cast<double>(t.T) * k / steps;
-      const Mat15 E = Mat15::Identity() + F * s + F * F * s * s / 2 + F * F * F * s * s * s / 6;
+      const Mat15 F2 = mul(F, F);
+      const Mat15 E = Mat15::Identity() + F * s + F2 * s * s / 2 + mul(F2, F) * s * s * s / 6;
       const double w = (k == 0 || k == steps) ? 1 : (k % 2 == 1 ? 4 : 2);
-      VL += w * E * GQG * E.transpose();
+      VL += w * mul_t(mul(E, GQG), E);
     }
     VL *= static_cast<double>(t.T) / (3.0 * steps);
     // Leading blocks, relative to the block's scale.
     const auto rel = [&](int r, int c, int n_r, int n_c) {
-      const Eigen::MatrixXd e = Q.block(r, c, n_r, n_c) - VL.block(r, c, n_r, n_c);
-      return e.cwiseAbs().maxCoeff() / VL.block(r, c, n_r, n_c).cwiseAbs().maxCoeff();
+      double e = 0.0, m = 0.0;
+      for (int i = r; i < r + n_r; ++i) {
+        for (int j = c; j < c + n_c; ++j) {
+          e = std::max(e, std::abs(Q(i, j) - VL(i, j)));
+          m = std::max(m, std::abs(VL(i, j)));
+        }
+      }
+      return e / m;
     };
     EXPECT_LT(rel(kNavDv, kNavDv, 3, 3), 0.02) << n;  // its T^3 share from the acc bias walk differs
     EXPECT_LT(rel(kNavDtheta, kNavDtheta, 3, 3), 0.05) << n;
@@ -427,7 +494,7 @@ TEST(NavFilter, IrRowsMatchNumericalDifferentiationOnEveryWall) {
       Hn(j) = (ray_to(prm, up.p, up.q.toRotationMatrix(), sensor, ref.axis, ref.plane) -
                ray_to(prm, dn.p, dn.q.toRotationMatrix(), sensor, ref.axis, ref.plane)) / 2e-7;
     }
-    worst_H = std::max(worst_H, (Hf - Hn).cwiseAbs().maxCoeff() / std::max(1.0, Hn.cwiseAbs().maxCoeff()));
+    worst_H = std::max(worst_H, max_abs(Vec15(Hf - Hn)) / std::max(1.0, max_abs(Hn)));
   }
   EXPECT_GT(valid, 3 * kDraws);
   for (int k = 0; k < 3; ++k) {
@@ -447,7 +514,7 @@ TEST(NavFilter, ScalarUpdateIsTheKalmanUpdate) {
     for (int i = 0; i < 15; ++i) {
       for (int j = 0; j < 15; ++j) A(i, j) = nd(rng);
     }
-    const Mat15 P0 = A * A.transpose() / 15.0 + 0.01 * Mat15::Identity();
+    const Mat15 P0 = mul_t(A, A) / 15.0 + 0.01 * Mat15::Identity();
     NavState s;
     pack(P0, s.P);
     for (int i = 0; i < 15; ++i) s.dx[i] = static_cast<float>(0.1 * nd(rng));
@@ -470,15 +537,16 @@ TEST(NavFilter, ScalarUpdateIsTheKalmanUpdate) {
     }
     const double y0 = nd(rng), r = 0.05;
     ASSERT_EQ(nav_scalar_update(s, row, static_cast<float>(y0), static_cast<float>(r), 0.0f), NavUpdate::accepted);
-    const double S = h.dot(Pf * h) + r;
-    const Vec15 K = Pf * h / S;
+    const Vec15 Ph = mul(Pf, h);
+    const double S = h.dot(Ph) + r;
+    const Vec15 K = Ph / S;
     const Vec15 dx = dx0 + K * (y0 - h.dot(dx0));
-    const Mat15 P1 = Pf - K * S * K.transpose();
-    worst_P = std::max(worst_P, (unpack(s.P) - P1).cwiseAbs().maxCoeff() / Pf.cwiseAbs().maxCoeff());
+    const Mat15 P1 = Pf - S * outer(K, K);
+    worst_P = std::max(worst_P, max_abs(Mat15(unpack(s.P) - P1)) / max_abs(Pf));
     for (int i = 0; i < 15; ++i) worst_x = std::max(worst_x, std::abs(static_cast<double>(s.dx[i]) - dx(i)));
     // The gate: an innovation of 4 sigma is rejected at chi2 = 10.83, 3 sigma accepted.
     NavState g = s;
-    const double S1 = h.dot(unpack(g.P) * h) + r;
+    const double S1 = h.dot(mul(unpack(g.P), h)) + r;
     double hdx = 0.0;
     for (int k = 0; k < 3; ++k) hdx += static_cast<double>(row.val[k] * g.dx[row.idx[k]]);
     EXPECT_EQ(nav_scalar_update(g, row, static_cast<float>(4.0 * std::sqrt(S1) + hdx), static_cast<float>(r), 10.83f),
@@ -508,7 +576,7 @@ TEST(NavFilter, MagnetometerTwoScalarUpdatesEqualTheThreeAxes) {
     for (int i = 0; i < 15; ++i) {
       for (int j = 0; j < 15; ++j) A(i, j) = nd(rng);
     }
-    const Mat15 P0 = 1e-3 * (A * A.transpose() / 15.0 + 0.01 * Mat15::Identity());
+    const Mat15 P0 = 1e-3 * (mul_t(A, A) / 15.0 + 0.01 * Mat15::Identity());
     NavState s;
     NavNominal x;
     const Eigen::Quaterniond q = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
@@ -541,7 +609,7 @@ TEST(NavFilter, MagnetometerTwoScalarUpdatesEqualTheThreeAxes) {
       nis_ref += static_cast<double>(ref.last_nis);
     }
     const Mat15 Ps = unpack(s.P), Pr = unpack(ref.P);
-    worst_P = std::max(worst_P, (Ps - Pr).cwiseAbs().maxCoeff() / P0.cwiseAbs().maxCoeff());
+    worst_P = std::max(worst_P, max_abs(Mat15(Ps - Pr)) / max_abs(P0));
     for (int i = 0; i < 15; ++i) {
       worst_x = std::max(worst_x, std::abs(static_cast<double>(s.dx[i] - ref.dx[i])) / 0.01);
     }
@@ -692,7 +760,7 @@ TEST(NavFilter, InjectionFollowsTheErrorConvention) {
     }
     nav_inject(s);
     const Vec15 got = difference(to_double(s.x), inject(to_double(f), d));
-    EXPECT_LT(got.cwiseAbs().maxCoeff(), 1e-6) << n;
+    EXPECT_LT(max_abs(got), 1e-6) << n;
     for (int i = 0; i < 15; ++i) EXPECT_EQ(s.dx[i], 0.0f);
     float R[9];
     nav_rotation_from_quaternion(s.x.q, R);
