@@ -30,8 +30,8 @@ using Vec3 = Eigen::Vector3d;
 using Vec15 = Eigen::Matrix<double, 15, 1>;
 using Mat15 = Eigen::Matrix<double, 15, 15>;
 constexpr double kRadToDeg = 57.29577951308232;
-// 11.1 Hz: 9 IMU periods, the multiple of the simulator's 10-ms IMU nearest to the AVR's 34 slots
-// (89.1 ms, 11.22 Hz; scripts/avr-bench), and slightly slower.
+// 11.1 Hz: 9 IMU periods, the multiple of the simulator's 10-ms IMU nearest to the AVR's 36 slots
+// (94.3 ms, 10.60 Hz; scripts/avr-bench).
 constexpr std::uint64_t kStepUs = 90000;
 constexpr double kScoreAfterS = 5.0;
 
@@ -150,7 +150,7 @@ FlightResult fly(std::uint64_t seed, estimation::FullFormulation formulation, bo
   }
   NavImu imu;
   NavMeasurements meas;
-  Vec3 last_mag = Vec3::Zero();
+  Vec3 last_mag = Vec3::Zero(), last_mag_gyro = Vec3::Zero();
   double last_mag_t = 0.0, last_ir[6] = {}, last_ir_t[6] = {};
   std::uint64_t t_prev = t0, next_step = t0 + kStepUs;
   const auto integrate_to = [&](std::uint64_t t) {
@@ -164,13 +164,14 @@ FlightResult fly(std::uint64_t seed, estimation::FullFormulation formulation, bo
     t_prev = t;
   };
   // Per sensor the sum of the period's readings and of their times (the mean and its age).
-  Vec3 mag_sum = Vec3::Zero();
+  Vec3 mag_sum = Vec3::Zero(), mag_gyro = Vec3::Zero();  // mag_gyro: the gyro integral at each reading
   double mag_t = 0.0, ir_sum[6] = {}, ir_t[6] = {};
   int mag_n = 0, ir_n[6] = {};
   const auto collect = [&](const records::SensorSample& r) {
     const double t = static_cast<double>(r.time_us) * 1e-6;
     if (r.mag) {
       mag_sum += *r.mag;
+      mag_gyro += vec(imu.dtheta_rad);
       mag_t += t;
       ++mag_n;
     }
@@ -187,10 +188,16 @@ FlightResult fly(std::uint64_t seed, estimation::FullFormulation formulation, bo
       for (int k = 0; k < 3; ++k) meas.mag[k] = static_cast<float>(mag_sum(k) / mag_n);
       meas.mag_count = static_cast<std::uint8_t>(mag_n);
       meas.mag_age_s = static_cast<float>(t_end - mag_t / mag_n);
+      for (int k = 0; k < 3; ++k) {
+        meas.mag_dtheta_rad[k] = static_cast<float>(static_cast<double>(imu.dtheta_rad[k]) - mag_gyro(k) / mag_n);
+      }
     } else if (mag_n > 0) {
       for (int k = 0; k < 3; ++k) meas.mag[k] = static_cast<float>(last_mag(k));
       meas.mag_count = 1;
       meas.mag_age_s = static_cast<float>(t_end - last_mag_t);
+      for (int k = 0; k < 3; ++k) {
+        meas.mag_dtheta_rad[k] = static_cast<float>(static_cast<double>(imu.dtheta_rad[k]) - last_mag_gyro(k));
+      }
     }
     for (int k = 0; k < 6; ++k) {
       if (ir_n[k] == 0) continue;
@@ -208,7 +215,8 @@ FlightResult fly(std::uint64_t seed, estimation::FullFormulation formulation, bo
     out.mag_used += meas.mag_count != 0 ? 1u : 0u;
     // nav_step's sequence, with each update's NIS kept.
     nav_predict(nav, prm, imu);
-    if (meas.mag_count != 0 && nav_update_mag(nav, prm, meas.mag, meas.mag_count, meas.mag_age_s) == NavUpdate::accepted) {
+    if (meas.mag_count != 0 &&
+        nav_update_mag(nav, prm, meas.mag, meas.mag_count, meas.mag_age_s, meas.mag_dtheta_rad) == NavUpdate::accepted) {
       out.nis_sum[6] += static_cast<double>(nav.last_nis);
       ++out.nis_n[6];
     }
@@ -223,6 +231,7 @@ FlightResult fly(std::uint64_t seed, estimation::FullFormulation formulation, bo
     imu = NavImu{};
     meas = NavMeasurements{};
     mag_sum.setZero();
+    mag_gyro.setZero();
     mag_t = 0.0;
     mag_n = 0;
     for (int k = 0; k < 6; ++k) {
@@ -243,6 +252,7 @@ FlightResult fly(std::uint64_t seed, estimation::FullFormulation formulation, bo
     if (r.mag) {
       last_mag = *r.mag;
       last_mag_t = static_cast<double>(r.time_us) * 1e-6;
+      last_mag_gyro = vec(imu.dtheta_rad);
     }
     for (int k = 0; k < 6; ++k) {
       if (!r.ir_m[static_cast<std::size_t>(k)]) continue;
@@ -363,7 +373,7 @@ TEST(NavFilterFlight, AgreesWithTheHostErrorStateFilterOnTheDefaultFlight) {
   print("host vs truth:", host);
   std::printf("  updates: %llu magnetometer, %llu IR\n", static_cast<unsigned long long>(r.mag_used),
               static_cast<unsigned long long>(r.ir_used));
-  EXPECT_LT(dp_rms, 0.015);
+  EXPECT_LT(dp_rms, 0.01);
   EXPECT_LT(dth_rms_deg, 1.0);
   EXPECT_LT(on.pos_rmse_m, 1.3 * host.pos_rmse_m);
   EXPECT_LT(on.att_rmse_deg, 1.3 * host.att_rmse_deg);
@@ -415,8 +425,8 @@ TEST(NavFilterFlight, NeesOverSeededRunsMatchesTheHost) {
   }
   const double on_anees = on_sum / kRuns, host_anees = host_sum / kRuns;
   std::printf("ANEES over %d runs: onboard %.2f, host %.2f\n", kRuns, on_anees, host_anees);
-  EXPECT_GT(on_anees, 0.7 * host_anees);
-  EXPECT_LT(on_anees, 1.3 * host_anees);
+  EXPECT_GT(on_anees, 0.85 * host_anees);
+  EXPECT_LT(on_anees, 1.15 * host_anees);
   EXPECT_LT(on_anees, 2.0 * 15);
 }
 

@@ -423,6 +423,43 @@ TEST(NavFilter, MagnetometerRowsMatchNumericalDifferentiation) {
   EXPECT_LT(worst_H, 1e-5);
 }
 
+// The field of a reading age_s old (nav_mag_referred): against the exact Exp(w) b and its
+// bias Jacobian against numerical differentiation.
+TEST(NavFilter, MagnetometerReferralMatchesExpAndItsBiasJacobian) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double worst_b = 0.0, worst_H = 0.0;
+  for (int n = 0; n < kDraws; ++n) {
+    const Vec3 b = Vec3(u(rng), u(rng), u(rng)).normalized();
+    const Vec3 dth = 0.05 * Vec3(u(rng), u(rng), u(rng));  // up to 1 rad/s over 50 ms
+    const Vec3 bg = 0.05 * Vec3(u(rng), u(rng), u(rng));
+    const double age = 0.1 * 0.5 * (u(rng) + 1);
+    float bf[3], df[3], gf[3];
+    for (int i = 0; i < 3; ++i) {
+      bf[i] = static_cast<float>(b(i));
+      df[i] = static_cast<float>(dth(i));
+      gf[i] = static_cast<float>(bg(i));
+    }
+    float then[3], Hg[9];
+    nav_mag_referred(bf, df, gf, static_cast<float>(age), then, Hg);
+    const auto exact = [&](const Vec3& g) { return Vec3(exp_q(dth - g * age) * b); };
+    const Vec3 e0 = exact(bg);
+    // First order in w: the neglected part is |w|^2 / 2 (w up to 0.1 rad here).
+    const double w2 = (dth - bg * age).squaredNorm();
+    for (int i = 0; i < 3; ++i) worst_b = std::max(worst_b, std::abs(dbl(then[i]) - e0(i)) / std::max(1e-6, w2));
+    for (int j = 0; j < 3; ++j) {
+      Vec3 d = Vec3::Zero();
+      d(j) = 1e-6;
+      const Vec3 col = (exact(bg + d) - exact(bg - d)) / 2e-6;
+      for (int i = 0; i < 3; ++i) {
+        worst_H = std::max(worst_H, std::abs(dbl(Hg[3 * i + j]) - col(i)) / (age * std::max(1e-3, std::sqrt(w2))));
+      }
+    }
+  }
+  EXPECT_LT(worst_b, 0.6);  // |Exp(w) b - (b + w x b)| <= |w|^2 / 2
+  EXPECT_LT(worst_H, 1.5);  // the Jacobian of the first-order form, off by O(age |w|)
+}
+
 // The exact ray in double: the first wall at the nominal, then the distance to that wall.
 struct RayRef {
   int axis{0};
@@ -464,17 +501,22 @@ TEST(NavFilter, IrRowsMatchNumericalDifferentiationOnEveryWall) {
     const int sensor = n % 6;
     Nominal x;
     x.p = Vec3(0.2 + 3.6 * 0.5 * (u(rng) + 1), 0.2 + 3.6 * 0.5 * (u(rng) + 1), -0.2 - 3.6 * 0.5 * (u(rng) + 1));
-    x.v = x.ba = x.bg = Vec3::Zero();
+    x.ba = x.bg = Vec3::Zero();
+    // Every other draw a reading age_s old: the range from p - v age, and the row's dv_k entry.
+    const double age = (n / 6) % 2 == 0 ? 0.0 : 0.1 * 0.5 * (u(rng) + 1);
+    x.v = age > 0.0 ? Vec3(u(rng), u(rng), u(rng)) : Vec3::Zero();
     x.q = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
     const NavNominal f = to_float(x);
     float R[9];
     nav_rotation_from_quaternion(f.q, R);
     float h = 0.0f;
     NavRow H;
-    const bool ok = nav_ir_model(f, R, prm, static_cast<std::uint8_t>(sensor), h, H);
+    const bool ok = nav_ir_model(f, R, prm, static_cast<std::uint8_t>(sensor), h, H, static_cast<float>(age));
     const Nominal xd = to_double(f);
     const Mat3 Rd = xd.q.toRotationMatrix();
-    const RayRef ref = first_wall(prm, xd.p, Rd, sensor);
+    const RayRef wall = first_wall(prm, xd.p, Rd, sensor);  // assigned at the nominal of now
+    const double t_then = ray_to(prm, Vec3(xd.p - xd.v * age), Rd, sensor, wall.axis, wall.plane);
+    const RayRef ref{wall.axis, wall.plane, t_then};
     Vec3 e = Vec3::Zero();
     e(sensor / 2) = sensor % 2 == 0 ? 1.0 : -1.0;
     const double dk = (Rd * e)(ref.axis);
@@ -491,8 +533,8 @@ TEST(NavFilter, IrRowsMatchNumericalDifferentiationOnEveryWall) {
       Vec15 d = Vec15::Zero();
       d(j) = 1e-7;
       const Nominal up = inject(xd, d), dn = inject(xd, -d);
-      Hn(j) = (ray_to(prm, up.p, up.q.toRotationMatrix(), sensor, ref.axis, ref.plane) -
-               ray_to(prm, dn.p, dn.q.toRotationMatrix(), sensor, ref.axis, ref.plane)) / 2e-7;
+      Hn(j) = (ray_to(prm, Vec3(up.p - up.v * age), up.q.toRotationMatrix(), sensor, ref.axis, ref.plane) -
+               ray_to(prm, Vec3(dn.p - dn.v * age), dn.q.toRotationMatrix(), sensor, ref.axis, ref.plane)) / 2e-7;
     }
     worst_H = std::max(worst_H, max_abs(Vec15(Hf - Hn)) / std::max(1.0, max_abs(Hn)));
   }

@@ -23,6 +23,7 @@ struct NavAccumulator {
   int32_t mag_counts[3]{0, 0, 0};
   uint8_t mag_n{0};
   uint16_t mag_slot_sum{0};  // sum of `slots` at each reading: <= 255 * 255 if periods stay < 256 slots
+  int32_t mag_gyro_sum[3]{0, 0, 0};  // sum of gyro_counts at each reading: |.| <= 255 * 1023 * 255
   int32_t ir_counts[6]{0, 0, 0, 0, 0, 0};
   uint8_t ir_n[6]{0, 0, 0, 0, 0, 0};
   uint16_t ir_slot_sum[6]{0, 0, 0, 0, 0, 0};
@@ -55,7 +56,10 @@ inline void nav_accumulate_adc(NavAccumulator& acc, const uint16_t raw[6], const
 // A new magnetometer reading (all three axes, counts) during the current period.
 inline void nav_accumulate_mag(NavAccumulator& acc, const int16_t mag[3]) {
   if (acc.mag_n == 0xFFu) return;
-  for (uint8_t i = 0; i < 3; ++i) acc.mag_counts[i] += mag[i];
+  for (uint8_t i = 0; i < 3; ++i) {
+    acc.mag_counts[i] += mag[i];
+    acc.mag_gyro_sum[i] += acc.gyro_counts[i];  // the rotation since the reading, at the step
+  }
   ++acc.mag_n;
   acc.mag_slot_sum = static_cast<uint16_t>(acc.mag_slot_sum + acc.slots);
 }
@@ -75,6 +79,7 @@ inline void nav_accumulator_reset(NavAccumulator& acc) {
     acc.gyro_counts[i] = 0;
     acc.acc_counts[i] = 0;
     acc.mag_counts[i] = 0;
+    acc.mag_gyro_sum[i] = 0;
   }
   acc.slots = 0;
   acc.mag_n = 0;

@@ -179,20 +179,33 @@ inline void mul_r(const float R[9], const float x[3], float y[3]) {
   for (uint8_t i = 0; i < 3; ++i) y[i] = R[3 * i] * x[0] + R[3 * i + 1] * x[1] + R[3 * i + 2] * x[2];
 }
 
-// P(B, B) += T R diag(d) R^T for the block at b.
-void add_rotated_diagonal(float P[kNavPSize], uint8_t b, const float R[9], const float d[3], float T) {
+// The upper triangle (00 01 02 11 12 22) of k R diag(d) R^T.
+void rotated_diagonal(const float R[9], const float d[3], float k, float out[6]) {
+  uint8_t n = 0;
   for (uint8_t i = 0; i < 3; ++i) {
     for (uint8_t j = i; j < 3; ++j) {
       float s = 0.0f;
-      for (uint8_t k = 0; k < 3; ++k) s += R[3 * i + k] * d[k] * R[3 * j + k];
-      P[nav_pidx(static_cast<uint8_t>(b + i), static_cast<uint8_t>(b + j))] += T * s;
+      for (uint8_t m = 0; m < 3; ++m) s += R[3 * i + m] * d[m] * R[3 * j + m];
+      out[n++] = k * s;
     }
+  }
+}
+
+// P(B, B) += Q for the 3 x 3 block at b (Q's upper triangle as rotated_diagonal's).
+void add_block(float P[kNavPSize], uint8_t b, const float Q[6]) {
+  uint8_t n = 0;
+  for (uint8_t i = 0; i < 3; ++i) {
+    for (uint8_t j = i; j < 3; ++j) P[nav_pidx(static_cast<uint8_t>(b + i), static_cast<uint8_t>(b + j))] += Q[n++];
   }
 }
 
 }  // namespace
 
-float nav_rsqrt(float x) {
+namespace {
+
+// 1/sqrt(x) after `steps` Newton steps from the bit estimate (relative error 3.4e-2, 1.7e-3,
+// 4.4e-6, then float's 6e-8).
+float rsqrt_steps(float x, uint8_t steps) {
   union {
     float f;
     uint32_t u;
@@ -200,9 +213,13 @@ float nav_rsqrt(float x) {
   v.f = x;
   v.u = 0x5f3759dfu - (v.u >> 1);
   float y = v.f;
-  for (uint8_t i = 0; i < 3; ++i) y = y * (1.5f - 0.5f * x * y * y);
+  for (uint8_t i = 0; i < steps; ++i) y = y * (1.5f - 0.5f * x * y * y);
   return y;
 }
+
+}  // namespace
+
+float nav_rsqrt(float x) { return rsqrt_steps(x, 3); }
 
 // (3-5) from the quaternion.
 void nav_rotation_from_quaternion(const float q[4], float R[9]) {
@@ -226,7 +243,6 @@ void nav_init(NavState& s, const NavNominal& x, const float P_upper[kNavPSize]) 
   s.mag = NavCounters{};
   for (uint8_t i = 0; i < 6; ++i) s.ir[i] = NavCounters{};
   s.last_nis = 0.0f;
-  for (uint8_t i = 0; i < 3; ++i) s.rate_rad_s[i] = 0.0f;
   quat_normalise(s.x.q);
   nav_rotation_from_quaternion(s.x.q, s.R);
   for (uint8_t i = 0; i < kNavPSize; ++i) s.P[i] = P_upper[i];
@@ -271,29 +287,47 @@ NavPredictTerms nav_predict_nominal(NavNominal& x, const NavParams& prm, const N
   return t;
 }
 
-// Qd (6-32) times `share`: acc noise through -R on dv, gyro noise through -R on dtheta, the
-// bias walks on their own states, T Qc each.
-static void add_process_noise(float P[kNavPSize], const NavParams& prm, const NavPredictTerms& t, float share) {
-  const float T = share * t.T;
-  add_rotated_diagonal(P, kNavDv, t.Rmid, prm.acc_noise_psd, T);
-  add_rotated_diagonal(P, kNavDtheta, t.Rmid, prm.gyro_noise_psd, T);
+// Half of Qd (6-32): acc noise through -R on dv, gyro noise through -R on dtheta (T R diag(q)
+// R^T / 2 each), the bias walks on their own states (T q / 2).
+struct HalfNoise {
+  float v[6];
+  float theta[6];
+  float ba[3];
+  float bg[3];
+};
+
+static void half_noise(const NavParams& prm, const NavPredictTerms& t, HalfNoise& q) {
+  const float h = 0.5f * t.T;
+  rotated_diagonal(t.Rmid, prm.acc_noise_psd, h, q.v);
+  rotated_diagonal(t.Rmid, prm.gyro_noise_psd, h, q.theta);
   for (uint8_t i = 0; i < 3; ++i) {
-    P[nav_pidx(static_cast<uint8_t>(kNavDba + i), static_cast<uint8_t>(kNavDba + i))] += T * prm.acc_bias_walk_psd[i];
-    P[nav_pidx(static_cast<uint8_t>(kNavDbg + i), static_cast<uint8_t>(kNavDbg + i))] += T * prm.gyro_bias_walk_psd[i];
+    q.ba[i] = h * prm.acc_bias_walk_psd[i];
+    q.bg[i] = h * prm.gyro_bias_walk_psd[i];
+  }
+}
+
+static void add_half_noise(float P[kNavPSize], const HalfNoise& q) {
+  add_block(P, kNavDv, q.v);
+  add_block(P, kNavDtheta, q.theta);
+  for (uint8_t i = 0; i < 3; ++i) {
+    P[nav_pidx(static_cast<uint8_t>(kNavDba + i), static_cast<uint8_t>(kNavDba + i))] += q.ba[i];
+    P[nav_pidx(static_cast<uint8_t>(kNavDbg + i), static_cast<uint8_t>(kNavDbg + i))] += q.bg[i];
   }
 }
 
 void nav_predict_covariance(float P[kNavPSize], const NavParams& prm, const NavPredictTerms& t) {
   PeriodMaps m;
   period_maps(t, m);
+  HalfNoise q;
+  half_noise(prm, t, q);
   // Half of Qd before the velocity and attitude maps and half after them: the maps then make
   // the cross terms of Van Loan's Qd to its leading order (dp-dv T^2/2, dv-dba and dtheta-dbg
   // -R T^2/2, docs/onboard.md).
   block_map(P, m.pos);
-  add_process_noise(P, prm, t, 0.5f);
+  add_half_noise(P, q);
   block_map(P, m.vel);
   block_map(P, m.att);
-  add_process_noise(P, prm, t, 0.5f);
+  add_half_noise(P, q);
   block_map(P, m.pos);
 }
 
@@ -309,11 +343,7 @@ void nav_transition_apply(const NavPredictTerms& t, float dx[kNavStates]) {
 void nav_predict(NavState& s, const NavParams& prm, const NavImu& imu) {
   nav_inject(s);
   if (!(imu.dt_s > 0.0f)) return;
-  float bg_T[3];
-  for (uint8_t i = 0; i < 3; ++i) bg_T[i] = imu.dtheta_rad[i] - s.x.bg[i] * imu.dt_s;
   const NavPredictTerms t = nav_predict_nominal(s.x, prm, imu);
-  const float inv_T = 1.0f / imu.dt_s;
-  for (uint8_t i = 0; i < 3; ++i) s.rate_rad_s[i] = bg_T[i] * inv_T;
   nav_rotation_from_quaternion(s.x.q, s.R);
   nav_predict_covariance(s.P, prm, t);
 }
@@ -362,7 +392,8 @@ void nav_mag_model(const float R[9], const NavParams& prm, float b[3], float H[9
   }
 }
 
-NavUpdate nav_update_mag(NavState& s, const NavParams& prm, const float mag_body[3], uint8_t count, float age_s) {
+NavUpdate nav_update_mag(NavState& s, const NavParams& prm, const float mag_body[3], uint8_t count, float age_s,
+                         const float* dtheta_rad) {
   const float n2 = mag_body[0] * mag_body[0] + mag_body[1] * mag_body[1] + mag_body[2] * mag_body[2];
   if (!(n2 > 0.0f) || !finite(n2)) {
     ++s.mag.invalid;
@@ -371,9 +402,11 @@ NavUpdate nav_update_mag(NavState& s, const NavParams& prm, const float mag_body
   const float inv_norm = nav_rsqrt(n2);  // (5-3-3): the unit field
   float b[3], H[9], y[3], var[3];
   nav_mag_model(s.R, prm, b, H);
-  // The mean reading is age_s old: the body field then was Exp(omega age) b ~ b + age omega x b.
-  const float* w = s.rate_rad_s;
-  const float wb[3] = {w[1] * b[2] - w[2] * b[1], w[2] * b[0] - w[0] * b[2], w[0] * b[1] - w[1] * b[0]};
+  // The mean reading is age_s old: the field then, and its dependence on the gyro bias through
+  // the rotation since (without it the averaged readings' consistency suffers: docs/onboard.md).
+  const float zero3[3] = {0.0f, 0.0f, 0.0f};
+  float b_then[3], Hg[9];
+  nav_mag_referred(b, dtheta_rad != nullptr ? dtheta_rad : zero3, s.x.bg, age_s, b_then, Hg);
   const float n_inv = 1.0f / static_cast<float>(count == 0 ? 1 : count);
   // The attitude's random walk between the readings and the step's end, which the rate does not
   // predict: the mean of a walk over a window W seen from its end has variance q W / 3 = q 2 age / 3
@@ -381,7 +414,7 @@ NavUpdate nav_update_mag(NavState& s, const NavParams& prm, const float mag_body
   const float walk = (2.0f / 3.0f) * age_s * (1.0f / 3.0f) *
                      (prm.gyro_noise_psd[0] + prm.gyro_noise_psd[1] + prm.gyro_noise_psd[2]);
   for (uint8_t i = 0; i < 3; ++i) {
-    y[i] = mag_body[i] * inv_norm - (b[i] + age_s * wb[i]);
+    y[i] = mag_body[i] * inv_norm - b_then[i];
     const float h2 = H[3 * i] * H[3 * i] + H[3 * i + 1] * H[3 * i + 1] + H[3 * i + 2] * H[3 * i + 2];
     var[i] = prm.mag_var[i] * n_inv + walk * h2;  // R of the mean of `count` readings, plus the walk
   }
@@ -433,10 +466,10 @@ NavUpdate nav_update_mag(NavState& s, const NavParams& prm, const float mag_body
   // linearisation point; tested), for two thirds of the cost.
   float inv_sigma[3], n[3];
   for (uint8_t i = 0; i < 3; ++i) {
-    inv_sigma[i] = nav_rsqrt(var[i]);
+    inv_sigma[i] = rsqrt_steps(var[i], 2);  // 4.4e-6: the whitening's scale, not its directions
     n[i] = b[i] * var[i] * inv_sigma[i];  // sigma_i b_i
   }
-  const float kn = nav_rsqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  const float kn = rsqrt_steps(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 2);
   for (uint8_t i = 0; i < 3; ++i) n[i] *= kn;
   // e1 = n x (the axis where |n| is smallest), normalised; e2 = n x e1.
   uint8_t a = 0;
@@ -448,21 +481,27 @@ NavUpdate nav_update_mag(NavState& s, const NavParams& prm, const float mag_body
   e[0][a] = 0.0f;  // n x e_a: component a is zero, a1 gets n_a2, a2 gets -n_a1
   e[0][a1] = n[a2];
   e[0][a2] = -n[a1];
-  const float ke = nav_rsqrt(n[a1] * n[a1] + n[a2] * n[a2]);
+  const float ke = rsqrt_steps(n[a1] * n[a1] + n[a2] * n[a2], 2);
   e[0][a1] *= ke;
   e[0][a2] *= ke;
   e[1][0] = n[1] * e[0][2] - n[2] * e[0][1];
   e[1][1] = n[2] * e[0][0] - n[0] * e[0][2];
   e[1][2] = n[0] * e[0][1] - n[1] * e[0][0];
   NavRow row;
-  row.n = 3;
-  for (uint8_t j = 0; j < 3; ++j) row.idx[j] = static_cast<uint8_t>(kNavDtheta + j);
+  row.n = age_s > 0.0f ? 6 : 3;
+  for (uint8_t j = 0; j < 3; ++j) {
+    row.idx[j] = static_cast<uint8_t>(kNavDtheta + j);
+    row.idx[3 + j] = static_cast<uint8_t>(kNavDbg + j);
+  }
   float nis = 0.0f;
   for (uint8_t k = 0; k < 2; ++k) {
     float t[3];
     for (uint8_t i = 0; i < 3; ++i) t[i] = e[k][i] * inv_sigma[i];
     const float z = t[0] * y[0] + t[1] * y[1] + t[2] * y[2];
-    for (uint8_t j = 0; j < 3; ++j) row.val[j] = t[0] * H[j] + t[1] * H[3 + j] + t[2] * H[6 + j];
+    for (uint8_t j = 0; j < 3; ++j) {
+      row.val[j] = t[0] * H[j] + t[1] * H[3 + j] + t[2] * H[6 + j];
+      row.val[3 + j] = t[0] * Hg[j] + t[1] * Hg[3 + j] + t[2] * Hg[6 + j];
+    }
     if (nav_scalar_update(s, row, z, 1.0f, 0.0f) != NavUpdate::accepted) {
       ++s.mag.invalid;
       return NavUpdate::invalid;
@@ -475,7 +514,7 @@ NavUpdate nav_update_mag(NavState& s, const NavParams& prm, const float mag_body
 }
 
 bool nav_ir_model(const NavNominal& x, const float R[9], const NavParams& prm, uint8_t sensor, float& h,
-                  NavRow& H) {
+                  NavRow& H, float age_s) {
   const uint8_t axis = static_cast<uint8_t>(sensor / 2);
   const float sign = (sensor % 2 == 0) ? 1.0f : -1.0f;
   float d[3], o[3];
@@ -499,9 +538,12 @@ bool nav_ir_model(const NavNominal& x, const float R[9], const NavParams& prm, u
   if (k == 3) return false;
   const float dk = d[k];
   if (!(dk >= 0.01f || dk <= -0.01f) || !(t > 0.0f) || !finite(t)) return false;
+  const float inv = 1.0f / dk;
+  // age_s > 0: the range age_s earlier, from p - v age: t + v_k age / d_k (the wall and the
+  // attitude of now), so dt/ddv_k = age / d_k.
+  if (age_s > 0.0f) t += x.v[k] * age_s * inv;
   h = t;  // (6-34d..i), exact ray: t = (c - o_k) / d_k
   // dt/ddp_k = -1/d_k; dt/ddtheta = row k of [w x] / d_k, w = R r_s + t R e_s = (offset + t) d.
-  const float inv = 1.0f / dk;
   const float wk = (prm.ir_offset_m[sensor] + t) * inv;
   const float w[3] = {wk * d[0], wk * d[1], wk * d[2]};
   const uint8_t a1 = static_cast<uint8_t>((k + 1) % 3), a2 = static_cast<uint8_t>((k + 2) % 3);
@@ -513,7 +555,31 @@ bool nav_ir_model(const NavNominal& x, const float R[9], const NavParams& prm, u
   H.val[1] = -w[a2];
   H.idx[2] = static_cast<uint8_t>(kNavDtheta + a2);
   H.val[2] = w[a1];
+  if (age_s > 0.0f) {
+    H.n = 4;
+    H.idx[3] = static_cast<uint8_t>(kNavDv + k);
+    H.val[3] = age_s * inv;
+  }
   return true;
+}
+
+void nav_mag_referred(const float b[3], const float dtheta_rad[3], const float bg[3], float age_s, float b_then[3],
+                      float H_bg[9]) {
+  float w[3];
+  for (uint8_t i = 0; i < 3; ++i) w[i] = dtheta_rad[i] - bg[i] * age_s;  // (5-2) over the age
+  b_then[0] = b[0] + (w[1] * b[2] - w[2] * b[1]);
+  b_then[1] = b[1] + (w[2] * b[0] - w[0] * b[2]);
+  b_then[2] = b[2] + (w[0] * b[1] - w[1] * b[0]);
+  // w x b = -[b x] w, dw/dbg = -age I: d(w x b)/dbg = age [b x].
+  H_bg[0] = 0.0f;
+  H_bg[1] = -age_s * b[2];
+  H_bg[2] = age_s * b[1];
+  H_bg[3] = age_s * b[2];
+  H_bg[4] = 0.0f;
+  H_bg[5] = -age_s * b[0];
+  H_bg[6] = -age_s * b[1];
+  H_bg[7] = age_s * b[0];
+  H_bg[8] = 0.0f;
 }
 
 NavUpdate nav_update_ir(NavState& s, const NavParams& prm, uint8_t sensor, float range_m, uint8_t count, float age_s) {
@@ -521,12 +587,10 @@ NavUpdate nav_update_ir(NavState& s, const NavParams& prm, uint8_t sensor, float
   float h;
   NavRow H;
   if (!finite(range_m) || !(range_m >= prm.ir_min_m && range_m <= prm.ir_max_m) ||
-      !nav_ir_model(s.x, s.R, prm, sensor, h, H)) {
+      !nav_ir_model(s.x, s.R, prm, sensor, h, H, age_s)) {
     ++cnt.invalid;
     return NavUpdate::invalid;
   }
-  // The mean reading is age_s old: the range then was h(p - v age) ~ h - H_dp v_k age.
-  h -= H.val[0] * s.x.v[H.idx[0]] * age_s;
   const float r = prm.ir_var_m2[sensor] / static_cast<float>(count == 0 ? 1 : count);
   const NavUpdate u = nav_scalar_update(s, H, range_m - h, r, prm.ir_gate_nis);
   if (u == NavUpdate::accepted) {
@@ -560,7 +624,7 @@ void nav_inject(NavState& s) {
 
 void nav_step(NavState& s, const NavParams& prm, const NavImu& imu, const NavMeasurements& m) {
   nav_predict(s, prm, imu);
-  if (m.mag_count != 0) nav_update_mag(s, prm, m.mag, m.mag_count, m.mag_age_s);
+  if (m.mag_count != 0) nav_update_mag(s, prm, m.mag, m.mag_count, m.mag_age_s, m.mag_dtheta_rad);
   for (uint8_t i = 0; i < 6; ++i) {
     if (m.ir_count[i] != 0) nav_update_ir(s, prm, i, m.ir_m[i], m.ir_count[i], m.ir_age_s[i]);
   }
@@ -580,6 +644,11 @@ void nav_measurements_from_counts(const NavParams& prm, const NavAccumulator& ac
     for (uint8_t i = 0; i < 3; ++i) m.mag[i] = static_cast<float>(acc.mag_counts[i]) * inv;
     // A reading pushed when `slots` slots had been summed is (slots_total - that) slots old.
     m.mag_age_s = (slots - static_cast<float>(acc.mag_slot_sum) * inv) * prm.slot_dt_s;
+    // The gyro's integral from each reading to the end: the sum now minus the sum then, averaged.
+    for (uint8_t i = 0; i < 3; ++i) {
+      m.mag_dtheta_rad[i] = (static_cast<float>(acc.gyro_counts[i]) - static_cast<float>(acc.mag_gyro_sum[i]) * inv) *
+                            (prm.gyro_rad_s_per_count[i] * prm.slot_dt_s);
+    }
   }
   for (uint8_t s = 0; s < 6; ++s) {
     m.ir_count[s] = acc.ir_n[s];

@@ -93,7 +93,6 @@ struct NavState {
   float R[9]{1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
   float dx[kNavStates]{};  // error estimated since the last injection
   float P[kNavPSize]{};
-  float rate_rad_s[3]{0.0f, 0.0f, 0.0f};  // bias-corrected body rate of the last prediction
   NavCounters mag;
   NavCounters ir[6];
   float last_nis{0.0f};    // of the last update attempted
@@ -109,10 +108,12 @@ struct NavImu {
 
 // Measurements of one navigation step: per sensor the mean of the `count` readings since the
 // last step (0: none) and their mean age before the step's end [s]. The update takes R / count
-// and refers the prediction to the mean reading time to first order (the IR range moved by the
-// velocity, the body field turned by the rate over the age).
+// and refers the prediction to the mean reading time to first order: the IR range moved by the
+// velocity over the age; the body field turned by mag_dtheta_rad, the mean of the gyro's
+// integral from each reading to the step's end (bias not removed: the update removes bg age).
 struct NavMeasurements {
   float mag[3]{0.0f, 0.0f, 0.0f};  // any unit (normalised)
+  float mag_dtheta_rad[3]{0.0f, 0.0f, 0.0f};
   float mag_age_s{0.0f};
   uint8_t mag_count{0};
   float ir_m[6]{0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};  // X1, X2, Y1, Y2, Z1, Z2
@@ -120,10 +121,11 @@ struct NavMeasurements {
   uint8_t ir_count[6]{0, 0, 0, 0, 0, 0};
 };
 
-// A sparse measurement row: h = value of the model, H the non-zero Jacobian entries.
+// A sparse measurement row: H's non-zero entries (at most six: the magnetometer's dtheta and
+// dlambda_g, the IR ray's dp_k, two of dtheta and dv_k).
 struct NavRow {
-  uint8_t idx[3]{0, 0, 0};
-  float val[3]{0.0f, 0.0f, 0.0f};
+  uint8_t idx[6]{0, 0, 0, 0, 0, 0};
+  float val[6]{0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
   uint8_t n{0};
 };
 
@@ -160,15 +162,22 @@ void nav_mag_model(const float R[9], const NavParams& prm, float b[3], float H[9
 // The 3-D field (6-27d..f), normalised first, as the two scalar updates that carry all of its
 // information (exactly the 3-D update, i.e. the three sequential scalar updates of one
 // linearisation point; nav_filter.cpp), one gate on the 3-dof NIS; mag_body the mean of `count`
-// readings of mean age age_s. last_nis: the NIS of the two scalars.
+// readings of mean age age_s, dtheta_rad the mean gyro integral from them to now (null: none).
+// last_nis: the NIS of the two scalars.
 NavUpdate nav_update_mag(NavState& s, const NavParams& prm, const float mag_body[3], uint8_t count = 1,
-                         float age_s = 0.0f);
+                         float age_s = 0.0f, const float* dtheta_rad = nullptr);
 
 // The exact IR ray of sensor s (0..5 = X1, X2, Y1, Y2, Z1, Z2) at the nominal: h the distance
 // from the mounting point along the sensor's axis to the wall the ray meets first, H its three
 // non-zero entries (dp_k, two of dtheta). False where undefined (|d_k| < 0.01 or t <= 0).
+// age_s > 0: the range age_s earlier, h(p - v age), and H's fourth entry on dv_k.
 bool nav_ir_model(const NavNominal& x, const float R[9], const NavParams& prm, uint8_t sensor, float& h,
-                  NavRow& H);
+                  NavRow& H, float age_s = 0.0f);
+// The body field age_s earlier, b(t - age) = Exp(w) b ~ b + w x b with the rotation since
+// w = dtheta - bg age (dtheta: the gyro's integral from then to now), and its Jacobian on
+// dlambda_g, d(w x b)/d(lambda_g) = age [b x] (3 x 3, row-major).
+void nav_mag_referred(const float b[3], const float dtheta_rad[3], const float bg[3], float age_s, float b_then[3],
+                      float H_bg[9]);
 // range_m the mean of `count` readings of mean age age_s.
 NavUpdate nav_update_ir(NavState& s, const NavParams& prm, uint8_t sensor, float range_m, uint8_t count = 1,
                         float age_s = 0.0f);
