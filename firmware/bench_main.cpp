@@ -14,7 +14,7 @@
 // small-angle yaw, one controller step with mixing, the whole 381-Hz slot (both filters,
 // yaw, controller, mixing), the navigation filter's share of the slot (nav_accumulator.hpp: the
 // IMU counts summed) and its share of the other main-loop iterations (a magnetometer and six IR
-// readings pushed); every 34 slots "A <index> <the sums>". Configuration 0 is the
+// readings pushed); every 36 slots "A <index> <the sums>". Configuration 0 is the
 // thesis's, 1 has every option on.
 //
 // The downlink (telemetry/downlink_encoder.hpp, 8-1, Table 8-2): per record one pair of frames
@@ -150,7 +150,7 @@ FlightParams g_params;
 FlightParams g_stress_params;
 FlightState g_state;
 NavAccumulator g_nav_acc;
-constexpr uint16_t kNavSlots = 34;  // slots per navigation step (docs/onboard.md)
+constexpr uint16_t kNavSlots = 36;  // slots per navigation step (docs/onboard.md)
 
 // The slot's share of the navigation filter, one call as the slot would make it: the IMU counts
 // minus their zeros summed.

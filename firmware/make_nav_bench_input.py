@@ -40,7 +40,7 @@ def counts(v, scale):
 
 def main():
     sensors_csv, truth_csv, out = sys.argv[1:4]
-    slots = int(sys.argv[4]) if len(sys.argv) > 4 else 34
+    slots = int(sys.argv[4]) if len(sys.argv) > 4 else 36
     sensors = rows(sensors_csv)
     truth = rows(truth_csv)
     imu = [r for r in sensors if r['gyro_x_rad_s'] is not None]
