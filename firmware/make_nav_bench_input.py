@@ -11,8 +11,10 @@ slot), the latest magnetometer reading at 2000 counts per unit field (the hil mo
 and its age at the step's end in ms, and for each IR sensor its latest reading inside the step as
 App. C GP2Y0A700K0F counts a / (d - b) (0: none) and its age in ms. The filter starts from the
 truth at T0_S.
-Run once; the output is committed so that the benchmark needs no simulator at run time.
-Usage: make_nav_bench_input.py SENSORS_CSV TRUTH_CSV OUTPUT_INC [SLOTS]
+Run once; the output is committed so that the benchmark needs no simulator at run time:
+  build/apps/quadnav/quadnav simulate --out /tmp/navsim
+  firmware/make_nav_bench_input.py /tmp/navsim/sensors.csv /tmp/navsim/truth.csv firmware/nav_bench_input.inc 36
+Usage: make_nav_bench_input.py SENSORS_CSV TRUTH_CSV OUTPUT_INC [SLOTS]   (SLOTS default 36)
 """
 import csv
 import math
