@@ -11,8 +11,11 @@
 //
 // Per record: "O <index> <outputs in hex>" and, on the AVR, "C <index> <configuration>
 // <cycles, decimal>" with the cycles of: one filter step (roll), tilt-compensated yaw,
-// small-angle yaw, one controller step with mixing, and the whole 381-Hz slot (both filters,
-// yaw, controller, mixing). Configuration 0 is the thesis's, 1 has every option on.
+// small-angle yaw, one controller step with mixing, the whole 381-Hz slot (both filters,
+// yaw, controller, mixing), the navigation filter's share of the slot (nav_accumulator.hpp: the
+// IMU counts summed) and its share of the other main-loop iterations (a magnetometer and six IR
+// readings pushed); every 36 slots "A <index> <the sums>". Configuration 0 is the
+// thesis's, 1 has every option on.
 //
 // The downlink (telemetry/downlink_encoder.hpp, 8-1, Table 8-2): per record one pair of frames
 // (the work of one main-loop iteration without the slot; pair i % 10) of a pack made from the
@@ -22,6 +25,7 @@
 #include <stdint.h>
 
 #include "quadnav/onboard/flight_slot.hpp"
+#include "quadnav/onboard/nav_accumulator.hpp"
 #include "quadnav/onboard/rom.hpp"
 #include "quadnav/telemetry/downlink_encoder.hpp"
 
@@ -145,6 +149,22 @@ void downlink_values(uint16_t i, bool stress, const SlotInput& in, int32_t value
 FlightParams g_params;
 FlightParams g_stress_params;
 FlightState g_state;
+NavAccumulator g_nav_acc;
+constexpr uint16_t kNavSlots = 36;  // slots per navigation step (docs/onboard.md)
+
+// The slot's share of the navigation filter, one call as the slot would make it: the IMU counts
+// minus their zeros summed.
+__attribute__((noinline)) void nav_slot_share(const uint16_t raw[6], const uint16_t zero[6]) {
+  nav_accumulate_adc(g_nav_acc, raw, zero);
+}
+
+// Outside the slot, where the main loop reads them (Table 8-1): a magnetometer reading and a new
+// reading of every IR sensor pushed (the worst case: all in one main-loop iteration).
+__attribute__((noinline)) void nav_reading_pushes(const SlotInput& in, const uint16_t ir[6]) {
+  const int16_t m[3] = {in.mag_x, in.mag_y, in.mag_z};
+  nav_accumulate_mag(g_nav_acc, m);
+  for (uint8_t k = 0; k < 6; ++k) nav_accumulate_ir(g_nav_acc, k, ir[k]);
+}
 
 }  // namespace
 
@@ -216,6 +236,34 @@ int main() {
     t0 = cycles_now();
     flight_slot_step(prm, g_state, in, out);
     const uint16_t c_slot = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+
+    // The navigation filter's share of the slot (nav_accumulator.hpp), as one call the way the
+    // slot would make it. acc_z is not a slot input: the record's word 5, or a value derived from
+    // acc_x; IR counts from the downlink stream's second generator.
+    const uint16_t acc_z = stress ? static_cast<uint16_t>((in.acc_x ^ 0x155u) & 0x3FFu)
+                                  : rom_read_u16(kBenchInput + static_cast<uint32_t>(i) * kRecordWords + 5);
+    uint16_t ir[6];
+    for (uint8_t k = 0; k < 6; ++k) ir[k] = static_cast<uint16_t>(downlink_random() & 0x3FFu);
+    const uint16_t raw[6] = {in.gyro_x, in.gyro_y, in.gyro_z, in.acc_x, in.acc_y, acc_z};
+    const uint16_t zero[6] = {prm.zero.gyro_x, prm.zero.gyro_y, prm.zero.gyro_z, prm.zero.acc_x, prm.zero.acc_y, 512};
+    t0 = cycles_now();
+    nav_slot_share(raw, zero);
+    const uint16_t c_acc = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+    t0 = cycles_now();
+    nav_reading_pushes(in, ir);
+    const uint16_t c_push = static_cast<uint16_t>(cycles_now() - t0 - overhead);
+    if (g_nav_acc.slots == kNavSlots) {
+      out_char('A');
+      out_u16(i);
+      for (uint8_t k = 0; k < 3; ++k) out_i32(g_nav_acc.gyro_counts[k]);
+      for (uint8_t k = 0; k < 3; ++k) out_i32(g_nav_acc.acc_counts[k]);
+      for (uint8_t k = 0; k < 3; ++k) out_i32(g_nav_acc.mag_counts[k]);
+      for (uint8_t k = 0; k < 6; ++k) out_i32(g_nav_acc.ir_counts[k]);
+      out_u16(g_nav_acc.mag_slot_sum);
+      out_u16(g_nav_acc.ir_slot_sum[5]);
+      out_char('\n');
+      nav_accumulator_reset(g_nav_acc);
+    }
 
     out_char('O');
     out_u16(i);
@@ -293,8 +341,12 @@ int main() {
     out_dec(c_yaw_small);
     out_dec(c_ctrl);
     out_dec(c_slot);
+    out_dec(c_acc);
+    out_dec(c_push);
     out_char('\n');
 #else
+    (void)c_acc;
+    (void)c_push;
     (void)c_filter;
     (void)c_yaw;
     (void)c_yaw_small;
