@@ -884,8 +884,10 @@ def summary_tables(summary, sim_summary, calib, decode_errors, ref_path, rel=lam
             rows = []
             if agg.get("position_m") is not None:
                 rows.append(("position (3-D)", agg.get("position_m"), 1.0, "m"))
-            rows.append(("attitude (RMS of the 3 angles)", agg.get("attitude_rad"), DEG, "deg"))
-            rows.append(("attitude total (BROAD metric)", agg.get("attitude_total_rad"), DEG, "deg"))
+            # The attitude RMSE is the error's whole angle (BROAD metric) in every command; the Euler
+            # angles' RMS is shown as what it is (older summaries: attitude_rad).
+            rows.append(("attitude (the error's whole angle, BROAD metric)", agg.get("attitude_total_rad"), DEG, "deg"))
+            rows.append(("Euler angles (RMS of the 3)", agg.get("euler_rms_rad", agg.get("attitude_rad")), DEG, "deg"))
             rows.append(("heading", agg.get("attitude_heading_rad"), DEG, "deg"))
             rows.append(("inclination", agg.get("attitude_inclination_rad"), DEG, "deg"))
             md.append("| aggregate | RMSE | unit |\n| --- | ---: | --- |")
@@ -918,7 +920,7 @@ def summary_tables(summary, sim_summary, calib, decode_errors, ref_path, rel=lam
         est_loop = sim_summary.get("estimation")
         if isinstance(est_loop, dict):
             md.append(f"| in-loop estimate: position error rms [m] | {fmt_num(est_loop.get('position_rmse_m'))} |")
-            md.append(f"| in-loop estimate: attitude error rms [deg] | {fmt_num(est_loop.get('attitude_rmse_deg'))} |")
+            md.append(f"| in-loop estimate: attitude RMSE (the error's whole angle) [deg] | {fmt_num(est_loop.get('attitude_rmse_deg'))} |")
         md.append(f"| tracking error rms [m] | {fmt_num(tr.get('rms_m'))} |")
         md.append(f"| tracking error max [m] | {fmt_num(tr.get('max_m'))} |")
         md.append(f"| final error [m] | {fmt_num(tr.get('final_error_m'))} |")

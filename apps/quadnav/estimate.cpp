@@ -97,12 +97,15 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
         if (ref) print_skipped(ref->file, ref->skipped);
         if (ref) {
           if (!std::isnan(s.position_rmse_m)) fmt::print("position RMSE {:.3f} m\n", s.position_rmse_m);
-          if (!std::isnan(s.attitude_rmse_rad)) fmt::print("attitude RMSE {:.2f} deg\n", s.attitude_rmse_rad * kDeg);
+          // The attitude RMSE is the whole angle of the error (the BROAD metric) here, in sweep, report and
+          // simulate's in-loop figures alike; the Euler angles' RMS is printed as what it is.
           if (!std::isnan(s.attitude_total_rmse_rad)) {
-            fmt::print("attitude error (BROAD metric): total {:.2f} deg, heading {:.2f} deg, inclination {:.2f} deg\n",
+            fmt::print("attitude RMSE {:.2f} deg (the error's whole angle, BROAD metric: heading {:.2f} deg, inclination "
+                       "{:.2f} deg)\n",
                        s.attitude_total_rmse_rad * kDeg, s.attitude_heading_rmse_rad * kDeg,
                        s.attitude_inclination_rmse_rad * kDeg);
           }
+          if (!std::isnan(s.euler_rms_rad)) fmt::print("Euler angles RMS {:.2f} deg (over roll, pitch, yaw)\n", s.euler_rms_rad * kDeg);
           if (!std::isnan(s.mean_nees)) {
             fmt::print("mean NEES {:.2f} ({} states; 95 % bounds for a consistent filter [{:.2f}, {:.2f}])\n", s.mean_nees,
                        s.nees_dof, s.nees_bounds.lower, s.nees_bounds.upper);

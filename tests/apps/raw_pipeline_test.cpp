@@ -572,7 +572,7 @@ Scores estimate(const fs::path& sensors_csv, const fs::path& truth_csv, const fs
                                   " --filter full --config " + config.string() + " --out " + out.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
   const YAML::Node j = YAML::LoadFile((out / "summary.json").string());
-  return {j["rmse_summary"]["position_m"].as<double>(), j["rmse_summary"]["attitude_rad"].as<double>()};
+  return {j["rmse_summary"]["position_m"].as<double>(), j["rmse_summary"]["attitude_total_rad"].as<double>()};
 }
 
 TEST(RawPipelineCli, EndToEndWithOnePercentCorruptionIsWithin1p5xOfTheCleanSiSensors) {

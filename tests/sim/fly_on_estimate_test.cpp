@@ -129,13 +129,14 @@ TEST(FlyOnEstimate, DefaultFlightCompletesWithinTheMeasuredBounds) {
   EXPECT_NEAR(truth_flown.tracking_max_m, 0.107, 0.0005);
   EXPECT_NEAR(truth_flown.final_error_m, 0.017, 0.0005);
   // Issue 16 item 1: <= 0.10 m RMS on the estimate (measured 0.074 m, max 0.216 m, final 0.020 m;
-  // estimate 0.038 m, 1.03 deg); the Table 4-1 loops lose 0.409 m. docs/control.md says why.
+  // estimate 0.038 m, 1.77 deg, the error's whole angle); the Table 4-1 loops lose 0.409 m. docs/control.md
+  // says why.
   EXPECT_LE(est.tracking_rms_m, 0.10);
   EXPECT_LT(est.tracking_max_m, 0.30);
   EXPECT_LT(est.final_error_m, 0.10);
   EXPECT_LT(est.estimate_position_rmse_m, 0.06);
   EXPECT_LT(est.estimate_position_max_m, 0.15);
-  EXPECT_LT(math::rad_to_deg(est.estimate_attitude_rmse_rad), 1.6);
+  EXPECT_LT(math::rad_to_deg(est.estimate_attitude_rmse_rad), 2.0);  // measured 1.774 (1.03 as the Euler angles' RMS)
   EXPECT_GT(est.tracking_rms_m, truth_flown.tracking_rms_m);  // the estimate's error is flown too
   EXPECT_NEAR(old.tracking_rms_m, 0.409, 0.002);
   EXPECT_NEAR(old.tracking_max_m, 0.938, 0.002);

@@ -333,7 +333,7 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   }
   // Position (and every other group) RMSE = RMS of the 3-D error norm; attitude RMSE = RMS over
   // the three angles.
-  s.position_rmse_m = s.velocity_rmse_m_s = s.acc_bias_rmse_m_s2 = s.gyro_bias_rmse_rad_s = s.attitude_rmse_rad = kNaN;
+  s.position_rmse_m = s.velocity_rmse_m_s = s.acc_bias_rmse_m_s2 = s.gyro_bias_rmse_rad_s = s.euler_rms_rad = kNaN;
   for (const estimation::StateGroup& g : runner->groups()) {
     const double r = score.group_rmse(g.first, 3.0);
     switch (g.quantity) {
@@ -341,7 +341,7 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
       case estimation::Quantity::kVelocityBody: s.velocity_rmse_m_s = r; break;
       case estimation::Quantity::kAccBias: s.acc_bias_rmse_m_s2 = r; break;
       case estimation::Quantity::kGyroBias: s.gyro_bias_rmse_rad_s = r; break;
-      case estimation::Quantity::kEuler: s.attitude_rmse_rad = score.group_rmse(g.first, 1.0); break;
+      case estimation::Quantity::kEuler: s.euler_rms_rad = score.group_rmse(g.first, 1.0); break;
     }
   }
   if (score.q_n) {
@@ -400,7 +400,7 @@ io::JsonObject EstimateSummary::json() const {
   for (const auto& sc : rmse) r.add(sc.name, sc.rmse);
   j.add("rmse", r);
   io::JsonObject agg;
-  agg.add("position_m", position_rmse_m).add("attitude_rad", attitude_rmse_rad);
+  agg.add("position_m", position_rmse_m).add("euler_rms_rad", euler_rms_rad);
   agg.add("attitude_total_rad", attitude_total_rmse_rad).add("attitude_heading_rad", attitude_heading_rmse_rad);
   agg.add("attitude_inclination_rad", attitude_inclination_rmse_rad);
   agg.add("attitude_total_deg", math::rad_to_deg(attitude_total_rmse_rad));

@@ -114,7 +114,9 @@ struct EstimateSummary {
   double attitude_heading_rmse_rad{0.0};
   double attitude_inclination_rmse_rad{0.0};
   double position_rmse_m{0.0};
-  double attitude_rmse_rad{0.0};  // RMS over the three Euler angles (wrapped)
+  // RMS over the three Euler angles (wrapped): not the attitude RMSE, which is the whole angle of
+  // the error (attitude_total_rmse_rad) in every command and file (issue 17 item 6)
+  double euler_rms_rad{0.0};
   // NEES of the states the reference has (all of them for a simulator truth).
   double mean_nees{0.0};
   int nees_dof{0};

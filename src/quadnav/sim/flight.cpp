@@ -102,12 +102,11 @@ struct FlightScores {
     const double ep = (xe.segment<3>(estimation::kNavX) - x.position_ned_m).norm();
     estimate_position_sq += ep * ep;
     sum.estimate_position_max_m = std::max(sum.estimate_position_max_m, ep);
-    const Eigen::Vector3d eul_true = vehicle::euler_rad(x);
-    for (int i = 0; i < 3; ++i) {
-      const double ea = math::wrap_pi(xe(estimation::kNavPhi + i) - eul_true(i));
-      estimate_attitude_sq += ea * ea;
-      sum.estimate_attitude_max_rad = std::max(sum.estimate_attitude_max_rad, std::abs(ea));
-    }
+    // The attitude error's whole angle (the BROAD metric, as `quadnav estimate` and sweep score it).
+    const double ea = math::attitude_error_earth(estimator->filter().attitude(),
+                                                 math::quat_from_euler(vehicle::euler_rad(x))).total_rad;
+    estimate_attitude_sq += ea * ea;
+    sum.estimate_attitude_max_rad = std::max(sum.estimate_attitude_max_rad, ea);
     ++sum.estimate_scored_rows;
   }
 };
@@ -168,7 +167,7 @@ void score_flight(const Scenario& scenario, const Simulator& sim, const Estimato
   if (sum.estimate_scored_rows > 0) {
     const double n = static_cast<double>(sum.estimate_scored_rows);
     sum.estimate_position_rmse_m = std::sqrt(scores.estimate_position_sq / n);
-    sum.estimate_attitude_rmse_rad = std::sqrt(scores.estimate_attitude_sq / (3.0 * n));
+    sum.estimate_attitude_rmse_rad = std::sqrt(scores.estimate_attitude_sq / n);
   }
   if (estimator) {
     sum.estimate_faults = estimator->faults();

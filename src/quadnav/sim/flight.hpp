@@ -34,7 +34,8 @@ struct FlightSummary {
   double final_yaw_error_rad{0.0};
   // fly_on: estimate (0 otherwise): the hold before the release, filter steps (estimate.csv rows),
   // and the in-loop estimate against the truth at the log times after the release: RMS and max of
-  // the 3-D position error, RMS over the three Euler angles (wrapped) and max of any.
+  // the 3-D position error, RMS and max of the attitude error's whole angle (the BROAD metric,
+  // math::attitude_error_earth: the attitude RMSE of every command).
   std::uint64_t hold_us{0};
   std::uint64_t estimate_rows{0};
   std::uint64_t estimate_scored_rows{0};
