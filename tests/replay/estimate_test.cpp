@@ -120,5 +120,24 @@ TEST(Estimate, ErrorRowsAndConsistencyAreTheScoredRowsOwn) {
   }
 }
 
+
+TEST(Estimate, RangesOutsideThePlausibilityRangeAreRejectedByACheckInTheirStatus) {
+  // The stepper's plausibility range refuses a reading before any update: status 3 in its IR
+  // column, as many as faults.ir_out_of_range counts.
+  const Flown f = fly_default(6, 5.0);
+  EstimateConfig cfg;
+  cfg.init_window_s = 1.0;
+  cfg.faults.ir_max_m = 1.5;  // the default flight's ranges run past it
+  const EstimateRun run = run_estimate(f.log, cfg, &f.truth);
+  std::uint64_t by_check = 0;
+  for (const auto& row : run.rows) {
+    for (std::size_t k = 1; k < run.schema.kinds.size(); ++k) {  // the IR kinds
+      by_check += row[run.schema.status_offset() + k] == static_cast<double>(records::MeasurementStatus::kRejectedByCheck) ? 1 : 0;
+    }
+  }
+  EXPECT_GT(run.summary.faults.ir_out_of_range, 0u);
+  EXPECT_EQ(by_check, run.summary.faults.ir_out_of_range);
+}
+
 }  // namespace
 }  // namespace quadnav::replay

@@ -109,6 +109,7 @@ FullStepResult FullStepper::step(const records::SensorSample& r) {
     if (!z || !((ir_ >> i) & 1u)) continue;
     if (!(*z >= config_.ir_min_m && *z <= config_.ir_max_m)) {
       ++ir_out_of_range_;  // implausible: not applied
+      out.ir_out_of_range[static_cast<std::size_t>(i)] = true;
       continue;
     }
     const auto kind = static_cast<std::size_t>(ir_kind(i));

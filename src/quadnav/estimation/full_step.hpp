@@ -34,10 +34,12 @@
 namespace quadnav::estimation {
 
 /// What one step did: per FullMeasurementKind the update's result (empty where that kind did
-/// not update), and the supervisor's reset if it made one.
+/// not update), the IR readings refused as outside the plausibility range, and the supervisor's
+/// reset if it made one.
 struct FullStepResult {
   bool used{false};  // false: the sample was older than the filter and skipped
   std::array<std::optional<UpdateResult>, kFullKinds> updates{};
+  std::array<bool, math::kIrSensorCount> ir_out_of_range{};  // counted in faults' ir_out_of_range
   std::optional<ResetEvent> reset;
   Validity validity{};
 };

@@ -151,7 +151,7 @@ const records::EstimateSchema& full_filter_schema() {
 }
 
 FullRunner::FullRunner(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir)
-    : filter_(filter), stepper_(filter, faults, ir), ir_(ir), ir_min_m_(faults.ir_min_m), ir_max_m_(faults.ir_max_m) {}
+    : filter_(filter), stepper_(filter, faults, ir) {}
 
 const records::EstimateSchema& FullRunner::schema() const { return full_filter_schema(); }
 
@@ -172,11 +172,9 @@ bool FullRunner::step(const records::SensorSample& sample, records::EstimateRow&
   for (std::size_t k = 0; k < r.updates.size(); ++k) {
     if (r.updates[k]) put(row, k, *r.updates[k]);
   }
-  // A range of a used sensor outside the plausibility range, which the stepper does not apply (faults'
-  // ir_out_of_range): refused by a check, not absent.
+  // A range the stepper refused as outside its plausibility range: rejected by a check, not absent.
   for (int i = 0; i < math::kIrSensorCount; ++i) {
-    const std::optional<double>& z = sample.ir_m[static_cast<std::size_t>(i)];
-    if (z && ((ir_ >> i) & 1u) && !(*z >= ir_min_m_ && *z <= ir_max_m_)) {
+    if (r.ir_out_of_range[static_cast<std::size_t>(i)]) {
       row.set_status(static_cast<std::size_t>(ir_kind(i)), records::MeasurementStatus::kRejectedByCheck);
     }
   }

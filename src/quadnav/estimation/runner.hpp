@@ -146,8 +146,6 @@ class FullRunner final : public FilterRunner {
  private:
   FullFilter& filter_;
   FullStepper stepper_;
-  IrMask ir_;  // the ranges the filter uses (a masked-off sensor's readings are not refused: unused)
-  double ir_min_m_, ir_max_m_;  // the stepper's plausibility range (FaultHandlingConfig)
   std::optional<ResetEvent> last_reset_;
   Validity last_validity_{};
 };
