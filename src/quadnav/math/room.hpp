@@ -8,6 +8,8 @@
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <string_view>
 
 #include "quadnav/math/rotation.hpp"
@@ -25,6 +27,15 @@ struct Room {
 /// ceiling z = -z_room.
 enum class Wall : int { kXFar = 0, kXNear, kYFar, kYNear, kFloor, kCeiling };
 inline constexpr int kWallCount = 6;
+
+/// The wall of an index 0 ... kWallCount - 1 (a sigma-point engine's data association, ukf.hpp);
+/// std::out_of_range naming `who` otherwise.
+inline Wall wall_from_index(int index, const char* who) {
+  if (index < 0 || index >= kWallCount) {
+    throw std::out_of_range(std::string(who) + ": wall index " + std::to_string(index) + " out of range");
+  }
+  return static_cast<Wall>(index);
+}
 
 constexpr std::string_view wall_name(Wall wall) {
   switch (wall) {

@@ -56,11 +56,8 @@ class ErrorStateIrRangeMeasurement {
   }
   /// This model held to one wall: evaluate() then gives the distance to that wall's plane at any x.
   ErrorStateIrRangeMeasurement with_association(int wall) const {
-    if (wall < 0 || wall > static_cast<int>(math::Wall::kCeiling)) {
-      throw std::out_of_range("ErrorStateIrRangeMeasurement: wall index " + std::to_string(wall) + " out of range");
-    }
     ErrorStateIrRangeMeasurement held = *this;
-    held.wall_ = static_cast<math::Wall>(wall);
+    held.wall_ = math::wall_from_index(wall, "ErrorStateIrRangeMeasurement");
     return held;
   }
 

@@ -60,11 +60,8 @@ class IrRangeMeasurement {
   /// This model held to one wall: evaluate() then gives the distance to that wall's plane at any
   /// state, the first hit or not (kSmallAngle always uses the sensor's own wall and ignores it).
   IrRangeMeasurement with_association(int wall) const {
-    if (wall < 0 || wall > static_cast<int>(math::Wall::kCeiling)) {
-      throw std::out_of_range("IrRangeMeasurement: wall index " + std::to_string(wall) + " out of range");
-    }
     IrRangeMeasurement held = *this;
-    held.held_wall_ = static_cast<math::Wall>(wall);
+    held.held_wall_ = math::wall_from_index(wall, "IrRangeMeasurement");
     return held;
   }
 
