@@ -65,6 +65,12 @@ void full_steps(benchmark::State& state, FullFilter& filter, const Scene& scene)
   }
 }
 
+// The share of the steps whose X1 update was taken (not rejected, skipped as ambiguous or invalid):
+// 1 when the step timed is the whole one.
+double x1_accepted_share(const FullFilter& filter, const benchmark::State& state) {
+  return static_cast<double>(filter.stats(kFullIrX1).accepted) / static_cast<double>(state.iterations());
+}
+
 void BM_FullFilterStep(benchmark::State& state) {
   const Scene scene;
   FullFilter filter(scene.setup);
@@ -93,9 +99,7 @@ void BM_FullFilterStepErrorState(benchmark::State& state) {
   tuning.formulation = FullFormulation::kMekf;
   FullFilter filter(scene.setup, tuning);
   full_steps(state, filter, scene);
-  // Every update taken (not rejected as invalid): the step timed is the whole one.
-  state.counters["ir_x1_accepted_share"] =
-      static_cast<double>(filter.stats(kFullIrX1).accepted) / static_cast<double>(state.iterations());
+  state.counters["ir_x1_accepted_share"] = x1_accepted_share(filter, state);
 }
 BENCHMARK(BM_FullFilterStepErrorState);
 
@@ -109,9 +113,7 @@ void BM_FullFilterStepErrorStateUnscented(benchmark::State& state) {
   tuning.engine = FilterEngine::kUkf;
   FullFilter filter(scene.setup, tuning);
   full_steps(state, filter, scene);
-  // As above: the share of X1 updates taken (not skipped as ambiguous or invalid).
-  state.counters["ir_x1_accepted_share"] =
-      static_cast<double>(filter.stats(kFullIrX1).accepted) / static_cast<double>(state.iterations());
+  state.counters["ir_x1_accepted_share"] = x1_accepted_share(filter, state);
   state.counters["ambiguous"] = static_cast<double>(filter.stats(kFullIrX1).ambiguous);
   state.counters["root_fallbacks"] = static_cast<double>(filter.error_state_unscented_engine().root_fallbacks());
 }

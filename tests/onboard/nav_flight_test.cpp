@@ -19,6 +19,8 @@
 #include "quadnav/estimation/runner.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/onboard/nav_filter.hpp"
+
+#include "nav_reference.hpp"
 #include "quadnav/replay/estimate.hpp"
 #include "quadnav/sim/flight_log.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -124,17 +126,7 @@ FlightResult fly(std::uint64_t seed, estimation::FullFormulation formulation, bo
   NavParams prm;
   const Vec3 m = cfg.full_setup.reference_ned();
   for (int i = 0; i < 3; ++i) prm.mag_ned[i] = static_cast<float>(m(i));
-  NavNominal x0;
-  for (int i = 0; i < 3; ++i) {
-    x0.p[i] = static_cast<float>(init.p(i));
-    x0.v[i] = static_cast<float>(init.v(i));
-    x0.ba[i] = static_cast<float>(init.ba(i));
-    x0.bg[i] = static_cast<float>(init.bg(i));
-  }
-  x0.q[0] = static_cast<float>(init.q.w());
-  x0.q[1] = static_cast<float>(init.q.x());
-  x0.q[2] = static_cast<float>(init.q.y());
-  x0.q[3] = static_cast<float>(init.q.z());
+  const NavNominal x0 = test::to_float_nominal(init.p, init.v, init.ba, init.q, init.bg);
   float P0[kNavPSize];
   for (std::uint8_t i = 0; i < 15; ++i) {
     for (std::uint8_t j = i; j < 15; ++j) P0[nav_pidx(i, j)] = static_cast<float>(init.P(i, j));

@@ -16,6 +16,8 @@
 #include "quadnav/onboard/nav_accumulator.hpp"
 #include "quadnav/onboard/nav_filter.hpp"
 
+#include "nav_reference.hpp"
+
 namespace quadnav::onboard {
 namespace {
 
@@ -39,17 +41,7 @@ Mat15 mul(const Mat15& a, const Mat15& b) {
   }
   return c;
 }
-Mat15 mul_t(const Mat15& a, const Mat15& b) {  // a b^T
-  Mat15 c;
-  for (int i = 0; i < 15; ++i) {
-    for (int j = 0; j < 15; ++j) {
-      double s = 0.0;
-      for (int k = 0; k < 15; ++k) s += a(i, k) * b(j, k);
-      c(i, j) = s;
-    }
-  }
-  return c;
-}
+Mat15 mul_t(const Mat15& a, const Mat15& b) { return mul(a, Mat15(b.transpose())); }  // a b^T
 Vec15 mul(const Mat15& a, const Vec15& x) {
   Vec15 y;
   for (int i = 0; i < 15; ++i) {
@@ -133,20 +125,7 @@ Nominal predict_ref(Nominal x, const Vec3& dtheta, const Vec3& dvel, double T, d
   return x;
 }
 
-NavNominal to_float(const Nominal& x) {
-  NavNominal f;
-  for (int i = 0; i < 3; ++i) {
-    f.p[i] = static_cast<float>(x.p(i));
-    f.v[i] = static_cast<float>(x.v(i));
-    f.ba[i] = static_cast<float>(x.ba(i));
-    f.bg[i] = static_cast<float>(x.bg(i));
-  }
-  f.q[0] = static_cast<float>(x.q.w());
-  f.q[1] = static_cast<float>(x.q.x());
-  f.q[2] = static_cast<float>(x.q.y());
-  f.q[3] = static_cast<float>(x.q.z());
-  return f;
-}
+NavNominal to_float(const Nominal& x) { return test::to_float_nominal(x.p, x.v, x.ba, x.q, x.bg); }
 Nominal to_double(const NavNominal& f) {
   Nominal x;
   x.p = Vec3(dbl(f.p[0]), dbl(f.p[1]), dbl(f.p[2]));
