@@ -13,13 +13,15 @@
 //
 // Per record: "N <index> <p v ba q bg: 16 floats>", "V <index> <the 15 variances>" (float bits
 // in hex) and on the AVR "T <index> <cycles: predict, magnetometer (its 3 axes as 2 scalar
-// updates), IR X1..Z2 (0 if absent), inject, whole step>". Before them "A <cycles of nav_accumulate, max over 64 slots>"
-// and "S <sizeof NavState> <sizeof NavParams> <sizeof NavAccumulator>"; after them, on the AVR,
+// updates), IR X1..Z2 (0 if absent), inject, position control, whole step>". Before them "A <cycles of nav_accumulate, max over 64 slots>"
+// and "S <sizeof NavState> <sizeof NavParams> <sizeof NavAccumulator> <sizeof the position control's
+// params, state, reference and two commands>"; after them, on the AVR,
 // "K <bytes of stack used>" (the stack painted at start).
 #include <stdint.h>
 
 #include "quadnav/onboard/nav_accumulator.hpp"
 #include "quadnav/onboard/nav_filter.hpp"
+#include "quadnav/onboard/position_control.hpp"
 #include "quadnav/onboard/rom.hpp"
 
 #include "bench_io.hpp"
@@ -127,6 +129,9 @@ ISR(TIMER1_OVF_vect) { g_overflows = static_cast<uint16_t>(g_overflows + 1); }
 NavState g_state;    // caller-owned: the firmware's static RAM
 NavParams g_params;  // (the onboard code itself has none)
 float g_P0[kNavPSize];
+PositionControlParams g_control;  // defaults (hover PWM 128): the cycles do not depend on them
+PositionControlState g_control_state;
+PositionCommand g_command;
 
 int main() {
 #if defined(__AVR__)
@@ -142,6 +147,8 @@ int main() {
   out_u32_dec(sizeof(NavState));
   out_u32_dec(sizeof(NavParams));
   out_u32_dec(sizeof(NavAccumulator));
+  out_u32_dec(sizeof(PositionControlParams) + sizeof(PositionControlState) + sizeof(PositionReference) +
+              2 * sizeof(PositionCommand));
   out_char('\n');
 
   // The slot's share: nav_accumulate on 64 slots of varying counts.
@@ -174,7 +181,7 @@ int main() {
   for (uint16_t i = 0; i < kNavRecordCount; ++i) {
     NavAccumulator acc;
     read_record(i, acc);
-    uint32_t cyc[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    uint32_t cyc[11] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
     uint32_t t0 = cycles32();
     const NavImu imu = nav_imu_from_counts(g_params, acc);
     NavMeasurements m;
@@ -193,7 +200,14 @@ int main() {
     t0 = cycles32();
     nav_inject(g_state);
     cyc[8] = elapsed(t0);
-    for (uint8_t k = 0; k < 9; ++k) cyc[9] += cyc[k];
+    // The position control of the step (position_control.hpp): to hold the first position.
+    PositionReference ref;
+    for (uint8_t k = 0; k < 3; ++k) ref.p[k] = kNavInitP[k];
+    ref.valid = true;
+    t0 = cycles32();
+    position_control_step(g_control, g_control_state, g_state.x, g_state.R, ref, imu.dt_s, 0, 0, g_command);
+    cyc[9] = elapsed(t0);
+    for (uint8_t k = 0; k < 10; ++k) cyc[10] += cyc[k];
 
     out_char('N');
     out_u16(i);
@@ -211,7 +225,7 @@ int main() {
 #if defined(__AVR__)
     out_char('T');
     out_u16(i);
-    for (uint8_t k = 0; k < 10; ++k) out_u32_dec(cyc[k]);
+    for (uint8_t k = 0; k < 11; ++k) out_u32_dec(cyc[k]);
     out_char('\n');
 #endif
   }

@@ -1,9 +1,11 @@
 // The onboard sources stay freestanding: no floating point, heap, exceptions, RTTI or C++
 // library headers (the AVR toolchain has none), checked on the source text itself. The
-// host-only helpers (host_*.hpp) are exempt. The navigation filter (nav_filter.*) is the one
-// float code: float, never double (double is float on the AVR and 64 bits on the host, so the
-// two builds would compute different things); the 381-Hz slot's sources and nav_accumulator.hpp
-// stay integer.
+// host-only helpers (host_*.hpp) are exempt. The navigation task - its filter (nav_filter.*),
+// position control (position_control.*) and their schedule (navigator.*) - is the one float
+// code: float, never double (double is float on the AVR and 64 bits on the host, so the two
+// builds would compute different things); the 381-Hz slot's sources and nav_accumulator.hpp stay
+// integer, and only the navigation task and the host model of the main loop that runs it
+// (main_loop.*) include it.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -48,6 +50,11 @@ std::set<std::string> identifiers(const std::string& code) {
   return out;
 }
 
+bool is_navigation_task(const std::string& name) {
+  return name.rfind("nav_filter.", 0) == 0 || name.rfind("position_control.", 0) == 0 ||
+         name.rfind("navigator.", 0) == 0;
+}
+
 TEST(OnboardLint, SourcesAreFreestandingIntegerCode) {
   const std::filesystem::path dir =
       std::filesystem::path(QUADNAV_SOURCE_DIR) / "src/quadnav/onboard";
@@ -59,7 +66,7 @@ TEST(OnboardLint, SourcesAreFreestandingIntegerCode) {
     const std::string name = entry.path().filename().string();
     const std::string ext = entry.path().extension().string();
     if ((ext != ".hpp" && ext != ".cpp") || name.rfind("host_", 0) == 0) continue;
-    const bool float_code = name.rfind("nav_filter.", 0) == 0;
+    const bool float_code = is_navigation_task(name);
     std::ifstream f(entry.path());
     std::stringstream ss;
     ss << f.rdbuf();
@@ -80,8 +87,8 @@ TEST(OnboardLint, SourcesAreFreestandingIntegerCode) {
   EXPECT_GE(files, 10);
 }
 
-// The float code is only where it is allowed: nothing of the slot includes the navigation filter.
-TEST(OnboardLint, OnlyTheNavigationFilterUsesFloat) {
+// The float code is only where it is allowed: nothing of the slot includes the navigation task.
+TEST(OnboardLint, OnlyTheNavigationTaskUsesFloat) {
   const std::filesystem::path dir =
       std::filesystem::path(QUADNAV_SOURCE_DIR) / "src/quadnav/onboard";
   int float_files = 0;
@@ -94,13 +101,15 @@ TEST(OnboardLint, OnlyTheNavigationFilterUsesFloat) {
     const std::string code = strip_comments(ss.str());
     if (identifiers(code).count("float") != 0) {
       ++float_files;
-      EXPECT_EQ(name.rfind("nav_filter.", 0), 0u) << name << " uses float";
+      EXPECT_TRUE(is_navigation_task(name)) << name << " uses float";
     }
-    if (name.rfind("nav_filter.", 0) != 0) {
-      EXPECT_EQ(code.find("nav_filter.hpp"), std::string::npos) << name << " includes the float filter";
+    if (!is_navigation_task(name) && name.rfind("main_loop.", 0) != 0) {
+      for (const char* h : {"nav_filter.hpp", "position_control.hpp", "navigator.hpp"}) {
+        EXPECT_EQ(code.find(h), std::string::npos) << name << " includes the float " << h;
+      }
     }
   }
-  EXPECT_EQ(float_files, 2);
+  EXPECT_EQ(float_files, 6);  // nav_filter, position_control and navigator, .hpp and .cpp
 }
 
 }  // namespace

@@ -22,6 +22,7 @@ namespace host = onboard::host;
 using onboard::Input;
 
 constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
+constexpr double kAdcPack = onboard::kAdcPackLength;  // conversions a main-loop iteration
 
 // Generator streams of the scenario seed, one per sensor.
 enum SensorStream : std::uint64_t { kGyroStream = 0, kAccStream = 1, kMagStream = 2, kIrStream = 3 };
@@ -134,6 +135,9 @@ void OnboardFlightConfig::validate() const {
   for (const IrAdcCurve& c : ir_curves) {
     require_positive(c.a_count_m, "ir_curves[].a_count_m");
     if (!std::isfinite(c.b_m)) fail("ir_curves[].b_m", "must be finite");
+    if (!std::isfinite(c.min_range_m) || c.min_range_m < 0.0 || !(c.max_range_m > c.min_range_m)) {
+      fail("ir_curves[].min_range_m/max_range_m", "must be finite with 0 <= min < max");
+    }
   }
   require_positive(battery_V, "battery_V");
   require_positive(battery_volts_per_count, "battery_volts_per_count");
@@ -151,6 +155,30 @@ void OnboardFlightConfig::validate() const {
   for (std::size_t i = 0; i < disturbances.size(); ++i) {
     if (disturbances[i].start_us < release_us) {
       fail("disturbances[" + std::to_string(i) + "].start_us", "must be >= release_us (the vehicle is held before)");
+    }
+  }
+  if (!std::isfinite(ir_update_hz) || ir_update_hz < 0.0) fail("ir_update_hz", "must be finite and >= 0");
+  if (navigation.enabled) {
+    if (navigation.step_slots == 0) fail("navigation.step_slots", "must be >= 1");
+    if (navigation.ir_push_slots == 0) fail("navigation.ir_push_slots", "must be >= 1");
+    for (double sigma : navigation.initial_sigma) {  // p, v, theta
+      if (!std::isfinite(sigma) || !(sigma > 0.0)) fail("navigation.initial_sigma", "must be finite and > 0");
+    }
+    if (!navigation.waypoints.empty()) {
+      try {
+        control::Trajectory t(navigation.waypoints, navigation.trajectory_mode);
+      } catch (const std::invalid_argument& e) {
+        fail("navigation.waypoints", e.what());
+      }
+    }
+    // The vehicle's numbers are filled in by navigator_params(); the gains and limits are the user's.
+    onboard::PositionControlParams c = navigation.control;
+    c.hover_pwm = 0.5f * static_cast<float>(onboard.control.pwm_min + onboard.control.pwm_max);
+    c.pwm_min = onboard.control.pwm_min;
+    c.pwm_max = onboard.control.pwm_max;
+    if (onboard::position_control_params_ok(c) == 0) {
+      fail("navigation.control", "rejected by position_control_params_ok (gains >= 0 and finite, tilt limit in "
+                                 "(0, 0.5] rad, climb limit in (0, g), lead >= 0)");
     }
   }
   const onboard::ParamStatus s = onboard::flight_params_check(onboard);
@@ -208,6 +236,133 @@ std::uint16_t hover_throttle_ticks(const OnboardFlightConfig& config) {
                               std::to_string(c.gains.rc_throttle_q8) + "/256");
 }
 
+std::array<double, 15> navigation_initial_sigma(const OnboardFlightConfig& config) {
+  std::array<double, 15> s{};
+  const OnboardSensorErrors& e = config.errors;
+  const std::array<double, 3> gyro_scale{config.scale.gyro_x_rad_s_per_count, config.scale.gyro_y_rad_s_per_count,
+                                         config.scale.gyro_z_rad_s_per_count};
+  const double n = static_cast<double>(config.static_zero_samples);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto ki = static_cast<Eigen::Index>(k);
+    s[onboard::kNavDp + k] = config.navigation.initial_sigma[0];
+    s[onboard::kNavDv + k] = config.navigation.initial_sigma[1];
+    s[onboard::kNavDtheta + k] = config.navigation.initial_sigma[2];
+    const double q_a = config.scale.acc_m_s2_per_count;
+    const double q_g = gyro_scale[k];
+    if (n > 0.0) {
+      s[onboard::kNavDba + k] = std::sqrt(e.acc_noise_sigma_m_s2(ki) * e.acc_noise_sigma_m_s2(ki) / n + q_a * q_a / 12.0);
+      s[onboard::kNavDbg + k] = std::sqrt(e.gyro_noise_sigma_rad_s(ki) * e.gyro_noise_sigma_rad_s(ki) / n + q_g * q_g / 12.0);
+    } else {  // the zero is the nominal null: the whole sensor bias is left, and a count
+      s[onboard::kNavDba + k] = std::hypot(e.acc_bias_m_s2(ki), q_a);
+      s[onboard::kNavDbg + k] = std::hypot(e.gyro_bias_rad_s(ki), q_g);
+    }
+  }
+  return s;
+}
+
+OnboardFlightConfig onboard_flight_config(const sim::Scenario& scenario) {
+  OnboardFlightConfig c;
+  c.seed = scenario.seed;
+  c.vehicle = scenario.vehicle;
+  c.room = scenario.room;
+  c.initial.position_ned_m = scenario.initial.position_ned_m;
+  c.initial.velocity_body_m_s = scenario.initial.velocity_body_m_s;
+  c.initial.euler_rad = scenario.initial.euler_rad;
+  c.initial.rate_body_rad_s = scenario.initial.rate_body_rad_s;
+  c.duration_us = c.release_us + math::to_microseconds(scenario.duration_s);
+  for (sim::Disturbance d : scenario.disturbances) {
+    d.start_us += c.release_us;
+    c.disturbances.push_back(d);
+  }
+  double ir_hz = 0.0;
+  c.navigation.ir_present = 0;
+  for (std::size_t s = 0; s < scenario.sensors.ir.size(); ++s) {
+    const sensors::IrConfig& ir = scenario.sensors.ir[s];
+    if (!ir.enabled) continue;
+    ir_hz = std::max(ir_hz, ir.channel.rate_hz);
+    c.navigation.ir_present = static_cast<std::uint8_t>(c.navigation.ir_present | (1u << s));
+  }
+  c.ir_enabled = ir_hz > 0.0;
+  c.ir_update_hz = ir_hz;
+  c.navigation.enabled = true;
+  c.navigation.trajectory_mode = scenario.trajectory_mode;
+  for (control::Waypoint w : scenario.waypoints) {
+    w.t_s += math::to_seconds(c.release_us);
+    c.navigation.waypoints.push_back(w);
+  }
+  return c;
+}
+
+onboard::NavigatorParams navigator_params(const OnboardFlightConfig& config, const std::array<std::uint16_t, 6>& zero) {
+  onboard::NavigatorParams p;
+  onboard::NavParams& n = p.nav;
+  const double slot_s = 4.0 * kAdcPack * static_cast<double>(config.timing.adc_conversion_us_num) /
+                        static_cast<double>(config.timing.adc_conversion_us_den) * 1e-6;  // Table 8-1: 24 conversions
+  n.gravity_m_s2 = static_cast<float>(config.vehicle.gravity_m_s2);
+  n.room_m[0] = static_cast<float>(config.room.x_room_m);
+  n.room_m[1] = static_cast<float>(config.room.y_room_m);
+  n.room_m[2] = static_cast<float>(config.room.z_room_m);
+  const Eigen::Vector3d m =
+      math::magnetic_reference_ned(config.room, config.mag.inclination_rad, config.mag.declination_rad).normalized();
+  const std::array<double, 3> gyro_scale{config.scale.gyro_x_rad_s_per_count, config.scale.gyro_y_rad_s_per_count,
+                                         config.scale.gyro_z_rad_s_per_count};
+  const OnboardSensorErrors& e = config.errors;
+  for (int k = 0; k < 3; ++k) {
+    const auto ku = static_cast<std::size_t>(k);
+    n.mag_ned[k] = static_cast<float>(m(k));
+    n.gyro_rad_s_per_count[k] = static_cast<float>(gyro_scale[ku]);
+    // Noise densities of the slot's readings (one a slot, each with the sensor's white noise and
+    // the count's rounding, variance q^2 / 12) times the slot period: the noise of a summed
+    // increment. The bias walks are the flight's own (rate densities), with a floor for what the
+    // model leaves out (the rounding of the static zero, 0.5 count, settles in the bias states).
+    const double q_g = gyro_scale[ku];
+    const double q_a = config.scale.acc_m_s2_per_count;
+    n.gyro_noise_psd[k] = static_cast<float>((e.gyro_noise_sigma_rad_s(k) * e.gyro_noise_sigma_rad_s(k) + q_g * q_g / 12.0) * slot_s);
+    n.acc_noise_psd[k] = static_cast<float>((e.acc_noise_sigma_m_s2(k) * e.acc_noise_sigma_m_s2(k) + q_a * q_a / 12.0) * slot_s);
+    n.gyro_bias_walk_psd[k] = static_cast<float>(std::max(e.gyro_bias_walk_rad_s_sqrt_s(k) * e.gyro_bias_walk_rad_s_sqrt_s(k), 1e-7));
+    n.acc_bias_walk_psd[k] = static_cast<float>(std::max(e.acc_bias_walk_m_s2_sqrt_s(k) * e.acc_bias_walk_m_s2_sqrt_s(k), 1e-5));
+    const double counts_rounding = 1.0 / (config.mag.magnitude_counts * std::sqrt(12.0));  // of the unit field
+    n.mag_var[k] = static_cast<float>(e.mag_noise_sigma(k) * e.mag_noise_sigma(k) + counts_rounding * counts_rounding);
+  }
+  n.acc_m_s2_per_count = static_cast<float>(config.scale.acc_m_s2_per_count);
+  n.slot_dt_s = static_cast<float>(slot_s);
+  for (int s = 0; s < math::kIrSensorCount; ++s) {
+    const auto su = static_cast<std::size_t>(s);
+    n.ir_offset_m[s] = static_cast<float>(math::ir_default_offset_body_m(static_cast<math::IrSensor>(s)).norm());
+    n.ir_var_m2[s] = static_cast<float>(e.ir_noise_sigma_m * e.ir_noise_sigma_m);
+    n.ir_curve_a[s] = static_cast<float>(config.ir_curves[su].a_count_m);
+    n.ir_curve_b[s] = static_cast<float>(config.ir_curves[su].b_m);
+  }
+  // NavParams has one plausibility range for all six: the tightest of the fitted parts.
+  n.ir_min_m = 0.0f;
+  n.ir_max_m = 1e30f;
+  for (const IrAdcCurve& c : config.ir_curves) {
+    n.ir_min_m = std::max(n.ir_min_m, static_cast<float>(c.min_range_m));
+    n.ir_max_m = std::min(n.ir_max_m, static_cast<float>(c.max_range_m));
+  }
+  // The robust profile's gates (chi2inv(0.999, 3), chi2inv(0.999, 1)): a wild reading is refused.
+  n.mag_gate_nis = 16.27f;
+  n.ir_gate_nis = 10.83f;
+
+  const OnboardNavigationConfig& nav = config.navigation;
+  p.control = nav.control;
+  p.control.gravity_m_s2 = n.gravity_m_s2;
+  p.control.hover_pwm = static_cast<float>(hover_pwm(config));
+  p.control.pwm_min = config.onboard.control.pwm_min;
+  p.control.pwm_max = config.onboard.control.pwm_max;
+  p.control.roll_units_per_rad = static_cast<float>(1.0 / host::roll_unit_rad(config.scale));
+  p.control.pitch_units_per_rad = static_cast<float>(1.0 / host::pitch_unit_rad(config.scale));
+  p.control.roll_setpoint_limit = config.onboard.control.roll_setpoint_limit;
+  p.control.pitch_setpoint_limit = config.onboard.control.pitch_setpoint_limit;
+  p.step_slots = nav.step_slots;
+  // The command acts from the next handover to the one after: predict to the middle of that.
+  p.control.lead_s = static_cast<float>(1.5 * nav.step_slots * slot_s);
+  p.ir_push_slots = nav.ir_push_slots;
+  p.ir_present = config.ir_enabled ? nav.ir_present : std::uint8_t{0};
+  for (std::size_t i = 0; i < 6; ++i) p.zero[i] = zero[i];
+  return p;
+}
+
 OnboardFlight::OnboardFlight(const OnboardFlightConfig& config)
     : config_((config.validate(), config)),
       model_(config_.vehicle),
@@ -237,29 +392,39 @@ OnboardFlight::OnboardFlight(const OnboardFlightConfig& config)
   voltage_V_.setConstant(vehicle::clamp_motor_voltage(
       config_.vehicle, vehicle::motor_voltage_for_rotor_speed(config_.vehicle, omega)));
 
+  std::array<std::uint16_t, 6> nav_zero{};
   if (config_.static_zero_samples > 0) {
     onboard::FlightParams params = config_.onboard;
-    params.zero = measure_static_zero();
+    params.zero = measure_static_zero(&nav_zero);
     loop_ = onboard::MainLoopModel(params, config_.timing, 0);
+  } else {
+    const onboard::SensorZero& z = config_.onboard.zero;
+    // The z accelerometer's zero from its nominal null: level, it reads -g (5-4).
+    nav_zero = {z.gyro_x, z.gyro_y, z.gyro_z, z.acc_x, z.acc_y,
+                adc_clip_u16(config_.acc_null_counts[2])};
   }
+  if (config_.navigation.enabled) start_navigation(nav_zero);
   const double psi_bam = config_.yaw_setpoint_rad / host::kPi * 32768.0;
   loop_.set_yaw_setpoint_bam(onboard::wrap16(static_cast<std::int32_t>(
       std::llround(std::remainder(psi_bam, 65536.0)))));
   if (config_.height_feedback) update_outer_loop(0);
 }
 
-onboard::SensorZero OnboardFlight::measure_static_zero() {
+onboard::SensorZero OnboardFlight::measure_static_zero(std::array<std::uint16_t, 6>* nav_zero) {
   // Section 8-2's static measurement, before t = 0: the vehicle held still at its initial
   // attitude (zero rate, specific force -R^T g), every reading drawn from the sensors' own
-  // generators (and biases) in a fixed order. The rounded mean is the zero.
-  constexpr Input kChannels[5] = {Input::gyro_x, Input::gyro_y, Input::gyro_z, Input::acc_x, Input::acc_y};
-  std::array<double, 5> sum{};
+  // generators (and biases) in a fixed order. The rounded mean is the zero. With the navigation
+  // task the z accelerometer is read too (after the others, so that the thesis's five draw as
+  // before), its zero the mean minus the counts of the level specific force -g cos(phi) cos(theta).
+  constexpr Input kChannels[6] = {Input::gyro_x, Input::gyro_y, Input::gyro_z, Input::acc_x, Input::acc_y, Input::acc_z};
+  const std::size_t channels = config_.navigation.enabled ? 6 : 5;
+  std::array<double, 6> sum{};
   const vehicle::VehicleState saved = x_seg_;
   x_seg_.rate_body_rad_s.setZero();
   x_seg_.velocity_body_m_s.setZero();
   calibrating_ = true;
   for (std::uint32_t n = 0; n < config_.static_zero_samples; ++n) {
-    for (std::size_t c = 0; c < 5; ++c) sum[c] += static_cast<double>(sample(kChannels[c], 0));
+    for (std::size_t c = 0; c < channels; ++c) sum[c] += static_cast<double>(sample(kChannels[c], 0));
   }
   x_seg_ = saved;
   calibrating_ = false;
@@ -271,6 +436,13 @@ onboard::SensorZero OnboardFlight::measure_static_zero() {
   z.gyro_z = adc_clip_u16(sum[2] / n);
   z.acc_x = adc_clip_u16(sum[3] / n);
   z.acc_y = adc_clip_u16(sum[4] / n);
+  if (nav_zero != nullptr) {
+    const Eigen::Matrix3d R = math::quat_from_euler(config_.initial.euler_rad).toRotationMatrix();
+    const double f_z = -config_.vehicle.gravity_m_s2 * R(2, 2);
+    *nav_zero = {z.gyro_x, z.gyro_y, z.gyro_z, z.acc_x, z.acc_y,
+                 channels == 6 ? adc_clip_u16(sum[5] / n - f_z / config_.scale.acc_m_s2_per_count)
+                               : adc_clip_u16(config_.acc_null_counts[2])};
+  }
   return z;
 }
 
@@ -379,16 +551,11 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
     case Input::channel_6: {
       if (!config_.ir_enabled) return 0;
       const int k = static_cast<int>(input) - static_cast<int>(Input::channel_1);
-      const auto sensor = static_cast<math::IrSensor>(k);
-      const vehicle::VehicleState& x = state_at(time_us);
-      const Eigen::Matrix3d R = x.q_ned_body.normalized().toRotationMatrix();
-      const auto hit = sensors::ir_true_hit(config_.room, sensor, math::ir_default_offset_body_m(sensor),
-                                            x.position_ned_m, R);
-      const double noise = config_.errors.ir_noise_sigma_m * math::standard_normal(ir_gen_);
-      if (!hit) return 0;  // mounting point outside the room: no reflection
+      const double range_m = ir_reading_m(k, time_us);
+      if (!std::isfinite(range_m)) return 0;  // mounting point outside the room: no reflection
       // (5-11) then the inverse of (9-1): counts = a / (d - b).
       const IrAdcCurve& curve = config_.ir_curves[static_cast<std::size_t>(k)];
-      const double d = hit->distance_m + noise - curve.b_m;
+      const double d = range_m - curve.b_m;
       const std::uint16_t c = d > 0.0 ? adc_clip_u16(curve.a_count_m / d) : std::uint16_t{1023};
       if (on_rail(c)) ++clips_.ir;
       return c;
@@ -413,6 +580,67 @@ std::int32_t OnboardFlight::sample(Input input, std::uint64_t time_us) {
     case Input::rc_yaw: return rc_at(time_us).yaw_ticks;
   }
   return 0;
+}
+
+double OnboardFlight::ir_reading_m(int k, std::uint64_t time_us) {
+  const auto ku = static_cast<std::size_t>(k);
+  if (config_.ir_update_hz > 0.0 && time_us < ir_next_us_[ku]) return ir_held_m_[ku];
+  const auto sensor = static_cast<math::IrSensor>(k);
+  const vehicle::VehicleState& x = state_at(time_us);
+  const Eigen::Matrix3d R = x.q_ned_body.normalized().toRotationMatrix();
+  const auto hit = sensors::ir_true_hit(config_.room, sensor, math::ir_default_offset_body_m(sensor),
+                                        x.position_ned_m, R);
+  const double noise = config_.errors.ir_noise_sigma_m * math::standard_normal(ir_gen_);
+  const double range_m = hit ? hit->distance_m + noise : std::numeric_limits<double>::quiet_NaN();
+  if (config_.ir_update_hz > 0.0) {
+    // The next update of the sensor's own clock (all six start at power-on).
+    const double period_us = 1e6 / config_.ir_update_hz;
+    const auto n = static_cast<std::uint64_t>(std::floor(static_cast<double>(time_us) / period_us)) + 1;
+    ir_next_us_[ku] = static_cast<std::uint64_t>(std::ceil(static_cast<double>(n) * period_us));
+    ir_held_m_[ku] = range_m;
+  }
+  return range_m;
+}
+
+void OnboardFlight::start_navigation(const std::array<std::uint16_t, 6>& zero) {
+  nav_params_ = hil::navigator_params(config_, zero);
+  const OnboardNavigationConfig& nav = config_.navigation;
+  if (!nav.waypoints.empty()) trajectory_.emplace(nav.waypoints, nav.trajectory_mode);
+  onboard::NavNominal x0;
+  const Eigen::Quaterniond q0 = math::quat_from_euler(config_.initial.euler_rad);
+  const Eigen::Vector3d v0 = q0 * config_.initial.velocity_body_m_s;
+  for (int k = 0; k < 3; ++k) {
+    x0.p[k] = static_cast<float>(config_.initial.position_ned_m(k));
+    x0.v[k] = static_cast<float>(v0(k));
+  }
+  x0.q[0] = static_cast<float>(q0.w());
+  x0.q[1] = static_cast<float>(q0.x());
+  x0.q[2] = static_cast<float>(q0.y());
+  x0.q[3] = static_cast<float>(q0.z());
+  const std::array<double, 15> s0 = navigation_initial_sigma(config_);
+  float sigma[onboard::kNavStates];
+  for (std::size_t i = 0; i < s0.size(); ++i) sigma[i] = static_cast<float>(s0[i]);
+  float P0[onboard::kNavPSize];
+  onboard::nav_diagonal_covariance(sigma, P0);
+  navigator_ = std::make_unique<onboard::Navigator>();
+  onboard::navigator_init(*navigator_, x0, P0);
+  loop_.attach_navigator(&nav_params_, navigator_.get());
+  nav_period_us_ = static_cast<std::uint64_t>(std::llround(static_cast<double>(nav.step_slots) * static_cast<double>(nav_params_.nav.slot_dt_s) * 1e6));
+  set_nav_reference(nav_period_us_);  // the first handover
+}
+
+void OnboardFlight::set_nav_reference(std::uint64_t handover_us) {
+  // The uplink: where to be at the time the step at handover_us aims its command at.
+  onboard::PositionReference& ref = navigator_->reference;
+  const double t_s = math::to_seconds(handover_us) + static_cast<double>(nav_params_.control.lead_s);
+  const control::Reference r = trajectory_ ? trajectory_->sample(t_s)
+                                           : control::hold_reference(config_.initial.position_ned_m, 0.0);
+  for (int k = 0; k < 3; ++k) {
+    ref.p[k] = static_cast<float>(r.position_ned_m(k));
+    ref.v[k] = static_cast<float>(r.velocity_ned_m_s(k));
+    ref.a[k] = static_cast<float>(r.acceleration_ned_m_s2(k));
+  }
+  ref.valid = true;
 }
 
 void OnboardFlight::update_outer_loop(std::uint64_t time_us) {
@@ -457,6 +685,32 @@ void OnboardFlight::run_until(std::uint64_t end_time_us, const OnboardObservers&
         rec.motor_voltage_V = voltage_V_;
         observers.slot(rec);
       }
+    }
+    if (ev.nav_stepped) {
+      if (observers.nav) {
+        OnboardNavRecord rec;
+        rec.time_us = ev.time_us;
+        rec.truth = state_at(ev.time_us);
+        rec.estimate = navigator_->state;
+        rec.reference = navigator_->reference;
+        rec.command = navigator_->next;
+        const std::array<double, 3> gyro_scale{config_.scale.gyro_x_rad_s_per_count,
+                                               config_.scale.gyro_y_rad_s_per_count,
+                                               config_.scale.gyro_z_rad_s_per_count};
+        for (std::size_t k = 0; k < 3; ++k) {
+          const auto ki = static_cast<Eigen::Index>(k);
+          rec.true_gyro_bias_rad_s(ki) =
+              gyro_axes_[k].bias() +
+              (static_cast<double>(config_.gyro_null_counts[k]) - static_cast<double>(nav_params_.zero[k])) * gyro_scale[k];
+          rec.true_acc_bias_m_s2(ki) =
+              acc_axes_[k].bias() + (static_cast<double>(config_.acc_null_counts[k]) - static_cast<double>(nav_params_.zero[3 + k])) *
+                                        config_.scale.acc_m_s2_per_count;
+        }
+        rec.reference_now_ned_m = trajectory_ ? trajectory_->sample(math::to_seconds(ev.time_us)).position_ned_m
+                                              : config_.initial.position_ned_m;
+        observers.nav(rec);
+      }
+      set_nav_reference(ev.time_us + nav_period_us_);
     }
     if (config_.height_feedback) update_outer_loop(ev.time_us);
     if (observers.loop) observers.loop(ev);

@@ -21,17 +21,22 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "quadnav/control/trajectory.hpp"
 #include "quadnav/math/room.hpp"
 #include "quadnav/onboard/host_scaling.hpp"
 #include "quadnav/onboard/main_loop.hpp"
+#include "quadnav/onboard/navigator.hpp"
 #include "quadnav/sensors/imu.hpp"
 #include "quadnav/sensors/random.hpp"
 #include "quadnav/sim/disturbance.hpp"
+#include "quadnav/sim/scenario.hpp"
 #include "quadnav/vehicle/dynamics.hpp"
 #include "quadnav/vehicle/params.hpp"
 
@@ -67,6 +72,10 @@ struct OnboardMagField {
 struct IrAdcCurve {
   double a_count_m{905.65};  // App. C GP2Y0A700K0F
   double b_m{-0.015};        // App. C
+  // The part's specified range (table 7-2): readings outside are not ranges (below the minimum
+  // the output falls again and the 10-bit ADC rails at 0.87 m), so the navigation filter drops them.
+  double min_range_m{1.0};
+  double max_range_m{5.5};
 };
 
 struct OnboardInitialState {
@@ -74,6 +83,26 @@ struct OnboardInitialState {
   Eigen::Vector3d velocity_body_m_s{0.0, 0.0, 0.0};
   Eigen::Vector3d euler_rad{0.0, 0.0, 0.0};
   Eigen::Vector3d rate_body_rad_s{0.0, 0.0, 0.0};
+};
+
+/// The navigation task on the flight computer (issue 16 items 3, 4; onboard/navigator.hpp): the
+/// 15-state navigation filter and the position control (4-5...4-10) flown on its estimate along
+/// the waypoints. Off: the thesis's vehicle (attitude only, the sticks fly it).
+struct OnboardNavigationConfig {
+  bool enabled{false};
+  std::vector<control::Waypoint> waypoints{};  // times from power-on; empty: hold the initial position
+  control::TrajectoryMode trajectory_mode{control::TrajectoryMode::kInterpolated};
+  // Loops, rates and limits; the vehicle's numbers (hover PWM, PWM range, angle units, gravity)
+  // and the lead (1.5 periods) are filled from the flight (navigator_params()).
+  onboard::PositionControlParams control{};
+  std::uint8_t step_slots{37};  // 10.31 Hz (docs/onboard.md, "Schedule")
+  std::uint8_t ir_push_slots{5};
+  std::uint8_t ir_present{0x3F};  // bit s: IR sensor s (X1, X2, Y1, Y2, Z1, Z2) is read by the filter
+  // The filter's initial error sigmas of position, velocity and attitude around the initial state
+  // (the vehicle is placed at a known spot, still and level). The biases' are those the static
+  // zero leaves (navigator_params()): its mean's noise sigma / sqrt(static_zero_samples) and its
+  // rounding to a count, count / sqrt(12).
+  std::array<double, 3> initial_sigma{0.05, 0.05, 0.02};
 };
 
 struct OnboardFlightConfig {
@@ -115,9 +144,21 @@ struct OnboardFlightConfig {
 
   std::vector<sim::Disturbance> disturbances{};  // times from power-on; each must start at or after release_us
 
+  // The Sharp sensors' output update [Hz]: each holds a reading (range and noise at its update)
+  // between updates, as the real ones do (26...70 Hz). 0: every ADC read sees a new reading.
+  double ir_update_hz{0.0};
+  OnboardNavigationConfig navigation{};
+
   /// Throws std::invalid_argument naming the first bad field ("OnboardFlightConfig.x ...").
   void validate() const;
 };
+
+/// A scenario flown on the flight computer with its navigation task (`quadnav simulate --fly-on
+/// onboard`): the scenario's vehicle, room, seed, duration, initial state and disturbances, its
+/// waypoints as the tour (times shifted by the power-on hold release_us, like the disturbances),
+/// the IR sensors' update rate (the fastest fitted), and the onboard defaults for everything the
+/// scenario does not describe (ADC, App. C scales, A-2 sensor errors, Table 8-3 inner loops).
+OnboardFlightConfig onboard_flight_config(const sim::Scenario& scenario);
 
 /// Rotor speed at which the four rotors of `params`' model carry the weight at rest (the
 /// complete model's blade-element thrust; Omega_H for the simplified one).
@@ -129,6 +170,29 @@ double hover_pwm(const OnboardFlightConfig& config);
 /// Throttle ticks whose U_throttle (8-10) is the integer PWM nearest to hover_pwm().
 /// Throws std::invalid_argument if hover is outside the throttle or PWM range.
 std::uint16_t hover_throttle_ticks(const OnboardFlightConfig& config);
+
+/// The navigation task's parameters for this flight: the filter's world, sensor scales, IR curves
+/// and noise densities from the flight's own sensor errors (per slot reading), the position
+/// control's vehicle numbers; zero: the static zero of the six IMU channels.
+onboard::NavigatorParams navigator_params(const OnboardFlightConfig& config, const std::array<std::uint16_t, 6>& zero);
+
+/// The navigation filter's initial error sigmas (15, NavIndex order) for this flight: position,
+/// velocity and attitude from navigation.initial_sigma, the biases from the static zero's own
+/// errors (or the sensors' biases when static_zero_samples is 0).
+std::array<double, 15> navigation_initial_sigma(const OnboardFlightConfig& config);
+
+/// One navigation step as flown (at its handover).
+struct OnboardNavRecord {
+  std::uint64_t time_us{0};
+  vehicle::VehicleState truth{};       // at time_us
+  onboard::NavState estimate{};        // the filter at time_us
+  onboard::PositionReference reference{};  // what the step's command aims at (time_us + lead)
+  onboard::PositionCommand command{};  // computed now, in effect from the next handover
+  Eigen::Vector3d reference_now_ned_m{0, 0, 0};  // the trajectory at time_us
+  // The biases the filter estimates, true: the sensor's bias plus (ADC null - static zero) counts.
+  Eigen::Vector3d true_gyro_bias_rad_s{0, 0, 0};
+  Eigen::Vector3d true_acc_bias_m_s2{0, 0, 0};
+};
 
 /// One 381-Hz slot as flown.
 struct OnboardSlotRecord {
@@ -148,6 +212,7 @@ struct OnboardObservers {
   std::function<void(const OnboardSlotRecord&)> slot;
   std::function<void(const onboard::LoopEvent&)> loop;  // every main-loop iteration (downlink)
   std::function<void(std::uint64_t time_us, const vehicle::VehicleState&)> physics;  // 1 kHz grid
+  std::function<void(const OnboardNavRecord&)> nav;  // every navigation step
 };
 
 /// Counts of 10-bit ADC readings that hit a rail (0 or 1023) since the start.
@@ -182,16 +247,22 @@ class OnboardFlight {
   /// The filter state in SI: [phi, theta] and the biases [lambda_p, lambda_q].
   [[nodiscard]] Eigen::Vector2d filter_angles_rad() const;
   [[nodiscard]] Eigen::Vector2d filter_bias_rad_s() const;
+  /// The navigation task (navigation.enabled), else null.
+  [[nodiscard]] const onboard::Navigator* navigator() const { return loop_.navigator(); }
+  [[nodiscard]] const onboard::NavigatorParams& navigator_params() const { return nav_params_; }
 
  private:
   std::int32_t sample(onboard::Input input, std::uint64_t time_us);
-  onboard::SensorZero measure_static_zero();
+  onboard::SensorZero measure_static_zero(std::array<std::uint16_t, 6>* nav_zero);
   void commit_boundaries_up_to(std::uint64_t time_us);
   const vehicle::VehicleState& state_at(std::uint64_t time_us);
   void set_voltages(std::uint64_t time_us, const Eigen::Vector4d& voltage_V);
   std::uint64_t next_boundary_after(std::uint64_t time_us) const;
   onboard::RcCommand rc_at(std::uint64_t time_us) const;
   void update_outer_loop(std::uint64_t time_us);
+  void start_navigation(const std::array<std::uint16_t, 6>& zero);
+  void set_nav_reference(std::uint64_t handover_us);
+  double ir_reading_m(int sensor, std::uint64_t time_us);
 
   OnboardFlightConfig config_;
   vehicle::VehicleModel model_;  // built once from config_.vehicle
@@ -226,6 +297,15 @@ class OnboardFlight {
 
   AdcClipCounts clips_{};
   std::uint64_t slots_{0};
+
+  // The navigation task (owned here, run by loop_) and the tour it flies.
+  onboard::NavigatorParams nav_params_{};
+  std::unique_ptr<onboard::Navigator> navigator_;
+  std::optional<control::Trajectory> trajectory_;
+  std::uint64_t nav_period_us_{0};  // step_slots slots, rounded (reference times only)
+  // The Sharp sensors' held readings (ir_update_hz > 0): the range and when the next comes.
+  std::array<double, math::kIrSensorCount> ir_held_m_{};
+  std::array<std::uint64_t, math::kIrSensorCount> ir_next_us_{};
 };
 
 }  // namespace quadnav::hil

@@ -55,6 +55,13 @@ struct OuterLoopInput {
   int16_t y_mm{0};            // NED east
   int16_t y_setpoint_mm{0};
   int16_t y_rate_mm_s{0};
+  // The navigation step's nested position and altitude loops (4-5...4-10, position_control.hpp)
+  // give the roll and pitch setpoints and the throttle directly; they take the place of (8-11),
+  // (8-12) and the throttle row of (8-10). Checked before position_valid and height_valid.
+  bool setpoint_valid{false};
+  int16_t roll_setpoint_units{0};   // phi_d [roll units]
+  int16_t pitch_setpoint_units{0};  // theta_d [pitch units]
+  int16_t throttle_pwm{0};          // U_throttle [PWM counts]
 };
 
 // What the pilot and the optional outer loops ask for.
@@ -176,7 +183,9 @@ inline void controller_update(const ControllerParams& params, const ControllerCo
 
   // (8-10) throttle with the optional height feedback P_z (z - z_d) + P_zdot z_dot.
   W u_throttle = controller_term<W>(g.rc_throttle_q8, rc_thr);
-  if (outer.height_valid) {
+  if (outer.setpoint_valid) {
+    u_throttle = W(int32_t{outer.throttle_pwm});
+  } else if (outer.height_valid) {
     u_throttle = u_throttle +
                  controller_term<W>(g.height_q8, sat_diff16(outer.z_mm, outer.z_setpoint_mm)) +
                  controller_term<W>(g.climb_rate_q8, outer.z_rate_mm_s);
@@ -185,7 +194,10 @@ inline void controller_update(const ControllerParams& params, const ControllerCo
   // (8-11), (8-12): desired roll and pitch from the position error, saturated.
   int16_t roll_setpoint = 0;
   int16_t pitch_setpoint = 0;
-  if (outer.position_valid) {
+  if (outer.setpoint_valid) {
+    roll_setpoint = outer.roll_setpoint_units;
+    pitch_setpoint = outer.pitch_setpoint_units;
+  } else if (outer.position_valid) {
     const W roll_lim = W(int32_t{params.roll_setpoint_limit});
     const W pitch_lim = W(int32_t{params.pitch_setpoint_limit});
     roll_setpoint = static_cast<int16_t>(static_cast<int32_t>(clamp(

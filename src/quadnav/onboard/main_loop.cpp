@@ -62,6 +62,11 @@ bool MainLoopModel::provide(int32_t value) {
     latest_[idx] = static_cast<uint16_t>(sat16(value));  // two's complement word
     mag_axis_ = static_cast<uint8_t>((mag_axis_ + 1) % 3);
     next_mag_us_ += timing_.mag_axis_period_us;
+    if (nav_ != nullptr && mag_axis_ == 0) {  // z read: a complete triad for the navigation task
+      const int16_t triad[3] = {wrap16(latest_[index_of(Input::mag_x)]), wrap16(latest_[index_of(Input::mag_y)]),
+                                wrap16(latest_[index_of(Input::mag_z)])};
+      navigator_mag(*nav_, triad);
+    }
     return false;
   } else {
     const uint16_t ticks = static_cast<uint16_t>(clamp<int32_t>(value, 0, 65535));
@@ -113,7 +118,23 @@ void MainLoopModel::run_iteration(uint64_t time_us) {
     in.command.rc = rc_active_;
     in.command.yaw_setpoint_bam = yaw_setpoint_bam_;
     in.command.outer = outer_;
+    if (nav_ != nullptr && nav_->active.valid) {  // the navigation task's command
+      in.command.outer.setpoint_valid = true;
+      in.command.outer.roll_setpoint_units = nav_->active.roll_setpoint_units;
+      in.command.outer.pitch_setpoint_units = nav_->active.pitch_setpoint_units;
+      in.command.outer.throttle_pwm = nav_->active.throttle_pwm;
+    }
     flight_slot_step(params_, state_, in, slot_out_);
+    if (nav_ != nullptr) {
+      const uint16_t imu[6] = {latest_[index_of(Input::gyro_x)], latest_[index_of(Input::gyro_y)],
+                               latest_[index_of(Input::gyro_z)], latest_[index_of(Input::acc_x)],
+                               latest_[index_of(Input::acc_y)], latest_[index_of(Input::acc_z)]};
+      uint16_t ir[6];
+      for (int s = 0; s < 6; ++s) ir[s] = latest_[index_of(Input::channel_1) + s];  // IR X1 ... Z2
+      if (navigator_slot(*nav_params_, *nav_, imu, ir, slot_out_.estimate.roll_units, slot_out_.estimate.pitch_units)) {
+        ev.nav_stepped = navigator_background(*nav_params_, *nav_);
+      }
+    }
     for (int i = 0; i < 4; ++i) pwm_[i] = slot_out_.control.motor_pwm[i];
     ev.slot_ran = true;
   } else {

@@ -22,6 +22,7 @@
 #include <stdint.h>
 
 #include "quadnav/onboard/flight_slot.hpp"
+#include "quadnav/onboard/navigator.hpp"
 
 namespace quadnav {
 namespace onboard {
@@ -68,6 +69,7 @@ struct LoopEvent {
   uint8_t downlink_address[2]{0, 0};
   uint16_t downlink_value[2]{0, 0};  // raw 16-bit words of Table 8-2
   uint16_t motor_pwm[4]{0, 0, 0, 0};  // compare values applied from this iteration on
+  bool nav_stepped{false};        // a navigation handover: navigator() has stepped its period
 };
 
 class MainLoopModel {
@@ -94,6 +96,14 @@ class MainLoopModel {
   void set_yaw_setpoint_bam(int16_t psi_d) { yaw_setpoint_bam_ = psi_d; }
   void set_outer_loop(const OuterLoopInput& outer) { outer_ = outer; }
   void reset_filter(const FlightState& state) { state_ = state; }
+  // The navigation task (navigator.hpp), run by the slot when attached (null: none, as the
+  // thesis flew). The host model runs its background step right at the handover; its command
+  // still waits for the next handover, as on the target. The caller owns both objects.
+  void attach_navigator(const NavigatorParams* params, Navigator* navigator) {
+    nav_params_ = params;
+    nav_ = navigator;
+  }
+  const Navigator* navigator() const { return nav_; }
 
  private:
   uint64_t adc_time_us(uint64_t conversion) const;
@@ -122,6 +132,8 @@ class MainLoopModel {
   SlotOutput slot_out_;
   LoopEvent event_;
   uint16_t pwm_[4]{0, 0, 0, 0};
+  const NavigatorParams* nav_params_{nullptr};
+  Navigator* nav_{nullptr};
 };
 
 // Drives the model until the next request would be after end_time_us.
