@@ -138,6 +138,33 @@ TEST(SimulateCli, FlyOnEstimateWritesEstimateCsvAndExitsZero) {
   EXPECT_EQ(io::read_csv((dir / "t" / "truth.csv").string()).rows.size(), 201u);
 }
 
+// --fly-on onboard: the flight computer's own navigation task flies a take-off to 1 m and a hold.
+TEST(SimulateCli, FlyOnOnboardWritesTheOnboardEstimateAndItsScores) {
+  const fs::path dir = fresh_dir("fly_on_onboard");
+  write_file(dir / "s.yaml",
+             "duration_s: 6.0\n"
+             "trajectory:\n"
+             "  waypoints:\n"
+             "    - {t_s: 0.0, x_m: 1.5, y_m: 1.5, z_m: -0.3}\n"
+             "    - {t_s: 3.0, x_m: 1.5, y_m: 1.5, z_m: -1.0}\n");
+  const CliResult r = run_quadnav("simulate " + (dir / "s.yaml").string() + " --fly-on onboard --out " + (dir / "o").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("on the flight computer"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("navigation at 10.31 Hz"), std::string::npos) << r.output;
+  const auto est = io::read_csv((dir / "o" / "estimate.csv").string());
+  EXPECT_NEAR(static_cast<double>(est.rows.size()), 6.1 * 10.31, 2.0);  // a row a navigation step
+  for (const char* col : {"t_s", "x_m", "psi_rad", "sigma_z_m", "status_ir_z2"}) {
+    EXPECT_TRUE(est.column(col).has_value()) << col;
+  }
+  const std::string summary = read_file(dir / "o" / "summary.json");
+  EXPECT_NE(summary.find("\"fly_on\": \"onboard\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"mean_nees\""), std::string::npos) << summary;
+  EXPECT_TRUE(fs::exists(dir / "o" / "meta.yaml"));
+  EXPECT_FALSE(fs::exists(dir / "o" / "sensors.csv"));  // the onboard code reads ADC counts
+  // The truth on its 100-Hz grid from power-on, the 0.1-s hold included.
+  EXPECT_EQ(io::read_csv((dir / "o" / "truth.csv").string()).rows.size(), 611u);
+}
+
 TEST(SimulateCli, BadFlyOnValueExitsTwo) {
   const fs::path dir = fresh_dir("fly_on_bad");
   const CliResult r = run_quadnav("simulate --fly-on sideways --out " + (dir / "o").string());

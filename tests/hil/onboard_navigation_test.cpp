@@ -5,15 +5,12 @@
 
 #include <cmath>
 #include <cstdio>
-#include <functional>
+#include <array>
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/Geometry>
 
-#include "numerics.hpp"
-#include "quadnav/hil/onboard_flight.hpp"
-#include "quadnav/math/rotation.hpp"
+#include "quadnav/hil/onboard_tour.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/math/time.hpp"
 #include "quadnav/sim/scenario.hpp"
@@ -21,89 +18,28 @@
 namespace quadnav::hil {
 namespace {
 
-using Vector15 = Eigen::Matrix<double, 15, 1>;
-using Matrix15 = Eigen::Matrix<double, 15, 15>;
-
 struct TourResult {
-  double tracking_rms_m{0.0};   // truth against the trajectory, 1 kHz grid, after the hold
+  double tracking_rms_m{0.0};
   double tracking_max_m{0.0};
-  double estimate_rmse_m{0.0};  // navigation filter against the truth, every step
-  double attitude_rmse_rad{0.0};
-  double min_wall_distance_m{1e9};  // of the truth, over the flight
-  std::vector<double> nees;         // 15 states, every step
-  std::uint64_t steps{0};
+  double estimate_rmse_m{0.0};
+  double min_wall_distance_m{0.0};
+  std::vector<double> nees;
+  std::array<double, 5> block{};
   std::uint16_t overruns{0};
-  double block[5]{0, 0, 0, 0, 0};    // NEES of each 3-state block, summed over the steps
 };
 
-// The 15-state error of the estimate against the truth, in NavIndex order (nav_filter.hpp).
-Vector15 nav_error(const OnboardNavRecord& r) {
-  const onboard::NavNominal& x = r.estimate.x;
-  Vector15 e;
-  const Eigen::Vector3d v_true = r.truth.q_ned_body.normalized() * r.truth.velocity_body_m_s;  // (3-4)
-  const Eigen::Quaterniond q_est(x.q[0], x.q[1], x.q[2], x.q[3]);
-  const Eigen::AngleAxisd d(r.truth.q_ned_body.normalized() * q_est.normalized().conjugate());  // R_true = Exp(dtheta) R
-  for (int k = 0; k < 3; ++k) {
-    e(onboard::kNavDp + k) = r.truth.position_ned_m(k) - static_cast<double>(x.p[k]);
-    e(onboard::kNavDv + k) = v_true(k) - static_cast<double>(x.v[k]);
-    e(onboard::kNavDba + k) = r.true_acc_bias_m_s2(k) - static_cast<double>(x.ba[k]);
-    e(onboard::kNavDtheta + k) = d.angle() * d.axis()(k);
-    e(onboard::kNavDbg + k) = r.true_gyro_bias_rad_s(k) - static_cast<double>(x.bg[k]);
-  }
-  return e;
-}
-
-Matrix15 nav_covariance(const onboard::NavState& s) {
-  Matrix15 P;
-  for (std::uint8_t i = 0; i < onboard::kNavStates; ++i) {
-    for (std::uint8_t j = 0; j < onboard::kNavStates; ++j) P(i, j) = static_cast<double>(s.P[onboard::nav_pidx(i, j)]);
-  }
-  return P;
-}
-
-TourResult fly_tour(std::uint64_t seed, const std::function<void(OnboardFlightConfig&)>& edit = {}) {
+TourResult fly_tour(std::uint64_t seed) {
   sim::Scenario scenario = sim::default_scenario();
   scenario.seed = seed;
-  OnboardFlightConfig config = onboard_flight_config(scenario);
-  if (edit) edit(config);
+  const OnboardFlightConfig config = onboard_flight_config(scenario);
   OnboardFlight flight(config);
-  const control::Trajectory tour(config.navigation.waypoints, config.navigation.trajectory_mode);
-  TourResult out;
-  double sum_track = 0.0;
-  std::uint64_t n_track = 0;
-  double sum_est = 0.0;
-  double sum_att = 0.0;
-  const math::Room& room = config.room;
+  TourScorer scorer(config);
   OnboardObservers obs;
-  obs.physics = [&](std::uint64_t t_us, const vehicle::VehicleState& x) {
-    if (t_us < config.release_us || t_us % 10'000 != 0) return;  // 100 Hz, as the host's tracking figure
-    const double e = (x.position_ned_m - tour.sample(math::to_seconds(t_us)).position_ned_m).norm();
-    sum_track += e * e;
-    ++n_track;
-    out.tracking_max_m = std::max(out.tracking_max_m, e);
-    const Eigen::Vector3d& p = x.position_ned_m;
-    const double wall = std::min({p.x(), room.x_room_m - p.x(), p.y(), room.y_room_m - p.y(), -p.z(),
-                                  room.z_room_m + p.z()});
-    out.min_wall_distance_m = std::min(out.min_wall_distance_m, wall);
-  };
-  obs.nav = [&](const OnboardNavRecord& r) {
-    const Vector15 e = nav_error(r);
-    sum_est += e.segment<3>(onboard::kNavDp).squaredNorm();
-    sum_att += e.segment<3>(onboard::kNavDtheta).squaredNorm();
-    const Matrix15 P = nav_covariance(r.estimate);
-    out.nees.push_back(math::normalised_squared_error(e, P));
-    for (int b = 0; b < 5; ++b) {
-      const Eigen::Matrix3d Pb = P.block<3, 3>(3 * b, 3 * b);
-      out.block[b] += e.segment<3>(3 * b).dot(Pb.inverse() * e.segment<3>(3 * b));
-    }
-    ++out.steps;
-  };
+  obs.physics = [&](std::uint64_t t_us, const vehicle::VehicleState& x) { scorer.on_physics(t_us, x); };
+  obs.nav = [&](const OnboardNavRecord& r) { scorer.on_nav(r); };
   flight.run(obs);
-  out.tracking_rms_m = std::sqrt(sum_track / static_cast<double>(n_track));
-  out.estimate_rmse_m = std::sqrt(sum_est / static_cast<double>(out.steps));
-  out.attitude_rmse_rad = std::sqrt(sum_att / static_cast<double>(out.steps));
-  out.overruns = flight.navigator()->overruns;
-  return out;
+  return {scorer.tracking_rms_m(), scorer.tracking_max_m(), scorer.position_rmse_m(), scorer.min_wall_distance_m(),
+          scorer.nees(), scorer.block_nees_sum(), flight.navigator()->overruns};
 }
 
 double mean(const std::vector<double>& v) {

@@ -167,18 +167,25 @@ const FullFilter::Covariance& FullFilter::covariance() const {
   return euler_covariance_;
 }
 
-void FullFilter::refresh_euler_view() const {
-  const Eigen::Matrix3d R = q_nominal_.toRotationMatrix();
-  const Eigen::Vector3d euler = math::euler_from_quat(q_nominal_);
-  euler_state_ << p_nominal_, R.transpose() * v_nominal_, acc_bias_nominal_, euler, gyro_bias_nominal_;
+void euler_view_of_error_state(const Eigen::Vector3d& p_ned, const Eigen::Vector3d& v_ned, const Eigen::Vector3d& acc_bias,
+                               const Eigen::Quaterniond& q_ned_body, const Eigen::Vector3d& gyro_bias,
+                               const NavModel::StateMatrix& P_error, NavModel::StateVector& x, NavModel::StateMatrix& P) {
+  const Eigen::Matrix3d R = q_ned_body.toRotationMatrix();
+  const Eigen::Vector3d euler = math::euler_from_quat(q_ned_body);
+  x << p_ned, R.transpose() * v_ned, acc_bias, euler, gyro_bias;
   // The inverse of error_from_euler: u = R^T v with R_true = Exp(dtheta) R gives du = R^T dv +
   // R^T [v x] dtheta; d eta = E(phi, theta) R^T dtheta (so3.hpp).
-  Covariance T = Covariance::Identity();
+  NavModel::StateMatrix T = NavModel::StateMatrix::Identity();
   T.block<3, 3>(kNavU, kNavU) = R.transpose();
-  T.block<3, 3>(kNavU, kNavPhi) = R.transpose() * math::skew(v_nominal_);
+  T.block<3, 3>(kNavU, kNavPhi) = R.transpose() * math::skew(v_ned);
   T.block<3, 3>(kNavPhi, kNavPhi) = euler_error_from_rotation_error(euler, R);
-  euler_covariance_ = T * error_state_core().covariance() * T.transpose();
-  math::symmetrise(euler_covariance_);
+  P = T * P_error * T.transpose();
+  math::symmetrise(P);
+}
+
+void FullFilter::refresh_euler_view() const {
+  euler_view_of_error_state(p_nominal_, v_nominal_, acc_bias_nominal_, q_nominal_, gyro_bias_nominal_,
+                            error_state_core().covariance(), euler_state_, euler_covariance_);
   view_stale_ = false;
 }
 

@@ -159,6 +159,15 @@ extern template UpdateResult Ukf<NavMekfModel, kFullKinds>::update(const FullErr
 extern template UpdateResult Ukf<NavMekfModel, kFullKinds>::update(const FullErrorStateIrMeasurement&,
                                                                     const Eigen::Matrix<double, 1, 1>&);
 
+/// The Euler view of (6-29) of an error-state estimate (nav_mekf_model.hpp): the nominal position,
+/// the body velocity R^T v, the biases and the Euler angles of q, and the error covariance
+/// P_error (dp, dv NED, dlambda_A, dtheta earth frame, dlambda_g) mapped to it to first order:
+/// du = R^T dv + R^T [v x] dtheta, d eta = E(phi, theta) R^T dtheta (so3.hpp). The one mapping for
+/// FullFilter's kMekf view and for any other error-state estimate (the onboard filter's logs).
+void euler_view_of_error_state(const Eigen::Vector3d& p_ned, const Eigen::Vector3d& v_ned, const Eigen::Vector3d& acc_bias,
+                               const Eigen::Quaterniond& q_ned_body, const Eigen::Vector3d& gyro_bias,
+                               const NavModel::StateMatrix& P_error, NavModel::StateVector& x, NavModel::StateMatrix& P);
+
 class FullFilter {
  public:
   using Engine = Ekf<NavModel, kFullKinds>;
