@@ -18,6 +18,14 @@
 
 namespace quadnav::testing {
 
+/// A 2-s flight (a scenario: take-off hold, then one leg), short enough for every end-to-end test.
+inline constexpr const char* kTwoSecondFlight =
+    "duration_s: 2.0\n"
+    "trajectory:\n"
+    "  waypoints:\n"
+    "    - {t_s: 0.0, x_m: 1.5, y_m: 1.5, z_m: -1.0}\n"
+    "    - {t_s: 2.0, x_m: 2.2, y_m: 1.9, z_m: -1.3}\n";
+
 struct CliResult {
   int exit_code{-1};
   std::string output;  // stdout and stderr together

@@ -20,13 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const char* kShortFlight =
-    "duration_s: 2.0\n"
-    "trajectory:\n"
-    "  waypoints:\n"
-    "    - {t_s: 0.0, x_m: 1.5, y_m: 1.5, z_m: -1.0}\n"
-    "    - {t_s: 2.0, x_m: 2.2, y_m: 1.9, z_m: -1.3}\n";
-
 struct TumPose {
   double t, x, y, z, qx, qy, qz, qw;
 };
@@ -64,7 +57,7 @@ class ExportCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     root_ = fresh_dir("export");
-    write_file(root_ / "s.yaml", kShortFlight);
+    write_file(root_ / "s.yaml", kTwoSecondFlight);
     const std::string sim = (root_ / "sim").string();
     CliResult r = run_quadnav("-q simulate " + (root_ / "s.yaml").string() + " --out " + sim);
     ASSERT_EQ(r.exit_code, 0) << r.output;
