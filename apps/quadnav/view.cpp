@@ -50,8 +50,8 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr double kDefaultFrameRateHz = 25.0;
-// A 60-s run at 25 Hz has 1500 frames (about 0.5 MB of data); a longer log gets fewer frames per
-// second instead of a bigger page: 6000 frames are about 2 MB, with three.js 2.7 MB in all.
+// A 60-s run at 25 Hz has 1500 frames (0.41 MB of data); a longer log gets fewer frames per second
+// instead of a bigger page: 6000 frames are 1.7 MB, with three.js 2.4 MB in all (docs/view.md).
 constexpr std::size_t kMaxFrames = 6000;
 // Truth rows further apart than this give no pose between them (a gap in a reference).
 constexpr std::uint64_t kMaxPoseGapUs = 100'000;

@@ -272,11 +272,14 @@ def main():
         checks.check(abs(expected[0] - said[0]) <= 1.5 and abs(expected[1] - said[1]) <= 1.5,
                      f"the log's position projects to ({expected[0]:.1f}, {expected[1]:.1f}) px, the page's vehicle "
                      f"to ({said[0]:.1f}, {said[1]:.1f})")
-        inset = [float(v) for v in attr("insetRect").split(",")]
         inside = rect[0] <= expected[0] < rect[0] + rect[2] and rect[1] <= expected[1] < rect[1] + rect[3]
-        under_inset = (inset[0] - 3 <= expected[0] < inset[0] + inset[2] + 3
-                       and inset[1] - 3 <= expected[1] < inset[1] + inset[3] + 3)
-        checks.check(inside and not under_inset, "the vehicle is inside the 3-D view, not under its close-up")
+        # The boxes drawn over the 3-D view (legend, readout, close-up, hint) must not hide that point.
+        boxes = browser.send("Runtime.evaluate", {"expression": "JSON.stringify(['legend', 'readout', 'inset', 'hint']"
+                             ".map(id => { const r = document.getElementById(id).getBoundingClientRect(); "
+                             "return [id, r.left, r.top, r.width, r.height]; }))", "returnByValue": True}, s)
+        covered = [b[0] for b in json.loads(boxes["result"]["value"])
+                   if b[1] - 3 <= expected[0] < b[1] + b[3] + 3 and b[2] - 3 <= expected[1] < b[2] + b[4] + 3]
+        checks.check(inside and not covered, f"the vehicle is inside the 3-D view, under none of its boxes {covered}")
         shot = browser.send("Page.captureScreenshot", {"format": "png"}, s)
         screenshot = os.path.join(work, "view_t5.png")
         with open(screenshot, "wb") as f:
@@ -304,11 +307,13 @@ def main():
                                           "s.dispatchEvent(new Event('input'))"}, s)
         frame25, t25 = attr("frame"), float(attr("t"))
         browser.send("Runtime.evaluate", {"expression": "document.getElementById('play').click()"}, s)
-        time.sleep(0.6)
+        played_from = time.monotonic()
+        while float(attr("t")) < t25 + 0.15 and time.monotonic() < played_from + 3:
+            time.sleep(0.05)
         browser.send("Runtime.evaluate", {"expression": "document.getElementById('play').click()"}, s)
-        t_played = float(attr("t"))
+        t_played, wall = float(attr("t")), time.monotonic() - played_from
         checks.check(frame25 == "25", f"the slider moves the page to its frame ({frame25})")
-        checks.check(t_played > t25 + 0.15, f"play runs the log's time on: from t = {t25} s to {t_played} s in 0.6 s")
+        checks.check(t_played > t25 + 0.15, f"play runs the log's time on: from t = {t25} s to {t_played} s in {wall:.1f} s")
 
         errors = []
         requests = []

@@ -310,7 +310,8 @@ function makeView(THREE, ctx) {
   }
   const tracks = [];
   if (D.ghost) tracks.push(track(D.ghost.p, COLOR.truthTrack));
-  tracks.push(track(D.p, COLOR.estTrack));
+  if (D.vehicle === "estimate") tracks.push(track(D.p, COLOR.estTrack));  // an AHRS's is the truth's
+  if (D.vehicle === "truth") tracks.push(track(D.p, COLOR.truthTrack));
 
   // The quadrotor in body axes (FRD: x front, y right, z down), rotors 1-4 front, right, rear, left.
   function quad(ghost) {
@@ -545,8 +546,6 @@ function makeView(THREE, ctx) {
     body.dataset.canvasRect = [r.left, r.top, r.width, r.height].map((v) => v.toFixed(2)).join(",");
     const w = vehicle.getWorldPosition(new THREE.Vector3()).project(camera);
     body.dataset.vehiclePx = [r.left + (w.x + 1) / 2 * r.width, r.top + (1 - w.y) / 2 * r.height].map((v) => v.toFixed(2)).join(",");
-    const i = insetEl.getBoundingClientRect();
-    body.dataset.insetRect = [i.left, i.top, i.width, i.height].map((v) => v.toFixed(2)).join(",");
   }
 
   return { draw, render };
@@ -590,7 +589,7 @@ function eulerDeg(q) {  // 3-2-1 angles of the quaternion (w, x, y, z) of R_ned_
 
 function updateReadout(i) {
   const p = vec3(D.p, i), q = D.q.slice(4 * i, 4 * i + 4);
-  const lines = [`${D.vehicle.padEnd(10)} x ${fmt(p[0], 3)}  y ${fmt(p[1], 3)}  z ${fmt(p[2], 3)} m`];
+  const lines = [`${D.vehicle.split(" ")[0].padEnd(10)} x ${fmt(p[0], 3)}  y ${fmt(p[1], 3)}  z ${fmt(p[2], 3)} m`];
   const a = eulerDeg(q);
   lines.push(`${"".padEnd(10)} φ ${fmt(a[0], 1)}  θ ${fmt(a[1], 1)}  ψ ${fmt(a[2], 1)} deg`);
   if (D.ghost) {
@@ -658,8 +657,8 @@ window.addEventListener("resize", () => { for (const p of plots) p.cache = null;
 // Legend of what is drawn.
 legendItem(COLOR.hub, D.vehicle, true);
 if (D.ghost) legendItem(COLOR.ghost, "truth (ghost)", true);
-legendItem(COLOR.estTrack, `${D.vehicle} track`);
-if (D.ghost) legendItem(COLOR.truthTrack, "truth track");
+if (D.vehicle === "estimate") legendItem(COLOR.estTrack, "estimate track");
+if (D.ghost || D.vehicle === "truth") legendItem(COLOR.truthTrack, "truth track");
 if (D.sigma_p) legendItem(COLOR.ellipsoid, "position σ ellipsoid (axis-aligned)", true);
 if (D.ir.length) { legendItem(COLOR.ray, "IR reading"); legendItem(COLOR.axis, "ranger axis to the room", true); }
 
