@@ -130,7 +130,6 @@ struct Inputs {
   std::string reference_how;
   std::string sensors;    // "" if none
   std::optional<records::LogMetadata> meta;
-  std::string meta_how;
 };
 
 std::string existing(const fs::path& p) { return fs::is_regular_file(p) ? p.string() : std::string(); }
@@ -193,7 +192,6 @@ Inputs find_inputs(const Options& opt) {
 
   if (!opt.meta.empty()) {
     in.meta = records::read_metadata(opt.meta);
-    in.meta_how = "--meta";
   } else if (fs::exists(dir / "meta.yaml")) {
     in.meta = records::read_metadata((dir / "meta.yaml").string());
   } else if (!in.sensors.empty()) {
@@ -612,8 +610,8 @@ void add_view(CLI::App& app, const GlobalOptions& global, Command& run) {
       file.write(page);
       file.commit();
       if (!global.quiet) {
-        fmt::print("view: {} ({} frames every {:.3g} s, {:.0f} kB)\n", out, data.frames, data.frame_dt_s,
-                   static_cast<double>(page.size()) / 1024.0);
+        fmt::print("view: {} ({} frames of {} rows, one every {:.3g} s; {:.0f} kB)\n", out, data.frames, data.source_rows,
+                   data.frame_dt_s, static_cast<double>(page.size()) / 1024.0);
       }
       return 0;
     };
