@@ -88,9 +88,11 @@ class Browser:
                 "--use-gl=angle", "--use-angle=swiftshader-webgl", "--enable-unsafe-swiftshader", "--in-process-gpu",
                 "--host-resolver-rules=MAP * ~NOTFOUND", "--mute-audio",
                 f"--window-size={WIDTH},{HEIGHT}", "about:blank"]
+        # TMPDIR inside the profile: the browser's singleton socket goes with the profile when it is removed.
+        env = dict(os.environ, TMPDIR=self.profile)
         with open(log_path, "w") as log:
             self.proc = subprocess.Popen(args, preexec_fn=child_fds, close_fds=False, stdin=subprocess.DEVNULL,
-                                         stdout=log, stderr=log)
+                                         stdout=log, stderr=log, env=env)
         os.close(to_browser_r)
         os.close(from_browser_w)
         self._buf = b""
