@@ -186,7 +186,10 @@ class Validity:
         for g in VALIDITY_GROUPS:
             if not est.has(f"{g}_valid"):
                 continue
-            bad = (est[f"{g}_valid"] == 0.0).astype(np.int8)
+            flags = est[f"{g}_valid"]
+            if np.all(np.isnan(flags)):
+                continue  # the column is there but empty: the run recorded no validity (--fly-on onboard)
+            bad = (flags == 0.0).astype(np.int8)
             edges = np.diff(bad, prepend=0, append=0)
             starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
             self.spans[g] = [(float(t[a]), float(t[min(b, len(t) - 1)])) for a, b in zip(starts, ends)]

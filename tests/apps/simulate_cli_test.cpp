@@ -163,6 +163,13 @@ TEST(SimulateCli, FlyOnOnboardWritesTheOnboardEstimateAndItsScores) {
   EXPECT_FALSE(fs::exists(dir / "o" / "sensors.csv"));  // the onboard code reads ADC counts
   // The truth on its 100-Hz grid from power-on, the 0.1-s hold included.
   EXPECT_EQ(io::read_csv((dir / "o" / "truth.csv").string()).rows.size(), 611u);
+  // The onboard task has no validity monitor: its validity cells are empty, and the report says
+  // that nothing vouches for the estimate rather than calling it valid.
+  const CliResult rep = run_quadnav("report " + (dir / "o").string() + " --no-pdf");
+  ASSERT_EQ(rep.exit_code, 0) << rep.output;
+  const std::string md = read_file(dir / "o" / "report" / "report.md");
+  EXPECT_EQ(md.find("valid at every row"), std::string::npos) << md;
+  EXPECT_NE(md.find("nothing in this run says whether the estimate can be trusted"), std::string::npos) << md;
 }
 
 TEST(SimulateCli, BadFlyOnValueExitsTwo) {
