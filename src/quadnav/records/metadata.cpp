@@ -138,6 +138,14 @@ LogMetadata parse_metadata(const std::string& yaml, const std::string& source_na
       s->read_uint64("seed", seed);
       m.source.seed = seed;
     }
+    if (s->has("time_origin_us")) {
+      std::uint64_t t0 = 0;
+      s->read_uint64("time_origin_us", t0);
+      m.source.time_origin_us = t0;
+    }
+    s->read_string("system", m.source.system);
+    s->read_string("hardware", m.source.hardware);
+    s->read_string("software", m.source.software);
   }
   if (root.has("gravity_m_s2")) {
     double g = 0.0;
@@ -235,6 +243,12 @@ std::string format_metadata(const LogMetadata& m) {
     for (const auto& f : m.source.inputs) o << "    - " << quoted(f) << "\n";
   }
   if (m.source.seed) o << "  seed: " << *m.source.seed << "\n";
+  if (m.source.time_origin_us) {
+    o << "  time_origin_us: " << *m.source.time_origin_us << "   # the source's clock at t_s = 0 [us]\n";
+  }
+  if (!m.source.system.empty()) o << "  system: " << quoted(m.source.system) << "\n";
+  if (!m.source.hardware.empty()) o << "  hardware: " << quoted(m.source.hardware) << "\n";
+  if (!m.source.software.empty()) o << "  software: " << quoted(m.source.software) << "\n";
   if (m.gravity_m_s2) o << "gravity_m_s2: " << num(*m.gravity_m_s2) << "\n";
   if (m.room) {
     o << "room:                      # the box (5-9): x in [0, x], y in [0, y], z in [-z, 0]\n";

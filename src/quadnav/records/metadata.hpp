@@ -57,6 +57,12 @@ struct SourceMetadata {
   std::string description;          // e.g. the scenario's name
   std::vector<std::string> inputs;  // files the log was made from
   std::optional<std::uint64_t> seed;
+  // An imported log (quadnav import ulog): the source clock's time of t_s = 0 [us], and what the
+  // recording system says of itself (e.g. a ULog's sys_name, ver_hw, ver_sw); empty: unknown.
+  std::optional<std::uint64_t> time_origin_us;
+  std::string system;
+  std::string hardware;
+  std::string software;
 };
 
 struct LogMetadata {
