@@ -20,7 +20,7 @@ option(QUADNAV_BUILD_BENCH "Build the Google Benchmark programs" ON)
 # (scripts/build --sanitize sets the list; docs/reliability.md, "Sanitizers"): the floating-point
 # flights, Monte Carlo runs and numerics run once, in the Release tree (issue 13 item 8: CI time).
 set(QUADNAV_ALL_TEST_MODULES
-    io math records onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep apps integration)
+    io math records ulog onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep apps integration)
 set(QUADNAV_TEST_MODULES "${QUADNAV_ALL_TEST_MODULES}" CACHE STRING "Test folders of tests/ to build")
 foreach(module IN LISTS QUADNAV_TEST_MODULES)
   if(NOT module IN_LIST QUADNAV_ALL_TEST_MODULES)
@@ -62,14 +62,14 @@ if(QUADNAV_FUZZ)
 endif()
 
 # Modules, in dependency order.
-foreach(module io math records onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep)
+foreach(module io math records ulog onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/quadnav/${module}/CMakeLists.txt)
     add_subdirectory(src/quadnav/${module})
   endif()
 endforeach()
 # Everything, for the command-line program and the benchmarks.
 add_library(quadnav_all INTERFACE)
-foreach(module io math records onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep)
+foreach(module io math records ulog onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep)
   if(TARGET quadnav_${module})
     target_link_libraries(quadnav_all INTERFACE quadnav_${module})
   endif()
