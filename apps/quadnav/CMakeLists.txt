@@ -6,7 +6,7 @@ quadnav_target_flags(quadnav)
 target_compile_definitions(quadnav PRIVATE QUADNAV_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
 # The program's sources compile as two unity translation units (CMake UNITY_BUILD): each file
 # instantiated CLI11's and fmt's templates again, 11-17 s apiece, ~130 s of CPU per build tree;
-# together they take ~35 s (docs/architecture.md, "Build"). Two batches keep both cores busy (13 sources).
+# together they take ~35 s (docs/architecture.md, "Build"). Two batches keep both cores busy (14 sources).
 set_target_properties(quadnav PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 7)
 
 # `quadnav view` (docs/view.md) reads its page from one directory of the build tree, web/: the

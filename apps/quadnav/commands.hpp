@@ -29,6 +29,7 @@ void add_report(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_export(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_sense(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_view(CLI::App& app, const GlobalOptions& global, Command& run);
+void add_import(CLI::App& app, const GlobalOptions& global, Command& run);
 
 /// The string a summary.json holds under `key` (e.g. "sensors": the log an estimate ran on), if any.
 std::optional<std::string> path_in_summary(const std::string& summary_json, const std::string& key);
