@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -171,9 +172,9 @@ class Importer {
  private:
   StreamCount& stream(const std::string& role, const Subscription& s, const std::string& source) {
     used_.insert(&s);
-    out_.streams.push_back(StreamCount{role, instance_name(s), source});
-    out_.streams.back().messages = s.size();
-    return out_.streams.back();
+    streams_.push_back(StreamCount{role, instance_name(s), source});
+    streams_.back().messages = s.size();
+    return streams_.back();
   }
 
   // A triad of `s` into the sensor rows' `member`, scaled to the column's unit.
@@ -269,7 +270,7 @@ class Importer {
   }
 
   void set_mag(std::optional<double> rate_hz) {
-    if (out_.streams.back().written == 0) return;
+    if (streams_.back().written == 0) return;
     records::MagnetometerMetadata m;
     m.unit = "uT";
     m.normalised = false;
@@ -491,6 +492,7 @@ class Importer {
     for (const Subscription& sub : log_.subscriptions) {
       if (sub.size() > 0 && !used_.contains(&sub)) out_.unused_topics.push_back(instance_name(sub));
     }
+    out_.streams.assign(streams_.begin(), streams_.end());
     metadata();
   }
 
@@ -518,6 +520,7 @@ class Importer {
   const Log& log_;
   ImportOptions options_;
   Import out_;
+  std::deque<StreamCount> streams_;  // a deque: the counters handed out stay where they are
   SensorRows sensors_;
   ReferenceRows reference_;
   std::set<const Subscription*> used_;
