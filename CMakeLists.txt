@@ -29,9 +29,9 @@ foreach(module IN LISTS QUADNAV_TEST_MODULES)
 endforeach()
 option(QUADNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUADNAV_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz)" OFF)
-# The modules the four fuzzers parse with (fuzz/CMakeLists.txt): their code carries libFuzzer's
+# The modules the five fuzzers parse with (fuzz/CMakeLists.txt): their code carries libFuzzer's
 # coverage callbacks (cmake/QuadnavModule.cmake).
-set(QUADNAV_FUZZ_COVERAGE_MODULES io records telemetry calibration sim CACHE STRING
+set(QUADNAV_FUZZ_COVERAGE_MODULES io records ulog telemetry calibration sim CACHE STRING
     "Modules built with -fsanitize=fuzzer-no-link when QUADNAV_FUZZ=ON")
 # The sanitizer tree's optimisation, after the build type's (-O3 in Release): -O1 is the usual level
 # for ASan (docs/reliability.md, "Sanitizers": compiles in half the time, tests and fuzzers run

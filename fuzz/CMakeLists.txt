@@ -16,6 +16,7 @@ quadnav_add_fuzzer(fuzz_telemetry_decoder DEPS quadnav::telemetry)
 quadnav_add_fuzzer(fuzz_sensors_csv DEPS quadnav::replay quadnav::io)
 quadnav_add_fuzzer(fuzz_scenario_yaml DEPS quadnav::sim quadnav::io)
 quadnav_add_fuzzer(fuzz_calibration_yaml DEPS quadnav::calibration quadnav::io)
+quadnav_add_fuzzer(fuzz_ulog DEPS quadnav::ulog quadnav::records quadnav::io)
 
 add_custom_target(quadnav_fuzzers DEPENDS
-  fuzz_telemetry_decoder fuzz_sensors_csv fuzz_scenario_yaml fuzz_calibration_yaml)
+  fuzz_telemetry_decoder fuzz_sensors_csv fuzz_scenario_yaml fuzz_calibration_yaml fuzz_ulog)
