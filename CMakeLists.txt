@@ -74,6 +74,7 @@ foreach(module io math records onboard telemetry vehicle control sensors estimat
     target_link_libraries(quadnav_all INTERFACE quadnav_${module})
   endif()
 endforeach()
+quadnav_install_package()
 add_subdirectory(apps/quadnav)
 quadnav_add_pch(quadnav_pch_app HEADERS ${QUADNAV_PCH_APP_HEADERS} DEPS Eigen3::Eigen CLI11::CLI11 fmt::fmt)
 quadnav_use_pch(quadnav quadnav_pch_app)

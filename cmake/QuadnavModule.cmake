@@ -1,4 +1,7 @@
-# Helpers that give every quadnav target the same flags, per target (never global).
+# Helpers that give every quadnav target the same flags, per target (never global), and install
+# every module (quadnav_add_module, quadnav_install_package).
+
+include(GNUInstallDirs)
 
 function(quadnav_target_flags target)
   target_compile_features(${target} PUBLIC cxx_std_20)
@@ -96,7 +99,8 @@ function(quadnav_add_module name)
   set(target quadnav_${name})
   if(ARG_SOURCES)
     add_library(${target} STATIC ${ARG_SOURCES})
-    target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+    target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(${target} PUBLIC ${ARG_DEPS})
     quadnav_target_flags(${target})
     # The module PCH (standard library + Eigen) for every module that sees Eigen through its
@@ -119,11 +123,73 @@ function(quadnav_add_module name)
     endif()
   else()
     add_library(${target} INTERFACE)
-    target_include_directories(${target} INTERFACE ${PROJECT_SOURCE_DIR}/src)
+    target_include_directories(${target} INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                                                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(${target} INTERFACE ${ARG_DEPS})
     target_compile_features(${target} INTERFACE cxx_std_20)
   endif()
   add_library(quadnav::${name} ALIAS ${target})
+  quadnav_install_module(${name} "${ARG_DEPS}")
+endfunction()
+
+# Installed: every module's archive in the export set quadnavTargets, as quadnav::<NAME>, and its
+# headers (those of its folder, subfolders included) under include/quadnav/<NAME>/. Its compile
+# flags stay PRIVATE (quadnav_target_flags): a consumer gets the include directory, cxx_std_20 and
+# the modules and packages it links, not the warnings. Tests, benchmarks and the PCH carriers are
+# no modules and are not installed.
+function(quadnav_install_module name deps)
+  set(target quadnav_${name})
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
+  install(TARGETS ${target} EXPORT quadnavTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/src/quadnav/${name}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadnav/${name}
+          FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
+  foreach(dep IN LISTS deps)
+    if(NOT dep MATCHES "^quadnav::")
+      quadnav_package_of(${dep} package)  # fails at configure time for a target it does not know
+      set_property(GLOBAL APPEND PROPERTY QUADNAV_PACKAGES "${package}")
+    endif()
+  endforeach()
+endfunction()
+
+# The find_dependency() arguments of quadnavConfig.cmake for an external target a module links.
+# A module that links another package's target adds it here.
+function(quadnav_package_of dep out)
+  if(dep STREQUAL "Eigen3::Eigen")
+    set(package "Eigen3 3.4 NO_MODULE")
+  elseif(dep STREQUAL "yaml-cpp")
+    set(package "yaml-cpp")
+  elseif(dep STREQUAL "fmt::fmt")
+    set(package "fmt")
+  elseif(dep STREQUAL "Threads::Threads")
+    set(package "Threads")
+  else()
+    message(FATAL_ERROR "quadnav_add_module: ${dep} is not known to the installed package; add the find_dependency() "
+                        "that provides it to quadnav_package_of (cmake/QuadnavModule.cmake)")
+  endif()
+  set(${out} "${package}" PARENT_SCOPE)
+endfunction()
+
+# The CMake package of the installed modules: find_package(quadnav CONFIG) then
+# target_link_libraries(app PRIVATE quadnav::estimation). quadnavConfig.cmake finds the packages
+# the modules link (find_dependency) and includes the exported targets; quadnavConfigVersion.cmake
+# accepts a request for the same major.minor version (0.x: a minor version may change the API).
+# Call once, after the last module.
+function(quadnav_install_package)
+  include(CMakePackageConfigHelpers)
+  set(dir ${CMAKE_INSTALL_LIBDIR}/cmake/quadnav)
+  install(EXPORT quadnavTargets NAMESPACE quadnav:: DESTINATION ${dir} FILE quadnavTargets.cmake)
+  get_property(packages GLOBAL PROPERTY QUADNAV_PACKAGES)
+  list(REMOVE_DUPLICATES packages)
+  set(QUADNAV_FIND_DEPENDENCIES "")
+  foreach(package IN LISTS packages)
+    string(APPEND QUADNAV_FIND_DEPENDENCIES "find_dependency(${package})\n")
+  endforeach()
+  configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/quadnavConfig.cmake.in
+                                ${PROJECT_BINARY_DIR}/quadnavConfig.cmake INSTALL_DESTINATION ${dir})
+  write_basic_package_version_file(${PROJECT_BINARY_DIR}/quadnavConfigVersion.cmake
+                                   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+  install(FILES ${PROJECT_BINARY_DIR}/quadnavConfig.cmake ${PROJECT_BINARY_DIR}/quadnavConfigVersion.cmake
+          DESTINATION ${dir})
 endfunction()
 
 # quadnav_add_test(NAME SOURCES ... DEPS ... [LABELS ...] [COST SECONDS])
