@@ -2,12 +2,24 @@ file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(quadnav ${app_sources})
 target_link_libraries(quadnav PRIVATE quadnav_all CLI11::CLI11 fmt::fmt)
 quadnav_target_flags(quadnav)
-# `quadnav report` runs tools/report.py from the source tree (QUADNAV_TOOLS_DIR overrides at run time).
+# `quadnav report` and `sweep` run tools/report.py and plot_sweep.py, `view` reads web/ (below): from
+# PREFIX/share/quadnav/ when installed beside PREFIX/bin/quadnav, else from the source and build
+# trees (these definitions); QUADNAV_TOOLS_DIR and QUADNAV_WEB_DIR override at run time (data_files.cpp).
 target_compile_definitions(quadnav PRIVATE QUADNAV_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
+set(QUADNAV_INSTALL_DATA_DIR ${CMAKE_INSTALL_DATADIR}/quadnav)
+if(IS_ABSOLUTE ${CMAKE_INSTALL_BINDIR} OR IS_ABSOLUTE ${QUADNAV_INSTALL_DATA_DIR})
+  set(data_from_bin ${CMAKE_INSTALL_FULL_DATADIR}/quadnav)
+else()
+  file(RELATIVE_PATH data_from_bin /${CMAKE_INSTALL_BINDIR} /${QUADNAV_INSTALL_DATA_DIR})
+endif()
+target_compile_definitions(quadnav PRIVATE QUADNAV_DATA_FROM_BIN="${data_from_bin}")
 # The program's sources compile as two unity translation units (CMake UNITY_BUILD): each file
 # instantiated CLI11's and fmt's templates again, 11-17 s apiece, ~130 s of CPU per build tree;
-# together they take ~35 s (docs/architecture.md, "Build"). Two batches keep both cores busy (13 sources).
-set_target_properties(quadnav PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 7)
+# together they take ~35 s (docs/architecture.md, "Build"). Two batches keep both cores busy, however
+# many sources there are.
+list(LENGTH app_sources app_source_count)
+math(EXPR unity_batch "(${app_source_count} + 1) / 2")
+set_target_properties(quadnav PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${unity_batch})
 
 # `quadnav view` (docs/view.md) reads its page from one directory of the build tree, web/: the
 # template and script of view/, and three.js, pinned by view/package-lock.json and installed from
@@ -36,3 +48,15 @@ else()
 endif()
 add_custom_target(quadnav_web ALL DEPENDS ${web_outputs})
 add_dependencies(quadnav quadnav_web)
+
+# cmake --install BUILD --prefix PREFIX (docs/architecture.md, "Build"): the program, the scripts it
+# runs, the viewer's page with three.js, and the configs users start from, under PREFIX/share/quadnav/
+# where the program looks first; the modules' libraries and headers are installed by
+# quadnav_add_module (cmake/QuadnavModule.cmake).
+install(TARGETS quadnav RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/tools/report.py ${PROJECT_SOURCE_DIR}/tools/plot_sweep.py
+              ${PROJECT_SOURCE_DIR}/tools/atomic_file.py
+        DESTINATION ${QUADNAV_INSTALL_DATA_DIR}/tools)
+install(FILES ${web_outputs} DESTINATION ${QUADNAV_INSTALL_DATA_DIR}/web)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/configs/ DESTINATION ${QUADNAV_INSTALL_DATA_DIR}/configs
+        FILES_MATCHING PATTERN "*.yaml")

@@ -1,7 +1,8 @@
 // quadnav report DIR [--out OUTDIR] [--reference REF.csv] [--sensors SENSORS.csv] [--room X,Y,Z]
 // Figures and report.md of a run directory, drawn by tools/report.py with Debian's matplotlib
 // (run with /usr/bin/python3, not the python3 first on PATH: design "Dependencies"). The script
-// is found in QUADNAV_TOOLS_DIR (environment) or the source tree's tools/ (compile definition).
+// is found in QUADNAV_TOOLS_DIR (environment), else installed beside the program
+// (PREFIX/share/quadnav/tools), else in the source tree's tools/ (data_files.hpp).
 // Its exit code is passed through: 0 ok, 2 bad input or matplotlib/numpy missing, 1 internal.
 
 #include <unistd.h>  // access
@@ -19,13 +20,10 @@
 #include <fmt/core.h>
 
 #include "commands.hpp"
+#include "data_files.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/records/metadata.hpp"
-
-#ifndef QUADNAV_TOOLS_DIR
-#error "QUADNAV_TOOLS_DIR must name the source tree's tools/ directory"
-#endif
 
 namespace quadnav::app {
 namespace {
@@ -118,14 +116,10 @@ void add_report(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
       if (!fs::is_directory(opt->dir)) throw io::InputError(opt->dir, 0, "dir", "not a directory");
-      const char* env = std::getenv("QUADNAV_TOOLS_DIR");
-      const bool from_env = env != nullptr && *env != '\0';
-      const fs::path script = fs::path(from_env ? env : QUADNAV_TOOLS_DIR) / "report.py";
-      if (!fs::exists(script)) {
-        const std::string msg = fmt::format("the report script {} is missing", script.string());
-        if (from_env) throw io::InputError(script.string(), 0, "QUADNAV_TOOLS_DIR", "report.py not found there");
-        throw std::runtime_error(msg);
-      }
+      // report.py imports atomic_file.py from its own directory.
+      const fs::path script =
+          find_tools_dir({"report.py", "atomic_file.py"}).demand("the report script report.py and its atomic_file.py") /
+          "report.py";
       if (::access(kPython, X_OK) != 0) {
         throw io::InputError(kPython, 0, "python3",
                              "not found: install Debian's python3, python3-matplotlib and python3-numpy");
@@ -151,7 +145,9 @@ void add_report(CLI::App& app, const GlobalOptions& global, Command& run) {
       if (global.quiet) args.emplace_back("--quiet");
       const int code = run_child(args);
       if (code < 0) throw std::runtime_error("the report script was killed");
-      if (code == 0 && !global.quiet) fmt::print("report: {}\n", (fs::path(out) / "report.md").string());
+      if (code == 0 && !global.quiet) {
+        fmt::print("report: {} (drawn by {})\n", (fs::path(out) / "report.md").string(), script.string());
+      }
       return code;
     };
   });

@@ -20,6 +20,7 @@
 #include <fmt/core.h>
 
 #include "commands.hpp"
+#include "data_files.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/sweep/sweep.hpp"
 
@@ -65,27 +66,19 @@ class Progress {
 // Worker threads beyond this are refused: a typo (1000 for 100), not a machine.
 constexpr unsigned kMaxThreads = 1024;
 
-// tools/plot_sweep.py: next to the source tree the binary was built from, or under
-// QUADNAV_TOOLS_DIR.
-std::string plot_script() {
-  if (const char* d = std::getenv("QUADNAV_TOOLS_DIR")) return std::string(d) + "/plot_sweep.py";
-#ifdef QUADNAV_TOOLS_DIR
-  return std::string(QUADNAV_TOOLS_DIR) + "/plot_sweep.py";
-#else
-  return "tools/plot_sweep.py";
-#endif
-}
-
 // The figure, if /usr/bin/python3 with matplotlib is there; otherwise says it skipped.
+// tools/plot_sweep.py: under QUADNAV_TOOLS_DIR, installed beside the program, or in the source tree.
 void plot(const std::string& dir, bool quiet) {
-  const std::string script = plot_script();
+  const DataDir tools = find_tools_dir({"plot_sweep.py", "atomic_file.py"});
   const bool have_python = run_child({"/usr/bin/python3", "-c", "import matplotlib"}, true, true) == 0;
-  if (!have_python || !std::filesystem::exists(script)) {
+  if (!have_python || tools.dir.empty()) {
     if (!quiet) {
-      fmt::print("skipped the figure: {}\n", have_python ? script + " not found" : "/usr/bin/python3 with matplotlib not found");
+      fmt::print("skipped the figure: {}\n", have_python ? "plot_sweep.py not found in " + tools.tried_text()
+                                                         : "/usr/bin/python3 with matplotlib not found");
     }
     return;
   }
+  const std::string script = (tools.dir / "plot_sweep.py").string();
   if (run_child({"/usr/bin/python3", "-B", script, dir + "/sweep.csv", dir + "/sweep.png"}, true) != 0) {
     fmt::print(stderr, "quadnav: warning: {} failed; the CSV files are complete\n", script);
   } else if (!quiet) {

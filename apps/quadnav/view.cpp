@@ -5,7 +5,8 @@
 // the truth, the position sigma ellipsoid, the IR rays, and the error plots with their +-3 sigma.
 // Everything the page needs is inlined: the run's data as JSON, the viewer's script, and three.js
 // (pinned in view/package-lock.json, installed from the npm registry into the build tree's web/
-// directory, found in QUADNAV_WEB_DIR at run time if set). The page opens without any network.
+// directory; found in QUADNAV_WEB_DIR at run time if set, else installed beside the program in
+// PREFIX/share/quadnav/web, else in the build tree: data_files.hpp). The page opens without any network.
 //
 // The data is computed here, through the records' own readers and math's room geometry (where an
 // IR ranger's axis meets the room); the page's script only draws it. Long logs are thinned to
@@ -16,7 +17,6 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -30,6 +30,7 @@
 #include <fmt/core.h>
 
 #include "commands.hpp"
+#include "data_files.hpp"
 #include "quadnav/io/csv.hpp"
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
@@ -39,10 +40,6 @@
 #include "quadnav/records/reference.hpp"
 #include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/vehicle/params.hpp"
-
-#ifndef QUADNAV_WEB_DIR
-#error "QUADNAV_WEB_DIR must name the build tree's web/ directory (apps/quadnav/CMakeLists.txt)"
-#endif
 
 namespace quadnav::app {
 namespace {
@@ -543,20 +540,14 @@ struct WebAssets {
 };
 
 WebAssets read_assets() {
-  const char* env = std::getenv("QUADNAV_WEB_DIR");
-  const bool from_env = env != nullptr && *env != '\0';
+  const DataDir web = find_web_dir({"viewer.html", "viewer.js"});
   WebAssets a;
-  a.dir = from_env ? fs::path(env) : fs::path(QUADNAV_WEB_DIR);
-  for (const char* name : {"viewer.html", "viewer.js"}) {
-    if (fs::is_regular_file(a.dir / name)) continue;
-    if (from_env) throw io::InputError((a.dir / name).string(), 0, "QUADNAV_WEB_DIR", "the viewer's file is not there");
-    throw std::runtime_error(fmt::format("the viewer's file {} is missing from the build tree", (a.dir / name).string()));
-  }
+  a.dir = web.demand("the viewer's files viewer.html and viewer.js");
   const fs::path three = a.dir / "three.module.min.js";
   if (!fs::is_regular_file(three)) {
-    throw io::InputError(three.string(), 0, from_env ? "QUADNAV_WEB_DIR" : "three.js",
-                         "not installed: run scripts/setup (npm) and rebuild, which installs three.js from the npm "
-                         "registry into the build tree");
+    throw io::InputError(three.string(), 0, web.from_env ? "QUADNAV_WEB_DIR" : "three.js",
+                         "not installed: run scripts/setup (npm) and rebuild (and install again), which installs "
+                         "three.js from the npm registry into the build tree");
   }
   a.page = read_whole(a.dir / "viewer.html");
   a.viewer = read_whole(a.dir / "viewer.js");
