@@ -49,6 +49,39 @@ endif()
 add_custom_target(quadnav_web ALL DEPENDS ${web_outputs})
 add_dependencies(quadnav quadnav_web)
 
+# quadnav --version: the project's VERSION and the commit of the git checkout it was configured in
+# ("" outside a checkout or without git). CMake configures again when the checkout's HEAD or its
+# branch moves, so that the commit is the built one's; only build_info.cpp recompiles then.
+set(QUADNAV_GIT_COMMIT "")
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --show-toplevel WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                  OUTPUT_VARIABLE toplevel OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE rc ERROR_QUIET)
+  if(rc EQUAL 0 AND toplevel STREQUAL PROJECT_SOURCE_DIR)
+    execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --short HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                    OUTPUT_VARIABLE QUADNAV_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --symbolic-full-name HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                    OUTPUT_VARIABLE ref OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(ref STREQUAL "")
+      set(ref HEAD)
+    endif()
+    execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --path-format=absolute --git-path HEAD --git-path packed-refs
+                            --git-path ${ref} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                    OUTPUT_VARIABLE git_files OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    string(REPLACE "\n" ";" git_files "${git_files}")
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${git_files})
+  endif()
+endif()
+set(QUADNAV_BUILD_VERSION ${PROJECT_VERSION})
+if(QUADNAV_GIT_COMMIT)
+  string(APPEND QUADNAV_BUILD_VERSION " (${QUADNAV_GIT_COMMIT})")
+endif()
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/build_info.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp @ONLY)
+target_sources(quadnav PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
+target_include_directories(quadnav PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp PROPERTIES
+  SKIP_UNITY_BUILD_INCLUSION ON SKIP_PRECOMPILE_HEADERS ON)
+
 # cmake --install BUILD --prefix PREFIX (docs/architecture.md, "Build"): the program, the scripts it
 # runs, the viewer's page with three.js, and the configs users start from, under PREFIX/share/quadnav/
 # where the program looks first; the modules' libraries and headers are installed by

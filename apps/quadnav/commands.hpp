@@ -29,6 +29,8 @@ void add_report(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_export(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_sense(CLI::App& app, const GlobalOptions& global, Command& run);
 void add_view(CLI::App& app, const GlobalOptions& global, Command& run);
+/// --version, and the `version` subcommand (version.cpp).
+void add_version(CLI::App& app, Command& run);
 
 /// The string a summary.json holds under `key` (e.g. "sensors": the log an estimate ran on), if any.
 std::optional<std::string> path_in_summary(const std::string& summary_json, const std::string& key);

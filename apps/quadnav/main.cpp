@@ -172,6 +172,7 @@ int main(int argc, char** argv) {
   quadnav::app::add_export(app, global, run);
   quadnav::app::add_sense(app, global, run);
   quadnav::app::add_view(app, global, run);
+  quadnav::app::add_version(app, run);
   // -q / --quiet after the subcommand as well as before it: the same flag.
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
     sub->add_flag("-q,--quiet", global.quiet, "Print nothing but errors (also before the subcommand)");
