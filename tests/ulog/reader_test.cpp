@@ -196,6 +196,8 @@ TEST(UlogReader, BadFormatsNameTheirByteOffset) {
       {"x:float[0] a;", "array of length 0"},
       {"x:float[2x] a;", "bad array length"},
       {"x:float[70000] a;", "array longer than a message can hold (field overflow)"},
+      {"x:float a.b;", "field name 'a.b' is not a C identifier"},  // would pass for a nested field
+      {"x:float 2a;", "field name '2a' is not a C identifier"},
   };
   for (const Case& c : cases) {
     UlogBytes b;

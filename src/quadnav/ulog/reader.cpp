@@ -52,6 +52,12 @@ std::string type_text(char type) {
   return "type 0x" + hex_bytes(&c, 1);
 }
 
+bool is_identifier(std::string_view name) {
+  const auto letter = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; };
+  if (name.empty() || !letter(name[0])) return false;
+  return std::all_of(name.begin(), name.end(), [&](char c) { return letter(c) || (c >= '0' && c <= '9'); });
+}
+
 bool is_timestamp_type(BaseType t) {
   return t == BaseType::kUint64 || t == BaseType::kUint32 || t == BaseType::kUint16 || t == BaseType::kUint8;
 }
@@ -236,6 +242,10 @@ class Parser {
       const std::string_view item = rest.substr(0, semi);
       if (item.empty()) fail(offset, where + ": an empty field");
       def.fields.push_back(field_def(item, offset, where));
+      if (!is_identifier(def.fields.back().name)) {
+        // A C name, as PX4's fields are: the flattened names ("a.b", "a[2].b") stay unambiguous.
+        fail(offset, where + ": field name '" + printable(def.fields.back().name) + "' is not a C identifier");
+      }
       rest = semi == std::string_view::npos ? std::string_view() : rest.substr(semi + 1);
     }
     if (def.fields.empty()) fail(offset, where + " has no field");
