@@ -76,6 +76,11 @@ struct TimeOf {
   }
 };
 
+// " at its timestamp_sample" or " at its timestamp": the time TimeOf takes, for the metadata.
+std::string at_time(const Subscription& s) {
+  return s.layout.find("timestamp_sample") != nullptr ? " at its timestamp_sample" : " at its timestamp";
+}
+
 // One value of a message: element `element` of `field`.
 struct Component {
   const Field* field;
@@ -251,7 +256,7 @@ class Importer {
         const Field& f = need_field(log_, *s, "magnetometer_ga", 3);
         StreamCount& c = stream("magnetometer", *s,
                                 "magnetometer: " + instance_name(*s) +
-                                    ".magnetometer_ga [gauss] x 100 -> uT (calibrated, body frame) at its timestamp_sample");
+                                    ".magnetometer_ga [gauss] x 100 -> uT (calibrated, body frame)" + at_time(*s));
         set_mag(triad(*s, TimeOf(*s), array_components(f), kMicroteslaPerGauss, Limits::kMag, c, &records::SensorSample::mag));
         return;
       }
@@ -261,8 +266,8 @@ class Importer {
                                           {&need_field(log_, *s, "z"), 0}}};
       StreamCount& c = stream("magnetometer", *s,
                               "magnetometer: " + instance_name(*s) +
-                                  ".x,y,z [gauss] x 100 -> uT (the driver's reading: PX4's calibration not applied) at "
-                                  "its timestamp_sample");
+                                  ".x,y,z [gauss] x 100 -> uT (the driver's reading: PX4's calibration not applied)" +
+                                  at_time(*s));
       set_mag(triad(*s, TimeOf(*s), xyz, kMicroteslaPerGauss, Limits::kMag, c, &records::SensorSample::mag));
       return;
     }
@@ -368,8 +373,8 @@ class Importer {
     }
     const Field& q = need_field(log_, *s, "q", 4);
     StreamCount& c = stream("attitude", *s,
-                            "attitude: vehicle_attitude.q (w, x, y, z; FRD body to NED, as q_ned_body) at its "
-                            "timestamp_sample, PX4's estimate by " + estimator());
+                            "attitude: vehicle_attitude.q (w, x, y, z; FRD body to NED, as q_ned_body)" + at_time(*s) +
+                                ", PX4's estimate by " + estimator());
     declination_note();
     Gate gate(c);
     const TimeOf time(*s);
@@ -403,15 +408,15 @@ class Importer {
       std::array<const Field*, 3> fields;
       std::array<const Field*, 2> valid;
       std::optional<Eigen::Vector3d> records::ReferenceRow::*member;
-      const char* source;
+      std::string source;
     };
     const Group groups[] = {
         {"position", p, {s->layout.find("xy_valid"), s->layout.find("z_valid")}, &records::ReferenceRow::position_ned_m,
-         "position: vehicle_local_position.x,y,z [m, NED from PX4's local origin] where xy_valid and z_valid, at its "
-         "timestamp_sample"},
+         "position: vehicle_local_position.x,y,z [m, NED from PX4's local origin] where xy_valid and z_valid," +
+             at_time(*s)},
         {"velocity", v, {s->layout.find("v_xy_valid"), s->layout.find("v_z_valid")},
          &records::ReferenceRow::velocity_ned_m_s,
-         "velocity: vehicle_local_position.vx,vy,vz [m/s, NED] where v_xy_valid and v_z_valid, at its timestamp_sample"}};
+         "velocity: vehicle_local_position.vx,vy,vz [m/s, NED] where v_xy_valid and v_z_valid," + at_time(*s)}};
     const TimeOf time(*s);
     for (const Group& g : groups) {
       StreamCount& c = stream(g.role, *s, g.source);
