@@ -21,8 +21,15 @@ option(QUADNAV_BUILD_BENCH "Build the Google Benchmark programs" ON)
 # flights, Monte Carlo runs and numerics run once, in the Release tree (issue 13 item 8: CI time).
 set(QUADNAV_ALL_TEST_MODULES
     io math records ulog onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep apps integration)
-set(QUADNAV_TEST_MODULES "${QUADNAV_ALL_TEST_MODULES}" CACHE STRING "Test folders of tests/ to build")
-foreach(module IN LISTS QUADNAV_TEST_MODULES)
+# "all" (the default) is resolved here, not stored as the list, so that a tree configured before a
+# test folder was added builds it too (a cached list would keep the old folders).
+set(QUADNAV_TEST_MODULES "all" CACHE STRING "Test folders of tests/ to build (all: every one, also those added later)")
+if(QUADNAV_TEST_MODULES STREQUAL "all" OR QUADNAV_TEST_MODULES STREQUAL "${QUADNAV_ALL_TEST_MODULES}")
+  set(quadnav_test_modules ${QUADNAV_ALL_TEST_MODULES})
+else()
+  set(quadnav_test_modules ${QUADNAV_TEST_MODULES})
+endif()
+foreach(module IN LISTS quadnav_test_modules)
   if(NOT module IN_LIST QUADNAV_ALL_TEST_MODULES)
     message(FATAL_ERROR "QUADNAV_TEST_MODULES: '${module}' is not a test folder (${QUADNAV_ALL_TEST_MODULES})")
   endif()
