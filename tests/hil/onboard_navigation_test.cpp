@@ -18,13 +18,10 @@
 namespace quadnav::hil {
 namespace {
 
+// One run of the tour: its scores (hil::TourScorer, as `quadnav simulate --fly-on onboard`
+// reports them) and the navigation task's overruns.
 struct TourResult {
-  double tracking_rms_m{0.0};
-  double tracking_max_m{0.0};
-  double estimate_rmse_m{0.0};
-  double min_wall_distance_m{0.0};
-  std::vector<double> nees;
-  std::array<double, 5> block{};
+  TourScorer scores;
   std::uint16_t overruns{0};
 };
 
@@ -38,8 +35,7 @@ TourResult fly_tour(std::uint64_t seed) {
   obs.physics = [&](std::uint64_t t_us, const vehicle::VehicleState& x) { scorer.on_physics(t_us, x); };
   obs.nav = [&](const OnboardNavRecord& r) { scorer.on_nav(r); };
   flight.run(obs);
-  return {scorer.tracking_rms_m(), scorer.tracking_max_m(), scorer.position_rmse_m(), scorer.min_wall_distance_m(),
-          scorer.nees(), scorer.block_nees_sum(), flight.navigator()->overruns};
+  return {scorer, flight.navigator()->overruns};
 }
 
 double mean(const std::vector<double>& v) {
@@ -57,23 +53,23 @@ TEST(OnboardNavigation, DefaultTourOnTwentySeedsTracksWithinFifteenCentimetresWi
   for (std::uint64_t seed = 1; seed <= kRuns; ++seed) runs.push_back(fly_tour(seed));
   double worst_rms = 0.0;
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const TourResult& r = runs[i];
+    const TourScorer& r = runs[i].scores;
     SCOPED_TRACE("seed " + std::to_string(i + 1));
-    EXPECT_LE(r.tracking_rms_m, 0.15);
-    EXPECT_LE(r.tracking_max_m, 0.35);
-    EXPECT_GT(r.min_wall_distance_m, 0.1);  // the lowest point is the start, 0.3 m over the floor
-    EXPECT_LE(r.estimate_rmse_m, 0.05);
-    EXPECT_EQ(r.overruns, 0);
-    EXPECT_EQ(r.nees.size(), runs.front().nees.size());
-    worst_rms = std::max(worst_rms, r.tracking_rms_m);
+    EXPECT_LE(r.tracking_rms_m(), 0.15);
+    EXPECT_LE(r.tracking_max_m(), 0.35);
+    EXPECT_GT(r.min_wall_distance_m(), 0.1);  // the lowest point is the start, 0.3 m over the floor
+    EXPECT_LE(r.position_rmse_m(), 0.05);
+    EXPECT_EQ(runs[i].overruns, 0);
+    EXPECT_EQ(r.steps(), runs.front().scores.steps());
+    worst_rms = std::max(worst_rms, r.tracking_rms_m());
   }
   const math::Interval band = math::chi2_average_interval(0.99, 15, kRuns);
-  const std::size_t steps = runs.front().nees.size();
+  const std::size_t steps = runs.front().scores.steps();
   std::size_t inside = 0;
   std::vector<double> all;
   for (std::size_t k = 0; k < steps; ++k) {
     double s = 0.0;
-    for (const TourResult& r : runs) s += r.nees[k];
+    for (const TourResult& r : runs) s += r.scores.nees()[k];
     const double avg = s / kRuns;
     all.push_back(avg);
     if (avg >= band.lower && avg <= band.upper) ++inside;
@@ -81,10 +77,10 @@ TEST(OnboardNavigation, DefaultTourOnTwentySeedsTracksWithinFifteenCentimetresWi
   const double fraction = static_cast<double>(inside) / static_cast<double>(steps);
   double block[5] = {0, 0, 0, 0, 0};  // the mean NEES of each 3-state block (3 if consistent)
   for (const TourResult& r : runs) {
-    for (int i = 0; i < 5; ++i) block[i] += r.block[i] / static_cast<double>(steps * kRuns);
+    for (std::size_t i = 0; i < 5; ++i) block[i] += r.scores.block_nees_sum()[i] / static_cast<double>(steps * kRuns);
   }
   double est = 0.0;
-  for (const TourResult& r : runs) est += r.estimate_rmse_m / kRuns;
+  for (const TourResult& r : runs) est += r.scores.position_rmse_m() / kRuns;
   std::printf("per block (p, v, lambda_A, theta, lambda_g): %.2f %.2f %.2f %.2f %.2f; estimate position RMSE, "
               "mean over the runs: %.4f m\n",
               block[0], block[1], block[2], block[3], block[4], est);

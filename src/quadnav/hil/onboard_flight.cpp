@@ -69,6 +69,11 @@ std::uint16_t adc_clip_u16(double counts) {
 
 bool on_rail(std::uint16_t counts) { return counts == 0 || counts == 1023; }
 
+// The App. C gyro scales, x y z [rad/s per count].
+std::array<double, 3> gyro_scales(const host::AppCScale& s) {
+  return {s.gyro_x_rad_s_per_count, s.gyro_y_rad_s_per_count, s.gyro_z_rad_s_per_count};
+}
+
 // One sensors::BiasedAxis per channel; the onboard walk is a rate density (docs/onboard.md).
 std::array<sensors::BiasedAxis, 3> imu_axes(const Eigen::Vector3d& bias, const Eigen::Vector3d& noise_sigma,
                                             const Eigen::Vector3d& walk_sigma) {
@@ -239,8 +244,7 @@ std::uint16_t hover_throttle_ticks(const OnboardFlightConfig& config) {
 std::array<double, 15> navigation_initial_sigma(const OnboardFlightConfig& config) {
   std::array<double, 15> s{};
   const OnboardSensorErrors& e = config.errors;
-  const std::array<double, 3> gyro_scale{config.scale.gyro_x_rad_s_per_count, config.scale.gyro_y_rad_s_per_count,
-                                         config.scale.gyro_z_rad_s_per_count};
+  const std::array<double, 3> gyro_scale = gyro_scales(config.scale);
   const double n = static_cast<double>(config.static_zero_samples);
   for (std::size_t k = 0; k < 3; ++k) {
     const auto ki = static_cast<Eigen::Index>(k);
@@ -304,8 +308,7 @@ onboard::NavigatorParams navigator_params(const OnboardFlightConfig& config, con
   n.room_m[2] = static_cast<float>(config.room.z_room_m);
   const Eigen::Vector3d m =
       math::magnetic_reference_ned(config.room, config.mag.inclination_rad, config.mag.declination_rad).normalized();
-  const std::array<double, 3> gyro_scale{config.scale.gyro_x_rad_s_per_count, config.scale.gyro_y_rad_s_per_count,
-                                         config.scale.gyro_z_rad_s_per_count};
+  const std::array<double, 3> gyro_scale = gyro_scales(config.scale);
   const OnboardSensorErrors& e = config.errors;
   for (int k = 0; k < 3; ++k) {
     const auto ku = static_cast<std::size_t>(k);
@@ -694,9 +697,7 @@ void OnboardFlight::run_until(std::uint64_t end_time_us, const OnboardObservers&
         rec.estimate = navigator_->state;
         rec.reference = navigator_->reference;
         rec.command = navigator_->next;
-        const std::array<double, 3> gyro_scale{config_.scale.gyro_x_rad_s_per_count,
-                                               config_.scale.gyro_y_rad_s_per_count,
-                                               config_.scale.gyro_z_rad_s_per_count};
+        const std::array<double, 3> gyro_scale = gyro_scales(config_.scale);
         for (std::size_t k = 0; k < 3; ++k) {
           const auto ki = static_cast<Eigen::Index>(k);
           rec.true_gyro_bias_rad_s(ki) =

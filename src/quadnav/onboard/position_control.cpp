@@ -56,14 +56,15 @@ void position_control_step(const PositionControlParams& prm, PositionControlStat
 
   // (4-5), (4-6), (4-9) as accelerations, on the estimate predicted over the lead.
   float a[3];
+  float e[3];
   bool tilt_limited = false;
   for (uint8_t k = 0; k < 3; ++k) {
     const PositionLoopGains& gk = k < 2 ? prm.horizontal : prm.vertical;
-    const float e = x.p[k] + x.v[k] * prm.lead_s - ref.p[k];
+    e[k] = x.p[k] + x.v[k] * prm.lead_s - ref.p[k];
     const float e_dot = x.v[k] - ref.v[k];
     const float i_limit = gk.ki > 0.0f ? gk.integral_limit / gk.ki : 0.0f;
-    st.integral[k] = clampf(st.integral[k] + e * dt_s, -i_limit, i_limit);
-    a[k] = ref.a[k] - gk.kp * e - gk.kd * e_dot - gk.ki * st.integral[k];
+    st.integral[k] = clampf(st.integral[k] + e[k] * dt_s, -i_limit, i_limit);
+    a[k] = ref.a[k] - gk.kp * e[k] - gk.kd * e_dot - gk.ki * st.integral[k];
   }
   a[2] = clampf(a[2], -prm.climb_accel_limit_m_s2, prm.climb_accel_limit_m_s2);
 
@@ -86,7 +87,7 @@ void position_control_step(const PositionControlParams& prm, PositionControlStat
   }
   if (tilt_limited) {
     // No integration while the tilt is cut (anti-windup): undo this step's horizontal part.
-    for (uint8_t k = 0; k < 2; ++k) st.integral[k] -= (x.p[k] + x.v[k] * prm.lead_s - ref.p[k]) * dt_s;
+    for (uint8_t k = 0; k < 2; ++k) st.integral[k] -= e[k] * dt_s;
   }
 
   // The navigation filter's tilt (3-5): phi = atan(R32 / R33), theta = -asin(R31)
