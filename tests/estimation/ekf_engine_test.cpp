@@ -16,6 +16,14 @@
 #include "test_support.hpp"
 
 namespace quadnav::estimation {
+
+// The instantiation linear_models.hpp declares extern (shared with ukf_engine_test.cpp).
+template class Ekf<test::ConstantVelocityModel, 2>;
+template UpdateResult Ekf<test::ConstantVelocityModel, 2>::update(const test::PositionMeasurement&,
+                                                                   const Eigen::Vector2d&);
+template UpdateResult Ekf<test::ConstantVelocityModel, 2>::update(const test::SpeedMeasurement&,
+                                                                   const Eigen::Matrix<double, 1, 1>&);
+
 namespace {
 
 using test::ConstantVelocityModel;

@@ -77,3 +77,16 @@ struct DenseMeasurement {
 };
 
 }  // namespace quadnav::estimation::test
+
+namespace quadnav::estimation {
+
+// Both engine tests run the EKF on the constant-velocity model: it is instantiated once, in
+// ekf_engine_test.cpp (its heavy members are defined after the class body in ekf.hpp, so the
+// extern declaration keeps ukf_engine_test.cpp from instantiating it again; CI time, issue 13 item 8).
+extern template class Ekf<test::ConstantVelocityModel, 2>;
+extern template UpdateResult Ekf<test::ConstantVelocityModel, 2>::update(const test::PositionMeasurement&,
+                                                                          const Eigen::Vector2d&);
+extern template UpdateResult Ekf<test::ConstantVelocityModel, 2>::update(const test::SpeedMeasurement&,
+                                                                          const Eigen::Matrix<double, 1, 1>&);
+
+}  // namespace quadnav::estimation
