@@ -1,14 +1,20 @@
 #pragma once
 // Hand-built ULog logs shared by the import tests and the fuzzer's seed corpus
-// (fuzz/corpus/fuzz_ulog/, checked against these bytes by UlogFuzzCorpus.*).
+// (fuzz/corpus/fuzz_ulog/, checked against these bytes by UlogFuzzCorpus.*), and one written by
+// the export (written_seed).
 
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include <unistd.h>
+
+#include "quadnav/ulog/px4_export.hpp"
 #include "ulog_bytes.hpp"
 
 namespace quadnav::testing {
@@ -142,9 +148,36 @@ inline UlogBytes narrow_times() {
 }
 
 /// The seed corpus of fuzz_ulog: (file name, bytes).
+// A small run (three IMU rows with magnetometer in uT, two IR rangers, three estimate rows) as
+// ulog::export_px4 writes it: the topics and info of `quadnav export --ulog`, the same bytes
+// every time (the file names do not enter the log).
+inline std::string written_seed() {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("quadnav_written_seed_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "sensors.csv") << "t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,"
+                                        "mag_x_uT,mag_y_uT,mag_z_uT,ir_x1_m,ir_z1_m\n"
+                                        "0,0.01,-0.02,0.03,0.1,0.2,-9.8,20,1,45,2.5,\n"
+                                        "0.01,0.011,-0.021,0.031,0.11,0.21,-9.81,,,,,1.2\n"
+                                        "0.02,0.012,-0.022,0.032,0.12,0.22,-9.82,21,2,44,2.4,1.1\n";
+  std::ofstream(dir / "estimate.csv") << "t_s,x_m,y_m,z_m,phi_rad,theta_rad,psi_rad,sigma_x_m,position_valid\n"
+                                         "0.005,1,2,-1,0.01,0.02,0.3,0.1,1\n"
+                                         "0.015,1.1,2.1,-1.1,0.011,0.021,0.31,0.09,1\n"
+                                         "0.025,1.2,2.2,-1.2,0.012,0.022,0.32,0.08,0\n";
+  ulog::ExportSources src;
+  src.sensors = (dir / "sensors.csv").string();
+  src.estimate = (dir / "estimate.csv").string();
+  src.software = "0.1.0";
+  src.description = "written_seed";
+  const std::string bytes = ulog::export_px4(src).bytes;
+  fs::remove_all(dir);
+  return bytes;
+}
+
 inline std::vector<std::pair<std::string, std::string>> fuzz_seeds() {
   const std::string px4 = px4_like().str();
   return {{"px4_like.ulg", px4},
+          {"written_by_export.ulg", written_seed()},
           {"px4_like_cut.ulg", px4.substr(0, px4.size() - 5)},
           {"every_message.ulg", every_message().str()},
           {"appended_after_cut.ulg", appended_after_cut()},

@@ -13,14 +13,15 @@
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/ulog/px4_topics.hpp"
 
 namespace quadnav::ulog {
 namespace {
 
-constexpr double kMicroteslaPerGauss = 100.0;  // 1 G = 1e-4 T
-// PX4's RELATIVE_TIMESTAMP_INVALID: sensor_combined's relative time of a sensor that has none.
-constexpr std::int64_t kRelativeTimestampInvalid = std::numeric_limits<std::int32_t>::max();
-constexpr double kRotationDownwardFacing = 25.0;  // distance_sensor.orientation (MAV_SENSOR_ORIENTATION)
+// PX4's units and enumerations, shared with the export (px4_topics.hpp).
+using px4::kMicroteslaPerGauss;
+using px4::kRelativeTimestampInvalid;
+constexpr double kRotationDownwardFacing = px4::kRotationDownwardFacing;  // distance_sensor.orientation
 constexpr double kUnitQuaternionTolerance = 1e-3;  // |q| - 1 beyond this: not an attitude
 constexpr std::size_t kZ1 = static_cast<std::size_t>(math::IrSensor::kZ1);
 
@@ -254,6 +255,14 @@ class Importer {
     if (want == MagTopic::kVehicleMagnetometer || want == MagTopic::kAuto) {
       if (const Subscription* s = mag_subscription("vehicle_magnetometer", want != MagTopic::kAuto)) {
         const Field& f = need_field(log_, *s, "magnetometer_ga", 3);
+        const std::string unit = exported_mag_unit();
+        if (!unit.empty()) {  // quadnav export --ulog of a log in another unit: its values as they were
+          StreamCount& c = stream("magnetometer", *s,
+                                  "magnetometer: " + instance_name(*s) + ".magnetometer_ga in the unit '" + unit +
+                                      "' of info " + px4::kMagUnitInfo + " (a quadnav export)" + at_time(*s));
+          set_mag(triad(*s, TimeOf(*s), array_components(f), 1.0, Limits::kMag, c, &records::SensorSample::mag), unit);
+          return;
+        }
         StreamCount& c = stream("magnetometer", *s,
                                 "magnetometer: " + instance_name(*s) +
                                     ".magnetometer_ga [gauss] x 100 -> uT (calibrated, body frame)" + at_time(*s));
@@ -274,14 +283,24 @@ class Importer {
     out_.notes.push_back("no magnetometer (sensor_combined.magnetometer_ga, vehicle_magnetometer, sensor_mag): no mag_* columns");
   }
 
-  void set_mag(std::optional<double> rate_hz) {
+  // The unit of vehicle_magnetometer that `quadnav export --ulog` names in its info when it is
+  // not gauss (a normalised or raw log's values are written as they are; px4_export.cpp), if it
+  // is a column suffix quadnav takes; else "" (gauss, as PX4 logs it).
+  std::string exported_mag_unit() const {
+    const auto it = log_.info.find(px4::kMagUnitInfo);
+    if (it == log_.info.end() || !it->second.text()) return {};
+    const std::string unit = *it->second.text();
+    return unit.size() <= 16 && is_identifier(unit) && unit != "uT" ? unit : std::string();
+  }
+
+  void set_mag(std::optional<double> rate_hz, const std::string& unit = "uT") {
     if (streams_.back().written == 0) return;
     records::MagnetometerMetadata m;
-    m.unit = "uT";
-    m.normalised = false;
+    m.unit = unit;
+    m.normalised = unit == "norm";
     m.rate_hz = rate_hz;
     out_.meta.magnetometer = m;
-    out_.sensor_columns.mag_unit = "uT";
+    out_.sensor_columns.mag_unit = unit;
   }
 
   // The distance_sensor instance to use: the asked one, else the first with a downward reading.
@@ -353,9 +372,8 @@ class Importer {
       hi = std::max(hi, 1.0);
     }
     records::IrSensorMetadata m;
-    static const char* const kTypes[] = {"laser", "ultrasound", "infrared", "radar"};
     m.type = sensor_type >= 0.0 && sensor_type < 4.0
-                 ? std::string("PX4 distance_sensor (") + kTypes[static_cast<int>(sensor_type)] + ")"
+                 ? std::string("PX4 distance_sensor (") + px4::kDistanceSensorTypes[static_cast<int>(sensor_type)] + ")"
                  : std::string("PX4 distance_sensor");
     m.min_range_m = lo;
     m.max_range_m = hi;

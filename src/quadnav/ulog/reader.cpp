@@ -52,12 +52,6 @@ std::string type_text(char type) {
   return "type 0x" + hex_bytes(&c, 1);
 }
 
-bool is_identifier(std::string_view name) {
-  const auto letter = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; };
-  if (name.empty() || !letter(name[0])) return false;
-  return std::all_of(name.begin(), name.end(), [&](char c) { return letter(c) || (c >= '0' && c <= '9'); });
-}
-
 bool is_timestamp_type(BaseType t) {
   return t == BaseType::kUint64 || t == BaseType::kUint32 || t == BaseType::kUint16 || t == BaseType::kUint8;
 }
@@ -479,6 +473,12 @@ std::string error_text(std::uint64_t offset, const std::string& what) {
 }
 
 }  // namespace
+
+bool is_identifier(std::string_view name) {
+  const auto letter = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; };
+  if (name.empty() || !letter(name[0])) return false;
+  return std::all_of(name.begin(), name.end(), [&](char c) { return letter(c) || (c >= '0' && c <= '9'); });
+}
 
 FormatError::FormatError(const std::string& file, std::uint64_t offset, const std::string& what)
     : io::InputError(file, 0, "", error_text(offset, what)), offset_(offset) {}

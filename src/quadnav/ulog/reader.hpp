@@ -48,6 +48,10 @@ std::optional<BaseType> base_type(std::string_view name);
 std::size_t base_size(BaseType type);
 std::string_view base_name(BaseType type);
 
+/// A C identifier ([A-Za-z_][A-Za-z0-9_]*): what PX4's field and topic names are, and what the
+/// reader accepts as a field name (and the writer writes).
+bool is_identifier(std::string_view name);
+
 /// One field of a format definition as written: `type name` or `type[length] name`.
 struct FieldDef {
   std::string type;
