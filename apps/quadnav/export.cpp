@@ -148,8 +148,8 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->add_option("--out", opt->out, "Output directory (default: DIR)");
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
-      if (!opt->tum && !opt->ulog) throw io::InputError("", 0, "--tum", "choose a format: --tum and/or --ulog");
       if (opt->enu && !opt->tum) throw io::InputError("", 0, "--enu", "--enu is an option of --tum");
+      if (!opt->tum && !opt->ulog) throw io::InputError("", 0, "--tum", "choose a format: --tum and/or --ulog");
       const fs::path dir(opt->dir);
       if (!fs::is_directory(dir)) throw io::InputError(opt->dir, 0, "dir", "not a directory");
       const std::string summary = (dir / "summary.json").string();

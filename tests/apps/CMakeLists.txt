@@ -1,6 +1,6 @@
 # End-to-end tests of the command-line program: they run the built `quadnav` binary.
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-quadnav_add_test(apps_test SOURCES ${test_sources} DEPS quadnav::io quadnav::math quadnav::records LABELS apps COST 5)
+quadnav_add_test(apps_test SOURCES ${test_sources} DEPS quadnav::io quadnav::math quadnav::records quadnav::ulog LABELS apps COST 5)
 target_compile_definitions(apps_test PRIVATE QUADNAV_EXE="$<TARGET_FILE:quadnav>")
 set_source_files_properties(program_files_test.cpp PROPERTIES COMPILE_DEFINITIONS QUADNAV_PROJECT_VERSION="${PROJECT_VERSION}")
 add_dependencies(apps_test quadnav)

@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include "quadnav/ulog/px4_export.hpp"
 #include "quadnav/ulog/px4_import.hpp"
 #include "quadnav/ulog/reader.hpp"
 #include "quadnav/ulog/writer.hpp"
@@ -151,7 +152,6 @@ TEST(UlogWriter, MisuseIsRefusedNotWritten) {
 TEST(UlogWriter, WritesThroughAnAtomicFile) {
   const auto dir = std::filesystem::temp_directory_path() / ("quadnav_ulog_writer_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  const std::string seed = testing::written_seed();
   Writer w(5);
   w.define("t", {{BaseType::kFloat, "a"}});
   const double a[] = {1.0};
@@ -163,8 +163,42 @@ TEST(UlogWriter, WritesThroughAnAtomicFile) {
     EXPECT_EQ(e.path().filename(), "x.ulg");  // no temporary left beside it
   }
   std::filesystem::remove_all(dir);
-  // The fuzz corpus's written seed is a PX4 log the import takes.
-  EXPECT_FALSE(import_px4(parse(seed, "written.ulg")).sensors.empty());
+}
+
+// The export's small run (ulog_seeds.hpp, written_seed) imported back: the import inverts every
+// conversion of the export (gauss <-> uT, the relative time of the accelerometer, PX4 time <->
+// t_s), to float32 (a relative 2^-24).
+TEST(UlogExport, WrittenRunImportsBackToItsValues) {
+  const Import imp = import_px4(parse(testing::written_seed(), "written.ulg"));
+  EXPECT_EQ(imp.time_origin_us, kDefaultTimeOrigin_us);
+  ASSERT_EQ(imp.sensors.size(), 3u);
+  const auto near = [](double got, double want) { return std::abs(got - want) <= 6e-8 * std::max(1.0, std::abs(want)); };
+  const double gyro_x[] = {0.01, 0.011, 0.012}, acc_z[] = {-9.8, -9.81, -9.82};
+  for (std::size_t k = 0; k < 3; ++k) {
+    const records::SensorSample& r = imp.sensors[k];
+    EXPECT_EQ(r.time_us, 10'000 * k);
+    ASSERT_TRUE(r.gyro_rad_s && r.acc_m_s2);
+    EXPECT_TRUE(near((*r.gyro_rad_s)(0), gyro_x[k])) << k;
+    EXPECT_TRUE(near((*r.acc_m_s2)(2), acc_z[k])) << k;
+  }
+  // The magnetometer in uT: written in gauss (/100), read back x 100.
+  ASSERT_TRUE(imp.sensors[0].mag && imp.sensors[2].mag);
+  EXPECT_FALSE(imp.sensors[1].mag);
+  EXPECT_TRUE(near((*imp.sensors[0].mag)(2), 45.0));
+  EXPECT_TRUE(near((*imp.sensors[2].mag)(0), 21.0));
+  EXPECT_EQ(imp.sensor_columns.mag_unit, "uT");
+  // The downward ranger is Z1 (X1, forward, is not imported); no range in the metadata: [0, 1000].
+  EXPECT_FALSE(imp.sensors[0].ir_m[4]);
+  ASSERT_TRUE(imp.sensors[1].ir_m[4] && imp.sensors[2].ir_m[4]);
+  EXPECT_TRUE(near(*imp.sensors[1].ir_m[4], 1.2));
+  // The estimate as the reference: the third row's position is not valid (position_valid 0).
+  ASSERT_EQ(imp.reference.size(), 3u);
+  EXPECT_EQ(imp.reference[0].time_us, 5000u);
+  ASSERT_TRUE(imp.reference[1].position_ned_m);
+  EXPECT_TRUE(near((*imp.reference[1].position_ned_m)(1), 2.1));
+  EXPECT_FALSE(imp.reference[2].position_ned_m);
+  ASSERT_TRUE(imp.reference[2].euler_rad);
+  EXPECT_NEAR((*imp.reference[2].euler_rad)(2), 0.32, 1e-6);
 }
 
 }  // namespace
