@@ -3,9 +3,11 @@
 // fields: the value rounded to float32, exactly), multi-instance subscriptions keep their ids,
 // and misuse is refused rather than written.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -199,6 +201,53 @@ TEST(UlogExport, WrittenRunImportsBackToItsValues) {
   EXPECT_FALSE(imp.reference[2].position_ned_m);
   ASSERT_TRUE(imp.reference[2].euler_rad);
   EXPECT_NEAR((*imp.reference[2].euler_rad)(2), 0.32, 1e-6);
+}
+
+// Every PX4 topic the export writes has PX4's own field names and types: each field is in the
+// format of the same topic in PX4's SITL log of ../shared/data/px4/ (PX4 1.14-era definitions),
+// with the same type and array length, so that PlotJuggler's and Flight Review's paths
+// (sensor_combined/gyro_rad.00, vehicle_local_position/x, ...) find them. PX4 has more fields;
+// the export leaves out what a quadnav run does not know.
+TEST(UlogExport, Px4TopicsHavePx4sFieldNamesAndTypes) {
+  namespace fs = std::filesystem;
+  const std::string sitl = std::string(QUADNAV_DATA_DIR) + "/px4/sample_logging_tagged_and_default_params.ulg";
+  if (!fs::exists(sitl)) GTEST_SKIP() << sitl << " not found";
+  const Log px4 = read_file(sitl);
+  const fs::path dir = fs::temp_directory_path() / ("quadnav_export_fields_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "truth.csv") << "t_s,x_m,y_m,z_m,phi_rad,theta_rad,psi_rad,vn_m_s,ve_m_s,vd_m_s\n0.01,1,2,-1,0,0,0.5,0.1,0,0\n";
+  std::ofstream(dir / "commands.csv") << "t_s,omega_cmd_1_rad_s,omega_cmd_2_rad_s,omega_cmd_3_rad_s,omega_cmd_4_rad_s,"
+                                         "x_d_m,y_d_m,z_d_m,psi_d_rad\n0.01,300,301,302,303,1,2,-1,0\n";
+  std::ofstream(dir / "sensors.csv") << "t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,"
+                                        "mag_x_uT,mag_y_uT,mag_z_uT,ir_z1_m\n0.01,0,0,0,0,0,-9.8,20,1,45,1.5\n";
+  std::ofstream(dir / "estimate.csv") << "t_s,x_m,y_m,z_m,u_m_s,v_m_s,w_m_s,phi_rad,theta_rad,psi_rad\n0.01,1,2,-1,0,0,0,0,0,0.5\n";
+  ExportSources src;
+  for (const char* f : {"sensors", "estimate", "truth", "commands"}) {
+    std::string& path = f[0] == 's' ? src.sensors : f[0] == 'e' ? src.estimate : f[0] == 't' ? src.truth : src.commands;
+    path = (dir / (std::string(f) + ".csv")).string();
+  }
+  src.software = "0.1.0";
+  src.description = "fields";
+  const Export e = export_px4(src);
+  fs::remove_all(dir);
+  const Log log = parse(e.bytes, "fields.ulg");
+  std::size_t px4_topics = 0;
+  for (const Subscription& s : log.subscriptions) {
+    if (s.name.starts_with("quadnav_")) continue;  // quadnav's own topics
+    const auto theirs = px4.formats.find(s.name);  // its format definition ('F'), logged or not
+    ASSERT_NE(theirs, px4.formats.end()) << s.name << " is not a format of PX4's log";
+    ++px4_topics;
+    for (const Field& f : s.layout.fields) {
+      const auto g = std::find_if(theirs->second.fields.begin(), theirs->second.fields.end(),
+                                  [&](const FieldDef& d) { return d.name == f.name; });
+      ASSERT_NE(g, theirs->second.fields.end()) << s.name << "." << f.name << " is not a field of PX4's " << s.name;
+      EXPECT_EQ(base_name(f.type), g->type) << s.name << "." << f.name;
+      EXPECT_EQ(f.array ? f.count : 0u, g->array_length) << s.name << "." << f.name;
+    }
+  }
+  // sensor_combined, vehicle_magnetometer, distance_sensor, vehicle_attitude, vehicle_local_position,
+  // their two _groundtruth twins, actuator_outputs, vehicle_local_position_setpoint.
+  EXPECT_EQ(px4_topics, 9u);
 }
 
 }  // namespace
