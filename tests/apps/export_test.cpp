@@ -403,6 +403,17 @@ TEST_F(ExportUlog, EveryTopicAndFieldReadsBackWithOurReader) {
   const ulog::Subscription* sp = log.find("vehicle_local_position_setpoint");
   ASSERT_NE(sp, nullptr);
   EXPECT_TRUE(same_float(value(log, *sp, 5, "z"), commands.rows[5][col(commands, "z_d_m")]));
+  const ulog::Subscription* asp = log.find("vehicle_attitude_setpoint");
+  ASSERT_NE(asp, nullptr);
+  ASSERT_EQ(asp->size(), commands.rows.size());
+  for (std::size_t k = 0; k < commands.rows.size(); k += 11) {
+    const auto& row = commands.rows[k];
+    EXPECT_TRUE(same_float(value(log, *asp, k, "roll_body"), row[col(commands, "phi_d_rad")])) << k;
+    const Eigen::Quaterniond q =
+        math::quat_from_euler(row[col(commands, "phi_d_rad")], row[col(commands, "theta_d_rad")], row[col(commands, "psi_d_rad")]);
+    EXPECT_NEAR(value(log, *asp, k, "q_d", 0), q.w(), 1e-7) << k;
+    EXPECT_NEAR(value(log, *asp, k, "q_d", 1), q.x(), 1e-7) << k;
+  }
   // Data in time order across the topics, as PX4's logger writes them.
   std::uint64_t last = 0;
   std::vector<std::pair<std::uint64_t, std::uint64_t>> at;  // (file offset, time)

@@ -217,7 +217,7 @@ TEST(UlogExport, Px4TopicsHavePx4sFieldNamesAndTypes) {
   fs::create_directories(dir);
   std::ofstream(dir / "truth.csv") << "t_s,x_m,y_m,z_m,phi_rad,theta_rad,psi_rad,vn_m_s,ve_m_s,vd_m_s\n0.01,1,2,-1,0,0,0.5,0.1,0,0\n";
   std::ofstream(dir / "commands.csv") << "t_s,omega_cmd_1_rad_s,omega_cmd_2_rad_s,omega_cmd_3_rad_s,omega_cmd_4_rad_s,"
-                                         "x_d_m,y_d_m,z_d_m,psi_d_rad\n0.01,300,301,302,303,1,2,-1,0\n";
+                                         "x_d_m,y_d_m,z_d_m,psi_d_rad,phi_d_rad,theta_d_rad\n0.01,300,301,302,303,1,2,-1,0,0.1,0\n";
   std::ofstream(dir / "sensors.csv") << "t_s,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,"
                                         "mag_x_uT,mag_y_uT,mag_z_uT,ir_z1_m\n0.01,0,0,0,0,0,-9.8,20,1,45,1.5\n";
   std::ofstream(dir / "estimate.csv") << "t_s,x_m,y_m,z_m,u_m_s,v_m_s,w_m_s,phi_rad,theta_rad,psi_rad\n0.01,1,2,-1,0,0,0,0,0,0.5\n";
@@ -246,8 +246,8 @@ TEST(UlogExport, Px4TopicsHavePx4sFieldNamesAndTypes) {
     }
   }
   // sensor_combined, vehicle_magnetometer, distance_sensor, vehicle_attitude, vehicle_local_position,
-  // their two _groundtruth twins, actuator_outputs, vehicle_local_position_setpoint.
-  EXPECT_EQ(px4_topics, 9u);
+  // their two _groundtruth twins, actuator_outputs, vehicle_local_position_setpoint, vehicle_attitude_setpoint.
+  EXPECT_EQ(px4_topics, 10u);
 }
 
 }  // namespace

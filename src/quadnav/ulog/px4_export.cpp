@@ -72,6 +72,8 @@ const std::vector<F> kVehicleLocalPosition = {
     {BaseType::kFloat, "vy"},                {BaseType::kFloat, "vz"},       {BaseType::kFloat, "heading"},
     {BaseType::kFloat, "eph"},               {BaseType::kFloat, "epv"}};
 const std::vector<F> kActuatorOutputs = {{BaseType::kUint32, "noutputs"}, {BaseType::kFloat, "output", 16}};
+const std::vector<F> kAttitudeSetpoint = {
+    {BaseType::kFloat, "roll_body"}, {BaseType::kFloat, "pitch_body"}, {BaseType::kFloat, "yaw_body"}, {BaseType::kFloat, "q_d", 4}};
 const std::vector<F> kLocalPositionSetpoint = {
     {BaseType::kFloat, "x"}, {BaseType::kFloat, "y"}, {BaseType::kFloat, "z"}, {BaseType::kFloat, "yaw"}};
 
@@ -255,36 +257,37 @@ class Exporter {
 
   void commands() {
     const io::CsvTable table = io::read_csv(src_.commands);
-    const std::optional<std::size_t> tc = table.column("t_s");
+    table_topic("quadnav_commands", table);  // checks t_s of every row
+    const std::size_t tc = *table.column("t_s");
     const CommandColumns& cc = src_.command_columns;
-    const auto columns = [&](const std::vector<std::string>& names) {
+    // A PX4 topic from some of the columns, when the file has them all.
+    const auto from_columns = [&](const char* name, const std::vector<F>& fields, const std::vector<std::string>& names,
+                                  const std::string& source, const auto& fill) {
       std::vector<std::size_t> c;
       for (const std::string& n : names) {
         if (const auto i = table.column(n)) c.push_back(*i);
       }
-      return c.size() == names.size() ? c : std::vector<std::size_t>{};
+      if (c.empty() || c.size() != names.size()) return;
+      TopicRows& t = topic(name, fields, src_.commands + ": " + source);
+      for (const auto& row : table.rows) fill(t.add(math::to_microseconds(row[tc])), row, c);
     };
-    const std::vector<std::size_t> motors = columns(cc.motors), sp = columns(cc.position_setpoint);
-    if (tc && !motors.empty()) {
-      TopicRows& t = topic("actuator_outputs", kActuatorOutputs,
-                           src_.commands + ": " + cc.motors.front() + "... -> output[0..] [rad/s, the commanded rotor speed]");
-      for (const auto& row : table.rows) {
-        if (!(row[*tc] >= 0.0 && row[*tc] <= math::kMaxTime_s)) continue;  // table_topic below names the row
-        double* v = t.add(math::to_microseconds(row[*tc]));
-        v[0] = static_cast<double>(motors.size());
-        for (std::size_t k = 0; k < motors.size() && k < 16; ++k) v[1 + k] = row[motors[k]];
-      }
-    }
-    if (tc && !sp.empty()) {
-      TopicRows& t = topic("vehicle_local_position_setpoint", kLocalPositionSetpoint,
-                           src_.commands + ": x_d, y_d, z_d [m, NED], psi_d [rad] -> x, y, z, yaw");
-      for (const auto& row : table.rows) {
-        if (!(row[*tc] >= 0.0 && row[*tc] <= math::kMaxTime_s)) continue;
-        double* v = t.add(math::to_microseconds(row[*tc]));
-        for (std::size_t k = 0; k < 4; ++k) v[k] = row[sp[k]];
-      }
-    }
-    table_topic("quadnav_commands", table);
+    from_columns("actuator_outputs", kActuatorOutputs, cc.motors, "omega_cmd_1..4 -> output[0..] [rad/s, the commanded rotor speed]",
+                 [](double* v, const std::vector<double>& row, const std::vector<std::size_t>& c) {
+                   v[0] = static_cast<double>(c.size());
+                   for (std::size_t k = 0; k < c.size() && k < 16; ++k) v[1 + k] = row[c[k]];
+                 });
+    from_columns("vehicle_local_position_setpoint", kLocalPositionSetpoint, cc.position_setpoint,
+                 "x_d, y_d, z_d [m, NED], psi_d [rad] -> x, y, z, yaw",
+                 [](double* v, const std::vector<double>& row, const std::vector<std::size_t>& c) {
+                   for (std::size_t k = 0; k < 4; ++k) v[k] = row[c[k]];
+                 });
+    from_columns("vehicle_attitude_setpoint", kAttitudeSetpoint, cc.attitude_setpoint,
+                 "phi_d, theta_d, psi_d [rad] -> roll_body, pitch_body, yaw_body, q_d (w, x, y, z)",
+                 [](double* v, const std::vector<double>& row, const std::vector<std::size_t>& c) {
+                   for (std::size_t k = 0; k < 3; ++k) v[k] = row[c[k]];
+                   const Eigen::Vector3d e(v[0], v[1], v[2]);
+                   if (e.allFinite()) put_quaternion(v + 3, math::quat_from_euler(e));  // (3-5) as q_ned_body
+                 });
   }
 
   std::uint64_t origin() const {

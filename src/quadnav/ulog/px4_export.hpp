@@ -3,7 +3,7 @@
 // Review and pyulog: the sensors, the estimate and the truth under PX4's topic and field names,
 // units and frames (sensor_combined, vehicle_magnetometer, distance_sensor per IR ranger,
 // vehicle_attitude, vehicle_local_position, their _groundtruth twins, actuator_outputs,
-// vehicle_local_position_setpoint), and every column of estimate.csv, truth.csv and commands.csv
+// vehicle_local_position_setpoint, vehicle_attitude_setpoint), and every column of estimate.csv, truth.csv and commands.csv
 // in topics of quadnav's own (quadnav_estimate, quadnav_truth, quadnav_commands).
 //
 // The conversions are the import's inverted (px4_topics.hpp holds the constants both use): the
@@ -25,6 +25,7 @@ namespace quadnav::ulog {
 struct CommandColumns {
   std::vector<std::string> motors{"omega_cmd_1_rad_s", "omega_cmd_2_rad_s", "omega_cmd_3_rad_s", "omega_cmd_4_rad_s"};
   std::vector<std::string> position_setpoint{"x_d_m", "y_d_m", "z_d_m", "psi_d_rad"};  // x, y, z, yaw
+  std::vector<std::string> attitude_setpoint{"phi_d_rad", "theta_d_rad", "psi_d_rad"};  // Euler 3-2-1
 };
 
 /// The files of a run; an empty path: the run has no such file.
