@@ -14,6 +14,7 @@
 #include <fstream>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include <fmt/core.h>
@@ -143,8 +144,8 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->add_flag("--ulog", opt->ulog,
                 "A PX4 ULog of the run (sensors, estimate with sigma and innovations, truth, commands): run.ulg");
   sub->add_option("--reference", opt->reference,
-                  "truth.csv or reference.csv for truth.tum (default: DIR/truth.csv, DIR/reference.csv, or "
-                  "the reference summary.json names)");
+                  "truth.csv or reference.csv for truth.tum and the ULog's ground truth (default: DIR/truth.csv, "
+                  "DIR/reference.csv, or the reference summary.json names)");
   sub->add_option("--out", opt->out, "Output directory (default: DIR)");
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
@@ -209,8 +210,14 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run) {
         src.description = opt->dir;
         src.verdict = path_in_summary(summary, "verdict").value_or("");
         const ulog::Export e = ulog::export_px4(src);
-        // Read back before it is written: our own reader must take every byte of it.
-        const ulog::Log back = ulog::parse(e.bytes, out + "/run.ulg");
+        // Read back before it is written: our own reader must take every byte of it. A refusal is
+        // the writer's fault, not the input's: an internal error (exit 1), and no file.
+        ulog::Log back;
+        try {
+          back = ulog::parse(e.bytes, out + "/run.ulg");
+        } catch (const ulog::FormatError& bad) {
+          throw std::runtime_error(std::string("the written ULog does not read back: ") + bad.what());
+        }
         io::AtomicFile file(out + "/run.ulg");
         file.write(e.bytes);
         file.commit();
