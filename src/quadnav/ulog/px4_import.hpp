@@ -7,7 +7,8 @@
 //
 // PX4's body frame is FRD and its earth frame NED, as quadnav's (docs/conventions.md): the axes
 // are taken as they are. Units: gyro rad/s and accelerometer m/s^2 as PX4 logs them; the
-// magnetometer from gauss to uT (1 G = 100 uT; the log's mag unit "uT", not normalised); ranges
+// magnetometer from gauss to uT (1 G = 100 uT; the log's mag unit "uT", not normalised; a log of
+// `quadnav export --ulog` naming another unit in px4::kMagUnitInfo: as it is, in it); ranges
 // in m. Every PX4 timestamp is in microseconds since PX4 booted; t_s = (time - time_origin_us) / 1e6
 // with time_origin_us the earliest sample imported.
 
