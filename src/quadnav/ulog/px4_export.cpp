@@ -77,6 +77,12 @@ const std::vector<F> kAttitudeSetpoint = {
 const std::vector<F> kLocalPositionSetpoint = {
     {BaseType::kFloat, "x"}, {BaseType::kFloat, "y"}, {BaseType::kFloat, "z"}, {BaseType::kFloat, "yaw"}};
 
+// sensor_combined's *_integral_dt [us, uint32_t]: the interval since the sensor's last sample,
+// held at the type's largest for a gap of more than 71 minutes.
+double integral_dt(std::uint64_t dt_us) {
+  return static_cast<double>(std::min<std::uint64_t>(dt_us, std::numeric_limits<std::uint32_t>::max()));
+}
+
 std::size_t width_of(const std::vector<F>& fields) {
   std::size_t n = 0;
   for (const F& f : fields) n += f.count();
@@ -116,10 +122,10 @@ class Exporter {
         // The gyro's time is the message's timestamp; the accelerometer's is timestamp +
         // accelerometer_timestamp_relative (0: the same sample time; invalid: no sample).
         if (r.gyro_rad_s) put3(v, *r.gyro_rad_s);
-        v[3] = r.gyro_rad_s && last_gyro ? static_cast<double>(r.time_us - *last_gyro) : 0.0;
+        v[3] = r.gyro_rad_s && last_gyro ? integral_dt(r.time_us - *last_gyro) : 0.0;
         v[4] = r.acc_m_s2 ? 0.0 : static_cast<double>(px4::kRelativeTimestampInvalid);
         if (r.acc_m_s2) put3(v + 5, *r.acc_m_s2);
-        v[8] = r.acc_m_s2 && last_acc ? static_cast<double>(r.time_us - *last_acc) : 0.0;
+        v[8] = r.acc_m_s2 && last_acc ? integral_dt(r.time_us - *last_acc) : 0.0;
         if (r.gyro_rad_s) last_gyro = r.time_us;
         if (r.acc_m_s2) last_acc = r.time_us;
       }
