@@ -7,7 +7,8 @@
 // With --trajectory the states are the rows of a truth.csv (every N-th row; the specific force,
 // which truth.csv does not hold, from central differences of the earth-frame velocity — it does
 // not enter F of the navigation model, only the gyro input does, but the input is kept whole), and
-// --out DIR writes DIR/observability.csv (t_s, rank, states, condition) for `quadnav report`.
+// --out DIR writes DIR/observability.csv (t_s, rank, states, condition, and per state its share of
+// the unobservable direction, unobservable_<state>) for `quadnav report`.
 
 #include <algorithm>
 #include <cmath>
@@ -20,6 +21,7 @@
 #include "commands.hpp"
 #include "quadnav/estimation/log_setup.hpp"
 #include "quadnav/estimation/observability.hpp"
+#include "quadnav/estimation/runner.hpp"
 #include "quadnav/io/config.hpp"
 #include "quadnav/io/csv.hpp"
 #include "quadnav/io/error.hpp"
@@ -127,15 +129,25 @@ std::vector<TimedPoint> points_from_truth(const records::ReferenceLog& log, std:
   return pts;
 }
 
+// DIR/observability.csv: per point the rank, the state count, the condition number and, per state
+// (estimate.csv's column names, NavIndex order), its share of W's null space where it is part of
+// the unobservable direction (unobservable_states), else an empty cell.
 void write_observability_csv(const std::string& dir, const std::vector<double>& t_s,
                              const std::vector<estimation::ObservabilityReport>& reports) {
   make_output_dir(dir);
-  io::CsvWriter csv(dir + "/observability.csv", {"t_s", "rank", "states", "condition"});
+  const std::vector<std::string>& names = estimation::full_filter_schema().states;
+  std::vector<std::string> columns = {"t_s", "rank", "states", "condition"};
+  for (const std::string& n : names) columns.push_back("unobservable_" + n);
+  io::CsvWriter csv(dir + "/observability.csv", columns);
   for (std::size_t i = 0; i < reports.size(); ++i) {
     const auto& r = reports[i];
     // An infinite condition number (sigma_min = 0) is an empty cell: the CSV readers reject "inf".
     const std::optional<double> cond = std::isfinite(r.condition) ? std::optional<double>(r.condition) : std::nullopt;
-    csv.row({t_s[i], static_cast<double>(r.rank), static_cast<double>(r.states), cond});
+    std::vector<std::optional<double>> cells = {t_s[i], static_cast<double>(r.rank), static_cast<double>(r.states), cond};
+    cells.resize(columns.size());
+    const Eigen::VectorXd share = estimation::unobservable_shares(r);
+    for (const int s : estimation::unobservable_states(r)) cells[4 + static_cast<std::size_t>(s)] = share(s);
+    csv.row(cells);
   }
   csv.commit();
 }
@@ -163,7 +175,7 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->add_option("--every-n", opt->every_n, "With --trajectory: every N-th row (default: about 10 Hz)")
       ->check(CLI::PositiveNumber);
   sub->add_option("--out", opt->out,
-                  "Write DIR/observability.csv (t_s, rank, states, condition) per point; with --all "
+                  "Write DIR/observability.csv (t_s, rank, states, condition, unobservable_<state>) per point; with --all "
                   "DIR/observability_sets.csv, the table");
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {

@@ -95,6 +95,17 @@ TEST(Observability, LevelHoverWithZeroBiasesIsRankFourteenEvenWithSixSensors) {
   const Eigen::Vector3d m = setup.reference_ned();
   // The bias part is horizontal and perpendicular to the field's horizontal direction.
   EXPECT_NEAR(v(kNavBiasAx) * m.x() + v(kNavBiasAy) * m.y(), 0.0, 1e-9);
+  // Named by state: the direction lies mostly in the horizontal accelerometer biases (the tilt's
+  // part is 1/g of it, split between phi and theta: each under kUnobservableShare).
+  ASSERT_EQ(r.unobservable_basis.cols(), 1);
+  EXPECT_EQ(unobservable_states(r), (std::vector<int>{kNavBiasAx, kNavBiasAy}));
+  EXPECT_NEAR(unobservable_shares(r).squaredNorm(), 1.0, 1e-9) << "one null direction: the shares' squares sum to 1";
+  // Six sensors at a generic state: observable, nothing named.
+  std::mt19937_64 rng(7);
+  const ObservabilityReport g = full_observability(setup, generic_state(rng, setup), test::random_nav_input(rng), kAllIr);
+  ASSERT_EQ(g.rank, 15);
+  EXPECT_TRUE(unobservable_states(g).empty());
+  EXPECT_EQ(unobservable_shares(g).size(), 15);
 }
 
 TEST(Observability, TableOfAll63SubsetsFollowsTheRule) {
@@ -150,6 +161,8 @@ TEST(Observability, AlongATrajectoryAndHelpers) {
   const ObservabilityReport r = analyse_observability(F, Hv);
   EXPECT_EQ(r.rank, 1);
   EXPECT_NEAR(std::abs(r.weakest_direction(0)), 1.0, 1e-12);
+  EXPECT_EQ(unobservable_states(r), std::vector<int>{0}) << "the position, named by its index";
+  EXPECT_NEAR(unobservable_shares(r)(0), 1.0, 1e-12);
 }
 
 }  // namespace

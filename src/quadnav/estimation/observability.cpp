@@ -41,7 +41,22 @@ ObservabilityReport analyse_observability(const Eigen::MatrixXd& F, const Eigen:
                                                    : 0.0;
   r.condition = smin > 0.0 ? smax / smin : std::numeric_limits<double>::infinity();
   r.weakest_direction = svd.matrixV().col(svd.matrixV().cols() - 1);
+  r.unobservable_basis = svd.matrixV().rightCols(svd.matrixV().cols() - r.rank);
   return r;
+}
+
+Eigen::VectorXd unobservable_shares(const ObservabilityReport& r) {
+  if (r.unobservable_basis.cols() == 0) return Eigen::VectorXd::Zero(r.states);
+  return r.unobservable_basis.rowwise().norm();
+}
+
+std::vector<int> unobservable_states(const ObservabilityReport& r) {
+  const Eigen::VectorXd share = unobservable_shares(r);
+  std::vector<int> out;
+  for (Eigen::Index i = 0; i < share.size(); ++i) {
+    if (share(i) >= kUnobservableShare) out.push_back(static_cast<int>(i));
+  }
+  return out;
 }
 
 std::string ir_mask_name(IrMask mask) {

@@ -23,8 +23,20 @@ struct ObservabilityReport {
   double condition{0.0};             // sigma_max / sigma_min (inf when sigma_min == 0)
   Eigen::VectorXd singular_values;   // descending
   Eigen::VectorXd weakest_direction; // right singular vector of sigma_min (unit)
+  Eigen::MatrixXd unobservable_basis; // right singular vectors past the rank: an orthonormal basis
+                                      // of W's null space (states x (states - rank); no columns
+                                      // when observable)
   bool observable() const { return rank == states; }
 };
+
+/// How much of state i lies in W's null space: the length of the unit vector e_i's projection onto
+/// it (row i of unobservable_basis), 0 (observable) ... 1 (the state alone is unobservable).
+Eigen::VectorXd unobservable_shares(const ObservabilityReport& r);
+/// A state counts as part of the unobservable direction when its share is at least this.
+constexpr double kUnobservableShare = 0.1;
+/// The states in the unobservable direction, in index order (NavIndex or AhrsIndex): those whose
+/// share is at least kUnobservableShare. Empty when W has full rank.
+std::vector<int> unobservable_states(const ObservabilityReport& r);
 
 /// W = [H; H F; ...; H F^(n-1)] (6-19).
 Eigen::MatrixXd observability_matrix(const Eigen::MatrixXd& F, const Eigen::MatrixXd& H);
