@@ -8,7 +8,8 @@ Looks at what DIR holds and draws what it can:
   simulate  (truth.csv, commands.csv, sensors.csv)  states, 3-D track, top view, commands, sensors
   estimate  (estimate.csv, summary.json)            states vs reference (F-1/H-1), errors with
             sigma bands and running RMSE (F-2/H-2), measurements vs the filter's predictions
-            (F-3/H-3), observability over time (F-4/H-4, from observability.csv); report.md
+            (F-3/H-3), NEES and NIS over time against their chi-square bands, observability over
+            time with the unobservable direction named (F-4/H-4, from observability.csv); report.md
             states the verdict (also of a simulate --fly-on estimate run), the states and errors
             figures shade where estimate.csv's <group>_valid is 0
   calibrate (sensors.csv, calibration.json)         raw and calibrated signals (C-1, C-2)
@@ -48,6 +49,7 @@ try:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.patches
+    import matplotlib.ticker
     import matplotlib.pyplot as plt
 except ImportError as e:  # a clear message, not a traceback (issue 6)
     fail(f"{e.name or 'matplotlib/numpy'} is missing: install Debian's python3-matplotlib and "
@@ -134,13 +136,64 @@ class Writer:
 
 def new_figure(rows, cols, title, sharex=True, **kw):
     fig, axes = plt.subplots(rows, cols, figsize=FIG_SIZE_IN, dpi=FIG_DPI, sharex=sharex, squeeze=False, **kw)
-    fig.suptitle(title)
+    fig.suptitle(title, y=0.985)
     return fig, axes
 
 
 def finish(fig):
-    # Fixed margins: tight_layout would cost half of the report's run time.
-    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.06, top=0.92, hspace=0.3, wspace=0.22)
+    # Fixed margins: tight_layout would cost half of the report's run time. The band between the
+    # title and the panels holds the figure's legend (figure_legend).
+    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.06, top=0.895, hspace=0.32, wspace=0.22)
+
+
+def figure_legend(fig, extra=(), ncol=None):
+    """One legend for the whole figure, between its title and its panels (outside the data): every
+    labelled line, band or marker of every panel, each label once, then the `extra` handles."""
+    entries = {}
+    for ax in fig.axes:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            entries.setdefault(label, handle)
+    for handle in extra:
+        entries.setdefault(handle.get_label(), handle)
+    if entries:
+        fig.legend(list(entries.values()), list(entries), loc="upper center", bbox_to_anchor=(0.5, 0.955),
+                   ncol=ncol or min(len(entries), 8), fontsize=8, frameon=False, markerscale=2.0)
+
+
+def finish_grid(fig, axes, used, extra=()):
+    """A grid of time-series panels: t on the bottom row, the panels past the `used` first hidden,
+    the margins, and the figure's one legend (with the `extra` handles)."""
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    for j in range(used, axes.size):
+        axes.flat[j].set_visible(False)
+    finish(fig)
+    figure_legend(fig, extra)
+
+
+def robust_ylim(ax, extra=(), floor=None, symmetric=False, pct=0.5, pad=0.08):
+    """Y-limits from the 0.5 ... 99.5 percentiles of the panel's lines (and the `extra` arrays, e.g. a
+    band) when some values lie more than that range's span beyond it: a few wild rows (a corrupted
+    byte, a divergence, the first σ of a filter) cannot flatten the panel. The values left off scale
+    are counted in the panel's top left corner. Returns that count (0: the limits are matplotlib's)."""
+    parts = [np.asarray(line.get_ydata(), dtype=float) for line in ax.get_lines()]
+    parts += [np.asarray(e, dtype=float) for e in extra]
+    v = np.concatenate([p[np.isfinite(p)] for p in parts]) if parts else np.array([])
+    if v.size < 20 or ax.get_yscale() != "linear":
+        return 0
+    both = np.concatenate([v, -v]) if symmetric else v
+    lo, hi = (float(q) for q in np.percentile(both, [pct, 100.0 - pct]))
+    span = hi - lo if hi > lo else max(abs(hi), 1.0) * 0.1
+    if both.min() >= lo - span and both.max() <= hi + span:
+        return 0
+    lo, hi = lo - pad * span, hi + pad * span
+    if floor is not None:
+        lo = max(lo, floor)
+    ax.set_ylim(lo, hi)
+    off = int(np.sum((v < lo) | (v > hi)))
+    ax.text(0.005, 0.97, f"{off} values off scale", transform=ax.transAxes, fontsize=7, va="top", color="0.3",
+            bbox={"fc": "w", "ec": "none", "alpha": 0.8, "pad": 1.0}, zorder=5)
+    return off
 
 
 # --------------------------------------------------------------------------------------------
@@ -211,15 +264,13 @@ def shade_invalid(ax, validity, col):
     return group
 
 
-def mark_invalid(fig, title, ax, shaded, **legend_kw):
-    """The first panel's legend, with an "invalid" entry when any panel of the figure is shaded, and
-    the title naming the shaded groups; without shading both are as they always were."""
-    handles, labels = ax.get_legend_handles_labels()
-    if shaded:
-        handles.append(matplotlib.patches.Patch(label="invalid", **INVALID_STYLE))
-        labels.append("invalid")
-        fig.suptitle(f"{title}; grey: {' and '.join(g for g in VALIDITY_GROUPS if g in shaded)} invalid")
-    ax.legend(handles, labels, **legend_kw)
+def mark_invalid(fig, title, shaded):
+    """The legend's "invalid" entry (returned, for figure_legend) when any panel of the figure is
+    shaded, and the title naming the shaded groups; without shading both are as they always were."""
+    if not shaded:
+        return []
+    fig.suptitle(f"{title}; grey: {' and '.join(g for g in VALIDITY_GROUPS if g in shaded)} invalid", y=0.985)
+    return [matplotlib.patches.Patch(label="invalid", **INVALID_STYLE)]
 
 
 def shading_note(validity, shaded, groups):
@@ -271,15 +322,11 @@ def plot_states(w, est, ref, kind, validity=None):
             ax.plot(ref["t_s"], ref[col] * scale, color="tab:blue", lw=1.0, label="reference")
         ax.plot(t, est[col] * scale, color="tab:red", lw=0.8, label="estimate")
         shaded.add(shade_invalid(ax, validity, col))
+        robust_ylim(ax)
         ax.set_ylabel(f"{label} [{unit}]")
         ax.grid(True, alpha=0.3)
     shaded.discard(None)
-    mark_invalid(fig, title, axes.flat[0], shaded, loc="best", fontsize=8)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    for j in range(len(states), rows * cols):
-        axes.flat[j].set_visible(False)
-    finish(fig)
+    finish_grid(fig, axes, len(states), mark_invalid(fig, title, shaded))
     w.figure(fig, "states", f"States: reference vs {kind}-filter estimate (thesis {thesis})",
              shading_note(validity, shaded, {GROUP_OF_STATE.get(s[0]) for s in states}))
 
@@ -315,18 +362,11 @@ def plot_errors(w, est, ref, kind, score_from_s, validity=None):
         ax.plot(t, e * scale, color="tab:blue", lw=0.6, label="error")
         ax.plot(t, run * scale, color="tab:green", lw=1.2, label="running RMSE")
         shaded.add(shade_invalid(ax, validity, col))
-        lim = np.nanpercentile(np.abs(np.concatenate([e[ok], 3 * s[ok]])) * scale, 99.5) if ok.any() else None
-        if lim and np.isfinite(lim) and lim > 0:
-            ax.set_ylim(-1.3 * lim, 1.3 * lim)
+        robust_ylim(ax, extra=[3 * s[ok] * scale], symmetric=True)
         ax.set_ylabel(f"{label} error [{unit}]")
         ax.grid(True, alpha=0.3)
     shaded.discard(None)
-    mark_invalid(fig, title, axes.flat[0], shaded, loc="upper right", fontsize=7, ncol=2)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    for j in range(len(states), rows * cols):
-        axes.flat[j].set_visible(False)
-    finish(fig)
+    finish_grid(fig, axes, len(states), mark_invalid(fig, title, shaded))
     w.figure(fig, "errors", f"Estimation error with ±σ/±3σ bands and running RMSE (thesis {thesis})",
              shading_note(validity, shaded, {GROUP_OF_STATE.get(s[0]) for s in states}))
 
@@ -354,12 +394,6 @@ def spans(t, mask, join_s):
     return out
 
 
-def robust_top(values, pct=99.5, pad=1.3):
-    """An upper y-limit that a few wild rows (a corrupted log, a divergence) cannot flatten the panel by."""
-    v = values[np.isfinite(values)]
-    return pad * float(np.percentile(v, pct)) if v.size else None
-
-
 def plot_against_reference(w, est, errs, summary):
     """Real data (any run scored against a reference): the attitude error of the BROAD metric, the
     filter's own attitude and position NEES per row against one row's 99 % bound, and when the filter
@@ -374,13 +408,12 @@ def plot_against_reference(w, est, errs, summary):
     axes = axes[:, 0]
     # 1. Attitude error, BROAD metric.
     ax = axes[0]
-    for col, label, colour in (("attitude_total_rad", "total", "tab:blue"), ("attitude_heading_rad", "heading", "tab:orange"),
+    for col, label, colour in (("attitude_total_rad", "attitude error: total", "tab:blue"),
+                               ("attitude_heading_rad", "heading", "tab:orange"),
                                ("attitude_inclination_rad", "inclination", "tab:green")):
         if errs.has(col):
             ax.plot(t, errs[col] * DEG, lw=0.6, color=colour, label=label)
-    top = robust_top(errs["attitude_total_rad"] * DEG) if errs.has("attitude_total_rad") else None
-    if top:
-        ax.set_ylim(0, top)
+    robust_ylim(ax, floor=0.0)
     agg = (summary or {}).get("rmse_summary", {})
     rmse = agg.get("attitude_total_rad")
     ax.set_title("attitude error (BROAD metric)" + (f": total RMSE {rmse * DEG:.2f} deg" if isinstance(rmse, (int, float)) else ""),
@@ -389,11 +422,12 @@ def plot_against_reference(w, est, errs, summary):
     # 2. Consistency: the NEES of each row, log scale, with one row's 99 % bound.
     ax = axes[1]
     cons = (summary or {}).get("consistency", {})
-    panels = [("nees_attitude", "attitude", "tab:blue")] + ([("nees_position", "position", "tab:purple")] if has_position else [])
+    # Colours unlike the other panels' (the figure has one legend).
+    panels = [("nees_attitude", "attitude", "navy")] + ([("nees_position", "position", "tab:purple")] if has_position else [])
     for col, label, colour in panels:
         c = cons.get(label, {})
         share = c.get("inside_99")
-        lab = label + (f" ({100 * share:.1f} % inside, mean {c.get('mean_nees', float('nan')):.2f})"
+        lab = f"NEES {label}" + (f" ({100 * share:.1f} % inside, mean {c.get('mean_nees', float('nan')):.2f})"
                        if isinstance(share, (int, float)) else "")
         ax.plot(t, np.clip(errs[col], 1e-4, None), lw=0.5, color=colour, label=lab, rasterized=True)
     ax.axhline(CHI2_99_3, color="tab:red", lw=1.0, ls="--", label="99 % bound of a row (3 dof)")
@@ -407,10 +441,8 @@ def plot_against_reference(w, est, errs, summary):
         e = np.sqrt(sum(errs[f"e_{c}"] ** 2 for c in ("x_m", "y_m", "z_m")))
         s3 = 3.0 * np.sqrt(sum(np.interp(t, est["t_s"], est[f"sigma_{c}"]) ** 2 for c in ("x_m", "y_m", "z_m")))
         ax.fill_between(t, 0, s3, color="tab:red", alpha=0.12, lw=0, label="3σ (of the 3-D norm)", rasterized=True)
-        ax.plot(t, e, lw=0.6, color="tab:blue", label="position error (3-D)")
-        top = robust_top(np.concatenate([e, s3]))
-        if top:
-            ax.set_ylim(0, top)
+        ax.plot(t, e, lw=0.6, color="tab:brown", label="position error (3-D)")
+        robust_ylim(ax, extra=[s3], floor=0.0)
         pos = agg.get("position_m")
         ax.set_title("position error" + (f": RMSE {100 * pos:.1f} cm" if isinstance(pos, (int, float)) else ""), fontsize=9)
         ax.set_ylabel("error [m]")
@@ -418,14 +450,13 @@ def plot_against_reference(w, est, errs, summary):
     ax = axes[-1]
     te = est["t_s"]
     join = 0.1
-    legend = {}
     if "rest" in kinds:
         for a, b in spans(te, est["status_rest"] == STATUS["accepted"], join):
-            legend["rest (zero-rate updates)"] = ax.axvspan(a, b, color="tab:green", alpha=0.15, lw=0)
+            ax.axvspan(a, b, color="tab:green", alpha=0.15, lw=0, label="rest (zero-rate updates)")
     if "mag" in kinds:
         refused = (est["status_mag"] == STATUS["rejected by the gate"]) | (est["status_mag"] == STATUS["rejected by a check"])
         for a, b in spans(te, refused, join):
-            legend["magnetometer refused (disturbance)"] = ax.axvspan(a, b, color="tab:orange", alpha=0.15, lw=0)
+            ax.axvspan(a, b, color="tab:orange", alpha=0.15, lw=0, label="magnetometer refused (disturbance)")
     marks = (("rejected by the gate", "x", "tab:red"), ("rejected by a check", "|", "tab:orange"),
              ("invalid", ".", "0.4"), ("ambiguous", "+", "tab:purple"))
     for y, k in enumerate(kinds):
@@ -433,8 +464,8 @@ def plot_against_reference(w, est, errs, summary):
         for name, marker, colour in marks:
             sel = code == STATUS[name]
             if sel.any():
-                legend[name] = ax.scatter(te[sel], np.full(int(sel.sum()), y), marker=marker, s=12, color=colour, lw=0.8,
-                                          rasterized=True)
+                ax.scatter(te[sel], np.full(int(sel.sum()), y), marker=marker, s=12, color=colour, lw=0.8,
+                           rasterized=True, label=name)
     ax.set_yticks(range(len(kinds)))
     ax.set_yticklabels([f"{k} ({int(np.sum(est[f'status_{k}'] >= 2))} refused)" for k in kinds], fontsize=8)
     ax.set_ylim(-0.7, len(kinds) - 0.3)
@@ -443,14 +474,9 @@ def plot_against_reference(w, est, errs, summary):
         a.grid(True, alpha=0.3)
         a.set_xlim(float(te[0]), float(te[-1]))
     axes[-1].set_xlabel("t [s]")
-    # One legend per panel, outside the data (right of the axes).
-    for a in axes[:-1]:
-        a.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, borderaxespad=0.0)
-    if legend:
-        axes[-1].legend(list(legend.values()), list(legend.keys()), loc="upper left", bbox_to_anchor=(1.005, 1.0),
-                        fontsize=7, borderaxespad=0.0)
     finish(fig)
-    fig.subplots_adjust(left=0.09, right=0.82)  # room for the kinds' labels and the legends
+    figure_legend(fig, ncol=6)
+    fig.subplots_adjust(left=0.09, top=0.88)  # room for the kinds' labels and the two-row legend
     w.figure(fig, "reference", "Against the reference: error, consistency, rest and disturbance phases, refused samples")
 
 
@@ -459,11 +485,10 @@ def reference_section(summary, est, errs):
     md = ["## Against the reference\n"]
     cons = summary.get("consistency", {}) if summary else {}
     if cons:
-        md.append("| group | scored rows | mean NEES (3 dof) | rows inside the 99 % bound of a row |\n| --- | ---: | ---: | ---: |")
+        md.append("| summary.json `consistency` | `rows` (scored) | `mean_nees` (3 dof) | `inside_99` (share of the rows "
+                  "inside the 99 % bound of a row) |\n| --- | ---: | ---: | ---: |")
         for name, c in cons.items():
-            share = c.get("inside_99")
-            md.append(f"| {name} | {c.get('rows')} | {fmt_num(c.get('mean_nees'))} | "
-                      f"{fmt_num(100 * share if isinstance(share, (int, float)) else None)} % |")
+            md.append(f"| {name} | {c.get('rows')} | {fmt_num(c.get('mean_nees'))} | {fmt_num(c.get('inside_99'))} |")
         md.append("\nA consistent filter has about 99 % of its rows inside and a mean NEES of about 3; far fewer "
                   "inside means its σ is too small to trust, a mean far below 3 a σ too large to be useful.\n")
     kinds = [c[len("status_"):] for c in est.columns if c.startswith("status_")]
@@ -485,6 +510,96 @@ def reference_section(summary, est, errs):
     md.append(f"{skipped} input rows were rejected by the log reader (malformed, out of order or out of range; "
               "`quadnav estimate` names each).\n")
     return md
+
+
+# --------------------------------------------------------------------------------------------
+# Consistency over time: NEES and NIS of each row, their 1-s means and the 95 % band of such a mean
+
+CONSISTENCY_WINDOW_S = 1.0
+
+
+def chi2_cdf(x, dof):
+    """P(X <= x) of a chi-square variable: the regularised lower incomplete gamma P(dof/2, x/2) by
+    its series (Numerical Recipes 6.2), enough for the few hundred dof of a windowed mean."""
+    a, h = dof / 2.0, x / 2.0
+    if h <= 0.0:
+        return 0.0
+    term = total = 1.0 / a
+    n = 1
+    while term > total * 1e-14 and n < 100000:
+        term *= h / (a + n)
+        total += term
+        n += 1
+    return min(1.0, math.exp(-h + a * math.log(h) - math.lgamma(a)) * total)
+
+
+def chi2_quantile(p, dof):
+    """The chi-square quantile at probability p (bisection on chi2_cdf, to 1e-10 relative)."""
+    lo, hi = 0.0, dof + 20.0 * math.sqrt(2.0 * dof) + 50.0
+    while hi - lo > 1e-10 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if chi2_cdf(mid, dof) < p else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def consistency_panel(ax, t, values, dof, name, per_row):
+    """One statistic (NEES or NIS of `dof` degrees of freedom) per row as dots and its mean over
+    CONSISTENCY_WINDOW_S as a line, log scale, with the 95 % band a consistent filter keeps: of one
+    row, chi2(0.025 / 0.975, dof), when `per_row` (the NEES: its rows' errors are correlated in time,
+    so a mean over them is not a mean of independent draws); else of the mean of the N rows of a
+    window, chi2(0.025 / 0.975, N dof) / N (the NIS: a consistent filter's innovations are white).
+    Returns the share of the rows (per_row) or of the windows' means inside the band."""
+    ok = np.isfinite(values) & (values > 0)
+    t, v = t[ok], values[ok]
+    if v.size < 2:
+        ax.set_title(f"{name}: no values", fontsize=9)
+        return None
+    dt = float(np.median(np.diff(t)))
+    n = min(v.size, max(1, int(round(CONSISTENCY_WINDOW_S / dt))) if dt > 0 else 1)
+    mean = np.convolve(v, np.ones(n) / n, mode="valid")
+    m = 1 if per_row else n
+    lo, hi = chi2_quantile(0.025, m * dof) / m, chi2_quantile(0.975, m * dof) / m
+    tested = v if per_row else mean
+    inside = float(np.mean((tested >= lo) & (tested <= hi)))
+    ax.plot(t, v, ".", ms=1.0, color="tab:blue", alpha=0.35, label="one row", rasterized=True)
+    ax.plot(t[n - 1:], mean, color="tab:blue", lw=1.0, label=f"mean over {CONSISTENCY_WINDOW_S:g} s")
+    ax.axhspan(lo, hi, color="tab:purple" if per_row else "tab:green", alpha=0.18, lw=0,
+               label="95 % band of one row (NEES)" if per_row else f"95 % band of the {CONSISTENCY_WINDOW_S:g}-s mean (NIS)")
+    ax.axhline(dof, color="tab:green", lw=0.8, ls="--", label="expected value = dof")
+    ax.set_yscale("log")
+    ax.set_ylim(max(float(np.percentile(v, 0.1)), 1e-3 * dof), 2.0 * max(float(np.percentile(v, 99.9)), hi))
+    ax.set_ylabel(f"{name} [-]")
+    what = "rows" if per_row else f"{CONSISTENCY_WINDOW_S:g}-s means"
+    ax.set_title(f"{name} ({dof} dof): mean {np.mean(v):.3g}, {100 * inside:.0f} % of the {what} in the band", fontsize=9)
+    ax.grid(True, alpha=0.3, which="both")
+    return inside
+
+
+def plot_consistency(w, est, errs, kind, summary):
+    """NEES (errors.csv: the state's error against the reference, with its dof) and the NIS of every
+    measurement kind (estimate.csv) over time against their chi-square bands."""
+    panels = []  # (times, values, dof, name)
+    if errs is not None and errs.has("nees", "nees_dof"):
+        dof = errs["nees_dof"][np.isfinite(errs["nees_dof"])]
+        if dof.size:
+            panels.append((errs["t_s"], errs["nees"], int(np.median(dof)), "NEES", True))
+    meas = (summary or {}).get("measurements", {})
+    for k, comps in measurement_kinds(est):
+        dof = meas.get(k, {}).get("dof")  # the filter's own count (a heading-only magnetometer update has 1)
+        panels.append((est["t_s"], est[f"nis_{k}"], dof if isinstance(dof, int) and dof > 0 else max(1, len(comps)),
+                       f"NIS {k}", False))
+    if not panels:
+        return
+    rows, cols = grid_for(len(panels))
+    fig, axes = new_figure(rows, cols, f"{kind} filter: consistency over time, NEES and NIS against their χ² bands")
+    shares = []
+    for ax, (t, v, dof, name, per_row) in zip(axes.flat, panels):
+        shares.append((name, dof, per_row, consistency_panel(ax, t, v, dof, name, per_row)))
+    finish_grid(fig, axes, len(panels))
+    note = "Inside the 95 % band: " + ", ".join(
+        f"{name} ({dof} dof) {fmt_num(100 * share, 3)} % of the {'rows' if per_row else f'{CONSISTENCY_WINDOW_S:g}-s means'}"
+        for name, dof, per_row, share in shares if share is not None) + "."
+    w.figure(fig, "consistency", "Consistency over time: NEES and NIS with their χ² bands", note)
 
 
 # The sensors.csv columns of each component of a measurement kind of estimate.csv: what the filter
@@ -576,174 +691,367 @@ def plot_measurements(w, est, sensors, summary, kind):
                 rejected = meas.get(mkind, {}).get("rejected", 0)
                 lab = "rejected by the gate" if rejected else "NIS > χ²(0.999) (gate off)"
                 ax.plot(t_est[over], shown[over], "x", color="k", ms=4, label=lab)
+        robust_ylim(ax)
         ax.set_ylabel(f"{title} [{unit}]")
         ax.set_title(f"{title}: {int(have.sum())} samples, {n_over} over the gate", fontsize=9)
         ax.grid(True, alpha=0.3)
-        if i == 0 or n_over:
-            ax.legend(loc="best", fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    for j in range(len(panels), rows * cols):
-        axes.flat[j].set_visible(False)
-    finish(fig)
+    finish_grid(fig, axes, len(panels))
     w.figure(fig, "measurements", f"Measurements vs predictions, samples over the gate marked (thesis {thesis})")
+
+
+UNOBSERVABLE_COLOURS = ("tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+
+def unobservable_names(obs, states):
+    """Per row of observability.csv, the labels of the states in W's unobservable direction: its
+    unobservable_<state> cells that are set (quadnav observe writes a state's share of the null space
+    where the state is part of it), in the file's state order; "" where W has full rank. None for a
+    file from before those columns."""
+    cols = [(c, c[len("unobservable_"):]) for c in obs.columns if c.startswith("unobservable_")]
+    if not cols:
+        return None
+    label = {col: lab for col, lab, _, _ in states}
+    names = []
+    for i in range(len(obs)):
+        names.append(", ".join(label.get(state, state) for c, state in cols if np.isfinite(obs[c][i])))
+    return names
 
 
 def plot_observability(w, obs, kind):
     thesis = "H-4" if kind == "full" else "F-4"
     fig, axes = new_figure(2, 1, f"observability of the linearised filter along the flight (as thesis {thesis})")
     t = obs["t_s"]
+    rank = obs["rank"]
     n = int(np.nanmax(obs["states"])) if obs.has("states") else None
-    axes[0, 0].step(t, obs["rank"], where="post", color="tab:blue")
+    ax = axes[0, 0]
+    ax.step(t, rank, where="post", color="tab:blue", label="rank of W")
+    # Where W loses rank, the states of its null space, one colour per direction (most time first).
+    names = unobservable_names(obs, FULL_STATES)
+    deficient = int(np.sum(rank < n)) if n else 0
+    note = f"Rank below {n} at {deficient} of {len(t)} points." if n else None
+    if names is None and deficient:
+        note += " observability.csv names no unobservable direction (written before quadnav observe did)."
+    if names is not None:
+        dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+        by_set = {}
+        for i, name in enumerate(names):
+            if name:
+                by_set.setdefault((int(rank[i]), name), []).append(i)
+        ordered = sorted(by_set.items(), key=lambda kv: -len(kv[1]))
+        if ordered:
+            note += " Unobservable there: " + "; ".join(
+                f"{name} (rank {r}, {len(rows)} points, {fmt_num(t[rows[0]], 4)}–{fmt_num(t[rows[-1]], 4)} s)"
+                for (r, name), rows in ordered) + "."
+        for k, ((r, name), rows) in enumerate(ordered[:len(UNOBSERVABLE_COLOURS)]):
+            mask = np.zeros(len(t), dtype=bool)
+            mask[rows] = True
+            for a, b in spans(t, mask, 1.5 * dt):
+                ax.axvspan(a, b, color=UNOBSERVABLE_COLOURS[k], alpha=0.2, lw=0,
+                           label=f"rank {r}, unobservable: {name}")
+        if len(ordered) > len(UNOBSERVABLE_COLOURS):
+            rest = sum(len(v) for _, v in ordered[len(UNOBSERVABLE_COLOURS):])
+            ax.text(0.005, 0.03, f"{rest} more points in {len(ordered) - len(UNOBSERVABLE_COLOURS)} other directions",
+                    transform=ax.transAxes, fontsize=7, color="0.35")
     if n:
-        axes[0, 0].axhline(n, color="k", ls="--", lw=0.8, label=f"states = {n}")
-        axes[0, 0].set_ylim(min(np.nanmin(obs["rank"]), n) - 1.5, n + 0.8)
-        axes[0, 0].legend(loc="lower right")
-    axes[0, 0].set_ylabel("rank W (6-19) [-]")
-    axes[0, 0].grid(True, alpha=0.3)
+        ax.axhline(n, color="k", ls="--", lw=0.8, label=f"states = {n} (observable)")
+        ax.set_ylim(min(np.nanmin(rank), n) - 1.5, n + 0.8)
+    ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+    ax.set_ylabel("rank W (6-19) [-]")
+    ax.grid(True, alpha=0.3)
+    ax = axes[1, 0]
     c = obs["condition"]
     with np.errstate(divide="ignore", invalid="ignore"):
-        axes[1, 0].plot(t, np.log10(c), color="tab:red", lw=0.8)
+        ax.plot(t, np.log10(c), color="tab:red", lw=0.8, label="log10 condition number")
     inf = np.isnan(c)
     if inf.any():
-        axes[1, 0].plot(t[inf], np.full(inf.sum(), np.nanmax(np.log10(c)) if (~inf).any() else 0.0), "x",
-                        color="k", label="σ_min = 0 (infinite)")
-        axes[1, 0].legend()
-    axes[1, 0].set_ylabel("log10 condition number of W [-]")
-    axes[1, 0].set_xlabel("t [s]")
-    axes[1, 0].grid(True, alpha=0.3)
+        ax.plot(t[inf], np.full(inf.sum(), np.nanmax(np.log10(c)) if (~inf).any() else 0.0), "x",
+                color="k", label="σ_min = 0 (infinite)")
+    ax.set_ylabel("log10 condition number of W [-]")
+    ax.set_xlabel("t [s]")
+    ax.grid(True, alpha=0.3)
     finish(fig)
-    w.figure(fig, "observability", f"Observability rank and condition number over time (thesis {thesis})")
+    figure_legend(fig, ncol=4)
+    w.figure(fig, "observability", f"Observability rank and condition number over time (thesis {thesis})", note)
 
 
-def room_box(ax, room):
-    x, y, h = room
-    corners = [(0, 0), (x, 0), (x, y), (0, y), (0, 0)]
-    for z in (0.0, h):
-        ax.plot([c[0] for c in corners], [c[1] for c in corners], [z] * 5, color="0.6", lw=0.8)
-    for cx, cy in corners[:4]:
-        ax.plot([cx, cx], [cy, cy], [0, h], color="0.6", lw=0.8)
+def room_box(ax, room, view):
+    """The room's twelve edges, each clipped to the view ((lo, hi) in x, y and height): the walls,
+    floor and ceiling near the track, none drawn outside the axes."""
+    size = (room[0], room[1], room[2])
+    for axis in range(3):  # the edges along this axis
+        others = [k for k in range(3) if k != axis]
+        lo, hi = max(0.0, view[axis][0]), min(size[axis], view[axis][1])
+        if lo >= hi:
+            continue
+        for a in (0.0, size[others[0]]):
+            for b in (0.0, size[others[1]]):
+                if not (view[others[0]][0] <= a <= view[others[0]][1] and view[others[1]][0] <= b <= view[others[1]][1]):
+                    continue
+                p = [[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
+                p[axis] = [lo, hi]
+                p[others[0]] = [a, a]
+                p[others[1]] = [b, b]
+                ax.plot(*p, color="0.45", lw=1.0, label="room walls")
+
+
+TRACK_MARGIN_M = 0.5  # rows further outside the room than this are not drawn (a diverged estimate)
+
+
+def track_points(tab, room, cols=("x_m", "y_m", "z_m")):
+    """x, y and height (-z) of a table's rows, NaN where a row lies more than TRACK_MARGIN_M outside the
+    room (so that a divergence does not shrink the room to a dot), and how many rows that hid."""
+    x, y, h = tab[cols[0]], tab[cols[1]], -tab[cols[2]]
+    inside = np.ones(len(x), dtype=bool)
+    for v, size in ((x, room[0]), (y, room[1]), (h, room[2])):
+        with np.errstate(invalid="ignore"):
+            inside &= ~((v < -TRACK_MARGIN_M) | (v > size + TRACK_MARGIN_M))
+    hidden = int(np.sum(~inside & np.isfinite(x + y + h)))
+    return np.where(inside, x, np.nan), np.where(inside, y, np.nan), np.where(inside, h, np.nan), hidden
+
+
+def track_lines(truth, est, commands, room):
+    """(label, x, y, height, colour, width, style) of each track the figures draw, and its first and
+    last drawn rows for the start and end markers. Height = -z (NED z is down)."""
+    tracks = []
+    for name, tab, colour, lw, ls, cols in (
+            ("truth", truth, "tab:blue", 1.4, "-", ("x_m", "y_m", "z_m")),
+            ("estimate", est, "tab:red", 0.7, "-", ("x_m", "y_m", "z_m")),
+            ("commanded", commands, "0.3", 0.8, "--", ("x_d_m", "y_d_m", "z_d_m"))):
+        if tab is None or not tab.has(*cols):
+            continue
+        x, y, h, hidden = track_points(tab, room, cols)
+        if not np.isfinite(x).any():
+            continue
+        label = name + (f" ({hidden} rows outside the room not drawn)" if hidden else "")
+        tracks.append((label, x, y, h, colour, lw, ls))
+    return tracks
+
+
+def track_view(tracks, room):
+    """The part of the room the figures show, (lo, hi) in x, y and height: the tracks' extent with a
+    margin (15 % of the largest extent, at least 0.2 m), reaching out to a wall, the floor or the
+    ceiling when that is within 0.3 m of it, never beyond a wall the tracks stay inside of, never more
+    than TRACK_MARGIN_M outside the room."""
+    x = np.concatenate([t[1] for t in tracks])
+    y = np.concatenate([t[2] for t in tracks])
+    h = np.concatenate([t[3] for t in tracks])
+    lows, highs = [np.nanmin(v) for v in (x, y, h)], [np.nanmax(v) for v in (x, y, h)]
+    pad = max(0.15 * max(b - a for a, b in zip(lows, highs)), 0.2)
+    view = []
+    for a, b, size in zip(lows, highs, room):
+        lo, hi = a - pad, b + pad
+        # Inside the room the view stops at its wall (reaching out to it when near); a track outside
+        # it gets its margin, up to TRACK_MARGIN_M.
+        lo = 0.0 if a >= 0.0 and lo < 0.3 else max(lo, -TRACK_MARGIN_M)
+        hi = size if b <= size and hi > size - 0.3 else min(hi, size + TRACK_MARGIN_M)
+        view.append((lo, hi))
+    return view
+
+
+def ends(v):
+    """Indices of the first and the last finite value of v."""
+    ok = np.flatnonzero(np.isfinite(v))
+    return ok[0], ok[-1]
+
+
+def end_markers(ax, tracks, coords):
+    """A circle at each track's first drawn row and a square at its last, in the track's colour;
+    `coords` picks the plotted coordinates from (x, y, height)."""
+    for label, x, y, h, colour, _, _ in tracks:
+        a, b = ends(x)
+        for i, marker in ((a, "o"), (b, "s")):
+            ax.plot(*[[c[i]] for c in coords(x, y, h)], marker=marker, ms=8, color=colour, mec="k", mew=0.8, ls="none")
+    # One legend entry per marker shape, in black (the colours are the tracks').
+    ax.plot([], [], "o", ms=8, mfc="w", mec="k", label="start")
+    ax.plot([], [], "s", ms=8, mfc="w", mec="k", label="end")
+
+
+def emptiest_corner(tracks, coords, bx, by, width, height):
+    """The inset's [x0, y0, width, height] in axes fractions at the corner of the view (bx, by) that
+    the fewest track points fall in."""
+    pts = [coords(x, y, h) for _, x, y, h, _, _, _ in tracks]
+    fa = (np.concatenate([p[0] for p in pts]) - bx[0]) / (bx[1] - bx[0])
+    fb = (np.concatenate([p[1] for p in pts]) - by[0]) / (by[1] - by[0])
+    corners = [(x0, y0) for y0 in (0.98 - height, 0.02) for x0 in (0.98 - width, 0.02)]
+    with np.errstate(invalid="ignore"):
+        counts = [int(np.sum((fa >= x0) & (fa <= x0 + width) & (fb >= y0) & (fb <= y0 + height))) for x0, y0 in corners]
+    x0, y0 = corners[int(np.argmin(counts))]
+    return [x0, y0, width, height]
 
 
 def plot_track(w, truth, est, commands, room):
-    """3-D track in the room (I-5) and a top view. Height = -z (NED z is down)."""
-    tracks = []
-    if truth is not None and truth.has("x_m", "y_m", "z_m"):
-        tracks.append(("truth", truth, "tab:blue"))
-    if est is not None and est.has("x_m", "y_m", "z_m"):
-        tracks.append(("estimate", est, "tab:red"))
-    if not tracks:
+    """3-D track in the room (I-5) and a top and side view: the room's walls as the axes' limits,
+    the same scale on every axis, start and end of every track marked."""
+    tracks = track_lines(truth, est, commands, room)
+    if not [t for t in tracks if not t[0].startswith("commanded")]:
         return
     fig = plt.figure(figsize=FIG_SIZE_IN, dpi=FIG_DPI)
-    fig.suptitle("3-D track inside the room box (as thesis I-5); height = -z")
-    ax = fig.add_subplot(111, projection="3d")
-    room_box(ax, room)
-    for name, tab, color in tracks:
+    fig.suptitle(f"3-D track (as thesis I-5) zoomed to the flight, in the {room[0]:g} × {room[1]:g} × {room[2]:g} m "
+                 "room (its edges grey where in view); height = -z", y=0.985)
+    view = track_view(tracks, room)
+    # The whole figure for the one axes; its box has the view's proportions (one scale on every axis).
+    ax = fig.add_axes([0.0, 0.03, 1.0, 0.88], projection="3d")
+    room_box(ax, room, view)
+    for label, x, y, h, colour, lw, ls in tracks:
         # The estimate under the truth: it is the noisier line.
-        ax.plot(tab["x_m"], tab["y_m"], -tab["z_m"], color=color, lw=1.4 if name == "truth" else 0.7,
-                label=name, zorder=3 if name == "truth" else 2)
-    if commands is not None and commands.has("x_d_m", "y_d_m", "z_d_m"):
-        ax.plot(commands["x_d_m"], commands["y_d_m"], -commands["z_d_m"], color="0.3", lw=0.8, ls="--",
-                label="commanded")
-    ax.set_xlim(0, room[0])
-    ax.set_ylim(0, room[1])
-    ax.set_zlim(0, room[2])
+        ax.plot(x, y, h, color=colour, lw=lw, ls=ls, label=label, zorder=3 if label.startswith("truth") else 2)
+    end_markers(ax, tracks, lambda x, y, h: (x, y, h))
+    ax.set_xlim(*view[0])
+    ax.set_ylim(*view[1])
+    ax.set_zlim(*view[2])
+    ax.set_box_aspect([b - a for a, b in view], zoom=1.05)
     ax.set_xlabel("x (north) [m]")
     ax.set_ylabel("y (east) [m]")
     ax.set_zlabel("height -z [m]")
-    ax.legend(loc="upper left")
+    figure_legend(fig)
     w.figure(fig, "track3d", "3-D track in the room box (thesis I-5)")
 
-    fig, axes = new_figure(1, 1, "top view of the track in the room (x north up, y east right)", sharex=False)
-    ax = axes[0, 0]
-    ax.plot([0, 0, room[0], room[0], 0], [0, room[1], room[1], 0, 0], color="0.6", lw=1.0)
-    for name, tab, color in tracks:
-        ax.plot(tab["y_m"], tab["x_m"], color=color, lw=1.0, label=name)
-    if commands is not None and commands.has("x_d_m", "y_d_m"):
-        ax.plot(commands["y_d_m"], commands["x_d_m"], color="0.3", lw=0.8, ls="--", label="commanded")
-    ax.set_xlim(-0.1, room[1] + 0.1)
-    ax.set_ylim(-0.1, room[0] + 0.1)
-    ax.set_aspect("equal")
-    ax.set_xlabel("y (east) [m]")
-    ax.set_ylabel("x (north) [m]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best")
-    finish(fig)
-    w.figure(fig, "topview", "Top view of the track in the room")
+    # The top and the side view zoomed to the tracks (they fill their axes), each with the room's
+    # walls where they come into view and, in a corner, the whole room with the zoomed part framed.
+    views = ((lambda x, y, h: (y, x), (room[1], room[0]), ("y (east) [m]", "x (north) [m]"), "top view"),
+             (lambda x, y, h: (x, h), (room[0], room[2]), ("x (north) [m]", "height -z [m]"), "side view from the west"))
+    boxes = [(view[1], view[0]), (view[0], view[2])]
+    fig, axes = plt.subplots(1, 2, figsize=FIG_SIZE_IN, dpi=FIG_DPI, squeeze=False,
+                             gridspec_kw={"width_ratios": [bx[1] - bx[0] for bx, _ in boxes]})
+    fig.suptitle(f"the track from above (x north up, y east right) and from the west, zoomed; inset: the whole "
+                 f"{room[0]:g} × {room[1]:g} × {room[2]:g} m room", y=0.985)
+    for ax, (coords, (wx, wy), (lx, ly), name), (bx, by) in zip(axes[0], views, boxes):
+        walls = ([0, 0, wx, wx, 0], [0, wy, wy, 0, 0])
+        inset = ax.inset_axes(emptiest_corner(tracks, coords, bx, by, 0.2, 0.2 * wy / wx * (bx[1] - bx[0]) / (by[1] - by[0])))
+        for a in (ax, inset):
+            a.plot(*walls, color="0.45", lw=1.5, label="room walls")
+            for label, x, y, h, colour, lw, ls in tracks:
+                a.plot(*coords(x, y, h), color=colour, lw=max(lw, 0.8) if a is ax else 0.6, ls=ls, label=label)
+        end_markers(ax, tracks, coords)
+        inset.add_patch(matplotlib.patches.Rectangle((bx[0], by[0]), bx[1] - bx[0], by[1] - by[0], fill=False,
+                                                     ec="k", lw=0.8, ls=":"))
+        inset.set_xlim(-0.01 * wx, 1.01 * wx)
+        inset.set_ylim(-0.01 * wy, 1.01 * wy)
+        inset.set_aspect("equal")
+        inset.set_axis_off()
+        ax.set_xlim(*bx)
+        ax.set_ylim(*by)
+        ax.set_aspect("equal")
+        ax.set_xlabel(lx)
+        ax.set_ylabel(ly)
+        ax.set_title(name, fontsize=9)
+        ax.grid(True, alpha=0.3)
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.06, top=0.9, wspace=0.12)
+    figure_legend(fig)
+    w.figure(fig, "topview", "Top and side view of the track in the room")
+
+
+ROTOR_STYLES = (("tab:blue", "-"), ("tab:orange", "--"), ("tab:green", "-."), ("tab:purple", ":"))
+
+
+def plot_four(ax_mean, ax_diff, t, series, name, unit, commands=None):
+    """Four rotors' nearly equal signals told apart: their mean (with the commands' mean, dashed) in
+    one panel, each rotor's difference from the mean, in its own colour and line style, in the next."""
+    v = np.stack(series)
+    mean = np.nanmean(v, axis=0)
+    ax_mean.plot(t, mean, color="k", lw=0.9, label="mean of the four rotors")
+    if commands is not None:
+        ax_mean.plot(t, np.nanmean(np.stack(commands), axis=0), color="0.5", lw=0.8, ls="--", label="mean of the commands")
+    ax_mean.set_ylabel(f"mean {name} [{unit}]")
+    for i, (row, (colour, ls)) in enumerate(zip(v, ROTOR_STYLES)):
+        ax_diff.plot(t, row - mean, color=colour, ls=ls, lw=0.9, label=f"rotor {i + 1}")
+    ax_diff.axhline(0.0, color="0.5", lw=0.6)
+    ax_diff.set_ylabel(f"{name} − mean [{unit}]")
 
 
 def plot_commands(w, cmd):
-    fig, axes = new_figure(3, 2, "control commands (4-2 ... 4-10) and rotor speeds")
+    fig, axes = new_figure(4, 2, "control commands (4-2 ... 4-10), rotor speeds and motor voltages")
     t = cmd["t_s"]
     ax = axes[0, 0]
     if cmd.has("U1_N"):
-        ax.plot(t, cmd["U1_N"], lw=0.8)
+        ax.plot(t, cmd["U1_N"], lw=0.8, color="tab:gray", label="U1")
     ax.set_ylabel("U1 thrust [N]")
     ax = axes[0, 1]
-    for c, lab in (("U2_N", "U2"), ("U3_N", "U3")):
+    # Colours unlike the rotors' (ROTOR_STYLES): the figure has one legend.
+    for c, lab, colour in (("U2_N", "U2", "tab:cyan"), ("U3_N", "U3", "tab:olive")):
         if cmd.has(c):
-            ax.plot(t, cmd[c], lw=0.8, label=lab)
+            ax.plot(t, cmd[c], lw=0.8, label=lab, color=colour)
     ax.set_ylabel("U2, U3 [N]")
-    ax.legend(fontsize=8)
     ax = axes[1, 0]
     if cmd.has("U4_N_m"):
-        ax.plot(t, cmd["U4_N_m"], lw=0.8)
+        ax.plot(t, cmd["U4_N_m"], lw=0.8, color="tab:brown", label="U4")
     ax.set_ylabel("U4 yaw moment [N m]")
     ax = axes[1, 1]
-    for c, lab in (("phi_d_rad", "φ_d"), ("theta_d_rad", "θ_d"), ("psi_d_rad", "ψ_d")):
+    for c, lab, colour in (("phi_d_rad", "φ_d", "tab:pink"), ("theta_d_rad", "θ_d", "tab:red"),
+                           ("psi_d_rad", "ψ_d", "darkgoldenrod")):
         if cmd.has(c):
-            ax.plot(t, cmd[c] * DEG, lw=0.8, label=lab)
+            ax.plot(t, cmd[c] * DEG, lw=0.8, label=lab, color=colour)
     ax.set_ylabel("commanded attitude [deg]")
-    ax.legend(fontsize=8)
-    ax = axes[2, 0]
-    for i in range(1, 5):
-        if cmd.has(f"omega_{i}_rad_s"):
-            line, = ax.plot(t, cmd[f"omega_{i}_rad_s"], lw=0.8, label=f"Ω{i}")
-            if cmd.has(f"omega_cmd_{i}_rad_s"):
-                ax.plot(t, cmd[f"omega_cmd_{i}_rad_s"], lw=0.6, ls="--", color=line.get_color())
-    ax.set_ylabel("rotor speed (solid), command (dashed) [rad/s]")
-    ax.legend(fontsize=8, ncol=4)
-    ax = axes[2, 1]
-    for i in range(1, 5):
-        if cmd.has(f"u_motor_{i}_V"):
-            ax.plot(t, cmd[f"u_motor_{i}_V"], lw=0.8, label=f"motor {i}")
-    ax.set_ylabel("motor voltage [V]")
-    ax.legend(fontsize=8, ncol=4)
+    rotors = range(1, 5)
+    if all(cmd.has(f"omega_{i}_rad_s") for i in rotors):
+        commanded = [cmd[f"omega_cmd_{i}_rad_s"] for i in rotors] if all(cmd.has(f"omega_cmd_{i}_rad_s") for i in rotors) else None
+        plot_four(axes[2, 0], axes[2, 1], t, [cmd[f"omega_{i}_rad_s"] for i in rotors], "rotor speed", "rad/s", commanded)
+    if all(cmd.has(f"u_motor_{i}_V") for i in rotors):
+        plot_four(axes[3, 0], axes[3, 1], t, [cmd[f"u_motor_{i}_V"] for i in rotors], "motor voltage", "V")
     for a in axes.flat:
         a.grid(True, alpha=0.3)
     for a in axes[-1]:
         a.set_xlabel("t [s]")
     finish(fig)
-    w.figure(fig, "commands", "Control commands U1..U4, commanded attitude, rotor speeds and motor voltages")
+    figure_legend(fig, ncol=9)
+    w.figure(fig, "commands", "Control commands U1..U4, commanded attitude, rotor speeds and motor voltages (mean and each rotor's difference)")
 
 
-def plot_signals(w, tab, stem, title, caption):
-    """Sensor signals in SI (sensors.csv: simulated or calibrated)."""
-    groups = [
-        ("gyro", [c for c in tab.columns if c.startswith("gyro_")], DEG, "deg/s", lambda c: c[5]),
-        ("accelerometer", [c for c in tab.columns if c.startswith("acc_")], 1.0, "m/s²", lambda c: c[4]),
-        ("magnetometer", [c for c in tab.columns if c.startswith("mag_")], 1.0, None, lambda c: c[4]),
-        ("IR range", [c for c in tab.columns if c.startswith("ir_")], 1.0, "m", lambda c: c[3:5].upper()),
-    ]
+# One colour per channel name across a figure's panels, so that one legend names them all: the
+# triads' axes alike in every sensor, each IR ranger, battery and RC its own.
+CHANNEL_COLOURS = {"x": "tab:blue", "y": "tab:orange", "z": "tab:green",
+                   "X1": "tab:red", "X2": "tab:purple", "Y1": "tab:brown", "Y2": "tab:pink", "Z1": "tab:gray",
+                   "Z2": "tab:olive", "battery": "tab:cyan", "RC throttle": "k", "RC roll": "navy",
+                   "RC pitch": "goldenrod", "RC yaw": "darkseagreen"}
+
+
+def channel_name(col):
+    """The legend's name of a sensors.csv or raw.csv column: the triad's axis, the IR ranger, or
+    battery / RC and its channel."""
+    parts = col.split("_")
+    if parts[0] in ("gyro", "acc", "mag"):
+        return parts[1]
+    if parts[0] == "ir":
+        return parts[1].upper()
+    if parts[0] == "rc":
+        return "RC " + parts[1]
+    return col
+
+
+def plot_channel_groups(w, tab, groups, stem, title, caption):
+    """One panel per group of channels ((name, columns, scale, unit)), every channel coloured by its
+    name, one legend for the figure, y-limits that a few corrupted samples cannot flatten."""
     groups = [g for g in groups if g[1]]
     if not groups:
         return False
     fig, axes = new_figure(len(groups), 1, title)
     t = tab["t_s"]
-    for ax, (name, cols, scale, unit, short) in zip(axes[:, 0], groups):
-        if unit is None:
-            unit = cols[0].split("_", 2)[2] if cols[0].count("_") >= 2 else "-"
+    for ax, (name, cols, scale, unit) in zip(axes[:, 0], groups):
         for c in cols:
             v = tab[c]
             ok = ~np.isnan(v)
-            ax.plot(t[ok], v[ok] * scale, lw=0.6, label=short(c))
+            label = channel_name(c)
+            ax.plot(t[ok], v[ok] * scale, lw=0.6, label=label, color=CHANNEL_COLOURS.get(label))
+        robust_ylim(ax)
         ax.set_ylabel(f"{name} [{unit}]")
-        ax.legend(fontsize=7, ncol=6, loc="upper right")
         ax.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("t [s]")
     finish(fig)
+    figure_legend(fig, ncol=14)
     w.figure(fig, stem, caption)
     return True
+
+
+def plot_signals(w, tab, stem, title, caption):
+    """Sensor signals in SI (sensors.csv: simulated or calibrated)."""
+    def unit(cols, default):
+        return default or (cols[0].split("_", 2)[2] if cols and cols[0].count("_") >= 2 else "-")
+    groups = []
+    for name, prefix, scale, default in (("gyro", "gyro_", DEG, "deg/s"), ("accelerometer", "acc_", 1.0, "m/s²"),
+                                         ("magnetometer", "mag_", 1.0, None), ("IR range", "ir_", 1.0, "m")):
+        cols = [c for c in tab.columns if c.startswith(prefix)]
+        groups.append((name, cols, scale, unit(cols, default)))
+    return plot_channel_groups(w, tab, groups, stem, title, caption)
 
 
 def plot_raw(w, raw):
@@ -754,24 +1062,9 @@ def plot_raw(w, raw):
         ("IR", [c for c in raw.columns if c.startswith("ir_")]),
         ("battery and RC", ["battery", "rc_throttle", "rc_roll", "rc_pitch", "rc_yaw"]),
     ]
-    groups = [(g, [c for c in cols if raw.has(c)]) for g, cols in groups]
-    groups = [g for g in groups if g[1]]
-    if not groups:
-        return False
-    fig, axes = new_figure(len(groups), 1, "raw downlink values (table 8-2) (as thesis C-1)")
-    t = raw["t_s"]
-    for ax, (name, cols) in zip(axes[:, 0], groups):
-        for c in cols:
-            v = raw[c]
-            ok = ~np.isnan(v)
-            ax.plot(t[ok], v[ok], lw=0.6, label=c)
-        ax.set_ylabel(f"{name} [counts]")
-        ax.legend(fontsize=7, ncol=6, loc="upper right")
-        ax.grid(True, alpha=0.3)
-    axes[-1, 0].set_xlabel("t [s]")
-    finish(fig)
-    w.figure(fig, "raw", "Raw downlink counts (thesis C-1)")
-    return True
+    groups = [(g, [c for c in cols if raw.has(c)], 1.0, "counts") for g, cols in groups]
+    return plot_channel_groups(w, raw, groups, "raw", "raw downlink values (table 8-2) (as thesis C-1)",
+                               "Raw downlink counts (thesis C-1)")
 
 
 # --------------------------------------------------------------------------------------------
@@ -797,6 +1090,15 @@ VERDICT_MEANING = {
     "invalid": "The estimate cannot be trusted (the reasons are below): do not read the figures as the "
                "filter's accuracy.",
 }
+
+
+# The unit a summary.json key's suffix names (docs/log-format.md: units carried in names).
+KEY_UNITS = (("_m_s2", "m/s²"), ("_rad_s", "rad/s"), ("_m_s", "m/s"), ("_rad", "rad"), ("_deg", "deg"), ("_m", "m"),
+             ("_s", "s"))
+
+
+def key_unit(key):
+    return next((unit for suffix, unit in KEY_UNITS if key.endswith(suffix)), "-")
 
 
 def md_cell(text):
@@ -874,37 +1176,36 @@ def summary_tables(summary, sim_summary, calib, decode_errors, ref_path, rel=lam
         md.append(f"## Estimate: {summary.get('filter', '?')} filter\n")
         md.append(f"{summary.get('rows', '?')} rows, {summary.get('scored_rows', '?')} scored against "
                   f"`{ref_path or 'no reference'}`, {summary.get('skipped_input_rows', 0)} input rows skipped.\n")
+        # Names and units as summary.json has them: the key, its value, the unit its suffix names.
         rm = summary.get("rmse", {})
         if rm:
-            md.append("| state | RMSE | unit |\n| --- | ---: | --- |")
-            for col, label, scale, unit in FULL_STATES:
+            md.append("| state | summary.json `rmse` key | RMSE | unit |\n| --- | --- | ---: | --- |")
+            for col, label, _, _ in FULL_STATES:
                 if col in rm:
-                    v = rm[col]
-                    md.append(f"| {label} | {fmt_num(v * scale if v is not None else None)} | {unit} |")
+                    md.append(f"| {label} | `{col}` | {fmt_num(rm[col])} | {key_unit(col)} |")
             md.append("")
         agg = summary.get("rmse_summary", {})
         if agg:
-            rows = []
-            if agg.get("position_m") is not None:
-                rows.append(("position (3-D)", agg.get("position_m"), 1.0, "m"))
             # The attitude RMSE is the error's whole angle (BROAD metric) in every command; the Euler
             # angles' RMS is shown as what it is (older summaries: attitude_rad).
-            rows.append(("attitude (the error's whole angle, BROAD metric)", agg.get("attitude_total_rad"), DEG, "deg"))
-            rows.append(("Euler angles (RMS of the 3)", agg.get("euler_rms_rad", agg.get("attitude_rad")), DEG, "deg"))
-            rows.append(("heading", agg.get("attitude_heading_rad"), DEG, "deg"))
-            rows.append(("inclination", agg.get("attitude_inclination_rad"), DEG, "deg"))
-            md.append("| aggregate | RMSE | unit |\n| --- | ---: | --- |")
-            for name, v, scale, unit in rows:
-                md.append(f"| {name} | {fmt_num(v * scale if isinstance(v, (int, float)) else None)} | {unit} |")
+            meaning = {"position_m": "position (3-D)", "attitude_total_rad": "attitude (the error's whole angle, BROAD metric)",
+                       "attitude_total_deg": "the same in degrees", "euler_rms_rad": "Euler angles (RMS of the 3)",
+                       "attitude_rad": "Euler angles (RMS of the 3)", "attitude_heading_rad": "heading",
+                       "attitude_inclination_rad": "inclination"}
+            md.append("| aggregate | summary.json `rmse_summary` key | RMSE | unit |\n| --- | --- | ---: | --- |")
+            for key, v in agg.items():
+                md.append(f"| {meaning.get(key, key.replace('_', ' '))} | `{key}` | "
+                          f"{fmt_num(v if isinstance(v, (int, float)) else None)} | {key_unit(key)} |")
             md.append("")
         nees = summary.get("nees", {})
         if nees:
-            md.append(f"Mean NEES {fmt_num(nees.get('mean'))} over {nees.get('dof')} states "
-                      f"(95 % bounds of a consistent filter [{fmt_num(nees.get('lower_95'))}, "
+            md.append(f"Mean NEES (`nees.mean`) {fmt_num(nees.get('mean'))} over {nees.get('dof')} states "
+                      f"(95 % bounds of a consistent filter, `lower_95` … `upper_95`: [{fmt_num(nees.get('lower_95'))}, "
                       f"{fmt_num(nees.get('upper_95'))}]).\n")
         meas = summary.get("measurements", {})
         if meas:
-            md.append("| measurement | accepted | rejected | invalid | mean NIS | dof | 95 % bounds |\n"
+            md.append("| summary.json `measurements` | `accepted` | `rejected` | `invalid` | `mean_nis` | `dof` | "
+                      "[`nis_lower_95`, `nis_upper_95`] |\n"
                       "| --- | ---: | ---: | ---: | ---: | ---: | --- |")
             for k, m in meas.items():
                 md.append(f"| {k} | {m.get('accepted')} | {m.get('rejected')} | {m.get('invalid')} | "
@@ -915,20 +1216,19 @@ def summary_tables(summary, sim_summary, calib, decode_errors, ref_path, rel=lam
         md.append(f"## Simulation: {sim_summary.get('scenario', '?')} ({sim_summary.get('source', '?')})\n")
         tr = sim_summary.get("tracking", {})
         cn = sim_summary.get("counts", {})
-        md.append("| quantity | value |\n| --- | ---: |")
-        md.append(f"| duration [s] | {fmt_num(sim_summary.get('duration_s'))} |")
-        md.append(f"| seed | {sim_summary.get('seed', '-')} |")
-        md.append(f"| model | {sim_summary.get('model', '-')} |")
-        md.append(f"| flown on | {sim_summary.get('fly_on', '-')} |")
+        md.append("| quantity (summary.json key) | value | unit |\n| --- | ---: | --- |")
         est_loop = sim_summary.get("estimation")
+        rows = [("duration_s", sim_summary.get("duration_s")), ("seed", sim_summary.get("seed", "-")),
+                ("model", sim_summary.get("model", "-")), ("fly_on", sim_summary.get("fly_on", "-"))]
         if isinstance(est_loop, dict):
-            md.append(f"| in-loop estimate: position error rms [m] | {fmt_num(est_loop.get('position_rmse_m'))} |")
-            md.append(f"| in-loop estimate: attitude RMSE (the error's whole angle) [deg] | {fmt_num(est_loop.get('attitude_rmse_deg'))} |")
-        md.append(f"| tracking error rms [m] | {fmt_num(tr.get('rms_m'))} |")
-        md.append(f"| tracking error max [m] | {fmt_num(tr.get('max_m'))} |")
-        md.append(f"| final error [m] | {fmt_num(tr.get('final_error_m'))} |")
+            rows += [("estimation.position_rmse_m", est_loop.get("position_rmse_m")),
+                     ("estimation.attitude_rmse_deg", est_loop.get("attitude_rmse_deg"))]
+        rows += [(f"tracking.{k}", tr.get(k)) for k in ("rms_m", "max_m", "final_error_m")]
+        for key, v in rows:
+            shown = fmt_num(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and key != "seed" else (v if v is not None else "-")
+            md.append(f"| `{key}` | {shown} | {key_unit(key)} |")
         for k, v in cn.items():
-            md.append(f"| {k.replace('_', ' ')} | {v} |")
+            md.append(f"| `counts.{k}` | {v} | - |")
         md.append("")
     if calib:
         md.append("## Calibration\n")
@@ -966,6 +1266,8 @@ def main():
     ap.add_argument("--room", default="4,4,4", help="room size x,y,z [m] (default 4,4,4, App. A-2)")
     ap.add_argument("--room-source", default="the App. A-2 default",
                     help="where the room came from, for report.md (quadnav report passes the log's metadata)")
+    ap.add_argument("--room-fallback", action="store_true",
+                    help="--room is only a default: take the room an estimate ran with (summary.json's setup.room_m) first")
     ap.add_argument("--dpi", type=int, default=FIG_DPI, help=f"pixels per inch of the {FIG_SIZE_IN[0]:g} x "
                     f"{FIG_SIZE_IN[1]:g} in figures (default {FIG_DPI})")
     ap.add_argument("--no-pdf", action="store_true", help="PNG only")
@@ -1001,6 +1303,11 @@ def main():
 
     estimate_p, summary_p = here("estimate.csv"), here("summary.json")
     summary = read_json(summary_p) if summary_p else None
+    ran_in = ((summary or {}).get("setup") or {}).get("room_m") if isinstance(summary, dict) else None
+    if a.room_fallback and isinstance(ran_in, list) and len(ran_in) == 3 and all(
+            isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in ran_in):
+        room = [float(v) for v in ran_in]
+        a.room_source = f"the room the estimate ran with, summary.json's setup.room_m; {a.room_source} otherwise"
     is_estimate = estimate_p is not None
     est_summary = summary if (is_estimate and summary and "filter" in summary) else None
     sim_summary = summary if (summary and "scenario" in summary) else None
@@ -1079,6 +1386,7 @@ def main():
             plot_measurements(w, est, sensors, est_summary, kind)
         if errs is not None:
             plot_against_reference(w, est, errs, est_summary)
+        plot_consistency(w, est, errs, kind, est_summary)
     elif truth is not None:
         fig_states_truth(w, truth)
     if obs_p:
@@ -1106,7 +1414,8 @@ def main():
               (f"; reference `{rel(ref_p)}` ({ref_how})" if ref_p else "") + ".\n")
     md.append(f"Room {room[0]:g} × {room[1]:g} × {room[2]:g} m ({a.room_source}).\n")
     md.append(f"Figures are {int(FIG_SIZE_IN[0] * FIG_DPI)} × {int(FIG_SIZE_IN[1] * FIG_DPI)} px PNG"
-              + ("" if a.no_pdf else " (with a PDF of each alongside)") + "; angles in degrees, everything else SI. "
+              + ("" if a.no_pdf else " (with a PDF of each alongside)") + "; the figures draw angles in degrees, everything else in SI; the tables "
+              "name each number by its summary.json key, in that key's unit (radians for angles). "
               "Frames: NED room frame, FRD body, Euler 3-2-1 (docs/conventions.md).\n")
     # The verdict: an estimate's, else the in-loop estimate's of a simulate --fly-on estimate run.
     in_loop = sim_summary.get("estimation") if sim_summary else None
@@ -1136,13 +1445,10 @@ def fig_states_truth(w, truth):
     for i, (col, label, scale, unit) in enumerate(states):
         ax = axes.flat[i]
         ax.plot(truth["t_s"], truth[col] * scale, color="tab:blue", lw=0.8)
+        robust_ylim(ax)
         ax.set_ylabel(f"{label} [{unit}]")
         ax.grid(True, alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    for j in range(len(states), rows * cols):
-        axes.flat[j].set_visible(False)
-    finish(fig)
+    finish_grid(fig, axes, len(states))
     w.figure(fig, "states", "True states of the simulated flight (truth.csv)")
 
 

@@ -33,13 +33,16 @@ namespace fs = std::filesystem;
 constexpr const char* kPython = "/usr/bin/python3";
 
 struct RoomChoice {
-  std::string text;    // x,y,z for report.py
-  std::string source;  // for report.md
+  std::string text;       // x,y,z for report.py
+  std::string source;     // for report.md
+  bool fallback{false};   // no metadata and no --room: report.py takes the estimate's own room
+                          // (summary.json's setup.room_m) when it has one, else this default
 };
 
 // The room of the figures: the log's metadata (a simulate or calibrate directory's meta.yaml, or
 // the metadata beside the sensors.csv an estimate ran on); --room must agree with it unless
-// --override-metadata; without metadata --room, else App. A-2's 4 x 4 x 4 m.
+// --override-metadata; without metadata --room, else the room the estimate ran with (report.py reads
+// summary.json), else App. A-2's 4 x 4 x 4 m.
 template <class Options>
 RoomChoice report_room(const Options& opt) {
   const fs::path dir(opt.dir);
@@ -83,8 +86,10 @@ RoomChoice report_room(const Options& opt) {
     return {text(r.x_room_m, r.y_room_m, r.z_room_m), "the log's metadata " + meta->file};
   }
   if (given) return {opt.room, "--room"};
-  return {"4,4,4", meta ? "the log's metadata " + meta->file + " has no room: the App. A-2 default"
-                        : "no log metadata found: the App. A-2 default"};
+  return {"4,4,4",
+          meta ? "the log's metadata " + meta->file + " has no room: the App. A-2 default"
+               : "no log metadata found: the App. A-2 default",
+          true};
 }
 
 }  // namespace
@@ -140,6 +145,7 @@ void add_report(CLI::App& app, const GlobalOptions& global, Command& run) {
       args.push_back(room.text);
       args.emplace_back("--room-source");
       args.push_back(room.source);
+      if (room.fallback) args.emplace_back("--room-fallback");
       if (opt->no_pdf) args.insert(args.end(), "--no-pdf");
       if (opt->dpi > 0) args.insert(args.end(), {"--dpi", fmt::format("{}", opt->dpi)});
       if (global.quiet) args.emplace_back("--quiet");

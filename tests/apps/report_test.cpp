@@ -10,14 +10,17 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <optional>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -153,8 +156,32 @@ TEST_F(ReportCli, EstimateReportHasEveryFigureAsPngOfTheStatedSizeAndPdf) {
   const CliResult r = run_quadnav("report " + (root_ / "sim" / "full").string() + " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find((out / "report.md").string()), std::string::npos) << r.output;
-  expect_figures(out, {"states", "errors", "measurements", "reference", "observability", "track3d", "topview", "commands"});
+  expect_figures(out, {"states", "errors", "measurements", "reference", "consistency", "observability", "track3d",
+                       "topview", "commands"});
   const std::string md = read_file(out / "report.md");
+  // The tables name each number by its summary.json key, in that key's unit (issue 17, item 6):
+  // the roll RMSE is rmse.phi_rad, in rad, the same number.
+  const std::string summary = read_file(root_ / "sim" / "full" / "summary.json");
+  const std::string rmse = summary.substr(std::min(summary.find("\"rmse\":"), summary.size()));
+  std::smatch phi;
+  ASSERT_TRUE(std::regex_search(rmse, phi, std::regex("\"phi_rad\":\\s*([-0-9.eE+]+)"))) << summary;
+  std::array<char, 96> row{};
+  std::snprintf(row.data(), row.size(), "| roll φ | `phi_rad` | %.4g | rad |", std::stod(phi[1]));
+  EXPECT_NE(md.find(row.data()), std::string::npos) << row.data() << "\n" << md;
+  // NEES and NIS over time against their bands (issue 17, item 7): the state's NEES and every
+  // measurement kind's NIS, with the filter's own degrees of freedom.
+  const std::string consistency = under_figure(md, "consistency");
+  for (const char* panel : {"NEES (15 dof) ", "NIS mag (3 dof) ", "NIS ir_x1 (1 dof) ", "NIS ir_z2 (1 dof) "}) {
+    EXPECT_NE(consistency.find(panel), std::string::npos) << panel << "\n" << consistency;
+  }
+  // The observability figure counts the rank-deficient points of observability.csv.
+  const io::CsvTable obs = io::read_csv((root_ / "sim" / "full" / "observability.csv").string());
+  int deficient = 0;
+  for (const auto& point : obs.rows) deficient += point[1] < 15 ? 1 : 0;
+  EXPECT_NE(under_figure(md, "observability")
+                .find("Rank below 15 at " + std::to_string(deficient) + " of " + std::to_string(obs.rows.size()) + " points."),
+            std::string::npos)
+      << md;
   // The section against the reference (errors.csv, estimate.csv's statuses): the consistency of
   // attitude and position, and every kind's samples by what became of them.
   EXPECT_NE(md.find("## Against the reference"), std::string::npos) << md;
@@ -223,7 +250,7 @@ TEST_F(ReportCli, SimulateRunFlownOnTheEstimateShowsTheInLoopVerdict) {
   EXPECT_NE(md.find("**Verdict: degraded** (robust profile)."), std::string::npos) << md;
   EXPECT_NE(md.find(" | position_invalid | sigma "), std::string::npos) << md;
   EXPECT_NE(md.find(" | position_valid | - |\n"), std::string::npos) << md;
-  EXPECT_NE(md.find("| flown on | estimate |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| `fly_on` | estimate | - |"), std::string::npos) << md;
   ASSERT_GE(invalid_intervals(d / "fly" / "estimate.csv", "position_valid"), 1);
   expect_shading_as_in(md, d / "fly" / "estimate.csv");
 }
@@ -409,6 +436,19 @@ TEST_F(ReportCli, ObservabilityCsvRanksEqualObserveFlyingTheSameScenario) {
       }
     }
     EXPECT_GE(matched, 25);
+    // The unobservable direction named by state (issue 17, item 7): a column per state of the full
+    // filter, set exactly where W lacks rank; with Z1 alone x and y are never observed.
+    const auto x = traj.column("unobservable_x_m");
+    const auto y = traj.column("unobservable_y_m");
+    ASSERT_TRUE(x && y && traj.column("unobservable_gyro_bias_z_rad_s"));
+    for (const auto& row : traj.rows) {
+      bool named = false;
+      for (std::size_t c = 4; c < row.size(); ++c) named = named || !std::isnan(row[c]);
+      EXPECT_EQ(named, row[1] < 15) << "t = " << row[0];
+      if (std::string(ir) == "Z1") {
+        EXPECT_FALSE(std::isnan(row[*x]) || std::isnan(row[*y])) << "t = " << row[0];
+      }
+    }
   }
 }
 
