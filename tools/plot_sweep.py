@@ -115,7 +115,7 @@ def main(argv):
 
     axes[0].set_yticks(y)
     axes[0].set_yticklabels([tick(r, n, k) for r, n, k in zip(rows, names, ranks)], fontsize=7)
-    axes[0].invert_yaxis()
+    axes[0].set_ylim(len(rows) - 0.5, -0.5)  # best at the top, no empty rows around the sets
     for ax in axes:
         ax.grid(True, axis="x", which="both", alpha=0.3)
     # One legend for the figure, above the panels: the medians' rank colours, then the runs' marks.
@@ -126,10 +126,12 @@ def main(argv):
         for handle, label in zip(*ax.get_legend_handles_labels()):
             entries.setdefault(label, handle)
     runs = rows[0]["runs"]
-    fig.suptitle(f"IR sensor sets ranked by median position RMSE ({runs} runs per set; label: set (rank of W))")
+    # Title, legend and panels stacked from the top at fixed distances in inches, whatever the height.
+    fig.suptitle(f"IR sensor sets ranked by median position RMSE ({runs} runs per set; label: set (rank of W))",
+                 y=1.0 - 0.08 / height, va="top")
     fig.legend(list(entries.values()), list(entries), loc="upper center", ncol=4, fontsize=8, frameon=False,
-               bbox_to_anchor=(0.5, 1.0 - 0.35 / height))
-    fig.tight_layout(rect=(0, 0, 1, 1.0 - 0.72 / height))
+               bbox_to_anchor=(0.5, 1.0 - 0.38 / height))
+    fig.tight_layout(rect=(0, 0, 1, 1.0 - 0.85 / height))
     # Under a temporary name, renamed when complete: a killed run leaves no whole-looking PNG.
     write_atomically(argv[2], lambda f: fig.savefig(f, dpi=110, format="png"))
     print(f"wrote {argv[2]}")

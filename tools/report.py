@@ -760,12 +760,16 @@ def plot_observability(w, obs, kind):
     ax.grid(True, alpha=0.3)
     ax = axes[1, 0]
     c = obs["condition"]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ax.plot(t, np.log10(c), color="tab:red", lw=0.8, label="log10 condition number")
     inf = np.isnan(c)
-    if inf.any():
-        ax.plot(t[inf], np.full(inf.sum(), np.nanmax(np.log10(c)) if (~inf).any() else 0.0), "x",
-                color="k", label="σ_min = 0 (infinite)")
+    if not inf.all():
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ax.plot(t, np.log10(c), color="tab:red", lw=0.8, label="log10 condition number")
+    if inf.all():
+        ax.text(0.5, 0.5, "σ_min = 0 at every point: the condition number is infinite", transform=ax.transAxes,
+                ha="center", va="center", fontsize=10, color="0.3")
+        ax.set_yticks([])
+    elif inf.any():
+        ax.plot(t[inf], np.full(inf.sum(), np.nanmax(np.log10(c))), "x", color="k", label="σ_min = 0 (infinite)")
     ax.set_ylabel("log10 condition number of W [-]")
     ax.set_xlabel("t [s]")
     ax.grid(True, alpha=0.3)

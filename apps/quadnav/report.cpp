@@ -143,8 +143,8 @@ void add_report(CLI::App& app, const GlobalOptions& global, Command& run) {
       const RoomChoice room = report_room(*opt);
       args.emplace_back("--room");
       args.push_back(room.text);
-      args.emplace_back("--room-source");
-      args.push_back(room.source);
+      // One argument "--room-source=...": a source that starts with "--" ("--room") is no option.
+      args.push_back("--room-source=" + room.source);
       if (room.fallback) args.emplace_back("--room-fallback");
       if (opt->no_pdf) args.insert(args.end(), "--no-pdf");
       if (opt->dpi > 0) args.insert(args.end(), {"--dpi", fmt::format("{}", opt->dpi)});

@@ -255,6 +255,23 @@ TEST_F(ReportCli, SimulateRunFlownOnTheEstimateShowsTheInLoopVerdict) {
   expect_shading_as_in(md, d / "fly" / "estimate.csv");
 }
 
+// A log without metadata is drawn in the room its estimate ran with (summary.json's setup.room_m,
+// e.g. the BROAD trials' 5 x 5 x 3 m), not in App. A-2's default (issue 17, item 7: "the real room").
+TEST_F(ReportCli, EstimateWithoutMetadataIsDrawnInTheRoomItRanWith) {
+  const fs::path d = fresh_dir("report_room");
+  fs::copy_file(root_ / "sim" / "full" / "estimate.csv", d / "estimate.csv");
+  write_file(d / "summary.json", "{\"filter\": \"full\", \"setup\": {\"room_m\": [5, 5, 3]}}\n");
+  CliResult r = run_quadnav("-q report " + d.string() + " --no-pdf --out " + (d / "rep").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::string md = read_file(d / "rep" / "report.md");
+  EXPECT_NE(md.find("Room 5 × 5 × 3 m (the room the estimate ran with, summary.json's setup.room_m; "), std::string::npos)
+      << md;
+  r = run_quadnav("-q report " + d.string() + " --no-pdf --room 6,6,3 --out " + (d / "rep2").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  md = read_file(d / "rep2" / "report.md");
+  EXPECT_NE(md.find("Room 6 × 6 × 3 m (--room)."), std::string::npos) << "--room still decides\n" << md;
+}
+
 // An estimate written before issue 14: no validity columns, no verdict. It still reports, and says so.
 TEST_F(ReportCli, OlderEstimateWithoutVerdictOrValidityColumnsStillReports) {
   const fs::path old = root_ / "sim" / "old";  // in the flight's directory: truth.csv etc. in DIR/..
