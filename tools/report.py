@@ -917,22 +917,27 @@ def plot_track(w, truth, est, commands, room):
     boxes = [(view[1], view[0]), (view[0], view[2])]
     fig, axes = plt.subplots(1, 2, figsize=FIG_SIZE_IN, dpi=FIG_DPI, squeeze=False,
                              gridspec_kw={"width_ratios": [bx[1] - bx[0] for bx, _ in boxes]})
-    fig.suptitle(f"the track from above (x north up, y east right) and from the west, zoomed; inset: the whole "
-                 f"{room[0]:g} × {room[1]:g} × {room[2]:g} m room", y=0.985)
+    fig.suptitle(f"the track from above (x north up, y east right) and from the west, zoomed to it in the "
+                 f"{room[0]:g} × {room[1]:g} × {room[2]:g} m room; inset: the view in the room", y=0.985)
     for ax, (coords, (wx, wy), (lx, ly), name), (bx, by) in zip(axes[0], views, boxes):
         walls = ([0, 0, wx, wx, 0], [0, wy, wy, 0, 0])
-        inset = ax.inset_axes(emptiest_corner(tracks, coords, bx, by, 0.2, 0.2 * wy / wx * (bx[1] - bx[0]) / (by[1] - by[0])))
-        for a in (ax, inset):
-            a.plot(*walls, color="0.45", lw=1.5, label="room walls")
-            for label, x, y, h, colour, lw, ls in tracks:
-                a.plot(*coords(x, y, h), color=colour, lw=max(lw, 0.8) if a is ax else 0.6, ls=ls, label=label)
+        ax.plot(*walls, color="0.45", lw=1.5, label="room walls")
+        for label, x, y, h, colour, lw, ls in tracks:
+            ax.plot(*coords(x, y, h), color=colour, lw=max(lw, 0.8), ls=ls, label=label)
         end_markers(ax, tracks, coords)
-        inset.add_patch(matplotlib.patches.Rectangle((bx[0], by[0]), bx[1] - bx[0], by[1] - by[0], fill=False,
-                                                     ec="k", lw=0.8, ls=":"))
-        inset.set_xlim(-0.01 * wx, 1.01 * wx)
-        inset.set_ylim(-0.01 * wy, 1.01 * wy)
-        inset.set_aspect("equal")
-        inset.set_axis_off()
+        seen = (min(bx[1], wx) - max(bx[0], 0.0)) * (min(by[1], wy) - max(by[0], 0.0)) / (wx * wy)
+        if seen < 0.5:  # the view shows less than half the room: the inset shows where it lies
+            inset = ax.inset_axes(emptiest_corner(tracks, coords, bx, by, 0.2,
+                                                  0.2 * wy / wx * (bx[1] - bx[0]) / (by[1] - by[0])))
+            inset.plot(*walls, color="0.45", lw=1.5)
+            for _, x, y, h, colour, _, ls in tracks:
+                inset.plot(*coords(x, y, h), color=colour, lw=0.6, ls=ls)
+            inset.add_patch(matplotlib.patches.Rectangle((bx[0], by[0]), bx[1] - bx[0], by[1] - by[0], fill=False,
+                                                         ec="k", lw=0.8, ls=":"))
+            inset.set_xlim(-0.01 * wx, 1.01 * wx)
+            inset.set_ylim(-0.01 * wy, 1.01 * wy)
+            inset.set_aspect("equal")
+            inset.set_axis_off()
         ax.set_xlim(*bx)
         ax.set_ylim(*by)
         ax.set_aspect("equal")
