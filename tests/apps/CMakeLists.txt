@@ -7,9 +7,12 @@ add_dependencies(apps_test quadnav)
 
 # The plotting helpers of tools/report.py and plot_sweep.py on synthetic data (report_figures_test.py,
 # docs/report.md, "Tests"): robust limits, one legend a figure, the chi-square bands, the track views.
-add_test(NAME ReportFigures.PlottingHelpers
-         COMMAND /usr/bin/python3 -B ${CMAKE_CURRENT_SOURCE_DIR}/report_figures_test.py)
-set_tests_properties(ReportFigures.PlottingHelpers PROPERTIES LABELS apps TIMEOUT 60)
+# Python alone: in the Release tree only (the sanitizer tree would run the same script again).
+if(NOT QUADNAV_SANITIZE)
+  add_test(NAME ReportFigures.PlottingHelpers
+           COMMAND /usr/bin/python3 -B ${CMAKE_CURRENT_SOURCE_DIR}/report_figures_test.py)
+  set_tests_properties(ReportFigures.PlottingHelpers PROPERTIES LABELS apps TIMEOUT 60)
+endif()
 
 # The page of `quadnav view` in headless Chromium (view_browser_test.py, docs/view.md): in the
 # Release tree only; the sanitizer tree runs the page's generator in apps_test (ViewCli), not a browser.
