@@ -9,6 +9,7 @@
 
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/input_file.hpp"
+#include "quadnav/io/table.hpp"
 
 namespace quadnav::io {
 namespace {
@@ -29,6 +30,18 @@ std::vector<std::string_view> split(std::string_view line) {
     }
   }
   return out;
+}
+
+// The header's checks, one column at a time (read_csv and table_from_values).
+void add_column(CsvTable& t, std::set<std::string>& seen, std::string_view name, std::size_t line_no) {
+  if (name.empty()) throw InputError(t.file, line_no, "", "empty column name in the header");
+  std::string col(name);
+  if (!seen.insert(col).second) throw InputError(t.file, line_no, col, "duplicate column in the header");
+  t.columns.push_back(col);
+}
+
+std::string non_finite_reason(const std::string& column, std::string_view text) {
+  return "column '" + column + "': non-finite value '" + std::string(text) + "'";
 }
 
 }  // namespace
@@ -59,12 +72,7 @@ CsvTable parse_csv(const std::string& text, const std::string& name) {
     }
     const auto fields = split(line);
     if (!have_header) {
-      for (const auto& f : fields) {
-        if (f.empty()) throw InputError(name, line_no, "", "empty column name in the header");
-        std::string col(f);
-        if (!seen.insert(col).second) throw InputError(name, line_no, col, "duplicate column in the header");
-        t.columns.push_back(col);
-      }
+      for (const auto& f : fields) add_column(t, seen, f, line_no);
       have_header = true;
       continue;
     }
@@ -85,7 +93,7 @@ CsvTable parse_csv(const std::string& text, const std::string& name) {
       if (res.ec != std::errc() || res.ptr != f.data() + f.size()) {
         bad = "column '" + t.columns[i] + "': not a number: '" + std::string(f) + "'";
       } else if (!std::isfinite(v)) {
-        bad = "column '" + t.columns[i] + "': non-finite value '" + std::string(f) + "'";
+        bad = non_finite_reason(t.columns[i], f);
       } else {
         row[i] = v;
       }
@@ -99,6 +107,32 @@ CsvTable parse_csv(const std::string& text, const std::string& name) {
     if (end == text.size()) break;
   }
   if (!have_header) throw InputError(name, 0, "", "the file is empty: no header line");
+  return t;
+}
+
+CsvTable table_from_values(const std::string& name, const std::vector<std::string>& columns, const double* values,
+                           std::size_t rows, std::ptrdiff_t row_stride, std::ptrdiff_t column_stride) {
+  CsvTable t;
+  t.file = name;
+  std::set<std::string> seen;
+  for (const auto& c : columns) add_column(t, seen, c, 1);
+  t.rows.reserve(rows);
+  t.row_lines.reserve(rows);
+  for (std::size_t i = 0; i < rows; ++i) {
+    const double* r = values + static_cast<std::ptrdiff_t>(i) * row_stride;
+    std::vector<double> row(columns.size());
+    std::string bad;
+    for (std::size_t j = 0; j < columns.size() && bad.empty(); ++j) {
+      row[j] = r[static_cast<std::ptrdiff_t>(j) * column_stride];
+      if (std::isinf(row[j])) bad = non_finite_reason(columns[j], row[j] > 0 ? "inf" : "-inf");
+    }
+    if (!bad.empty()) {
+      t.skipped.push_back({i + 2, bad});
+      continue;
+    }
+    t.rows.push_back(std::move(row));
+    t.row_lines.push_back(i + 2);
+  }
   return t;
 }
 

@@ -7,6 +7,7 @@
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/time.hpp"
 #include "quadnav/records/table_groups.hpp"
+#include "quadnav/records/tables.hpp"
 
 namespace quadnav::records {
 namespace {
@@ -29,8 +30,10 @@ const ReferenceRow* ReferenceLog::at(std::uint64_t time_us, std::uint64_t tolera
   return best;
 }
 
-ReferenceLog read_reference_log(const std::string& path) {
-  const io::CsvTable t = io::read_csv(path);
+ReferenceLog read_reference_log(const std::string& path) { return parse_reference_log(io::read_csv(path)); }
+
+ReferenceLog parse_reference_log(const io::CsvTable& t) {
+  const std::string& path = t.file;
   ReferenceLog log;
   log.file = path;
   log.skipped = t.skipped;
@@ -116,28 +119,32 @@ ReferenceCsvWriter::ReferenceCsvWriter(const std::string& path, const ReferenceC
   cells_.reserve(csv_.columns().size());
 }
 
-void ReferenceCsvWriter::write(const ReferenceRow& r) {
-  cells_.clear();
-  cells_.push_back(math::to_seconds(r.time_us));
-  const auto add = [this](bool column, const auto& v, int n) {
+void append_cells(const ReferenceRow& r, const ReferenceColumns& columns, std::vector<double>& out) {
+  out.push_back(math::to_seconds(r.time_us));
+  const auto add = [&out](bool column, const auto& v, int n) {
     if (!column) return;
-    for (int i = 0; i < n; ++i) cells_.push_back(v ? (*v)(i) : kEmpty);
+    for (int i = 0; i < n; ++i) out.push_back(v ? (*v)(i) : kEmpty);
   };
-  add(columns_.position, r.position_ned_m, 3);
-  add(columns_.velocity_body, r.velocity_body_m_s, 3);
-  add(columns_.euler, r.euler_rad, 3);
-  add(columns_.rate_body, r.rate_body_rad_s, 3);
-  if (columns_.quaternion) {
+  add(columns.position, r.position_ned_m, 3);
+  add(columns.velocity_body, r.velocity_body_m_s, 3);
+  add(columns.euler, r.euler_rad, 3);
+  add(columns.rate_body, r.rate_body_rad_s, 3);
+  if (columns.quaternion) {
     const auto& q = r.q_ned_body;
     for (const double v : {q ? q->w() : kEmpty, q ? q->x() : kEmpty, q ? q->y() : kEmpty, q ? q->z() : kEmpty}) {
-      cells_.push_back(v);
+      out.push_back(v);
     }
   }
-  add(columns_.velocity_ned, r.velocity_ned_m_s, 3);
-  add(columns_.gyro_bias, r.gyro_bias_rad_s, 3);
-  add(columns_.acc_bias, r.acc_bias_m_s2, 3);
-  add(columns_.rotor_speed, r.rotor_speed_rad_s, 4);
-  if (columns_.moving) cells_.push_back(r.moving ? (*r.moving ? 1.0 : 0.0) : kEmpty);
+  add(columns.velocity_ned, r.velocity_ned_m_s, 3);
+  add(columns.gyro_bias, r.gyro_bias_rad_s, 3);
+  add(columns.acc_bias, r.acc_bias_m_s2, 3);
+  add(columns.rotor_speed, r.rotor_speed_rad_s, 4);
+  if (columns.moving) out.push_back(r.moving ? (*r.moving ? 1.0 : 0.0) : kEmpty);
+}
+
+void ReferenceCsvWriter::write(const ReferenceRow& r) {
+  cells_.clear();
+  append_cells(r, columns_, cells_);
   csv_.row(cells_.data(), cells_.size());
 }
 

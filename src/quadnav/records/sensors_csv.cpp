@@ -7,6 +7,7 @@
 #include "quadnav/io/error.hpp"
 #include "quadnav/math/time.hpp"
 #include "quadnav/records/table_groups.hpp"
+#include "quadnav/records/tables.hpp"
 
 namespace quadnav::records {
 namespace {
@@ -128,18 +129,22 @@ SensorCsvWriter::SensorCsvWriter(const std::string& path, const SensorColumns& c
   cells_.reserve(csv_.columns().size());
 }
 
+void append_cells(const SensorSample& s, const SensorColumns& columns, std::vector<double>& out) {
+  out.push_back(math::to_seconds(s.time_us));
+  const auto add3 = [&out](const std::optional<Eigen::Vector3d>& v) {
+    for (int i = 0; i < 3; ++i) out.push_back(v ? (*v)(i) : kEmpty);
+  };
+  if (columns.gyro) add3(s.gyro_rad_s);
+  if (columns.acc) add3(s.acc_m_s2);
+  if (!columns.mag_unit.empty()) add3(s.mag);
+  for (std::size_t i = 0; i < kIrCount; ++i) {
+    if (columns.ir[i]) out.push_back(s.ir_m[i] ? *s.ir_m[i] : kEmpty);
+  }
+}
+
 void SensorCsvWriter::write(const SensorSample& s) {
   cells_.clear();
-  cells_.push_back(math::to_seconds(s.time_us));
-  const auto add3 = [this](const std::optional<Eigen::Vector3d>& v) {
-    for (int i = 0; i < 3; ++i) cells_.push_back(v ? (*v)(i) : kEmpty);
-  };
-  if (columns_.gyro) add3(s.gyro_rad_s);
-  if (columns_.acc) add3(s.acc_m_s2);
-  if (!columns_.mag_unit.empty()) add3(s.mag);
-  for (std::size_t i = 0; i < kIrCount; ++i) {
-    if (columns_.ir[i]) cells_.push_back(s.ir_m[i] ? *s.ir_m[i] : kEmpty);
-  }
+  append_cells(s, columns_, cells_);
   // Every producer (the simulator, calibrate) keeps its values finite: an infinite cell is a bug.
   QUADNAV_DEMAND(std::none_of(cells_.begin(), cells_.end(), [](double v) { return std::isinf(v); }),
                  "sensors.csv: an infinite value at t = " + io::format_double(cells_.front()) + " s");
