@@ -14,6 +14,7 @@
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/math/time.hpp"
+#include "quadnav/replay/start.hpp"
 
 namespace quadnav::replay {
 namespace {
@@ -179,11 +180,8 @@ StartedFullFilter start_full_filter(const records::SensorLog& log, const Estimat
   return {started_full_filter(log, config, init), init.next_row};
 }
 
-EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference,
-                         const StepObserver& observe) {
-  EstimateRun run;
+std::unique_ptr<StartedRun> start_run(const records::SensorLog& log, const EstimateConfig& config) {
   const InitSamples init = collect_init(log, config.init_window_s);
-  const bool full = config.filter == FilterKind::kFull;
   if (init.max_rate > config.init_max_rate_rad_s) {
     throw io::InputError(log.file, 0, "gyro",
                          "the init window (first " + std::to_string(config.init_window_s) +
@@ -193,39 +191,52 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   if (config.init_gyro_bias_from_window && init.n_gyro == 0) {
     throw io::InputError(log.file, 0, "gyro_x_rad_s", "init_gyro_bias_from_window: no gyro sample in the init window");
   }
-  EstimateSummary& s = run.summary;
-
-  // The filter, initialised from the init window, behind its runner.
-  std::optional<estimation::AhrsFilter> ahrs;
-  std::optional<estimation::FullFilter> nav;
-  std::unique_ptr<estimation::FilterRunner> runner;
-  if (full) {
-    nav.emplace(started_full_filter(log, config, init));
-    s.mag_reference_ned = nav->mag_reference_ned();
-    runner = std::make_unique<estimation::FullRunner>(*nav, config.faults, config.ir);
+  auto s = std::make_unique<StartedRun>();
+  if (config.filter == FilterKind::kFull) {
+    s->nav.emplace(started_full_filter(log, config, init));
+    s->mag_reference_ned = s->nav->mag_reference_ned();
+    s->runner = std::make_unique<estimation::FullRunner>(*s->nav, config.faults, config.ir);
   } else {
     estimation::AhrsSetup ahrs_setup = config.ahrs_setup;
     if (config.estimate_mag_reference) {
       ahrs_setup.mag_reference_ned = reference_from_still(init);
       ahrs_setup.mag_reference_norm = init.mag_norm;
     }
-    ahrs.emplace(ahrs_setup, config.ahrs_tuning);
+    s->ahrs.emplace(ahrs_setup, config.ahrs_tuning);
     std::optional<Eigen::Vector3d> bias;
     if (config.init_gyro_bias_from_window) bias = init.gyro;
-    ahrs->initialise_from_samples(init.time_us, init.acc, init.mag, init.n_acc, bias);
-    s.mag_reference_ned = ahrs_setup.reference_ned();
-    if (ahrs_setup.mag_reference_norm) s.mag_reference_norm = *ahrs_setup.mag_reference_norm;
-    runner = std::make_unique<estimation::AhrsRunner>(*ahrs, config.gyro_hold, estimation::ValidityConfig{},
-                                                      config.faults.mag_fusion_timeout_s);
+    s->ahrs->initialise_from_samples(init.time_us, init.acc, init.mag, init.n_acc, bias);
+    s->mag_reference_ned = ahrs_setup.reference_ned();
+    s->mag_reference_norm = ahrs_setup.mag_reference_norm;
+    s->runner = std::make_unique<estimation::AhrsRunner>(*s->ahrs, config.gyro_hold, estimation::ValidityConfig{},
+                                                         config.faults.mag_fusion_timeout_s);
   }
+  for (std::size_t k = 0; k < init.next_row; ++k) s->runner->hold(log.rows[k]);
+  s->next_row = init.next_row;
+  s->init_time_us = init.time_us;
+  s->init_max_rate_rad_s = init.max_rate;
+  s->init_gyro_mean_rad_s = init.gyro;
+  return s;
+}
+
+EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference,
+                         const StepObserver& observe) {
+  EstimateRun run;
+  const bool full = config.filter == FilterKind::kFull;
+  EstimateSummary& s = run.summary;
+
+  // The filter, initialised from the init window, behind its runner.
+  const std::unique_ptr<StartedRun> started = start_run(log, config);
+  const estimation::FilterRunner* const runner = started->runner.get();
+  s.mag_reference_ned = started->mag_reference_ned;
+  if (started->mag_reference_norm) s.mag_reference_norm = *started->mag_reference_norm;
   run.schema = runner->schema();
   run.error_schema.states = run.schema.states;
   const auto n_states = static_cast<Eigen::Index>(run.schema.states.size());
-  for (std::size_t k = 0; k < init.next_row; ++k) runner->hold(log.rows[k]);
   if (observe) observe(nullptr, *runner);
-  const std::uint64_t score_from_us = init.time_us + math::duration_us(config.score_after_s);
-  s.init_max_rate_rad_s = init.max_rate;
-  s.init_gyro_mean_rad_s = init.gyro;
+  const std::uint64_t score_from_us = started->init_time_us + math::duration_us(config.score_after_s);
+  s.init_max_rate_rad_s = started->init_max_rate_rad_s;
+  s.init_gyro_mean_rad_s = started->init_gyro_mean_rad_s;
 
   Scorer score(run.schema.states.size());
   records::EstimateRow row(run.schema);
@@ -238,9 +249,9 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   estimation::VerdictBuilder verdict(config.verdict, run.schema.validity, kind_names, kind_dof);
   std::vector<bool> valid(run.schema.validity.size());
   std::vector<double> nis(kind_names.size());
-  for (std::size_t k = init.next_row; k < log.rows.size(); ++k) {
+  for (std::size_t k = started->next_row; k < log.rows.size(); ++k) {
     const records::SensorSample& r = log.rows[k];
-    if (!runner->step(r, row)) continue;
+    if (!started->runner->step(r, row)) continue;
     if (observe) observe(&r, *runner);
     run.rows.push_back(row.cells());
     // The row's validity flags and NIS for the verdict; its NEES is added below when scored.
@@ -378,7 +389,7 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
     s.measurements.push_back(ks);
   }
   s.faults = runner->faults();
-  if (ahrs) s.ahrs_counters = ahrs->counters();
+  if (started->ahrs) s.ahrs_counters = started->ahrs->counters();
   s.profile = estimation::profile_name(config.profile);
   verdict.add_events(runner->events());
   estimation::add_fault_degradations(s.faults, s.skipped_rows, verdict);
