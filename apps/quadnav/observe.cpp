@@ -35,18 +35,7 @@
 namespace quadnav::app {
 namespace {
 
-struct Linearisation {
-  estimation::NavModel::StateVector x;
-  estimation::NavModel::InputVector u;
-};
-
-Linearisation nav_point(const sim::FlightPoint& p) {
-  Linearisation l;
-  const Eigen::Vector3d euler = vehicle::euler_rad(p.truth);
-  l.x << p.truth.position_ned_m, p.truth.velocity_body_m_s, p.acc_bias_m_s2, euler, p.gyro_bias_rad_s;
-  l.u << p.truth.rate_body_rad_s + p.gyro_bias_rad_s, p.specific_force_body_m_s2 + p.acc_bias_m_s2;  // (5-2), (5-5)
-  return l;
-}
+using Linearisation = sim::NavLinearisation;
 
 struct Along {
   int min_rank{1000}, max_rank{0};
@@ -60,7 +49,7 @@ Along along_flight(const std::vector<sim::FlightPoint>& pts, const estimation::F
   Along a;
   std::vector<double> conds;
   for (const auto& p : pts) {
-    const Linearisation l = nav_point(p);
+    const Linearisation l = sim::nav_linearisation(p);
     const auto r = estimation::full_observability(setup, l.x, l.u, mask);
     a.min_rank = std::min(a.min_rank, r.rank);
     a.max_rank = std::max(a.max_rank, r.rank);
@@ -293,7 +282,7 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
         std::vector<double> ts;
         std::vector<estimation::ObservabilityReport> reports;
         for (const auto& p : pts) {
-          const Linearisation l = nav_point(p);
+          const Linearisation l = sim::nav_linearisation(p);
           ts.push_back(p.t_s);
           reports.push_back(estimation::full_observability(setup, l.x, l.u, mask));
         }

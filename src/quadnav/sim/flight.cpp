@@ -13,6 +13,7 @@
 #include "quadnav/records/reference.hpp"
 #include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/sim/estimator_source.hpp"
+#include "quadnav/sim/flight_log.hpp"
 #include "quadnav/sim/simulator.hpp"
 
 namespace quadnav::sim {
@@ -43,6 +44,18 @@ const std::vector<std::string>& commands_csv_columns() {
   return cols;
 }
 
+void append_command_cells(const CommandRecord& r, std::vector<double>& out) {
+  const auto& o = r.output;
+  out.insert(out.end(), {math::to_seconds(r.time_us),
+                         o.U(0), o.U(1), o.U(2), o.U(3),
+                         o.rotor_speed_cmd_rad_s(0), o.rotor_speed_cmd_rad_s(1), o.rotor_speed_cmd_rad_s(2), o.rotor_speed_cmd_rad_s(3),
+                         r.rotor_speed_rad_s(0), r.rotor_speed_rad_s(1), r.rotor_speed_rad_s(2), r.rotor_speed_rad_s(3),
+                         r.motor_voltage_V(0), r.motor_voltage_V(1), r.motor_voltage_V(2), r.motor_voltage_V(3),
+                         o.saturated[0] ? 1.0 : 0.0, o.saturated[1] ? 1.0 : 0.0, o.saturated[2] ? 1.0 : 0.0, o.saturated[3] ? 1.0 : 0.0,
+                         r.reference.position_ned_m(0), r.reference.position_ned_m(1), r.reference.position_ned_m(2),
+                         r.reference.psi_rad, o.phi_d, o.theta_d});
+}
+
 namespace {
 
 // The files of a flight (empty out_dir: none), open from the start of the flight to its end.
@@ -69,15 +82,8 @@ FlightFiles open_outputs(const std::string& out_dir, const records::LogMetadata&
 }
 
 void write_command_row(FlightFiles& f, const CommandRecord& r) {
-  const auto& o = r.output;
-  f.command_row = {math::to_seconds(r.time_us),
-                   o.U(0), o.U(1), o.U(2), o.U(3),
-                   o.rotor_speed_cmd_rad_s(0), o.rotor_speed_cmd_rad_s(1), o.rotor_speed_cmd_rad_s(2), o.rotor_speed_cmd_rad_s(3),
-                   r.rotor_speed_rad_s(0), r.rotor_speed_rad_s(1), r.rotor_speed_rad_s(2), r.rotor_speed_rad_s(3),
-                   r.motor_voltage_V(0), r.motor_voltage_V(1), r.motor_voltage_V(2), r.motor_voltage_V(3),
-                   o.saturated[0] ? 1.0 : 0.0, o.saturated[1] ? 1.0 : 0.0, o.saturated[2] ? 1.0 : 0.0, o.saturated[3] ? 1.0 : 0.0,
-                   r.reference.position_ned_m(0), r.reference.position_ned_m(1), r.reference.position_ned_m(2),
-                   r.reference.psi_rad, o.phi_d, o.theta_d};
+  f.command_row.clear();
+  append_command_cells(r, f.command_row);
   f.commands->row(f.command_row.data(), f.command_row.size());
 }
 

@@ -8,7 +8,7 @@
 
 namespace quadnav::sim {
 
-FlightLog fly_in_memory(const Scenario& scenario) {
+FlightLog fly_in_memory(const Scenario& scenario, const std::function<void(const CommandRecord&)>& on_command) {
   Simulator sim(scenario);
   FlightLog log;
   log.sensors.file = "<simulated: " + scenario.name + ">";
@@ -31,6 +31,7 @@ FlightLog fly_in_memory(const Scenario& scenario) {
     if (!log.truth.rows.empty() && log.truth.rows.back().time_us >= time_us) return;
     log.truth.rows.push_back(truth_row(time_us, x, sample));
   };
+  obs.command = on_command;
   obs.sensors = [&](const sensors::SimulatedSample& s) {
     log.sensors.rows.push_back(s.measured);
     log.sensors.rows.back().line = log.sensors.rows.size() + 1;  // the line it would have in sensors.csv

@@ -4,6 +4,9 @@
 // sensor-set sweep run thousands of times. The values are the simulator's doubles; a log written
 // by `quadnav simulate` and read back differs from these only by the CSV's 17 significant digits.
 
+#include <functional>
+#include <vector>
+
 #include "quadnav/records/reference.hpp"
 #include "quadnav/records/sensors_csv.hpp"
 #include "quadnav/sim/flight.hpp"
@@ -18,7 +21,11 @@ struct FlightLog {
   FlightSummary summary;       // tracking figures as `fly` computes them (no files, no wall time)
 };
 
-/// Flies the scenario (validated first, std::invalid_argument) and returns its logs.
-FlightLog fly_in_memory(const Scenario& scenario);
+/// Flies the scenario (validated first, std::invalid_argument) and returns its logs; `on_command`,
+/// if given, sees every controller tick (a commands.csv row: append_command_cells).
+FlightLog fly_in_memory(const Scenario& scenario, const std::function<void(const CommandRecord&)>& on_command = nullptr);
+
+/// Appends the commands.csv row of a controller tick (commands_csv_columns() order).
+void append_command_cells(const CommandRecord& record, std::vector<double>& out);
 
 }  // namespace quadnav::sim

@@ -34,4 +34,11 @@ std::vector<FlightPoint> sample_flight(const Scenario& scenario, double period_s
   return points;
 }
 
+NavLinearisation nav_linearisation(const FlightPoint& p) {
+  NavLinearisation l;
+  l.x << p.truth.position_ned_m, p.truth.velocity_body_m_s, p.acc_bias_m_s2, vehicle::euler_rad(p.truth), p.gyro_bias_rad_s;
+  l.u << p.truth.rate_body_rad_s + p.gyro_bias_rad_s, p.specific_force_body_m_s2 + p.acc_bias_m_s2;  // (5-2), (5-5)
+  return l;
+}
+
 }  // namespace quadnav::sim

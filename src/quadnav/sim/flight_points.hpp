@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 
+#include "quadnav/estimation/nav_model.hpp"
 #include "quadnav/sim/scenario.hpp"
 #include "quadnav/vehicle/dynamics.hpp"
 
@@ -21,5 +22,13 @@ struct FlightPoint {
 
 /// Flies the scenario and returns one point every period_s (from t = period_s on).
 std::vector<FlightPoint> sample_flight(const Scenario& scenario, double period_s);
+
+/// The navigation model's true state and IMU input at a point, where the full filter's
+/// observability along a flight is evaluated (`quadnav observe`, the sweep, the Python module).
+struct NavLinearisation {
+  estimation::NavModel::StateVector x;
+  estimation::NavModel::InputVector u;
+};
+NavLinearisation nav_linearisation(const FlightPoint& p);
 
 }  // namespace quadnav::sim

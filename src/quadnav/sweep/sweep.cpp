@@ -184,12 +184,9 @@ std::vector<SetObservability> sweep_observability(const SweepConfig& config) {
   std::vector<estimation::NavModel::StateVector> xs;
   std::vector<estimation::NavModel::InputVector> us;
   for (const auto& p : pts) {
-    estimation::NavModel::StateVector x;
-    estimation::NavModel::InputVector u;
-    x << p.truth.position_ned_m, p.truth.velocity_body_m_s, p.acc_bias_m_s2, vehicle::euler_rad(p.truth), p.gyro_bias_rad_s;
-    u << p.truth.rate_body_rad_s + p.gyro_bias_rad_s, p.specific_force_body_m_s2 + p.acc_bias_m_s2;  // (5-2), (5-5)
-    xs.push_back(x);
-    us.push_back(u);
+    const sim::NavLinearisation l = sim::nav_linearisation(p);
+    xs.push_back(l.x);
+    us.push_back(l.u);
   }
   std::vector<SetObservability> out;
   for (const auto mask : config.sets) {
