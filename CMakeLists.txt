@@ -48,6 +48,7 @@ set(QUADNAV_SANITIZE_OPTIMIZATION "-O1" CACHE STRING "Optimisation flag of the Q
 # without UBSan's pointer checks (cmake/QuadnavModule.cmake; docs/reliability.md, "Sanitizers").
 set(QUADNAV_SANITIZE_NUMERIC_MODULES math vehicle control estimation CACHE STRING
     "Modules built without -fsanitize=null,alignment,pointer-overflow when QUADNAV_SANITIZE=ON")
+option(QUADNAV_PYTHON "Build the Python module (python/; when pybind11-dev is installed)" ON)
 option(QUADNAV_PCH "Precompiled headers (standard library, Eigen, GoogleTest) for modules and tests" ON)
 
 include(cmake/QuadnavModule.cmake)
@@ -92,6 +93,11 @@ if(QUADNAV_BUILD_TESTS)
   include(GoogleTest)
   quadnav_add_pch(quadnav_pch_test HEADERS ${QUADNAV_PCH_TEST_HEADERS} DEPS Eigen3::Eigen GTest::gtest)
   add_subdirectory(tests)
+endif()
+# `import quadnav` (docs/python.md), when pybind11 is installed; not in the sanitizer tree (a Python
+# extension would need the sanitizer runtime preloaded into the interpreter).
+if(QUADNAV_PYTHON AND NOT QUADNAV_SANITIZE)
+  add_subdirectory(python)
 endif()
 
 if(QUADNAV_FUZZ)

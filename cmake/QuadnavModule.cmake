@@ -63,6 +63,24 @@ set(QUADNAV_PCH_MODULE_HEADERS ${QUADNAV_PCH_STD_HEADERS} <Eigen/Core> <Eigen/Ge
 set(QUADNAV_PCH_APP_HEADERS ${QUADNAV_PCH_MODULE_HEADERS} <filesystem> <fstream> <CLI/CLI.hpp> <fmt/core.h>)
 set(QUADNAV_PCH_TEST_HEADERS ${QUADNAV_PCH_MODULE_HEADERS} <filesystem> <fstream> <random> <gtest/gtest.h>)
 
+# The modules' archives (and the PCH they share) are compiled as position-independent code for
+# the Python module (python/), a shared object that links them. -fno-semantic-interposition keeps
+# the optimisation of the compiler's default (-fPIE): calls within a module stay direct and
+# inlinable, as in a program; only the archives' few accesses to global data go through the GOT.
+# A program that reuses their PCH (the benchmarks) is compiled so too: gcc refuses a PCH made with
+# other -fpic settings.
+function(quadnav_module_pic target)
+  if(QUADNAV_PYTHON AND NOT QUADNAV_SANITIZE)
+    get_target_property(type ${target} TYPE)
+    if(type STREQUAL "EXECUTABLE")
+      target_compile_options(${target} PRIVATE -fPIC -fno-semantic-interposition)  # (the property: -fPIE)
+    else()
+      set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+      target_compile_options(${target} PRIVATE -fno-semantic-interposition)
+    endif()
+  endif()
+endfunction()
+
 # quadnav_add_pch(NAME HEADERS ... DEPS ...): a target that only compiles a PCH, with the flags of
 # every quadnav target, for others to reuse (quadnav_use_pch).
 function(quadnav_add_pch name)
@@ -78,6 +96,9 @@ function(quadnav_add_pch name)
   target_link_libraries(${name} PRIVATE ${ARG_DEPS})
   quadnav_target_flags(${name})
   target_precompile_headers(${name} PRIVATE ${ARG_HEADERS})
+  if(name MATCHES "^quadnav_pch_module")
+    quadnav_module_pic(${name})  # as the modules that reuse it
+  endif()
   if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     # Lets ccache cache the PCH and what uses it (no time stamp inside).
     target_compile_options(${name} PRIVATE -Xclang -fno-pch-timestamp)
@@ -88,6 +109,9 @@ endfunction()
 function(quadnav_use_pch target pch)
   if(QUADNAV_PCH AND TARGET ${pch})
     target_precompile_headers(${target} REUSE_FROM ${pch})
+    if(pch MATCHES "^quadnav_pch_module")
+      quadnav_module_pic(${target})
+    endif()
   endif()
 endfunction()
 
@@ -103,6 +127,7 @@ function(quadnav_add_module name)
                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(${target} PUBLIC ${ARG_DEPS})
     quadnav_target_flags(${target})
+    quadnav_module_pic(${target})
     # The module PCH (standard library + Eigen) for every module that sees Eigen through its
     # dependencies; io and telemetry (no Eigen) and onboard (C++14, no exceptions) parse their own.
     set(uses_eigen OFF)

@@ -24,7 +24,8 @@ if(NOT QUADNAV_SANITIZE)
            COMMAND /usr/bin/python3 -B ${CMAKE_CURRENT_SOURCE_DIR}/install_test.py
                    --build ${PROJECT_BINARY_DIR} --source ${PROJECT_SOURCE_DIR} --version ${PROJECT_VERSION}
                    --libdir ${CMAKE_INSTALL_LIBDIR} --cmake ${CMAKE_COMMAND} --cxx ${CMAKE_CXX_COMPILER}
-                   "--generator=${CMAKE_GENERATOR}" "--make-program=${CMAKE_MAKE_PROGRAM}")
+                   "--generator=${CMAKE_GENERATOR}" "--make-program=${CMAKE_MAKE_PROGRAM}"
+                   "--python=$<TARGET_EXISTS:quadnav_python>")
   set_tests_properties(Install.InstalledProgramReportsAndDownstreamProjectBuilds PROPERTIES
                        LABELS "apps;install" TIMEOUT 180 COST 20)
 endif()

@@ -15,7 +15,10 @@ Installs BUILD with `cmake --install BUILD --prefix PREFIX` into a fresh tempora
     with PREFIX's report.py (its line says which script drew it) into report.md and PNGs, and view
     writes the page with the installed viewer and three.js;
   - a downstream CMake project (find_package(quadnav CONFIG REQUIRED), linking quadnav::estimation)
-    configures against PREFIX alone, builds, and runs, calling the installed library.
+    configures against PREFIX alone, builds, and runs, calling the installed library;
+  - with --python 1 (the build has the Python module): PREFIX/lib/python3.X/site-packages/quadnav/
+    holds the package, and /usr/bin/python3 imports it from there (outside the trees), flies the
+    2-s scenario and estimates it (docs/python.md).
 Exit 0 when every check passed, 1 otherwise. The temporary directory is removed unless a check
 failed or --keep is given.
 """
@@ -83,6 +86,31 @@ def run(args, cwd, env=None):
     return p.returncode, p.stdout
 
 
+PYTHON_USE = """import quadnav
+flight = quadnav.simulate("flight.yaml")
+run = quadnav.estimate(flight.sensors, reference=flight.truth, metadata=flight.metadata)
+print(quadnav.__file__)
+print(len(flight.sensors), len(run.estimate), run.summary["filter"])
+"""
+
+
+def check_python(c, prefix, lib, python_dirs, work):
+    """The installed package, imported by /usr/bin/python3 from PREFIX alone."""
+    if not c.check(len(python_dirs) == 1, f"{lib}/python3.X/ holds the Python package: {python_dirs}"):
+        return
+    site = os.path.join(prefix, lib, python_dirs[0], "site-packages")
+    package = os.path.join(site, "quadnav")
+    files = sorted(os.listdir(package)) if os.path.isdir(package) else []
+    c.check("__init__.py" in files and any(re.fullmatch(r"_quadnav\.cpython-.*\.so", f) for f in files),
+            f"{package} holds __init__.py and the extension: {files}")
+    env = dict(os.environ, PYTHONPATH=site)
+    code, out = run(["/usr/bin/python3", "-B", "-c", PYTHON_USE], cwd=work, env=env)
+    lines = out.splitlines()
+    c.check(code == 0 and len(lines) == 2 and lines[0] == os.path.join(package, "__init__.py")
+            and re.fullmatch(r"\d+ \d+ full", lines[1]) is not None,
+            f"/usr/bin/python3 imports the installed quadnav, simulates and estimates: {out.strip()!r}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", required=True)
@@ -93,6 +121,7 @@ def main():
     ap.add_argument("--cxx", required=True)
     ap.add_argument("--generator", required=True)
     ap.add_argument("--make-program", default="")
+    ap.add_argument("--python", default="0", help="1: the build has the Python module")
     ap.add_argument("--keep", action="store_true")
     a = ap.parse_args()
     c = Checks()
@@ -122,10 +151,12 @@ def main():
     missing = [f for f in expected if not os.path.isfile(os.path.join(prefix, f))]
     c.check(not missing, f"installed: {len(expected)} files where expected" + (f"; missing {missing}" if missing else ""))
     libs = sorted(os.listdir(os.path.join(prefix, lib)))
-    stray = [f for f in libs if f != "cmake" and not re.fullmatch(r"libquadnav_[a-z0-9_]+\.a", f)]
+    python_dirs = [f for f in libs if re.fullmatch(r"python3\.\d+", f)] if a.python == "1" else []
+    stray = [f for f in libs if f != "cmake" and f not in python_dirs and not re.fullmatch(r"libquadnav_[a-z0-9_]+\.a", f)]
     stray += [f for f in libs if "pch" in f or "test" in f or "bench" in f]
     c.check(not stray and "libquadnav_estimation.a" in libs,
-            f"{lib}/ holds the modules' archives only ({len(libs) - 1}){'; also ' + str(stray) if stray else ''}")
+            f"{lib}/ holds the modules' archives only ({len(libs) - 1 - len(python_dirs)})"
+            f"{' and the Python package' if python_dirs else ''}{'; also ' + str(stray) if stray else ''}")
     headers = [os.path.join(r, f) for r, _, fs in os.walk(os.path.join(prefix, "include")) for f in fs]
     c.check(all(h.endswith((".hpp", ".h")) for h in headers), f"include/ holds headers only ({len(headers)})")
     with open(os.path.join(prefix, lib, "cmake/quadnav/quadnavTargets.cmake")) as f:
@@ -173,6 +204,9 @@ def main():
                 f"installed quadnav view writes the page with the installed three.js ({size // 1024} kB): {out.strip()!r}")
     else:  # a build without npm: the same message as the build tree's
         c.check(code == 2 and "three.js" in out, f"installed quadnav view, built without npm, says so: {out.strip()!r}")
+
+    if a.python == "1":
+        check_python(c, prefix, lib, python_dirs, work)
 
     # A downstream project: find_package(quadnav) against PREFIX alone (no package registry).
     src = os.path.join(tmp, "consumer")
