@@ -107,6 +107,18 @@ class Estimate(support.TestCase):
         self.assertEqual("quadnav: error: " + str(e.exception), err.strip())
         self.assertIn("missing gyro columns", str(e.exception))
 
+    def test_a_duplicate_column_raises_the_message_quadnav_prints(self):
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "sensors.csv")
+            columns = list(self.flight.sensors.columns) + ["gyro_y_rad_s"]
+            with open(path, "w", encoding="utf-8") as f:
+                f.write(",".join(columns) + "\n" + ",".join("0" for _ in columns) + "\n")
+            _, _, err = support.run_cli("estimate", path, "--out", os.path.join(d, "out"), check=False)
+        with self.assertRaises(quadnav.InputError) as e:
+            quadnav.estimate(quadnav.Table(columns, np.zeros((1, len(columns))), name=path))
+        self.assertEqual("quadnav: error: " + str(e.exception), err.strip())
+        self.assertIn("'gyro_y_rad_s': duplicate column", str(e.exception))
+
     def test_a_bad_config_raises_the_message_quadnav_prints(self):
         flight = support.cli_flight()
         with tempfile.TemporaryDirectory() as d:
