@@ -57,6 +57,18 @@ class Estimate(support.TestCase):
         self.assertTrue(np.shares_memory(run.estimate["phi_rad"], run.estimate.array))
         self.assertIsNone(run.errors)
 
+    def test_arrays_of_any_layout_are_read_in_place_alike(self):
+        # Column-major, and a strided view into a wider array: the same table, the same run.
+        t = self.flight.sensors
+        wide = np.full((len(t), 2 * len(t.columns)), -7.0)
+        wide[:, ::2] = t.array
+        base = quadnav.estimate(t, metadata=self.flight.metadata, filter="ahrs").estimate.array
+        for name, array in (("fortran", np.asfortranarray(t.array)), ("strided", wide[:, ::2])):
+            with self.subTest(layout=name):
+                self.assertFalse(array.flags.c_contiguous)
+                run = quadnav.estimate(quadnav.Table(t.columns, array), metadata=self.flight.metadata, filter="ahrs")
+                self.assertSameCells(run.estimate.array, base, name)
+
     def test_stepped_filter_equals_the_batch_run(self):
         for kind in ("full", "ahrs"):
             with self.subTest(filter=kind):
