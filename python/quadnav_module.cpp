@@ -1,7 +1,8 @@
 // _quadnav: the C++ side of `import quadnav` (python/quadnav/__init__.py is the user's API; docs/python.md).
 // A thin layer over the library's entry points, as the command line is one: sim::fly_in_memory
 // (simulate), replay::resolve_setup + run_estimate (estimate), replay::start_run + the runner's
-// step (Filter), sim::sample_flight + estimation::full_observability (observability). Nothing here
+// step (Filter), sim::sample_flight or sim::trajectory_points + estimation::full_observability_along
+// (observability). Nothing here
 // computes a filter, a score or a schema of its own.
 //
 // Arrays: a table goes out as (column names, 2-D float64 array) whose buffer is the std::vector
@@ -117,6 +118,28 @@ struct RunOptions {
   bool override_metadata{false};
 };
 
+// The log's metadata: given (its text or a file), else the file's beside the log (`log_path`), if any.
+std::optional<records::LogMetadata> metadata(const RunOptions& o, const std::optional<std::string>& log_path) {
+  if (o.meta_yaml) return records::parse_metadata(*o.meta_yaml, o.meta_name);
+  if (o.meta_path) return records::read_metadata(*o.meta_path);
+  if (o.find_meta && log_path) return records::find_metadata(*log_path);
+  return std::nullopt;
+}
+
+// The IR set a user asked for ("" = every ranger the log has), the key `ir` in messages.
+replay::IrRequest ir_request(const std::string& ir) {
+  replay::IrRequest request;
+  if (!ir.empty()) {
+    try {
+      request.mask = estimation::parse_ir_mask(ir);
+    } catch (const std::invalid_argument& e) {
+      throw io::InputError("", 0, "ir", e.what());
+    }
+    request.given = true;
+  }
+  return request;
+}
+
 struct ResolvedRun {
   replay::EstimateConfig config;
   replay::SetupReport setup;
@@ -129,19 +152,8 @@ ResolvedRun resolve(const RunOptions& o, const records::SensorLog& log, const st
   if (o.filter != "ahrs" && o.filter != "full") throw io::InputError("", 0, "filter", "'" + o.filter + "': ahrs or full");
   cfg.filter = o.filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull;
   if (!o.config.empty()) cfg = replay::load_estimate_config(o.config, cfg);
-  replay::IrRequest ir;
-  if (!o.ir.empty()) {
-    try {
-      ir.mask = estimation::parse_ir_mask(o.ir);
-    } catch (const std::invalid_argument& e) {
-      throw io::InputError("", 0, "ir", e.what());
-    }
-    ir.given = true;
-  }
-  std::optional<records::LogMetadata> meta;
-  if (o.meta_yaml) meta = records::parse_metadata(*o.meta_yaml, o.meta_name);
-  else if (o.meta_path) meta = records::read_metadata(*o.meta_path);
-  else if (o.find_meta && sensors_path) meta = records::find_metadata(*sensors_path);
+  const replay::IrRequest ir = ir_request(o.ir);
+  const std::optional<records::LogMetadata> meta = metadata(o, sensors_path);
   r.setup = replay::resolve_setup(cfg, meta ? &*meta : nullptr, &log, ir, o.override_metadata);
   return r;
 }
@@ -329,34 +341,47 @@ class Filter {
 };
 
 py::dict observability(const std::optional<std::string>& scenario_path, const std::optional<std::uint64_t>& seed,
-                       const std::string& ir, double every_s) {
+                       const std::string& ir, double every_s, const std::optional<std::string>& trajectory_path,
+                       const std::string& trajectory_name, const std::vector<std::string>& trajectory_columns,
+                       const std::optional<py::array_t<double>>& trajectory, const RunOptions& options,
+                       std::size_t every_n) {
   sim::Scenario s = scenario_path ? sim::load_scenario(*scenario_path) : sim::default_scenario();
   if (seed) s.seed = *seed;
   if (!(every_s >= io::limits::kMinSpacing_s && every_s <= io::limits::kMaxMagnitude)) {
     throw io::InputError("", 0, "every_s", "must be in [" + std::to_string(io::limits::kMinSpacing_s) + ", " +
                                                 std::to_string(io::limits::kMaxMagnitude) + "]");
   }
-  const records::LogMetadata meta = sim::log_metadata(s);
+  // As `quadnav observe`: the world of a logged trajectory's metadata, else what the scenario's logs would carry.
+  const std::optional<records::ReferenceLog> truth =
+      reference_log(trajectory_path, trajectory_name, trajectory_columns, trajectory);
+  std::optional<records::LogMetadata> meta;
+  if (truth) meta = metadata(options, trajectory_path);
+  if (!meta) meta = sim::log_metadata(s);
   estimation::FullSetup setup;
-  estimation::apply_metadata(meta, setup);
-  replay::IrRequest request;
-  if (!ir.empty()) {
-    try {
-      request.mask = estimation::parse_ir_mask(ir);
-    } catch (const std::invalid_argument& e) {
-      throw io::InputError("", 0, "ir", e.what());
-    }
-    request.given = true;
-  }
-  const estimation::IrMask mask = replay::requested_ir(request, meta.ir_mask(), "the flight '" + s.name + "'");
+  estimation::apply_metadata(*meta, setup);
+  const std::string flight = truth ? "the log " + meta->file : "the flight '" + s.name + "'";
+  const estimation::IrMask mask = replay::requested_ir(ir_request(ir), meta->ir_mask(), flight);
   std::vector<double> t, rank, condition;
   int states = 0;
   {
     py::gil_scoped_release release;
-    for (const sim::FlightPoint& p : sim::sample_flight(s, every_s)) {
-      const sim::NavLinearisation l = sim::nav_linearisation(p);
-      const estimation::ObservabilityReport r = estimation::full_observability(setup, l.x, l.u, mask);
-      t.push_back(p.t_s);
+    std::vector<estimation::NavModel::StateVector> xs;
+    std::vector<estimation::NavModel::InputVector> us;
+    if (truth) {
+      for (const sim::TimedLinearisation& p : sim::trajectory_points(*truth, every_n, setup.gravity_m_s2)) {
+        t.push_back(p.t_s);
+        xs.push_back(p.l.x);
+        us.push_back(p.l.u);
+      }
+    } else {
+      for (const sim::FlightPoint& p : sim::sample_flight(s, every_s)) {
+        const sim::NavLinearisation l = sim::nav_linearisation(p);
+        t.push_back(p.t_s);
+        xs.push_back(l.x);
+        us.push_back(l.u);
+      }
+    }
+    for (const estimation::ObservabilityReport& r : estimation::full_observability_along(setup, xs, us, mask)) {
       rank.push_back(r.rank);
       condition.push_back(r.condition);
       states = r.states;
@@ -365,6 +390,7 @@ py::dict observability(const std::optional<std::string>& scenario_path, const st
   py::dict d;
   d["ir"] = estimation::ir_mask_name(mask);
   d["states"] = states;
+  d["every_n"] = truth ? every_n : 0;
   d["t_s"] = vector_out(std::move(t));
   d["rank"] = vector_out(std::move(rank));
   d["condition"] = vector_out(std::move(condition));
@@ -396,7 +422,9 @@ PYBIND11_MODULE(_quadnav, m) {
   m.def("estimate", &estimate, py::arg("sensors_path"), py::arg("sensors_name"), py::arg("sensors_columns"),
         py::arg("sensors"), py::arg("reference_path"), py::arg("reference_name"), py::arg("reference_columns"),
         py::arg("reference"), py::arg("options"));
-  m.def("observability", &observability, py::arg("scenario_path"), py::arg("seed"), py::arg("ir"), py::arg("every_s"));
+  m.def("observability", &observability, py::arg("scenario_path"), py::arg("seed"), py::arg("ir"), py::arg("every_s"),
+        py::arg("trajectory_path"), py::arg("trajectory_name"), py::arg("trajectory_columns"), py::arg("trajectory"),
+        py::arg("options"), py::arg("every_n"));
 
   py::class_<Filter>(m, "Filter")
       .def(py::init<const std::optional<std::string>&, const std::string&, const std::vector<std::string>&,

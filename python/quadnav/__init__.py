@@ -274,10 +274,11 @@ class Filter:
 
 class Observability:
     """Rank and condition number of the full filter's observability matrix (6-18, 6-19) at points
-    along a flight, for one IR set: t_s, rank (int), condition (inf where sigma_min = 0) arrays."""
+    along a flight, for one IR set: t_s, rank (int), condition (inf where sigma_min = 0) arrays;
+    every_n, the rows between points of a trajectory (0 for a flown scenario)."""
 
     def __init__(self, d):
-        self.ir, self.states = d["ir"], d["states"]
+        self.ir, self.states, self.every_n = d["ir"], d["states"], d["every_n"]
         self.t_s, self.condition = d["t_s"], d["condition"]
         self.rank = d["rank"].astype(np.int64)
 
@@ -300,10 +301,18 @@ class Observability:
                 f"median condition {self.median_condition:.3g}, {len(self.t_s)} points)")
 
 
-def observability(ir=None, scenario=None, seed=None, every_s=1.0):
+def observability(ir=None, scenario=None, seed=None, every_s=1.0, trajectory=None, metadata=None, every_n=0):
     """Observability of the full filter with the IR set `ir` ("X1,Y1,Z1" or a list; None: every IR sensor
-    of the flight) at the true state every every_s seconds along a flown scenario (a path, or None: the
-    built-in default flight), as `quadnav observe --filter full --ir ...`. Returns an Observability."""
+    of the flight) at the true state: every every_s seconds along a flown scenario (a path, or None: the
+    built-in default flight), as `quadnav observe --filter full --ir ...`; or, with `trajectory` (a
+    truth.csv's path, a Table or a dict of columns), at every every_n-th row of a logged flight (0: about
+    10 Hz) in the world of its metadata (a Metadata, a path, or None: a path's meta.yaml beside it, else the
+    scenario's), as `quadnav observe --filter full --trajectory TRUTH.csv --out DIR`'s observability.csv.
+    Returns an Observability."""
     ir = ir if isinstance(ir, str) else ",".join(ir) if ir else ""
     path = os.fspath(scenario) if scenario is not None else None
-    return Observability(_quadnav.observability(path, seed, ir, float(every_s)))
+    tp, tn, tc, ta = _table_args(trajectory, "trajectory")
+    options = _options("full", None, None, None, metadata, trajectory, False)
+    if every_n < 0:
+        raise InputError(f"'every_n': must be >= 0 (0: about 10 Hz), is {every_n}")
+    return Observability(_quadnav.observability(path, seed, ir, float(every_s), tp, tn, tc, ta, options, int(every_n)))

@@ -1,5 +1,7 @@
-"""quadnav.observability against `quadnav observe --filter full --ir ...` along the default flight."""
+"""quadnav.observability against `quadnav observe --filter full --ir ...` along the default flight,
+flown or as a logged trajectory (--trajectory truth.csv)."""
 
+import os
 import re
 import unittest
 
@@ -25,6 +27,28 @@ class Observability(support.TestCase):
                 self.assertEqual(f"{o.condition.max():.3g}", m.group(6))
                 self.assertEqual(o.rank.dtype, np.int64)
                 self.assertEqual(len(o.t_s), len(o.rank))
+
+    def test_along_a_logged_trajectory_equals_observability_csv(self):
+        flight = support.cli_flight()
+        truth = os.path.join(flight, "truth.csv")
+        out = os.path.join(flight, "observability")
+        support.run_cli("-q", "observe", "--filter", "full", "--ir", "X1,Y1,Z1", "--trajectory", truth, "--out", out)
+        csv = support.read_table(os.path.join(out, "observability.csv"))
+        for name, trajectory, metadata in (("file", truth, None),
+                                           ("table", quadnav.simulate().truth, quadnav.Metadata.read(truth[:-9] + "meta.yaml"))):
+            with self.subTest(trajectory=name):
+                o = quadnav.observability(ir="X1,Y1,Z1", trajectory=trajectory, metadata=metadata)
+                self.assertEqual(o.every_n, 10)  # 100-Hz truth: about 10 Hz
+                np.testing.assert_array_equal(o.t_s, csv["t_s"])
+                np.testing.assert_array_equal(o.rank, csv["rank"])
+                # The CSV leaves an infinite condition number empty.
+                np.testing.assert_array_equal(np.where(np.isinf(o.condition), np.nan, o.condition), csv["condition"])
+
+    def test_a_trajectory_without_body_rates_is_an_input_error(self):
+        t = quadnav.simulate(duration_s=1.0).truth
+        keep = {c: t[c] for c in t.columns if not c.endswith("_rad_s") or c.startswith("gyro_bias")}
+        with self.assertRaisesRegex(quadnav.InputError, "'p_rad_s, q_rad_s, r_rad_s': missing or incomplete"):
+            quadnav.observability(trajectory=keep)
 
     def test_more_rangers_observe_more(self):
         # Point by point along the flight: a subset of the rangers never observes more states, one

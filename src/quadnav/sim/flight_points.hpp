@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include "quadnav/estimation/nav_model.hpp"
+#include "quadnav/records/reference.hpp"
 #include "quadnav/sim/scenario.hpp"
 #include "quadnav/vehicle/dynamics.hpp"
 
@@ -30,5 +31,19 @@ struct NavLinearisation {
   estimation::NavModel::InputVector u;
 };
 NavLinearisation nav_linearisation(const FlightPoint& p);
+
+/// The same along a logged trajectory (`quadnav observe --trajectory`): the state and IMU input of
+/// every every_n-th row of a truth.csv (or a reference.csv with the same groups; every_n == 0:
+/// about 10 Hz from the mean row spacing, set to the value used). The biases are zero where the
+/// file has none; the specific force, which truth.csv does not hold, comes from central
+/// differences of the earth-frame velocity (it does not enter F of the navigation model, only the
+/// gyro input does, but the input is kept whole). Throws io::InputError for fewer than 3 rows or a
+/// row without position, body velocity, Euler angles and body rates.
+struct TimedLinearisation {
+  double t_s{0.0};
+  NavLinearisation l;
+};
+std::vector<TimedLinearisation> trajectory_points(const records::ReferenceLog& log, std::size_t& every_n,
+                                                 double gravity_m_s2);
 
 }  // namespace quadnav::sim
