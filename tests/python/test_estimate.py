@@ -87,6 +87,16 @@ class Estimate(support.TestCase):
                 np.testing.assert_array_equal(f.sigma, batch.estimate.array[-1, 1 + n:1 + 2 * n])
                 self.assertAlmostEqual(float(np.linalg.norm(f.attitude)), 1.0, places=12)
 
+    def test_a_filter_started_on_the_logs_head_alone_steps_as_the_batch_run(self):
+        # As on a live stream: start on the first rows (the init window and a little more), step the rest.
+        t = self.flight.sensors
+        head = quadnav.Table(t.columns, t.array[:200].copy(), name="head")
+        f = quadnav.Filter(head, metadata=self.flight.metadata)
+        self.assertLess(f.next_row, 200)
+        rows = [f.row for s in quadnav.samples(t, start=f.next_row) if f.step(**s)]
+        batch = quadnav.estimate(t, metadata=self.flight.metadata)
+        self.assertSameCells(np.array(rows), batch.estimate.array, "head-started")
+
     def test_a_sample_older_than_the_filter_is_not_used(self):
         f = quadnav.Filter(self.flight.sensors, metadata=self.flight.metadata)
         first = next(quadnav.samples(self.flight.sensors, start=f.next_row))
