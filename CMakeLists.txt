@@ -29,16 +29,17 @@ if(QUADNAV_TEST_MODULES STREQUAL "all" OR QUADNAV_TEST_MODULES STREQUAL "${QUADN
 else()
   set(quadnav_test_modules ${QUADNAV_TEST_MODULES})
 endif()
-# Folders taken out of that list: scripts/test's Release tree leaves out those whose tests run only
-# in the sanitizer tree (docs/reliability.md, "Sanitizers"); a folder added later is built unless
-# named here.
-set(QUADNAV_SKIP_TEST_MODULES "" CACHE STRING "Test folders of tests/ not to build (after QUADNAV_TEST_MODULES)")
-foreach(module IN LISTS quadnav_test_modules QUADNAV_SKIP_TEST_MODULES)
+# Folders whose tests run in the sanitizer tree: a Release tree given them builds there only the
+# executables marked RELEASE_ONLY (quadnav_add_test). scripts/test's Release tree names the folders
+# that need nothing else of the Release build (docs/reliability.md, "Sanitizers"); a folder added
+# later is built whole unless named here.
+set(QUADNAV_SANITIZER_RUN_TEST_MODULES "" CACHE STRING
+    "Test folders of tests/ whose tests run in the sanitizer tree: only their RELEASE_ONLY tests are built here")
+foreach(module IN LISTS quadnav_test_modules QUADNAV_SANITIZER_RUN_TEST_MODULES)
   if(NOT module IN_LIST QUADNAV_ALL_TEST_MODULES)
-    message(FATAL_ERROR "QUADNAV_TEST_MODULES/QUADNAV_SKIP_TEST_MODULES: '${module}' is not a test folder (${QUADNAV_ALL_TEST_MODULES})")
+    message(FATAL_ERROR "QUADNAV_TEST_MODULES/QUADNAV_SANITIZER_RUN_TEST_MODULES: '${module}' is not a test folder (${QUADNAV_ALL_TEST_MODULES})")
   endif()
 endforeach()
-list(REMOVE_ITEM quadnav_test_modules ${QUADNAV_SKIP_TEST_MODULES})
 option(QUADNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUADNAV_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz)" OFF)
 # The modules the five fuzzers parse with (fuzz/CMakeLists.txt): their code carries libFuzzer's

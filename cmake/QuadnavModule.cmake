@@ -217,13 +217,21 @@ function(quadnav_install_package)
           DESTINATION ${dir})
 endfunction()
 
-# quadnav_add_test(NAME SOURCES ... DEPS ... [LABELS ...] [COST SECONDS])
+# quadnav_add_test(NAME SOURCES ... DEPS ... [LABELS ...] [COST SECONDS] [RELEASE_ONLY])
 # One GoogleTest executable; every TEST becomes a ctest case. COST (ctest's COST property of each
 # of its cases, roughly its seconds in Release): ctest -j starts the costly ones first, so that the
 # run does not end with one long test on one core. ctest replaces it by the measured times after
-# the first run in a tree (Testing/Temporary/CTestCostData.txt).
+# the first run in a tree (Testing/Temporary/CTestCostData.txt). RELEASE_ONLY: not built in the
+# sanitizer tree (floating-point flights, docs/reliability.md, "Sanitizers"); in a folder of
+# QUADNAV_SANITIZER_RUN_TEST_MODULES the Release tree builds only these.
 function(quadnav_add_test name)
-  cmake_parse_arguments(ARG "" "COST" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "RELEASE_ONLY" "COST" "SOURCES;DEPS;LABELS" ${ARGN})
+  if(ARG_RELEASE_ONLY AND QUADNAV_SANITIZE)
+    return()
+  endif()
+  if(quadnav_release_only_part AND NOT ARG_RELEASE_ONLY)
+    return()
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   # Eigen for every test: the test PCH has it (a test that does not use it is unaffected).
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main Eigen3::Eigen)

@@ -8,7 +8,5 @@ quadnav_add_test(onboard_test SOURCES ${onboard_test_sources} DEPS quadnav::onbo
 quadnav_add_test(onboard_noheap_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/noheap_test.cpp
   DEPS quadnav::onboard LABELS onboard)
 # Floating-point flights run in the Release tree only (docs/reliability.md, "Sanitizers").
-if(NOT QUADNAV_SANITIZE)
-  quadnav_add_test(onboard_nav_flight_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/nav_flight_test.cpp
-    DEPS quadnav::onboard quadnav::replay quadnav::sim quadnav::math LABELS onboard COST 10)
-endif()
+quadnav_add_test(onboard_nav_flight_test SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/nav_flight_test.cpp
+  DEPS quadnav::onboard quadnav::replay quadnav::sim quadnav::math LABELS onboard COST 10 RELEASE_ONLY)
