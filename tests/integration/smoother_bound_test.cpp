@@ -119,7 +119,7 @@ TEST(SmootherBound, A2WalksPitchStaysAboveOneDegreeEvenWithTheFuture) {
               "%.3f deg (RMS sigma %.3f / %.3f deg, ANEES %.2f)\n",
               kRuns, filter_rmse(0), filter_rmse(1), smooth_rmse(0), smooth_rmse(1), smooth_sigma(0), smooth_sigma(1),
               nees / n);
-  // The pass works: the future data lowers both errors (measured 1.39 / 1.81 -> 0.91 / 1.24 deg).
+  // The pass works: the future data lowers both errors (measured 1.42 / 1.89 -> 1.02 / 1.47 deg).
   EXPECT_LT(smooth_rmse(0), 0.8 * filter_rmse(0));
   EXPECT_LT(smooth_rmse(1), 0.8 * filter_rmse(1));
   // And pitch still does not reach 1 deg.

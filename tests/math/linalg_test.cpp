@@ -85,14 +85,14 @@ TEST(VanLoan, DoubleIntegratorMatchesTheAnalyticQd) {
 TEST(VanLoan, ApproachesTheFirstOrderFormForSmallSteps) {
   std::mt19937_64 rng(3);
   NormalSampler normal;
-  const Eigen::Matrix<double, 5, 5> F = random_matrix<5>(rng, normal, 1.0);
-  Eigen::Matrix<double, 5, 3> G;
-  for (int i = 0; i < 15; ++i) G(i) = normal(rng);
-  const Eigen::Matrix3d Qc = Eigen::Vector3d(0.3, 1.0, 2.0).asDiagonal();
-  const Eigen::Matrix<double, 5, 5> gqg = G * Qc * G.transpose();
+  const Eigen::Matrix<double, 4, 4> F = random_matrix<4>(rng, normal, 1.0);
+  Eigen::Matrix<double, 4, 2> G;
+  for (int i = 0; i < 8; ++i) G(i) = normal(rng);
+  const Eigen::Matrix2d Qc = Eigen::Vector2d(0.3, 2.0).asDiagonal();
+  const Eigen::Matrix<double, 4, 4> gqg = G * Qc * G.transpose();
   double previous = 0.0;
   for (double dt : {1e-2, 1e-3, 1e-4}) {
-    const auto d = van_loan<5, 3>(F, G, Qc, dt);
+    const auto d = van_loan<4, 2>(F, G, Qc, dt);
     const double rel = (d.Qd - gqg * dt).norm() / (gqg * dt).norm();
     EXPECT_LT(rel, 5.0 * dt * F.norm());  // error O(dt) relative
     if (previous > 0.0) {
@@ -100,7 +100,7 @@ TEST(VanLoan, ApproachesTheFirstOrderFormForSmallSteps) {
     }
     previous = rel;
     // The thesis's Qd agrees with Van Loan to first order too.
-    const auto t = thesis_discretisation<5, 3>(F, G, Qc, dt);
+    const auto t = thesis_discretisation<4, 2>(F, G, Qc, dt);
     EXPECT_LT((t.Qd - d.Qd).norm() / d.Qd.norm(), 5.0 * dt * F.norm());
     EXPECT_LT((t.A - d.A).norm(), 1e-12);
   }
@@ -110,29 +110,29 @@ TEST(CovarianceSeries, EqualsVanLoanAndUsesSparsity) {
   std::mt19937_64 rng(4);
   NormalSampler normal;
   for (int trial = 0; trial < 50; ++trial) {
-    Eigen::Matrix<double, 8, 8> F = random_matrix<8>(rng, normal, 1.0);
+    Eigen::Matrix<double, 6, 6> F = random_matrix<6>(rng, normal, 1.0);
     // Zero ~60 % of F, like the filters' Jacobians.
-    for (int i = 0; i < 64; ++i) {
+    for (int i = 0; i < 36; ++i) {
       if (uniform01(rng) < 0.6) F(i) = 0.0;
     }
-    Eigen::Matrix<double, 8, 4> G;
-    for (int i = 0; i < 32; ++i) G(i) = normal(rng);
-    const Eigen::Matrix4d Qc = Eigen::Vector4d(0.1, 0.2, 0.3, 0.4).asDiagonal();
-    Eigen::Matrix<double, 8, 8> P = random_matrix<8>(rng, normal, 1.0);
+    Eigen::Matrix<double, 6, 6> G;
+    for (int i = 0; i < 36; ++i) G(i) = normal(rng);
+    const Eigen::Matrix<double, 6, 6> Qc = (Eigen::Matrix<double, 6, 1>() << 0.1, 0.2, 0.3, 0.4, 0.5, 0.6).finished().asDiagonal();
+    Eigen::Matrix<double, 6, 6> P = random_matrix<6>(rng, normal, 1.0);
     P = P * P.transpose();
     const double dt = 0.01;
-    const auto d = van_loan<8, 4>(F, G, Qc, dt);
-    const Eigen::Matrix<double, 8, 8> expected = d.A * P * d.A.transpose() + d.Qd;
-    Eigen::Matrix<double, 8, 8> Ps = P;
+    const auto d = van_loan<6, 6>(F, G, Qc, dt);
+    const Eigen::Matrix<double, 6, 6> expected = d.A * P * d.A.transpose() + d.Qd;
+    Eigen::Matrix<double, 6, 6> Ps = P;
     const SeriesResult r =
-        propagate_covariance_series<8>(Ps, F, G * Qc * G.transpose(), dt, 1e-14, 20);
+        propagate_covariance_series<6>(Ps, F, G * Qc * G.transpose(), dt, 1e-14, 20);
     ASSERT_TRUE(r.converged);
     EXPECT_LT((Ps - expected).norm(), 1e-12 * expected.norm());
     EXPECT_EQ((Ps - Ps.transpose()).cwiseAbs().maxCoeff(), 0.0);
     // The thesis series equals its Pade form.
-    ThesisDiscreteSystem<8, 4> ts;
-    ASSERT_TRUE((thesis_discretisation_series<8, 4>(F, G, Qc.diagonal(), dt, 1e-15, 20, ts)));
-    const auto tp = thesis_discretisation<8, 4>(F, G, Qc, dt);
+    ThesisDiscreteSystem<6, 6> ts;
+    ASSERT_TRUE((thesis_discretisation_series<6, 6>(F, G, Qc.diagonal(), dt, 1e-15, 20, ts)));
+    const auto tp = thesis_discretisation<6, 6>(F, G, Qc, dt);
     EXPECT_LT((ts.A - tp.A).norm(), 1e-13);
     EXPECT_LT((ts.Qd - tp.Qd).norm(), 1e-12 * tp.Qd.norm());
   }

@@ -3,7 +3,9 @@
 // instead of in every test file that uses them, as math::expm's production sizes are in
 // linalg.hpp (issue 13 item 8, CI time: each was seconds of compile time per file):
 //   - the matrix exponentials of the sizes the tests' own models use (the linear models of the
-//     engine tests: Van Loan 2N = 8, thesis N + L = 6, the scalar models' 2; linalg_test's 2 ... 16);
+//     engine tests: Van Loan 2N = 8, thesis N + L = 6, the scalar models' 2; linalg_test's 2 ... 8,
+//     whose general discretisation tests take systems of these sizes or of the production 12, each
+//     size costing ~5 s of compile);
 //   - the NEES of the state sizes the tests score (the attitude 3, the linear model 4, the AHRS 6,
 //     the full filter 15);
 //   - eigenvalues, for the checks that a covariance stays positive definite and for loop poles.
@@ -29,8 +31,6 @@ extern template SquareMatrix<3> expm<SquareMatrix<3>>(const Eigen::MatrixBase<Sq
 extern template SquareMatrix<4> expm<SquareMatrix<4>>(const Eigen::MatrixBase<SquareMatrix<4>>&);
 extern template SquareMatrix<6> expm<SquareMatrix<6>>(const Eigen::MatrixBase<SquareMatrix<6>>&);
 extern template SquareMatrix<8> expm<SquareMatrix<8>>(const Eigen::MatrixBase<SquareMatrix<8>>&);
-extern template SquareMatrix<10> expm<SquareMatrix<10>>(const Eigen::MatrixBase<SquareMatrix<10>>&);
-extern template SquareMatrix<16> expm<SquareMatrix<16>>(const Eigen::MatrixBase<SquareMatrix<16>>&);
 
 template <int N>
 using ColumnVector = Eigen::Matrix<double, N, 1>;
