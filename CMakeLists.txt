@@ -19,8 +19,10 @@ option(QUADNAV_BUILD_BENCH "Build the Google Benchmark programs" ON)
 # whose code handles bytes, text, integers, buffers and threads, and the program's end-to-end tests
 # (scripts/build --sanitize sets the list; docs/reliability.md, "Sanitizers"): the floating-point
 # flights, Monte Carlo runs and numerics run once, in the Release tree (issue 13 item 8: CI time).
-set(QUADNAV_ALL_TEST_MODULES
-    io math records ulog onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep apps integration)
+# The modules of src/quadnav/, in dependency order: built below, linked into quadnav_all, and each
+# with its test folder (plus the program's, apps, and the cross-module integration).
+set(QUADNAV_MODULES io math records ulog onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep)
+set(QUADNAV_ALL_TEST_MODULES ${QUADNAV_MODULES} apps integration)
 # "all" (the default) is resolved here, not stored as the list, so that a tree configured before a
 # test folder was added builds it too (a cached list would keep the old folders).
 set(QUADNAV_TEST_MODULES "all" CACHE STRING "Test folders of tests/ to build (all: every one, also those added later)")
@@ -76,14 +78,14 @@ if(QUADNAV_FUZZ)
 endif()
 
 # Modules, in dependency order.
-foreach(module io math records ulog onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep)
+foreach(module IN LISTS QUADNAV_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/quadnav/${module}/CMakeLists.txt)
     add_subdirectory(src/quadnav/${module})
   endif()
 endforeach()
 # Everything, for the command-line program and the benchmarks.
 add_library(quadnav_all INTERFACE)
-foreach(module io math records ulog onboard telemetry vehicle control sensors estimation replay calibration sim hil sweep)
+foreach(module IN LISTS QUADNAV_MODULES)
   if(TARGET quadnav_${module})
     target_link_libraries(quadnav_all INTERFACE quadnav_${module})
   endif()
