@@ -81,7 +81,7 @@ void write_observability_csv(const std::string& dir, const std::vector<double>& 
     std::vector<std::optional<double>> cells = {t_s[i], static_cast<double>(r.rank), static_cast<double>(r.states), cond};
     cells.resize(columns.size());
     const Eigen::VectorXd share = estimation::unobservable_shares(r);
-    for (const int s : estimation::unobservable_states(r)) cells[4 + static_cast<std::size_t>(s)] = share(s);
+    for (const int s : estimation::unobservable_states(share)) cells[4 + static_cast<std::size_t>(s)] = share(s);
     csv.row(cells);
   }
   csv.commit();

@@ -50,8 +50,9 @@ Eigen::VectorXd unobservable_shares(const ObservabilityReport& r) {
   return r.unobservable_basis.rowwise().norm();
 }
 
-std::vector<int> unobservable_states(const ObservabilityReport& r) {
-  const Eigen::VectorXd share = unobservable_shares(r);
+std::vector<int> unobservable_states(const ObservabilityReport& r) { return unobservable_states(unobservable_shares(r)); }
+
+std::vector<int> unobservable_states(const Eigen::VectorXd& share) {
   std::vector<int> out;
   for (Eigen::Index i = 0; i < share.size(); ++i) {
     if (share(i) >= kUnobservableShare) out.push_back(static_cast<int>(i));

@@ -37,6 +37,8 @@ constexpr double kUnobservableShare = 0.1;
 /// The states in the unobservable direction, in index order (NavIndex or AhrsIndex): those whose
 /// share is at least kUnobservableShare. Empty when W has full rank.
 std::vector<int> unobservable_states(const ObservabilityReport& r);
+/// The same from the shares already computed (unobservable_shares).
+std::vector<int> unobservable_states(const Eigen::VectorXd& shares);
 
 /// W = [H; H F; ...; H F^(n-1)] (6-19).
 Eigen::MatrixXd observability_matrix(const Eigen::MatrixXd& F, const Eigen::MatrixXd& H);
