@@ -31,8 +31,8 @@ FIG_SIZE_IN = (16.0, 10.0)
 FIG_DPI = 100  # 1600 x 1000 pixels (--dpi changes it, e.g. for the README's smaller copies)
 DEG = 180.0 / math.pi
 
-# chi-square quantiles at 0.999 (the filters' default gate probability, estimation/ekf.hpp)
-CHI2_999 = {1: 10.828, 2: 13.816, 3: 16.266, 4: 18.467, 5: 20.515, 6: 22.458}
+# the filters' default gate probability (estimation/ekf.hpp): the gate is chi2_quantile(GATE_P, dof)
+GATE_P = 0.999
 
 
 class BadInput(Exception):
@@ -373,8 +373,6 @@ def plot_errors(w, est, ref, kind, score_from_s, validity=None):
 
 # estimate.csv's status_<kind> codes (records/estimate_csv.hpp, MeasurementStatus; empty: no sample)
 STATUS = {"accepted": 1, "rejected by the gate": 2, "rejected by a check": 3, "invalid": 4, "ambiguous": 5}
-# the 99 % chi-square quantile of one row's 3-dof NEES (the summary's "inside_99")
-CHI2_99_3 = 11.345
 
 
 def spans(t, mask, join_s):
@@ -430,7 +428,7 @@ def plot_against_reference(w, est, errs, summary):
         lab = f"NEES {label}" + (f" ({100 * share:.1f} % inside, mean {c.get('mean_nees', float('nan')):.2f})"
                        if isinstance(share, (int, float)) else "")
         ax.plot(t, np.clip(errs[col], 1e-4, None), lw=0.5, color=colour, label=lab, rasterized=True)
-    ax.axhline(CHI2_99_3, color="tab:red", lw=1.0, ls="--", label="99 % bound of a row (3 dof)")
+    ax.axhline(chi2_quantile(0.99, 3), color="tab:red", lw=1.0, ls="--", label="99 % bound of a row (3 dof)")
     ax.set_yscale("log")
     ax.set_ylabel("NEES (3 dof)")
     ax.set_title("the filter's own σ against its error: a consistent filter has 99 % of the rows under the bound",
@@ -685,7 +683,7 @@ def plot_measurements(w, est, sensors, summary, kind):
             ax.plot(t_est[have], pred[have], color="tab:red", lw=0.7, label="predicted")
         n_over = 0
         if est.has(nis_col):
-            over = have & (est[nis_col] > CHI2_999[dof])
+            over = have & (est[nis_col] > chi2_quantile(GATE_P, dof))
             n_over = int(over.sum())
             if n_over:
                 rejected = meas.get(mkind, {}).get("rejected", 0)
