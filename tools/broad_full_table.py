@@ -49,8 +49,9 @@ def variant(text, c, scale):
     return "\n".join(out) + "\n"
 
 
-def run(build, data, trial, config_text, work):
-    """summary.json of the full filter on one trial with the given config text."""
+def run(build, data, trial, config_text, work, sensors=None):
+    """summary.json of the full filter on one trial with the given config text (on SENSORS instead
+    of the trial's sensors.csv when given: tools/broad_timing_probe.py's variants)."""
     stem = os.path.join(data, TRIALS[trial])
     cfg = os.path.join(work, f"{trial}.yaml")
     with open(stem + ".room.yaml", encoding="utf-8") as f:
@@ -58,7 +59,7 @@ def run(build, data, trial, config_text, work):
     with open(cfg, "w", encoding="utf-8") as f:
         f.write(room + config_text)
     out = os.path.join(work, "out")
-    proc = subprocess.run([os.path.join(build, "apps", "quadnav", "quadnav"), "-q", "estimate", stem + ".sensors.csv",
+    proc = subprocess.run([os.path.join(build, "apps", "quadnav", "quadnav"), "-q", "estimate", sensors or stem + ".sensors.csv",
                            "--reference", stem + ".reference.csv", "--filter", "full", "--config", cfg, "--out", out],
                           capture_output=True, text=True, check=False)
     if proc.returncode != 0:

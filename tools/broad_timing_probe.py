@@ -16,22 +16,20 @@ as the remaining error does; neither is modelled").
      optical pose, so an IMU-optical offset is a range-IMU offset), and
    - the accelerometer corrected for a lever arm (f - omega_dot x r - omega x (omega x r)) with the
      arm fitted on the other trial and on the trial itself,
-   printing each run's position RMSE and BROAD total attitude (summary.json), as broad_full_table.py.
+   printing each run's position RMSE and BROAD total attitude (summary.json), run and read by
+   broad_full_table.py's run() and figures().
 """
 
 import argparse
 import concurrent.futures
 import csv
-import json
 import os
-import subprocess
-import sys
 import tempfile
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-TRIALS = {"10": "10_undisturbed_slow_translation_A", "16": "16_undisturbed_fast_translation_B"}
+from broad_full_table import ROOT, TRIALS, figures, run
+
 GRAVITY_NED = np.array([0.0, 0.0, 9.81])
 WINDOW_S = 0.04
 SHIFTS = (-2, -1, 0, 1, 2)
@@ -70,9 +68,9 @@ def lever_terms(gyro, dt):
     return skew(om_dot) + np.einsum("nij,njk->nik", skew(om), skew(om))
 
 
-def fit(stem):
-    """{shift: (bias, arm, rms)} of the accelerometer model above."""
-    s = read_columns(stem + ".sensors.csv")
+def fit(stem, s, arm_terms):
+    """{shift: (bias, arm, rms)} of the accelerometer model above, on the trial's sensor columns s
+    (arm_terms: lever_terms of its gyro)."""
     ref = read_columns(stem + ".reference.csv")
     dt = float(np.median(np.diff(s["t_s"])))
     w = max(1, int(round(WINDOW_S / dt)))
@@ -82,10 +80,8 @@ def fit(stem):
     p_s = np.stack([smooth(np.nan_to_num(p[:, i]), w) for i in range(3)], 1)
     a_ned = np.gradient(np.gradient(p_s, dt, axis=0), dt, axis=0)
     f_ref = np.einsum("nji,nj->ni", rotation(np.nan_to_num(q)), a_ned - GRAVITY_NED)
-    gyro = np.stack([s["gyro_x_rad_s"], s["gyro_y_rad_s"], s["gyro_z_rad_s"]], 1)
     acc = np.stack([s["acc_x_m_s2"], s["acc_y_m_s2"], s["acc_z_m_s2"]], 1)
     acc_s = np.stack([smooth(acc[:, i], w) for i in range(3)], 1)
-    arm_terms = lever_terms(gyro, dt)
     # Rows whose whole smoothing window (twice differentiated: 4 windows) has a reference.
     use = np.convolve(complete.astype(float), np.ones(4 * w), mode="same") >= 4 * w - 0.5
     cut = int(2.0 / dt)
@@ -101,9 +97,9 @@ def fit(stem):
     return out
 
 
-def write_variant(stem, path, ir_shift=0, arm=None):
-    with open(stem + ".sensors.csv", encoding="utf-8") as f:
-        rows = list(csv.reader(f))
+def write_variant(rows, arm_terms, path, ir_shift=0, arm=None):
+    """The trial's sensors.csv (rows: its cells, header first) with the IR columns moved by ir_shift
+    rows and the accelerometer less arm_terms . arm."""
     header, body = rows[0], rows[1:]
     col = {h: i for i, h in enumerate(header)}
     new = [list(r) for r in body]
@@ -114,9 +110,7 @@ def write_variant(stem, path, ir_shift=0, arm=None):
             for i in ir:
                 new[j][i] = body[src][i] if 0 <= src < len(body) else ""
     if arm is not None:
-        t = np.array([float(r[col["t_s"]]) for r in body])
-        gyro = np.array([[float(r[col[c]]) for c in ("gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s")] for r in body])
-        corr = np.einsum("nij,j->ni", lever_terms(gyro, float(np.median(np.diff(t)))), arm)
+        corr = np.einsum("nij,j->ni", arm_terms, arm)
         for j, r in enumerate(new):
             for a, c in enumerate(("acc_x_m_s2", "acc_y_m_s2", "acc_z_m_s2")):
                 r[col[c]] = repr(float(r[col[c]]) - corr[j, a])
@@ -124,23 +118,6 @@ def write_variant(stem, path, ir_shift=0, arm=None):
         w = csv.writer(f, lineterminator="\n")
         w.writerow(header)
         w.writerows(new)
-
-
-def run(build, stem, sensors, config_text, work):
-    cfg = os.path.join(work, "config.yaml")
-    with open(stem + ".room.yaml", encoding="utf-8") as f:
-        room = f.read()
-    with open(cfg, "w", encoding="utf-8") as f:
-        f.write(room + config_text)
-    out = os.path.join(work, "out")
-    proc = subprocess.run([os.path.join(build, "apps", "quadnav", "quadnav"), "-q", "estimate", sensors,
-                           "--reference", stem + ".reference.csv", "--filter", "full", "--config", cfg, "--out", out],
-                          capture_output=True, text=True, check=False)
-    if proc.returncode != 0:
-        sys.exit(f"broad_timing_probe: quadnav estimate on {sensors} failed ({proc.returncode}): {proc.stderr.strip()}")
-    with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
-        s = json.load(f)
-    return 100.0 * s["rmse_summary"]["position_m"], s["rmse_summary"]["attitude_total_deg"], s["verdict"]
 
 
 def main():
@@ -152,8 +129,15 @@ def main():
     with open(a.config, encoding="utf-8") as f:
         config_text = f.read()
     stems = {t: os.path.join(a.data, name) for t, name in TRIALS.items()}
-
-    fits = {t: fit(stem) for t, stem in stems.items()}
+    # Each trial's sensors.csv read once: its columns for the fit, its cells for the variants.
+    columns, cells, arm_terms = {}, {}, {}
+    for t, stem in stems.items():
+        columns[t] = read_columns(stem + ".sensors.csv")
+        with open(stem + ".sensors.csv", encoding="utf-8") as f:
+            cells[t] = list(csv.reader(f))
+        gyro = np.stack([columns[t][c] for c in ("gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s")], 1)
+        arm_terms[t] = lever_terms(gyro, float(np.median(np.diff(columns[t]["t_s"]))))
+    fits = {t: fit(stem, columns[t], arm_terms[t]) for t, stem in stems.items()}
     print("1. accelerometer against the optical reference: bias, lever arm, RMS residual per IMU-row offset")
     for t, by_shift in fits.items():
         for k, (b, r, rms) in by_shift.items():
@@ -161,24 +145,24 @@ def main():
                   f" arm [{r[0]:+.4f} {r[1]:+.4f} {r[2]:+.4f}] m")
 
     jobs = []
-    for t, stem in stems.items():
+    for t in stems:
         other = "16" if t == "10" else "10"
         for k in SHIFTS:
-            jobs.append((t, f"IR moved {k:+d} rows", stem, dict(ir_shift=k)))
+            jobs.append((t, f"IR moved {k:+d} rows", dict(ir_shift=k)))
         for src in (other, t):
-            jobs.append((t, f"accelerometer less the arm of trial {src}", stem, dict(arm=fits[src][0][1])))
+            jobs.append((t, f"accelerometer less the arm of trial {src}", dict(arm=fits[src][0][1])))
 
     def one(job):
-        t, label, stem, kw = job
+        t, label, kw = job
         with tempfile.TemporaryDirectory(prefix="quadnav-timing-") as work:
             sensors = os.path.join(work, "sensors.csv")
-            write_variant(stem, sensors, **kw)
-            return t, label, run(a.build, stem, sensors, config_text, work)
+            write_variant(cells[t], arm_terms[t], sensors, **kw)
+            return t, label, figures(run(a.build, a.data, t, config_text, work, sensors=sensors))
 
     print("2. the full filter (summary.json): position RMSE, BROAD total attitude, verdict")
     with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
-        for t, label, (pos, att, verdict) in pool.map(one, jobs):
-            print(f"  trial {t}  {label:<42s} {pos:5.2f} cm  {att:.3f} deg  {verdict}")
+        for t, label, f in pool.map(one, jobs):
+            print(f"  trial {t}  {label:<42s} {f['pos_cm']:5.2f} cm  {f['att_deg']:.3f} deg  {f['verdict']}")
 
 
 if __name__ == "__main__":
