@@ -707,8 +707,6 @@ void OnboardFlight::run_until(std::uint64_t end_time_us, const OnboardObservers&
               acc_axes_[k].bias() + (static_cast<double>(config_.acc_null_counts[k]) - static_cast<double>(nav_params_.zero[3 + k])) *
                                         config_.scale.acc_m_s2_per_count;
         }
-        rec.reference_now_ned_m = trajectory_ ? trajectory_->sample(math::to_seconds(ev.time_us)).position_ned_m
-                                              : config_.initial.position_ned_m;
         observers.nav(rec);
       }
       set_nav_reference(ev.time_us + nav_period_us_);

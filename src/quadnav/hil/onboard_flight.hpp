@@ -188,7 +188,6 @@ struct OnboardNavRecord {
   onboard::NavState estimate{};        // the filter at time_us
   onboard::PositionReference reference{};  // what the step's command aims at (time_us + lead)
   onboard::PositionCommand command{};  // computed now, in effect from the next handover
-  Eigen::Vector3d reference_now_ned_m{0, 0, 0};  // the trajectory at time_us
   // The biases the filter estimates, true: the sensor's bias plus (ADC null - static zero) counts.
   Eigen::Vector3d true_gyro_bias_rad_s{0, 0, 0};
   Eigen::Vector3d true_acc_bias_m_s2{0, 0, 0};
