@@ -48,6 +48,15 @@ void put_statuses(const onboard::NavState& now, const onboard::NavState& before,
   for (std::size_t s = 0; s < 6; ++s) put(1 + s, now.ir[s], before.ir[s]);
 }
 
+// The onboard filter's float vectors and quaternion (w, x, y, z) in double.
+Eigen::Vector3d to_double(const float v[3]) {
+  return Eigen::Vector3d(static_cast<double>(v[0]), static_cast<double>(v[1]), static_cast<double>(v[2]));
+}
+Eigen::Quaterniond to_double_quaternion(const float q[4]) {
+  return Eigen::Quaterniond(static_cast<double>(q[0]), static_cast<double>(q[1]), static_cast<double>(q[2]),
+                            static_cast<double>(q[3]));
+}
+
 io::JsonObject counters_json(const onboard::NavCounters& c) {
   io::JsonObject j;
   j.add("accepted", static_cast<unsigned long long>(c.accepted));
@@ -63,8 +72,7 @@ NavErrorVector nav_error(const OnboardNavRecord& r) {
   NavErrorVector e;
   const Eigen::Quaterniond q_true = r.truth.q_ned_body.normalized();
   const Eigen::Vector3d v_true = q_true * r.truth.velocity_body_m_s;  // (3-4)
-  const Eigen::Quaterniond q_est(static_cast<double>(x.q[0]), static_cast<double>(x.q[1]),
-                                 static_cast<double>(x.q[2]), static_cast<double>(x.q[3]));
+  const Eigen::Quaterniond q_est = to_double_quaternion(x.q);
   const Eigen::AngleAxisd d(q_true * q_est.normalized().conjugate());  // R_true = Exp(dtheta) R
   const Eigen::Vector3d dtheta = d.angle() * d.axis();
   for (int k = 0; k < 3; ++k) {
@@ -99,9 +107,10 @@ void TourScorer::on_physics(std::uint64_t time_us, const vehicle::VehicleState& 
   final_error_m_ = e;
 }
 
-void TourScorer::on_nav(const OnboardNavRecord& record) {
+void TourScorer::on_nav(const OnboardNavRecord& record) { on_nav(record, nav_covariance(record.estimate)); }
+
+void TourScorer::on_nav(const OnboardNavRecord& record, const NavErrorMatrix& P) {
   const NavErrorVector e = nav_error(record);
-  const NavErrorMatrix P = nav_covariance(record.estimate);
   pos_sq_ += e.segment<3>(onboard::kNavDp).squaredNorm();
   att_sq_ += e.segment<3>(onboard::kNavDtheta).squaredNorm();
   nees_.push_back(math::normalised_squared_error(e, P));
@@ -154,17 +163,13 @@ OnboardTourSummary fly_onboard(const sim::Scenario& scenario, const std::string&
     ++sum.truth_rows;
   };
   obs.nav = [&](const OnboardNavRecord& rec) {
-    scorer.on_nav(rec);
+    const NavErrorMatrix P_error = nav_covariance(rec.estimate);
+    scorer.on_nav(rec, P_error);
     const onboard::NavNominal& n = rec.estimate.x;
-    auto vec = [](const float v[3]) {
-      return Eigen::Vector3d(static_cast<double>(v[0]), static_cast<double>(v[1]), static_cast<double>(v[2]));
-    };
-    const Eigen::Quaterniond q(static_cast<double>(n.q[0]), static_cast<double>(n.q[1]), static_cast<double>(n.q[2]),
-                               static_cast<double>(n.q[3]));
     estimation::NavModel::StateVector x;
     estimation::NavModel::StateMatrix P;
-    estimation::euler_view_of_error_state(vec(n.p), vec(n.v), vec(n.ba), q.normalized(), vec(n.bg),
-                                          nav_covariance(rec.estimate), x, P);
+    estimation::euler_view_of_error_state(to_double(n.p), to_double(n.v), to_double(n.ba),
+                                          to_double_quaternion(n.q).normalized(), to_double(n.bg), P_error, x, P);
     row.start(rec.time_us);
     row.set_state(x, P);
     put_statuses(rec.estimate, before, row);

@@ -34,6 +34,8 @@ class TourScorer {
   explicit TourScorer(const OnboardFlightConfig& config);
   void on_physics(std::uint64_t time_us, const vehicle::VehicleState& truth);
   void on_nav(const OnboardNavRecord& record);
+  /// The same with P = nav_covariance(record.estimate), for a caller that has it already.
+  void on_nav(const OnboardNavRecord& record, const NavErrorMatrix& P);
 
   double tracking_rms_m() const;
   double tracking_max_m() const { return tracking_max_m_; }
