@@ -22,7 +22,6 @@ namespace host = onboard::host;
 using onboard::Input;
 
 constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
-constexpr double kAdcPack = onboard::kAdcPackLength;  // conversions a main-loop iteration
 
 // Generator streams of the scenario seed, one per sensor.
 enum SensorStream : std::uint64_t { kGyroStream = 0, kAccStream = 1, kMagStream = 2, kIrStream = 3 };
@@ -300,8 +299,9 @@ OnboardFlightConfig onboard_flight_config(const sim::Scenario& scenario) {
 onboard::NavigatorParams navigator_params(const OnboardFlightConfig& config, const std::array<std::uint16_t, 6>& zero) {
   onboard::NavigatorParams p;
   onboard::NavParams& n = p.nav;
-  const double slot_s = 4.0 * kAdcPack * static_cast<double>(config.timing.adc_conversion_us_num) /
-                        static_cast<double>(config.timing.adc_conversion_us_den) * 1e-6;  // Table 8-1: 24 conversions
+  const double slot_s = static_cast<double>(onboard::kAdcCycleLength) *  // Table 8-1: 24 conversions
+                        static_cast<double>(config.timing.adc_conversion_us_num) /
+                        static_cast<double>(config.timing.adc_conversion_us_den) * 1e-6;
   n.gravity_m_s2 = static_cast<float>(config.vehicle.gravity_m_s2);
   n.room_m[0] = static_cast<float>(config.room.x_room_m);
   n.room_m[1] = static_cast<float>(config.room.y_room_m);
@@ -440,7 +440,7 @@ onboard::SensorZero OnboardFlight::measure_static_zero(std::array<std::uint16_t,
   z.acc_x = adc_clip_u16(sum[3] / n);
   z.acc_y = adc_clip_u16(sum[4] / n);
   if (nav_zero != nullptr) {
-    const Eigen::Matrix3d R = math::quat_from_euler(config_.initial.euler_rad).toRotationMatrix();
+    const Eigen::Matrix3d R = x_seg_.q_ned_body.toRotationMatrix();  // the initial attitude (restored above)
     const double f_z = -config_.vehicle.gravity_m_s2 * R(2, 2);
     *nav_zero = {z.gyro_x, z.gyro_y, z.gyro_z, z.acc_x, z.acc_y,
                  channels == 6 ? adc_clip_u16(sum[5] / n - f_z / config_.scale.acc_m_s2_per_count)
@@ -610,7 +610,7 @@ void OnboardFlight::start_navigation(const std::array<std::uint16_t, 6>& zero) {
   const OnboardNavigationConfig& nav = config_.navigation;
   if (!nav.waypoints.empty()) trajectory_.emplace(nav.waypoints, nav.trajectory_mode);
   onboard::NavNominal x0;
-  const Eigen::Quaterniond q0 = math::quat_from_euler(config_.initial.euler_rad);
+  const Eigen::Quaterniond q0 = x_seg_.q_ned_body;  // the initial attitude: the constructor's, not yet flown
   const Eigen::Vector3d v0 = q0 * config_.initial.velocity_body_m_s;
   for (int k = 0; k < 3; ++k) {
     x0.p[k] = static_cast<float>(config_.initial.position_ned_m(k));
