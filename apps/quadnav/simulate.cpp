@@ -9,6 +9,7 @@
 #include "quadnav/io/error.hpp"
 #include "quadnav/hil/onboard_tour.hpp"
 #include "quadnav/hil/raw_stream.hpp"
+#include "quadnav/math/rotation.hpp"
 #include "quadnav/math/time.hpp"
 #include "quadnav/sim/estimator_source.hpp"
 #include "quadnav/sim/flight.hpp"
@@ -42,7 +43,7 @@ int fly_onboard(const SimulateOptions& opt, const GlobalOptions& global, const s
                s.tracking_rms_m, s.tracking_max_m, s.final_error_m, s.min_wall_distance_m);
     fmt::print("onboard estimate: position rmse {:.3f} m, attitude rmse {:.2f} deg (the error's whole angle), "
                "mean NEES {:.2f} (15 states)\n",
-               s.position_rmse_m, s.attitude_rmse_rad * 180.0 / 3.14159265358979323846, s.mean_nees);
+               s.position_rmse_m, math::rad_to_deg(s.attitude_rmse_rad), s.mean_nees);
     if (s.overruns > 0) fmt::print("navigation step overruns: {}\n", s.overruns);
     fmt::print("wall time {:.3f} s\n", s.wall_time_s);
     fmt::print("wrote {0}/truth.csv {0}/estimate.csv {0}/meta.yaml {0}/summary.json\n", opt.out);
@@ -103,7 +104,7 @@ void add_simulate(CLI::App& app, const GlobalOptions& global, Command& run) {
         if (on_estimate) {
           fmt::print("flown on the estimate (held {:.1f} s to initialise): estimation error rms {:.3f} m, {:.2f} deg\n",
                      math::to_seconds(s.hold_us), s.estimate_position_rmse_m,
-                     s.estimate_attitude_rmse_rad * 180.0 / 3.14159265358979323846);
+                     math::rad_to_deg(s.estimate_attitude_rmse_rad));
           for (const auto& r : s.estimate_faults.resets) {
             fmt::print("divergence supervisor reset the filter at t = {:.3f} s ({})\n", r.t_s, r.reason);
           }
