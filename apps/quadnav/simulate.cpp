@@ -29,13 +29,17 @@ struct SimulateOptions {
 // --fly-on onboard: the scenario's tour flown by the onboard code (hil::fly_onboard). The
 // scenario's estimator, controller and telemetry keys are those of the host loops and are not used.
 int fly_onboard(const SimulateOptions& opt, const GlobalOptions& global, const sim::Scenario& scenario) {
-  try {
-    hil::onboard_flight_config(scenario).validate();
-  } catch (const std::invalid_argument& e) {
-    throw io::InputError(scenario.source, 0, "--fly-on", e.what());
-  }
+  const hil::OnboardFlightConfig config = [&] {
+    try {
+      hil::OnboardFlightConfig c = hil::onboard_flight_config(scenario);
+      c.validate();
+      return c;
+    } catch (const std::invalid_argument& e) {
+      throw io::InputError(scenario.source, 0, "--fly-on", e.what());
+    }
+  }();
   make_output_dir(opt.out);
-  const hil::OnboardTourSummary s = hil::fly_onboard(scenario, opt.out);
+  const hil::OnboardTourSummary s = hil::fly_onboard(scenario, config, opt.out);
   if (!global.quiet) {
     fmt::print("simulated '{}' ({}) on the flight computer: {:.1f} s, navigation at {:.2f} Hz ({} steps)\n",
                scenario.name, scenario.source, s.duration_s, s.nav_rate_hz, s.steps);

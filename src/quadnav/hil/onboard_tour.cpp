@@ -136,9 +136,9 @@ double TourScorer::mean_nees() const {
   return nees_.empty() ? 0.0 : s / static_cast<double>(nees_.size());
 }
 
-OnboardTourSummary fly_onboard(const sim::Scenario& scenario, const std::string& out_dir) {
+OnboardTourSummary fly_onboard(const sim::Scenario& scenario, const OnboardFlightConfig& config,
+                               const std::string& out_dir) {
   const auto wall_start = std::chrono::steady_clock::now();
-  const OnboardFlightConfig config = onboard_flight_config(scenario);
   OnboardFlight flight(config);
   TourScorer scorer(config);
 

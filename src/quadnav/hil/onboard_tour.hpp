@@ -81,8 +81,9 @@ struct OnboardTourSummary {
   double wall_time_s{0.0};
 };
 
-/// Flies the scenario on the flight computer (onboard_flight_config) and writes out_dir's files
-/// (atomically, committed at the end).
-OnboardTourSummary fly_onboard(const sim::Scenario& scenario, const std::string& out_dir);
+/// Flies the scenario on the flight computer and writes out_dir's files (atomically, committed at
+/// the end). config: onboard_flight_config(scenario), as the caller built (and validated) it.
+OnboardTourSummary fly_onboard(const sim::Scenario& scenario, const OnboardFlightConfig& config,
+                               const std::string& out_dir);
 
 }  // namespace quadnav::hil
