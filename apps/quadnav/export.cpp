@@ -26,6 +26,7 @@
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/records/metadata.hpp"
 #include "quadnav/records/reference.hpp"
+#include "quadnav/records/tables.hpp"
 #include "quadnav/ulog/px4_export.hpp"
 #include "quadnav/ulog/reader.hpp"
 #include "build_info.hpp"
@@ -65,7 +66,7 @@ Pose enu_pose(const Eigen::Vector3d& p_ned, const Eigen::Quaterniond& q_ned_frd)
 }
 
 // One TUM file from a CSV with t_s, optionally x_m/y_m/z_m, and qw..qz or phi/theta/psi_rad (read
-// as a reference: records::read_reference_log). Rows without a complete pose are skipped (and
+// as a reference: records::parse_reference_log). Rows without a complete pose are skipped (and
 // counted in the header).
 TumStats write_tum(const std::string& csv_path, const std::string& tum_path, const std::string& what,
                    const std::optional<records::LogMetadata>& meta, bool enu) {
@@ -73,7 +74,7 @@ TumStats write_tum(const std::string& csv_path, const std::string& tum_path, con
   if (!table.column("qw") && !table.column("phi_rad")) {
     throw io::InputError(csv_path, 1, "phi_rad", "no attitude columns (phi_rad, theta_rad, psi_rad or qw, qx, qy, qz)");
   }
-  const records::ReferenceLog log = records::read_reference_log(csv_path);
+  const records::ReferenceLog log = records::parse_reference_log(table);
   TumStats st;
   st.has_position = std::any_of(log.rows.begin(), log.rows.end(),
                                 [](const records::ReferenceRow& r) { return r.position_ned_m.has_value(); });

@@ -15,6 +15,7 @@
 #include "quadnav/math/time.hpp"
 #include "quadnav/records/reference.hpp"
 #include "quadnav/records/sensors_csv.hpp"
+#include "quadnav/records/tables.hpp"
 #include "quadnav/ulog/px4_topics.hpp"
 #include "quadnav/ulog/writer.hpp"
 
@@ -169,25 +170,22 @@ class Exporter {
   }
 
   // vehicle_attitude and vehicle_local_position (or their _groundtruth twins) from the poses of a
-  // reference log; the position's validity from `valid` (estimate.csv's <group>_valid columns),
-  // eph/epv from the position's sigma where the table has them.
-  void pose_topics(const std::string& file, const std::string& suffix, const io::CsvTable* table) {
-    const records::ReferenceLog log = records::read_reference_log(file);
-    const auto col = [&](const char* name) { return table ? table->column(name) : std::nullopt; };
+  // reference log read as `table`; with `quality`, the position's validity from estimate.csv's
+  // <group>_valid columns and eph/epv from the position's sigma where the table has them.
+  void pose_topics(const io::CsvTable& table, const std::string& suffix, bool quality) {
+    const records::ReferenceLog log = records::parse_reference_log(table);
+    const std::string& file = table.file;
+    const auto col = [&](const char* name) { return quality ? table.column(name) : std::nullopt; };
     const auto pos_valid = col("position_valid"), vel_valid = col("velocity_valid");
     const auto sx = col("sigma_x_m"), sy = col("sigma_y_m"), sz = col("sigma_z_m");
-    // The table's row of a time (both read the same file: the same rows in the same order, but
-    // a reader may skip a row the other keeps).
+    // The table's row of a log row: the log keeps some of the table's rows, in their order.
     std::size_t cursor = 0;
-    const auto table_row = [&](std::uint64_t t) -> const std::vector<double>* {
-      if (table == nullptr) return nullptr;
-      const std::optional<std::size_t> tc = table->column("t_s");
-      while (cursor < table->rows.size() && math::to_microseconds(table->rows[cursor][*tc]) < t) ++cursor;
-      return cursor < table->rows.size() && math::to_microseconds(table->rows[cursor][*tc]) == t ? &table->rows[cursor]
-                                                                                                 : nullptr;
+    const auto table_row = [&](const records::ReferenceRow& r) -> const std::vector<double>& {
+      while (table.row_lines[cursor] != r.line) ++cursor;
+      return table.rows[cursor];
     };
-    const auto cell = [](const std::vector<double>* row, const std::optional<std::size_t>& c) {
-      return row != nullptr && c ? (*row)[*c] : kNaN;
+    const auto cell = [](const std::vector<double>& row, const std::optional<std::size_t>& c) {
+      return c ? row[*c] : kNaN;
     };
     const bool has_q = std::any_of(log.rows.begin(), log.rows.end(), [](const auto& r) { return r.q_ned_body.has_value(); });
     const bool has_p = std::any_of(log.rows.begin(), log.rows.end(), [](const auto& r) { return r.position_ned_m.has_value(); });
@@ -209,7 +207,7 @@ class Exporter {
       if (!r.position_ned_m) continue;
       std::optional<Eigen::Vector3d> vel = r.velocity_ned_m_s;
       if (!vel && r.velocity_body_m_s && r.q_ned_body) vel = *r.q_ned_body * *r.velocity_body_m_s;
-      const std::vector<double>* row = table_row(r.time_us);
+      const std::vector<double>& row = table_row(r);
       const double pv = cell(row, pos_valid), vv = cell(row, vel_valid);
       double* v = t.add(r.time_us);
       v[0] = static_cast<double>(r.time_us + origin());
@@ -252,13 +250,14 @@ class Exporter {
 
   void estimate() {
     const io::CsvTable table = io::read_csv(src_.estimate);
-    pose_topics(src_.estimate, "", &table);
+    pose_topics(table, "", /*quality=*/true);
     table_topic("quadnav_estimate", table);
   }
 
   void truth() {
-    pose_topics(src_.truth, "_groundtruth", nullptr);
-    table_topic("quadnav_truth", io::read_csv(src_.truth));
+    const io::CsvTable table = io::read_csv(src_.truth);
+    pose_topics(table, "_groundtruth", /*quality=*/false);
+    table_topic("quadnav_truth", table);
   }
 
   void commands() {
