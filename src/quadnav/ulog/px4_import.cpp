@@ -255,18 +255,15 @@ class Importer {
     if (want == MagTopic::kVehicleMagnetometer || want == MagTopic::kAuto) {
       if (const Subscription* s = mag_subscription("vehicle_magnetometer", want != MagTopic::kAuto)) {
         const Field& f = need_field(log_, *s, "magnetometer_ga", 3);
-        const std::string unit = exported_mag_unit();
-        if (!unit.empty()) {  // quadnav export --ulog of a log in another unit: its values as they were
-          StreamCount& c = stream("magnetometer", *s,
-                                  "magnetometer: " + instance_name(*s) + ".magnetometer_ga in the unit '" + unit +
-                                      "' of info " + px4::kMagUnitInfo + " (a quadnav export)" + at_time(*s));
-          set_mag(triad(*s, TimeOf(*s), array_components(f), 1.0, Limits::kMag, c, &records::SensorSample::mag), unit);
-          return;
-        }
-        StreamCount& c = stream("magnetometer", *s,
-                                "magnetometer: " + instance_name(*s) +
-                                    ".magnetometer_ga [gauss] x 100 -> uT (calibrated, body frame)" + at_time(*s));
-        set_mag(triad(*s, TimeOf(*s), array_components(f), kMicroteslaPerGauss, Limits::kMag, c, &records::SensorSample::mag));
+        // A quadnav export --ulog of a log in another unit: its values as they were; else gauss.
+        const std::string exported = exported_mag_unit();
+        const std::string unit = exported.empty() ? "uT" : exported;
+        const double scale = exported.empty() ? kMicroteslaPerGauss : 1.0;
+        const std::string what = exported.empty() ? ".magnetometer_ga [gauss] x 100 -> uT (calibrated, body frame)"
+                                                  : ".magnetometer_ga in the unit '" + exported + "' of info " +
+                                                        px4::kMagUnitInfo + " (a quadnav export)";
+        StreamCount& c = stream("magnetometer", *s, "magnetometer: " + instance_name(*s) + what + at_time(*s));
+        set_mag(triad(*s, TimeOf(*s), array_components(f), scale, Limits::kMag, c, &records::SensorSample::mag), unit);
         return;
       }
     }
