@@ -219,9 +219,7 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run) {
         } catch (const ulog::FormatError& bad) {
           throw std::runtime_error(std::string("the written ULog does not read back: ") + bad.what());
         }
-        io::AtomicFile file(out + "/run.ulg");
-        file.write(e.bytes);
-        file.commit();
+        io::write_text_file(out + "/run.ulg", e.bytes);
         if (!global.quiet) {
           fmt::print("wrote {}/run.ulg ({} bytes, {} topic instances, {} data messages; PX4 time = t_s * 1e6 + {})\n", out,
                      e.bytes.size(), e.topics.size(), back.data_messages, e.time_origin_us);

@@ -195,10 +195,6 @@ std::size_t Writer::value_count(const std::string& topic) const {
   return it->second.values;
 }
 
-void Writer::write_file(const std::string& path) const {
-  io::AtomicFile out(path);
-  out.write(bytes_);
-  out.commit();
-}
+void Writer::write_file(const std::string& path) const { io::write_text_file(path, bytes_); }
 
 }  // namespace quadnav::ulog

@@ -58,7 +58,7 @@ class Writer {
   /// The number of values data() takes for `topic` (its fields after timestamp, arrays flattened).
   std::size_t value_count(const std::string& topic) const;
   const std::string& bytes() const { return bytes_; }
-  /// Writes the file through io::AtomicFile.
+  /// Writes the file atomically (io::write_text_file: an io::AtomicFile).
   void write_file(const std::string& path) const;
 
  private:
