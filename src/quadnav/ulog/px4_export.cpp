@@ -90,9 +90,15 @@ std::size_t width_of(const std::vector<F>& fields) {
   return n;
 }
 
+// PX4's time of the run's t_s 0 [us]: the metadata's source.time_origin_us, else the default.
+std::uint64_t time_origin(const ExportSources& s) {
+  return s.meta && s.meta->source.time_origin_us && *s.meta->source.time_origin_us > 0 ? *s.meta->source.time_origin_us
+                                                                                       : kDefaultTimeOrigin_us;
+}
+
 class Exporter {
  public:
-  explicit Exporter(const ExportSources& s) : src_(s) {}
+  explicit Exporter(const ExportSources& s) : src_(s), origin_(time_origin(s)) {}
 
   Export run() {
     if (!src_.sensors.empty()) sensors();
@@ -142,7 +148,7 @@ class Exporter {
       for (const records::SensorSample& r : log.rows) {
         if (!r.mag) continue;
         double* v = t.add(r.time_us);
-        v[0] = static_cast<double>(r.time_us + origin());
+        v[0] = sample_time(r.time_us);
         put3(v + 1, *r.mag * scale);
       }
     }
@@ -195,7 +201,7 @@ class Exporter {
       for (const records::ReferenceRow& r : log.rows) {
         if (!r.q_ned_body) continue;
         double* v = t.add(r.time_us);
-        v[0] = static_cast<double>(r.time_us + origin());
+        v[0] = sample_time(r.time_us);
         put_quaternion(v + 1, *r.q_ned_body);
       }
     }
@@ -210,7 +216,7 @@ class Exporter {
       const std::vector<double>& row = table_row(r);
       const double pv = cell(row, pos_valid), vv = cell(row, vel_valid);
       double* v = t.add(r.time_us);
-      v[0] = static_cast<double>(r.time_us + origin());
+      v[0] = sample_time(r.time_us);
       v[1] = v[2] = std::isnan(pv) ? 1.0 : (pv != 0.0 ? 1.0 : 0.0);
       v[3] = v[4] = !vel ? 0.0 : (std::isnan(vv) ? 1.0 : (vv != 0.0 ? 1.0 : 0.0));
       put3(v + 5, *r.position_ned_m);
@@ -295,17 +301,14 @@ class Exporter {
                  });
   }
 
-  std::uint64_t origin() const {
-    return src_.meta && src_.meta->source.time_origin_us && *src_.meta->source.time_origin_us > 0
-               ? *src_.meta->source.time_origin_us
-               : kDefaultTimeOrigin_us;
-  }
+  // A timestamp_sample field: the run's time `t` in PX4's.
+  double sample_time(std::uint64_t t) const { return static_cast<double>(t + origin_); }
 
   Export write() {
     if (rows_.empty()) throw io::InputError(src_.description, 0, "dir", "nothing to export");
     Export out;
-    out.time_origin_us = origin();
-    Writer w(origin());
+    out.time_origin_us = origin_;
+    Writer w(origin_);
     for (const auto& [name, fields] : formats_) w.define(name, fields);
     // What Flight Review shows in its header (sys_name, ver_hw, ver_sw) and the vehicle type it
     // names (MAV_TYPE); the rest says what the log is.
@@ -329,7 +332,7 @@ class Exporter {
       ids.push_back(w.subscribe(t.topic, t.multi_id));
       out.topics.push_back({t.topic, t.multi_id, t.time_us.size(), t.source});
     }
-    w.log('6', origin(), "quadnav export --ulog of " + src_.description);
+    w.log('6', origin_, "quadnav export --ulog of " + src_.description);
     // Data in time order across the topics, as a logger writes them (ties: subscription order).
     std::vector<std::tuple<std::uint64_t, std::size_t, std::size_t>> order;
     for (std::size_t k = 0; k < rows_.size(); ++k) {
@@ -338,13 +341,14 @@ class Exporter {
     std::sort(order.begin(), order.end());
     for (const auto& [t, k, i] : order) {
       const TopicRows& r = rows_[k];
-      w.data(ids[k], t + origin(), std::span<const double>(r.values.data() + i * r.width, r.width));
+      w.data(ids[k], t + origin_, std::span<const double>(r.values.data() + i * r.width, r.width));
     }
     out.bytes = w.bytes();
     return out;
   }
 
   const ExportSources& src_;
+  const std::uint64_t origin_;  // time_origin(src_)
   std::map<std::string, std::vector<F>> formats_;
   std::deque<TopicRows> rows_;  // a deque: the rows handed out stay where they are
   std::string mag_unit_;
