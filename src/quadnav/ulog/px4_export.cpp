@@ -217,8 +217,9 @@ class Exporter {
       const double pv = cell(row, pos_valid), vv = cell(row, vel_valid);
       double* v = t.add(r.time_us);
       v[0] = sample_time(r.time_us);
-      v[1] = v[2] = std::isnan(pv) ? 1.0 : (pv != 0.0 ? 1.0 : 0.0);
-      v[3] = v[4] = !vel ? 0.0 : (std::isnan(vv) ? 1.0 : (vv != 0.0 ? 1.0 : 0.0));
+      // Valid unless the flag is 0: an absent column or empty cell (NaN, and NaN != 0) counts as valid.
+      v[1] = v[2] = static_cast<double>(pv != 0.0);
+      v[3] = v[4] = static_cast<double>(vel && vv != 0.0);
       put3(v + 5, *r.position_ned_m);
       if (vel) put3(v + 8, *vel);
       if (r.q_ned_body) v[11] = math::euler_from_quat(*r.q_ned_body)(2);
