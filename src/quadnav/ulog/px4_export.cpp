@@ -84,12 +84,6 @@ double integral_dt(std::uint64_t dt_us) {
   return static_cast<double>(std::min<std::uint64_t>(dt_us, std::numeric_limits<std::uint32_t>::max()));
 }
 
-std::size_t width_of(const std::vector<F>& fields) {
-  std::size_t n = 0;
-  for (const F& f : fields) n += f.count();
-  return n;
-}
-
 // PX4's time of the run's t_s 0 [us]: the metadata's source.time_origin_us, else the default.
 std::uint64_t time_origin(const ExportSources& s) {
   return s.meta && s.meta->source.time_origin_us && *s.meta->source.time_origin_us > 0 ? *s.meta->source.time_origin_us
@@ -111,7 +105,7 @@ class Exporter {
  private:
   TopicRows& topic(const std::string& name, const std::vector<F>& fields, std::string source, std::uint8_t multi_id = 0) {
     if (!formats_.contains(name)) formats_.emplace(name, fields);
-    rows_.push_back(TopicRows{name, multi_id, std::move(source), width_of(fields), {}, {}});
+    rows_.push_back(TopicRows{name, multi_id, std::move(source), field_values(fields), {}, {}});
     return rows_.back();
   }
 

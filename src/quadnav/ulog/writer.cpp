@@ -93,12 +93,19 @@ void Writer::definitions_only(const char* what) const {
   if (data_started_) throw std::logic_error(std::string("ulog::Writer: ") + what + " after the data section began");
 }
 
+std::size_t field_values(const std::vector<FieldSpec>& fields) {
+  std::size_t n = 0;
+  for (const FieldSpec& f : fields) n += f.count();
+  return n;
+}
+
 void Writer::define(const std::string& topic, const std::vector<FieldSpec>& fields) {
   definitions_only("a format");
   check_name(topic, "topic");
   if (topics_.contains(topic)) throw std::logic_error("ulog::Writer: topic '" + topic + "' defined twice");
   Topic t;
   t.fields = fields;
+  t.values = field_values(fields);
   t.size = 8;
   std::string text = topic + ":uint64_t timestamp;";
   for (const FieldSpec& f : fields) {
@@ -109,7 +116,6 @@ void Writer::define(const std::string& topic, const std::vector<FieldSpec>& fiel
     text += std::string(base_name(f.type));
     if (f.array_length > 0) text += "[" + std::to_string(f.array_length) + "]";
     text += " " + f.name + ";";
-    t.values += f.count();
     t.size += f.count() * base_size(f.type);
   }
   if (t.size + 2 > kMaxPayload) throw std::logic_error("ulog::Writer: topic '" + topic + "' larger than a message");

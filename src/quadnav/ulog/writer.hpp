@@ -30,6 +30,10 @@ struct FieldSpec {
   std::uint32_t count() const { return array_length == 0 ? 1 : array_length; }
 };
 
+/// The number of values a data message of a format of `fields` takes (arrays flattened; the
+/// timestamp not counted): Writer::data's `values`.
+std::size_t field_values(const std::vector<FieldSpec>& fields);
+
 class Writer {
  public:
   /// The header; `start_time_us` is the logging start (PX4: microseconds since boot).
