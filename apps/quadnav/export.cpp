@@ -16,6 +16,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <fmt/core.h>
 
@@ -210,19 +211,20 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run) {
         src.software = build_version();
         src.description = opt->dir;
         src.verdict = path_in_summary(summary, "verdict").value_or("");
-        const ulog::Export e = ulog::export_px4(src);
+        ulog::Export e = ulog::export_px4(src);
         // Read back before it is written: our own reader must take every byte of it. A refusal is
-        // the writer's fault, not the input's: an internal error (exit 1), and no file.
+        // the writer's fault, not the input's: an internal error (exit 1), and no file. The bytes
+        // move into the log read back (ulog::parse keeps them), which writes them.
         ulog::Log back;
         try {
-          back = ulog::parse(e.bytes, out + "/run.ulg");
+          back = ulog::parse(std::move(e.bytes), out + "/run.ulg");
         } catch (const ulog::FormatError& bad) {
           throw std::runtime_error(std::string("the written ULog does not read back: ") + bad.what());
         }
-        io::write_text_file(out + "/run.ulg", e.bytes);
+        io::write_text_file(out + "/run.ulg", back.bytes);
         if (!global.quiet) {
           fmt::print("wrote {}/run.ulg ({} bytes, {} topic instances, {} data messages; PX4 time = t_s * 1e6 + {})\n", out,
-                     e.bytes.size(), e.topics.size(), back.data_messages, e.time_origin_us);
+                     back.bytes.size(), e.topics.size(), back.data_messages, e.time_origin_us);
           for (const ulog::ExportedTopic& t : e.topics) {
             fmt::print("  {}{} {} messages <- {}\n", t.name, t.multi_id ? fmt::format("[{}]", t.multi_id) : std::string(),
                        t.messages, t.source);
