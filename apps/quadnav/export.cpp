@@ -16,6 +16,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <fmt/core.h>
 
@@ -26,6 +27,7 @@
 #include "quadnav/math/rotation.hpp"
 #include "quadnav/records/metadata.hpp"
 #include "quadnav/records/reference.hpp"
+#include "quadnav/records/tables.hpp"
 #include "quadnav/ulog/px4_export.hpp"
 #include "quadnav/ulog/reader.hpp"
 #include "build_info.hpp"
@@ -65,7 +67,7 @@ Pose enu_pose(const Eigen::Vector3d& p_ned, const Eigen::Quaterniond& q_ned_frd)
 }
 
 // One TUM file from a CSV with t_s, optionally x_m/y_m/z_m, and qw..qz or phi/theta/psi_rad (read
-// as a reference: records::read_reference_log). Rows without a complete pose are skipped (and
+// as a reference: records::parse_reference_log). Rows without a complete pose are skipped (and
 // counted in the header).
 TumStats write_tum(const std::string& csv_path, const std::string& tum_path, const std::string& what,
                    const std::optional<records::LogMetadata>& meta, bool enu) {
@@ -73,7 +75,7 @@ TumStats write_tum(const std::string& csv_path, const std::string& tum_path, con
   if (!table.column("qw") && !table.column("phi_rad")) {
     throw io::InputError(csv_path, 1, "phi_rad", "no attitude columns (phi_rad, theta_rad, psi_rad or qw, qx, qy, qz)");
   }
-  const records::ReferenceLog log = records::read_reference_log(csv_path);
+  const records::ReferenceLog log = records::parse_reference_log(table);
   TumStats st;
   st.has_position = std::any_of(log.rows.begin(), log.rows.end(),
                                 [](const records::ReferenceRow& r) { return r.position_ned_m.has_value(); });
@@ -209,21 +211,20 @@ void add_export(CLI::App& app, const GlobalOptions& global, Command& run) {
         src.software = build_version();
         src.description = opt->dir;
         src.verdict = path_in_summary(summary, "verdict").value_or("");
-        const ulog::Export e = ulog::export_px4(src);
+        ulog::Export e = ulog::export_px4(src);
         // Read back before it is written: our own reader must take every byte of it. A refusal is
-        // the writer's fault, not the input's: an internal error (exit 1), and no file.
+        // the writer's fault, not the input's: an internal error (exit 1), and no file. The bytes
+        // move into the log read back (ulog::parse keeps them), which writes them.
         ulog::Log back;
         try {
-          back = ulog::parse(e.bytes, out + "/run.ulg");
+          back = ulog::parse(std::move(e.bytes), out + "/run.ulg");
         } catch (const ulog::FormatError& bad) {
           throw std::runtime_error(std::string("the written ULog does not read back: ") + bad.what());
         }
-        io::AtomicFile file(out + "/run.ulg");
-        file.write(e.bytes);
-        file.commit();
+        io::write_text_file(out + "/run.ulg", back.bytes);
         if (!global.quiet) {
           fmt::print("wrote {}/run.ulg ({} bytes, {} topic instances, {} data messages; PX4 time = t_s * 1e6 + {})\n", out,
-                     e.bytes.size(), e.topics.size(), back.data_messages, e.time_origin_us);
+                     back.bytes.size(), e.topics.size(), back.data_messages, e.time_origin_us);
           for (const ulog::ExportedTopic& t : e.topics) {
             fmt::print("  {}{} {} messages <- {}\n", t.name, t.multi_id ? fmt::format("[{}]", t.multi_id) : std::string(),
                        t.messages, t.source);

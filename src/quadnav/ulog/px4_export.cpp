@@ -15,6 +15,7 @@
 #include "quadnav/math/time.hpp"
 #include "quadnav/records/reference.hpp"
 #include "quadnav/records/sensors_csv.hpp"
+#include "quadnav/records/tables.hpp"
 #include "quadnav/ulog/px4_topics.hpp"
 #include "quadnav/ulog/writer.hpp"
 
@@ -83,15 +84,15 @@ double integral_dt(std::uint64_t dt_us) {
   return static_cast<double>(std::min<std::uint64_t>(dt_us, std::numeric_limits<std::uint32_t>::max()));
 }
 
-std::size_t width_of(const std::vector<F>& fields) {
-  std::size_t n = 0;
-  for (const F& f : fields) n += f.count();
-  return n;
+// PX4's time of the run's t_s 0 [us]: the metadata's source.time_origin_us, else the default.
+std::uint64_t time_origin(const ExportSources& s) {
+  return s.meta && s.meta->source.time_origin_us && *s.meta->source.time_origin_us > 0 ? *s.meta->source.time_origin_us
+                                                                                       : kDefaultTimeOrigin_us;
 }
 
 class Exporter {
  public:
-  explicit Exporter(const ExportSources& s) : src_(s) {}
+  explicit Exporter(const ExportSources& s) : src_(s), origin_(time_origin(s)) {}
 
   Export run() {
     if (!src_.sensors.empty()) sensors();
@@ -104,7 +105,7 @@ class Exporter {
  private:
   TopicRows& topic(const std::string& name, const std::vector<F>& fields, std::string source, std::uint8_t multi_id = 0) {
     if (!formats_.contains(name)) formats_.emplace(name, fields);
-    rows_.push_back(TopicRows{name, multi_id, std::move(source), width_of(fields), {}, {}});
+    rows_.push_back(TopicRows{name, multi_id, std::move(source), field_values(fields), {}, {}});
     return rows_.back();
   }
 
@@ -141,7 +142,7 @@ class Exporter {
       for (const records::SensorSample& r : log.rows) {
         if (!r.mag) continue;
         double* v = t.add(r.time_us);
-        v[0] = static_cast<double>(r.time_us + origin());
+        v[0] = sample_time(r.time_us);
         put3(v + 1, *r.mag * scale);
       }
     }
@@ -169,25 +170,22 @@ class Exporter {
   }
 
   // vehicle_attitude and vehicle_local_position (or their _groundtruth twins) from the poses of a
-  // reference log; the position's validity from `valid` (estimate.csv's <group>_valid columns),
-  // eph/epv from the position's sigma where the table has them.
-  void pose_topics(const std::string& file, const std::string& suffix, const io::CsvTable* table) {
-    const records::ReferenceLog log = records::read_reference_log(file);
-    const auto col = [&](const char* name) { return table ? table->column(name) : std::nullopt; };
+  // reference log read as `table`; with `quality`, the position's validity from estimate.csv's
+  // <group>_valid columns and eph/epv from the position's sigma where the table has them.
+  void pose_topics(const io::CsvTable& table, const std::string& suffix, bool quality) {
+    const records::ReferenceLog log = records::parse_reference_log(table);
+    const std::string& file = table.file;
+    const auto col = [&](const char* name) { return quality ? table.column(name) : std::nullopt; };
     const auto pos_valid = col("position_valid"), vel_valid = col("velocity_valid");
     const auto sx = col("sigma_x_m"), sy = col("sigma_y_m"), sz = col("sigma_z_m");
-    // The table's row of a time (both read the same file: the same rows in the same order, but
-    // a reader may skip a row the other keeps).
+    // The table's row of a log row: the log keeps some of the table's rows, in their order.
     std::size_t cursor = 0;
-    const auto table_row = [&](std::uint64_t t) -> const std::vector<double>* {
-      if (table == nullptr) return nullptr;
-      const std::optional<std::size_t> tc = table->column("t_s");
-      while (cursor < table->rows.size() && math::to_microseconds(table->rows[cursor][*tc]) < t) ++cursor;
-      return cursor < table->rows.size() && math::to_microseconds(table->rows[cursor][*tc]) == t ? &table->rows[cursor]
-                                                                                                 : nullptr;
+    const auto table_row = [&](const records::ReferenceRow& r) -> const std::vector<double>& {
+      while (table.row_lines[cursor] != r.line) ++cursor;
+      return table.rows[cursor];
     };
-    const auto cell = [](const std::vector<double>* row, const std::optional<std::size_t>& c) {
-      return row != nullptr && c ? (*row)[*c] : kNaN;
+    const auto cell = [](const std::vector<double>& row, const std::optional<std::size_t>& c) {
+      return c ? row[*c] : kNaN;
     };
     const bool has_q = std::any_of(log.rows.begin(), log.rows.end(), [](const auto& r) { return r.q_ned_body.has_value(); });
     const bool has_p = std::any_of(log.rows.begin(), log.rows.end(), [](const auto& r) { return r.position_ned_m.has_value(); });
@@ -197,7 +195,7 @@ class Exporter {
       for (const records::ReferenceRow& r : log.rows) {
         if (!r.q_ned_body) continue;
         double* v = t.add(r.time_us);
-        v[0] = static_cast<double>(r.time_us + origin());
+        v[0] = sample_time(r.time_us);
         put_quaternion(v + 1, *r.q_ned_body);
       }
     }
@@ -209,12 +207,13 @@ class Exporter {
       if (!r.position_ned_m) continue;
       std::optional<Eigen::Vector3d> vel = r.velocity_ned_m_s;
       if (!vel && r.velocity_body_m_s && r.q_ned_body) vel = *r.q_ned_body * *r.velocity_body_m_s;
-      const std::vector<double>* row = table_row(r.time_us);
+      const std::vector<double>& row = table_row(r);
       const double pv = cell(row, pos_valid), vv = cell(row, vel_valid);
       double* v = t.add(r.time_us);
-      v[0] = static_cast<double>(r.time_us + origin());
-      v[1] = v[2] = std::isnan(pv) ? 1.0 : (pv != 0.0 ? 1.0 : 0.0);
-      v[3] = v[4] = !vel ? 0.0 : (std::isnan(vv) ? 1.0 : (vv != 0.0 ? 1.0 : 0.0));
+      v[0] = sample_time(r.time_us);
+      // Valid unless the flag is 0: an absent column or empty cell (NaN, and NaN != 0) counts as valid.
+      v[1] = v[2] = static_cast<double>(pv != 0.0);
+      v[3] = v[4] = static_cast<double>(vel && vv != 0.0);
       put3(v + 5, *r.position_ned_m);
       if (vel) put3(v + 8, *vel);
       if (r.q_ned_body) v[11] = math::euler_from_quat(*r.q_ned_body)(2);
@@ -252,13 +251,14 @@ class Exporter {
 
   void estimate() {
     const io::CsvTable table = io::read_csv(src_.estimate);
-    pose_topics(src_.estimate, "", &table);
+    pose_topics(table, "", /*quality=*/true);
     table_topic("quadnav_estimate", table);
   }
 
   void truth() {
-    pose_topics(src_.truth, "_groundtruth", nullptr);
-    table_topic("quadnav_truth", io::read_csv(src_.truth));
+    const io::CsvTable table = io::read_csv(src_.truth);
+    pose_topics(table, "_groundtruth", /*quality=*/false);
+    table_topic("quadnav_truth", table);
   }
 
   void commands() {
@@ -296,17 +296,14 @@ class Exporter {
                  });
   }
 
-  std::uint64_t origin() const {
-    return src_.meta && src_.meta->source.time_origin_us && *src_.meta->source.time_origin_us > 0
-               ? *src_.meta->source.time_origin_us
-               : kDefaultTimeOrigin_us;
-  }
+  // A timestamp_sample field: the run's time `t` in PX4's.
+  double sample_time(std::uint64_t t) const { return static_cast<double>(t + origin_); }
 
   Export write() {
     if (rows_.empty()) throw io::InputError(src_.description, 0, "dir", "nothing to export");
     Export out;
-    out.time_origin_us = origin();
-    Writer w(origin());
+    out.time_origin_us = origin_;
+    Writer w(origin_);
     for (const auto& [name, fields] : formats_) w.define(name, fields);
     // What Flight Review shows in its header (sys_name, ver_hw, ver_sw) and the vehicle type it
     // names (MAV_TYPE); the rest says what the log is.
@@ -330,7 +327,7 @@ class Exporter {
       ids.push_back(w.subscribe(t.topic, t.multi_id));
       out.topics.push_back({t.topic, t.multi_id, t.time_us.size(), t.source});
     }
-    w.log('6', origin(), "quadnav export --ulog of " + src_.description);
+    w.log('6', origin_, "quadnav export --ulog of " + src_.description);
     // Data in time order across the topics, as a logger writes them (ties: subscription order).
     std::vector<std::tuple<std::uint64_t, std::size_t, std::size_t>> order;
     for (std::size_t k = 0; k < rows_.size(); ++k) {
@@ -339,13 +336,14 @@ class Exporter {
     std::sort(order.begin(), order.end());
     for (const auto& [t, k, i] : order) {
       const TopicRows& r = rows_[k];
-      w.data(ids[k], t + origin(), std::span<const double>(r.values.data() + i * r.width, r.width));
+      w.data(ids[k], t + origin_, std::span<const double>(r.values.data() + i * r.width, r.width));
     }
     out.bytes = w.bytes();
     return out;
   }
 
   const ExportSources& src_;
+  const std::uint64_t origin_;  // time_origin(src_)
   std::map<std::string, std::vector<F>> formats_;
   std::deque<TopicRows> rows_;  // a deque: the rows handed out stay where they are
   std::string mag_unit_;

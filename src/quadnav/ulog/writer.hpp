@@ -30,6 +30,10 @@ struct FieldSpec {
   std::uint32_t count() const { return array_length == 0 ? 1 : array_length; }
 };
 
+/// The number of values a data message of a format of `fields` takes (arrays flattened; the
+/// timestamp not counted): Writer::data's `values`.
+std::size_t field_values(const std::vector<FieldSpec>& fields);
+
 class Writer {
  public:
   /// The header; `start_time_us` is the logging start (PX4: microseconds since boot).
@@ -58,7 +62,7 @@ class Writer {
   /// The number of values data() takes for `topic` (its fields after timestamp, arrays flattened).
   std::size_t value_count(const std::string& topic) const;
   const std::string& bytes() const { return bytes_; }
-  /// Writes the file through io::AtomicFile.
+  /// Writes the file atomically (io::write_text_file: an io::AtomicFile).
   void write_file(const std::string& path) const;
 
  private:
