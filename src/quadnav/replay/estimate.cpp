@@ -163,23 +163,6 @@ estimation::FullTuning with_imu_period(estimation::FullTuning t, const records::
 
 }  // namespace
 
-namespace {
-
-estimation::FullFilter started_full_filter(const records::SensorLog& log, const EstimateConfig& config, const InitSamples& init) {
-  estimation::FullSetup full_setup = config.full_setup;
-  if (config.estimate_mag_reference) full_setup.mag_reference_ned = reference_from_still(init);
-  estimation::FullFilter nav(full_setup, with_imu_period(config.full_tuning, log, init.next_row));
-  nav.initialise_from_samples(init.time_us, init.acc, init.mag, init.still.mean_ranges(config.ir), init.n_acc);
-  return nav;
-}
-
-}  // namespace
-
-StartedFullFilter start_full_filter(const records::SensorLog& log, const EstimateConfig& config) {
-  const InitSamples init = collect_init(log, config.init_window_s);
-  return {started_full_filter(log, config, init), init.next_row};
-}
-
 std::unique_ptr<StartedRun> start_run(const records::SensorLog& log, const EstimateConfig& config) {
   const InitSamples init = collect_init(log, config.init_window_s);
   if (init.max_rate > config.init_max_rate_rad_s) {
@@ -193,7 +176,10 @@ std::unique_ptr<StartedRun> start_run(const records::SensorLog& log, const Estim
   }
   auto s = std::make_unique<StartedRun>();
   if (config.filter == FilterKind::kFull) {
-    s->nav.emplace(started_full_filter(log, config, init));
+    estimation::FullSetup full_setup = config.full_setup;
+    if (config.estimate_mag_reference) full_setup.mag_reference_ned = reference_from_still(init);
+    s->nav.emplace(full_setup, with_imu_period(config.full_tuning, log, init.next_row));
+    s->nav->initialise_from_samples(init.time_us, init.acc, init.mag, init.still.mean_ranges(config.ir), init.n_acc);
     s->mag_reference_ned = s->nav->mag_reference_ned();
     s->runner = std::make_unique<estimation::FullRunner>(*s->nav, config.faults, config.ir);
   } else {

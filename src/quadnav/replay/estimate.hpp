@@ -152,24 +152,14 @@ struct EstimateRun {
   EstimateSummary summary;
 };
 
-/// Throws io::InputError when the log cannot initialise the filter (no accelerometer or
-/// magnetometer samples in the init window, ...).
-/// The full filter as run_estimate starts it on `log`: initialised from the averaged init window
-/// (config.init_window_s; the reference field from that window if estimate_mag_reference), the IMU
-/// guard's nominal period taken from the log. The rows before next_row made up the window (hold them
-/// with FullRunner::hold before stepping from next_row). Throws io::InputError as run_estimate.
-struct StartedFullFilter {
-  estimation::FullFilter filter;
-  std::size_t next_row{0};
-};
-StartedFullFilter start_full_filter(const records::SensorLog& log, const EstimateConfig& config);
-
 /// What a caller of run_estimate sees of the run beyond estimate.csv: called once when the filter
 /// has been initialised (sample: nullptr) and after every step that used its sample, with the
 /// runner as that step left it (the filter with its full covariance; for the full filter,
 /// FullRunner::stepper). The Monte Carlo and smoother tests keep P there, from the one pipeline.
 using StepObserver = std::function<void(const records::SensorSample* sample, const estimation::FilterRunner& runner)>;
 
+/// Throws io::InputError when the log cannot initialise the filter (no accelerometer or
+/// magnetometer samples in the init window, ...).
 EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference = nullptr,
                          const StepObserver& observe = nullptr);
 
