@@ -126,20 +126,6 @@ std::optional<records::LogMetadata> metadata(const RunOptions& o, const std::opt
   return std::nullopt;
 }
 
-// The IR set a user asked for ("" = every ranger the log has), the key `ir` in messages.
-replay::IrRequest ir_request(const std::string& ir) {
-  replay::IrRequest request;
-  if (!ir.empty()) {
-    try {
-      request.mask = estimation::parse_ir_mask(ir);
-    } catch (const std::invalid_argument& e) {
-      throw io::InputError("", 0, "ir", e.what());
-    }
-    request.given = true;
-  }
-  return request;
-}
-
 struct ResolvedRun {
   replay::EstimateConfig config;
   replay::SetupReport setup;
@@ -147,14 +133,14 @@ struct ResolvedRun {
 
 ResolvedRun resolve(const RunOptions& o, const records::SensorLog& log, const std::optional<std::string>& sensors_path) {
   ResolvedRun r;
-  replay::EstimateConfig& cfg = r.config;
-  if (!o.profile.empty()) cfg = replay::estimate_config_for(estimation::parse_profile(o.profile));
+  // An unknown profile is reported before an unknown filter.
+  if (!o.profile.empty()) (void)estimation::parse_profile(o.profile);
   if (o.filter != "ahrs" && o.filter != "full") throw io::InputError("", 0, "filter", "'" + o.filter + "': ahrs or full");
-  cfg.filter = o.filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull;
-  if (!o.config.empty()) cfg = replay::load_estimate_config(o.config, cfg);
-  const replay::IrRequest ir = ir_request(o.ir);
+  r.config = replay::base_estimate_config(o.filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull, o.profile,
+                                          o.config);
+  const replay::IrRequest ir = replay::ir_request(o.ir, "ir");
   const std::optional<records::LogMetadata> meta = metadata(o, sensors_path);
-  r.setup = replay::resolve_setup(cfg, meta ? &*meta : nullptr, &log, ir, o.override_metadata);
+  r.setup = replay::resolve_setup(r.config, meta ? &*meta : nullptr, &log, ir, o.override_metadata);
   return r;
 }
 
@@ -360,7 +346,7 @@ py::dict observability(const std::optional<std::string>& scenario_path, const st
   estimation::FullSetup setup;
   estimation::apply_metadata(*meta, setup);
   const std::string flight = truth ? "the log " + meta->file : "the flight '" + s.name + "'";
-  const estimation::IrMask mask = replay::requested_ir(ir_request(ir), meta->ir_mask(), flight);
+  const estimation::IrMask mask = replay::requested_ir(replay::ir_request(ir, "ir"), meta->ir_mask(), flight);
   std::vector<double> t, rank, condition;
   int states = 0;
   {

@@ -59,19 +59,9 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
   sub->callback([opt, &global, &run] {
     run = [opt, &global] {
       check_summary_owner(opt->out, "estimate");  // before the run: refuse at once, not after it
-      replay::EstimateConfig cfg;
-      if (!opt->profile.empty()) cfg = replay::estimate_config_for(estimation::parse_profile(opt->profile));
-      cfg.filter = opt->filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull;
-      if (!opt->config.empty()) cfg = replay::load_estimate_config(opt->config, cfg);  // checked for this filter
-      replay::IrRequest ir;
-      if (!opt->ir.empty()) {
-        try {
-          ir.mask = estimation::parse_ir_mask(opt->ir);
-        } catch (const std::invalid_argument& e) {
-          throw io::InputError("", 0, "--ir", e.what());
-        }
-        ir.given = true;
-      }
+      replay::EstimateConfig cfg = replay::base_estimate_config(
+          opt->filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull, opt->profile, opt->config);
+      const replay::IrRequest ir = replay::ir_request(opt->ir, "--ir");
       const records::SensorLog log = records::read_sensor_log(opt->sensors);
       const std::optional<records::LogMetadata> meta =
           opt->meta.empty() ? records::find_metadata(opt->sensors) : records::read_metadata(opt->meta);

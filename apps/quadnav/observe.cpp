@@ -136,15 +136,7 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
       if (!meta) meta = sim::log_metadata(s);
       estimation::FullSetup setup;
       estimation::apply_metadata(*meta, setup);
-      replay::IrRequest request;
-      if (!opt->ir.empty()) {
-        try {
-          request.mask = estimation::parse_ir_mask(opt->ir);
-        } catch (const std::invalid_argument& e) {
-          throw io::InputError("", 0, "--ir", e.what());
-        }
-        request.given = true;
-      }
+      const replay::IrRequest request = replay::ir_request(opt->ir, "--ir");
       const std::string flight = opt->trajectory.empty() ? "the flight '" + s.name + "'" : "the log " + meta->file;
       if (!opt->trajectory.empty()) {
         const estimation::IrMask mask = replay::requested_ir(request, meta->ir_mask(), flight);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 #include "quadnav/estimation/log_setup.hpp"
 #include "quadnav/io/error.hpp"
@@ -157,6 +159,27 @@ void check_columns(const records::LogMetadata& meta, const records::SensorLog& l
 }
 
 }  // namespace
+
+IrRequest ir_request(const std::string& text, const std::string& key) {
+  IrRequest request;
+  if (!text.empty()) {
+    try {
+      request.mask = estimation::parse_ir_mask(text);
+    } catch (const std::invalid_argument& e) {
+      throw io::InputError("", 0, key, e.what());
+    }
+    request.given = true;
+  }
+  return request;
+}
+
+EstimateConfig base_estimate_config(FilterKind filter, const std::string& profile, const std::string& config_path) {
+  EstimateConfig cfg;
+  if (!profile.empty()) cfg = estimate_config_for(estimation::parse_profile(profile));
+  cfg.filter = filter;
+  if (!config_path.empty()) cfg = load_estimate_config(config_path, cfg);
+  return cfg;
+}
 
 estimation::IrMask requested_ir(const IrRequest& ir, estimation::IrMask present, const std::string& what) {
   if (!ir.given) return present;

@@ -33,6 +33,15 @@ struct IrRequest {
   bool given{false};
 };
 
+/// The IR set a user asked for as text (e.g. "X1,Y1,Z1"; "" = not given: every sensor the log has).
+/// Throws io::InputError naming `key` (the option, e.g. "--ir") when the text is not an IR set.
+IrRequest ir_request(const std::string& text, const std::string& key);
+
+/// The config a run starts from, as `quadnav estimate` builds it from its options: the defaults
+/// of `profile` ("" = robust), `filter`, then the config file at `config_path` ("" = none) read
+/// over them (load_estimate_config, checked for this filter).
+EstimateConfig base_estimate_config(FilterKind filter, const std::string& profile, const std::string& config_path);
+
 /// Puts `meta` (if any) into `config`'s setup (estimation::apply_metadata) and checks it against
 /// the config file's keys (EstimateConfig::setup_keys), the log's columns (`log`, if given) and
 /// the IR request; sets config.ir. Throws io::InputError (file, line, key) on a contradiction
