@@ -46,13 +46,24 @@ struct Along {
   std::size_t points{0};
 };
 
-Along along_flight(const std::vector<sim::FlightPoint>& pts, const estimation::FullSetup& setup,
-                   estimation::IrMask mask) {
-  Along a;
-  std::vector<double> conds;
+// The report at each point of the flight, with the IR set `mask`.
+std::vector<estimation::ObservabilityReport> reports_along(const std::vector<sim::FlightPoint>& pts,
+                                                           const estimation::FullSetup& setup, estimation::IrMask mask) {
+  std::vector<estimation::NavModel::StateVector> xs;
+  std::vector<estimation::NavModel::InputVector> us;
   for (const auto& p : pts) {
     const Linearisation l = sim::nav_linearisation(p);
-    const auto r = estimation::full_observability(setup, l.x, l.u, mask);
+    xs.push_back(l.x);
+    us.push_back(l.u);
+  }
+  return estimation::full_observability_along(setup, xs, us, mask);
+}
+
+// The ranks' range and the condition numbers' upper median and maximum over the reports.
+Along summarise(const std::vector<estimation::ObservabilityReport>& reports) {
+  Along a;
+  std::vector<double> conds;
+  for (const auto& r : reports) {
     a.min_rank = std::min(a.min_rank, r.rank);
     a.max_rank = std::max(a.max_rank, r.rank);
     conds.push_back(r.condition);
@@ -156,16 +167,12 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
           ts.push_back(p.t_s);
         }
         const auto reports = estimation::full_observability_along(setup, xs, us, mask);
-        int min_rank = 1000, max_rank = 0;
-        for (const auto& r : reports) {
-          min_rank = std::min(min_rank, r.rank);
-          max_rank = std::max(max_rank, r.rank);
-        }
+        const Along a = summarise(reports);
         if (!global.quiet) {
           fmt::print("observability along {} (every {}. row, {} points), relative SVD tolerance 1e-10\n",
                      opt->trajectory, every_n, reports.size());
-          fmt::print("full, IR {}: rank {} (min) .. {} (max) of 15\n", estimation::ir_mask_name(mask), min_rank,
-                     max_rank);
+          fmt::print("full, IR {}: rank {} (min) .. {} (max) of 15\n", estimation::ir_mask_name(mask), a.min_rank,
+                     a.max_rank);
         }
         if (!opt->out.empty()) {
           write_observability_csv(opt->out, ts, reports);
@@ -207,7 +214,7 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
         const auto cell = [](double v) { return std::isfinite(v) ? io::format_double(v) : std::string(); };
         std::string csv = "set,mask,n_sensors,rank_min,rank_max,condition_median,condition_max\n";
         for (estimation::IrMask m = 1; m <= estimation::kAllIr; ++m) {
-          const Along a = along_flight(pts, setup, m);
+          const Along a = summarise(reports_along(pts, setup, m));
           if (!global.quiet) {
             fmt::print("{:<20s} {:>7d} {:>9d} {:>9d} {:>12.3g} {:>12.3g}\n", estimation::ir_mask_name(m),
                        __builtin_popcount(m), a.min_rank, a.max_rank, a.median_condition, a.max_condition);
@@ -223,19 +230,15 @@ void add_observe(CLI::App& app, const GlobalOptions& global, Command& run) {
         return 0;
       }
       const estimation::IrMask mask = replay::requested_ir(request, meta->ir_mask(), flight);
-      const Along a = along_flight(pts, setup, mask);
+      const auto reports = reports_along(pts, setup, mask);
+      const Along a = summarise(reports);
       if (!global.quiet) {
         fmt::print("full, IR {}: rank {} (min) .. {} (max) of 15, condition number median {:.3g}, max {:.3g}\n",
                    estimation::ir_mask_name(mask), a.min_rank, a.max_rank, a.median_condition, a.max_condition);
       }
       if (!opt->out.empty()) {
         std::vector<double> ts;
-        std::vector<estimation::ObservabilityReport> reports;
-        for (const auto& p : pts) {
-          const Linearisation l = sim::nav_linearisation(p);
-          ts.push_back(p.t_s);
-          reports.push_back(estimation::full_observability(setup, l.x, l.u, mask));
-        }
+        for (const auto& p : pts) ts.push_back(p.t_s);
         write_observability_csv(opt->out, ts, reports);
         if (!global.quiet) fmt::print("wrote {}/observability.csv\n", opt->out);
       }
