@@ -114,15 +114,15 @@ struct RunOptions {
   std::optional<std::string> meta_yaml;  // the metadata's text, named meta_name
   std::string meta_name;
   std::optional<std::string> meta_path;  // a metadata file
-  bool find_meta{false};                 // the sensors came from a file: its meta.yaml beside it
   bool override_metadata{false};
 };
 
-// The log's metadata: given (its text or a file), else the file's beside the log (`log_path`), if any.
+// The log's metadata: given (its text or a file), else, for a log read from a file (`log_path`), the
+// file's beside it (as the CLI: meta.yaml beside sensors.csv), if any.
 std::optional<records::LogMetadata> metadata(const RunOptions& o, const std::optional<std::string>& log_path) {
   if (o.meta_yaml) return records::parse_metadata(*o.meta_yaml, o.meta_name);
   if (o.meta_path) return records::read_metadata(*o.meta_path);
-  if (o.find_meta && log_path) return records::find_metadata(*log_path);
+  if (log_path) return records::find_metadata(*log_path);
   return std::nullopt;
 }
 
@@ -301,11 +301,6 @@ class Filter {
     for (py::ssize_t i = 0; i < a.shape(0); ++i) a.mutable_at(i) = v[static_cast<std::size_t>(i)];
     return a;
   }
-  static py::array_t<double> copy(const Eigen::VectorXd& v) {
-    py::array_t<double> a(static_cast<py::ssize_t>(v.size()));
-    for (Eigen::Index i = 0; i < v.size(); ++i) a.mutable_at(i) = v(i);
-    return a;
-  }
   // A sensor's three values: all NaN (or none given) = it did not sample; else three finite values
   // within the reader's limit (records::SensorValueLimits).
   static std::optional<Eigen::Vector3d> vector3(const char* name, const std::optional<py::array_t<double>>& a, double limit) {
@@ -401,7 +396,6 @@ PYBIND11_MODULE(_quadnav, m) {
       .def_readwrite("meta_yaml", &RunOptions::meta_yaml)
       .def_readwrite("meta_name", &RunOptions::meta_name)
       .def_readwrite("meta_path", &RunOptions::meta_path)
-      .def_readwrite("find_meta", &RunOptions::find_meta)
       .def_readwrite("override_metadata", &RunOptions::override_metadata);
 
   m.def("simulate", &simulate, py::arg("scenario_path"), py::arg("scenario_yaml"), py::arg("seed"), py::arg("duration_s"));

@@ -146,18 +146,23 @@ def _table_args(x, what):
     return None, x.name, list(x.columns), array
 
 
-def _options(filter, profile, config, ir, metadata, sensors, override_metadata):
+def _ir_text(ir):
+    """An IR set ("X1,Y1,Z1", a list of names, or None) as the extension's text ("": every IR sensor)."""
+    return ir if isinstance(ir, str) else ",".join(ir) if ir else ""
+
+
+def _options(filter, profile, config, ir, metadata, override_metadata):
+    """The RunOptions of the arguments; with no metadata, the extension reads the one beside a log given
+    as a path (as the CLI: meta.yaml beside sensors.csv)."""
     o = _quadnav.RunOptions()
     o.filter = filter
     o.profile = profile or ""
     o.config = os.fspath(config) if config is not None else ""
-    o.ir = ir if isinstance(ir, str) else ",".join(ir) if ir else ""
+    o.ir = _ir_text(ir)
     if isinstance(metadata, Metadata):
         o.meta_yaml, o.meta_name = metadata.yaml, metadata.name
     elif metadata is not None:
         o.meta_path = os.fspath(metadata)
-    else:
-        o.find_meta = isinstance(sensors, (str, os.PathLike))  # as the CLI: meta.yaml beside sensors.csv
     o.override_metadata = override_metadata
     return o
 
@@ -184,7 +189,7 @@ def estimate(sensors, reference=None, filter="full", profile=None, config=None, 
     Returns an Estimate."""
     sp, sn, sc, sa = _table_args(sensors, "sensors")
     rp, rn, rc, ra = _table_args(reference, "reference")
-    options = _options(filter, profile, config, ir, metadata, sensors, override_metadata)
+    options = _options(filter, profile, config, ir, metadata, override_metadata)
     return Estimate(_quadnav.estimate(sp, sn, sc, sa, rp, rn, rc, ra, options))
 
 
@@ -225,8 +230,7 @@ class Filter:
     def __init__(self, sensors, filter="full", profile=None, config=None, ir=None, metadata=None,
                  override_metadata=False):
         sp, sn, sc, sa = _table_args(sensors, "sensors")
-        self._f = _quadnav.Filter(sp, sn, sc, sa, _options(filter, profile, config, ir, metadata, sensors,
-                                                           override_metadata))
+        self._f = _quadnav.Filter(sp, sn, sc, sa, _options(filter, profile, config, ir, metadata, override_metadata))
         self.next_row = self._f.next_row
         self.columns = tuple(self._f.columns)  # of row (estimate.csv's)
         self.states = tuple(self._f.states)
@@ -309,10 +313,10 @@ def observability(ir=None, scenario=None, seed=None, every_s=1.0, trajectory=Non
     10 Hz) in the world of its metadata (a Metadata, a path, or None: a path's meta.yaml beside it, else the
     scenario's), as `quadnav observe --filter full --trajectory TRUTH.csv --out DIR`'s observability.csv.
     Returns an Observability."""
-    ir = ir if isinstance(ir, str) else ",".join(ir) if ir else ""
+    ir = _ir_text(ir)
     path = os.fspath(scenario) if scenario is not None else None
     tp, tn, tc, ta = _table_args(trajectory, "trajectory")
-    options = _options("full", None, None, None, metadata, trajectory, False)
+    options = _options("full", None, None, None, metadata, False)
     if every_n < 0:
         raise InputError(f"'every_n': must be >= 0 (0: about 10 Hz), is {every_n}")
     return Observability(_quadnav.observability(path, seed, ir, float(every_s), tp, tn, tc, ta, options, int(every_n)))
