@@ -213,13 +213,13 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
 
   // The filter, initialised from the init window, behind its runner.
   const std::unique_ptr<StartedRun> started = start_run(log, config);
-  const estimation::FilterRunner* const runner = started->runner.get();
+  estimation::FilterRunner& runner = *started->runner;
   s.mag_reference_ned = started->mag_reference_ned;
   if (started->mag_reference_norm) s.mag_reference_norm = *started->mag_reference_norm;
-  run.schema = runner->schema();
+  run.schema = runner.schema();
   run.error_schema.states = run.schema.states;
   const auto n_states = static_cast<Eigen::Index>(run.schema.states.size());
-  if (observe) observe(nullptr, *runner);
+  if (observe) observe(nullptr, runner);
   const std::uint64_t score_from_us = started->init_time_us + math::duration_us(config.score_after_s);
   s.init_max_rate_rad_s = started->init_max_rate_rad_s;
   s.init_gyro_mean_rad_s = started->init_gyro_mean_rad_s;
@@ -237,8 +237,8 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   std::vector<double> nis(kind_names.size());
   for (std::size_t k = started->next_row; k < log.rows.size(); ++k) {
     const records::SensorSample& r = log.rows[k];
-    if (!started->runner->step(r, row)) continue;
-    if (observe) observe(&r, *runner);
+    if (!runner.step(r, row)) continue;
+    if (observe) observe(&r, runner);
     run.rows.push_back(row.cells());
     // The row's validity flags and NIS for the verdict; its NEES is added below when scored.
     const std::vector<double>& cells = row.cells();
@@ -258,10 +258,10 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
       continue;
     }
     ++score.rows;
-    const Eigen::VectorXd x = runner->state();
+    const Eigen::VectorXd x = runner.state();
     // Error over the states the reference has, for RMSE and NEES.
     Eigen::VectorXd e = Eigen::VectorXd::Constant(n_states, kNaN);
-    for (const estimation::StateGroup& g : runner->groups()) {
+    for (const estimation::StateGroup& g : runner.groups()) {
       const std::optional<Eigen::Vector3d>& want = reference_value(*ref, g.quantity);
       if (!want) continue;
       for (int i = 0; i < 3; ++i) {
@@ -276,22 +276,22 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
     // The BROAD attitude metric and the attitude NEES wherever the reference has an attitude: the
     // earth-frame error R_ref = Exp(dtheta) R and its covariance, defined at any tilt.
     if (ref->q_ned_body) {
-      const Eigen::Quaterniond q = runner->attitude();
+      const Eigen::Quaterniond q = runner.attitude();
       const math::EarthAttitudeError ae = math::attitude_error_earth(q, *ref->q_ned_body);
       score.add_attitude(ae);
       error_row[run.error_schema.attitude_offset()] = ae.total_rad;
       error_row[run.error_schema.attitude_offset() + 1] = ae.heading_rad;
       error_row[run.error_schema.attitude_offset() + 2] = ae.inclination_rad;
       const Eigen::Vector3d dtheta = estimation::vector_from_quaternion(*ref->q_ned_body * q.conjugate());
-      const double nees = math::nees(dtheta, runner->attitude_error_covariance());
+      const double nees = math::nees(dtheta, runner.attitude_error_covariance());
       score.attitude.add(nees);
       error_row[run.error_schema.nees_offset()] = nees;
     }
     // NEES over the states the reference has.
     std::vector<Eigen::Index> have;
     for (Eigen::Index i = 0; i < e.size(); ++i) if (!std::isnan(e(i))) have.push_back(i);
-    const Eigen::MatrixXd P = runner->covariance();
-    for (const estimation::StateGroup& g : runner->groups()) {
+    const Eigen::MatrixXd P = runner.covariance();
+    for (const estimation::StateGroup& g : runner.groups()) {
       if (g.quantity != estimation::Quantity::kPosition || std::isnan(e(g.first))) continue;
       const double nees = math::nees(Eigen::Vector3d(e.segment<3>(g.first)), Eigen::Matrix3d(P.block<3, 3>(g.first, g.first)));
       score.position.add(nees);
@@ -331,7 +331,7 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   // Position (and every other group) RMSE = RMS of the 3-D error norm; attitude RMSE = RMS over
   // the three angles.
   s.position_rmse_m = s.velocity_rmse_m_s = s.acc_bias_rmse_m_s2 = s.gyro_bias_rmse_rad_s = s.euler_rms_rad = kNaN;
-  for (const estimation::StateGroup& g : runner->groups()) {
+  for (const estimation::StateGroup& g : runner.groups()) {
     const double r = score.group_rmse(g.first, 3.0);
     switch (g.quantity) {
       case estimation::Quantity::kPosition: s.position_rmse_m = r; break;
@@ -358,7 +358,7 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   }
   s.attitude_consistency = score.attitude.summary();
   s.position_consistency = score.position.summary();
-  for (const estimation::KindReport& k : runner->kinds()) {
+  for (const estimation::KindReport& k : runner.kinds()) {
     KindStats ks;
     ks.name = k.name;
     ks.accepted = k.stats.accepted;
@@ -374,10 +374,10 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
     }
     s.measurements.push_back(ks);
   }
-  s.faults = runner->faults();
+  s.faults = runner.faults();
   if (started->ahrs) s.ahrs_counters = started->ahrs->counters();
   s.profile = estimation::profile_name(config.profile);
-  verdict.add_events(runner->events());
+  verdict.add_events(runner.events());
   estimation::add_fault_degradations(s.faults, s.skipped_rows, verdict);
   s.verdict = verdict.finish();
   return run;
