@@ -88,4 +88,7 @@ records::ReferenceRow truth_row(std::uint64_t time_us, const vehicle::VehicleSta
 /// Column names of commands.csv (design "Files").
 const std::vector<std::string>& commands_csv_columns();
 
+/// Appends the commands.csv row of a controller tick (commands_csv_columns() order).
+void append_command_cells(const CommandRecord& record, std::vector<double>& out);
+
 }  // namespace quadnav::sim

@@ -22,10 +22,7 @@ struct FlightLog {
 };
 
 /// Flies the scenario (validated first, std::invalid_argument) and returns its logs; `on_command`,
-/// if given, sees every controller tick (a commands.csv row: append_command_cells).
+/// if given, sees every controller tick (a commands.csv row: append_command_cells, flight.hpp).
 FlightLog fly_in_memory(const Scenario& scenario, const std::function<void(const CommandRecord&)>& on_command = nullptr);
-
-/// Appends the commands.csv row of a controller tick (commands_csv_columns() order).
-void append_command_cells(const CommandRecord& record, std::vector<double>& out);
 
 }  // namespace quadnav::sim
