@@ -22,10 +22,10 @@ set_target_properties(quadnav_python PROPERTIES OUTPUT_NAME _quadnav
                       LIBRARY_OUTPUT_DIRECTORY ${QUADNAV_PYTHON_DIR}/quadnav)
 target_link_libraries(quadnav_python PRIVATE quadnav_replay quadnav_sim)
 quadnav_target_flags(quadnav_python)
-# The modules' archives are compiled as position-independent executables' code (the compiler's
-# default), not as a shared library's: linked into the module with their symbols hidden
-# (--exclude-libs), every reference is local and needs no GOT entry, and the module exports only
-# PyInit__quadnav.
+# The modules' archives are compiled as position-independent code, so that this shared object can
+# link them (quadnav_module_pic, cmake/QuadnavModule.cmake: -fPIC with -fno-semantic-interposition,
+# which keeps calls within a module direct); their symbols are hidden in the module
+# (--exclude-libs), which exports only PyInit__quadnav.
 target_link_options(quadnav_python PRIVATE -Wl,--exclude-libs,ALL)
 
 # The package beside the extension, so that build/python is importable as it is installed.
