@@ -114,30 +114,16 @@ struct RunOptions {
   std::optional<std::string> meta_yaml;  // the metadata's text, named meta_name
   std::string meta_name;
   std::optional<std::string> meta_path;  // a metadata file
-  bool find_meta{false};                 // the sensors came from a file: its meta.yaml beside it
   bool override_metadata{false};
 };
 
-// The log's metadata: given (its text or a file), else the file's beside the log (`log_path`), if any.
+// The log's metadata: given (its text or a file), else, for a log read from a file (`log_path`), the
+// file's beside it (as the CLI: meta.yaml beside sensors.csv), if any.
 std::optional<records::LogMetadata> metadata(const RunOptions& o, const std::optional<std::string>& log_path) {
   if (o.meta_yaml) return records::parse_metadata(*o.meta_yaml, o.meta_name);
   if (o.meta_path) return records::read_metadata(*o.meta_path);
-  if (o.find_meta && log_path) return records::find_metadata(*log_path);
+  if (log_path) return records::find_metadata(*log_path);
   return std::nullopt;
-}
-
-// The IR set a user asked for ("" = every ranger the log has), the key `ir` in messages.
-replay::IrRequest ir_request(const std::string& ir) {
-  replay::IrRequest request;
-  if (!ir.empty()) {
-    try {
-      request.mask = estimation::parse_ir_mask(ir);
-    } catch (const std::invalid_argument& e) {
-      throw io::InputError("", 0, "ir", e.what());
-    }
-    request.given = true;
-  }
-  return request;
 }
 
 struct ResolvedRun {
@@ -147,14 +133,14 @@ struct ResolvedRun {
 
 ResolvedRun resolve(const RunOptions& o, const records::SensorLog& log, const std::optional<std::string>& sensors_path) {
   ResolvedRun r;
-  replay::EstimateConfig& cfg = r.config;
-  if (!o.profile.empty()) cfg = replay::estimate_config_for(estimation::parse_profile(o.profile));
+  // An unknown profile is reported before an unknown filter.
+  if (!o.profile.empty()) (void)estimation::parse_profile(o.profile);
   if (o.filter != "ahrs" && o.filter != "full") throw io::InputError("", 0, "filter", "'" + o.filter + "': ahrs or full");
-  cfg.filter = o.filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull;
-  if (!o.config.empty()) cfg = replay::load_estimate_config(o.config, cfg);
-  const replay::IrRequest ir = ir_request(o.ir);
+  r.config = replay::base_estimate_config(o.filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull, o.profile,
+                                          o.config);
+  const replay::IrRequest ir = replay::ir_request(o.ir, "ir");
   const std::optional<records::LogMetadata> meta = metadata(o, sensors_path);
-  r.setup = replay::resolve_setup(cfg, meta ? &*meta : nullptr, &log, ir, o.override_metadata);
+  r.setup = replay::resolve_setup(r.config, meta ? &*meta : nullptr, &log, ir, o.override_metadata);
   return r;
 }
 
@@ -315,11 +301,6 @@ class Filter {
     for (py::ssize_t i = 0; i < a.shape(0); ++i) a.mutable_at(i) = v[static_cast<std::size_t>(i)];
     return a;
   }
-  static py::array_t<double> copy(const Eigen::VectorXd& v) {
-    py::array_t<double> a(static_cast<py::ssize_t>(v.size()));
-    for (Eigen::Index i = 0; i < v.size(); ++i) a.mutable_at(i) = v(i);
-    return a;
-  }
   // A sensor's three values: all NaN (or none given) = it did not sample; else three finite values
   // within the reader's limit (records::SensorValueLimits).
   static std::optional<Eigen::Vector3d> vector3(const char* name, const std::optional<py::array_t<double>>& a, double limit) {
@@ -360,7 +341,7 @@ py::dict observability(const std::optional<std::string>& scenario_path, const st
   estimation::FullSetup setup;
   estimation::apply_metadata(*meta, setup);
   const std::string flight = truth ? "the log " + meta->file : "the flight '" + s.name + "'";
-  const estimation::IrMask mask = replay::requested_ir(ir_request(ir), meta->ir_mask(), flight);
+  const estimation::IrMask mask = replay::requested_ir(replay::ir_request(ir, "ir"), meta->ir_mask(), flight);
   std::vector<double> t, rank, condition;
   int states = 0;
   {
@@ -415,7 +396,6 @@ PYBIND11_MODULE(_quadnav, m) {
       .def_readwrite("meta_yaml", &RunOptions::meta_yaml)
       .def_readwrite("meta_name", &RunOptions::meta_name)
       .def_readwrite("meta_path", &RunOptions::meta_path)
-      .def_readwrite("find_meta", &RunOptions::find_meta)
       .def_readwrite("override_metadata", &RunOptions::override_metadata);
 
   m.def("simulate", &simulate, py::arg("scenario_path"), py::arg("scenario_yaml"), py::arg("seed"), py::arg("duration_s"));
