@@ -36,6 +36,7 @@
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/room.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/math/time.hpp"
 #include "quadnav/records/metadata.hpp"
 #include "quadnav/records/reference.hpp"
 #include "quadnav/records/sensors_csv.hpp"
@@ -317,9 +318,9 @@ ViewData build_view_data(const Inputs& in, double frame_rate_hz) {
     throw io::InputError(base.file, 0, est ? "phi_rad" : "x_m",
                          est ? "no row with an attitude (phi_rad, theta_rad, psi_rad)" : "no row with a position and an attitude");
   }
-  const double duration_s = static_cast<double>(rows.back()->time_us - rows.front()->time_us) * 1e-6;
+  const double duration_s = math::to_seconds(rows.back()->time_us - rows.front()->time_us);
   const double dt_s = std::max(1.0 / frame_rate_hz, duration_s / static_cast<double>(kMaxFrames - 1));
-  const auto dt_us = static_cast<std::uint64_t>(std::llround(dt_s * 1e6));
+  const std::uint64_t dt_us = math::to_microseconds(dt_s);
   std::vector<const records::ReferenceRow*> frames;
   for (const records::ReferenceRow* r : rows) {
     if (frames.empty() || r->time_us >= frames.back()->time_us + dt_us) frames.push_back(r);
@@ -346,7 +347,7 @@ ViewData build_view_data(const Inputs& in, double frame_rate_hz) {
       t.sensor = s;
       t.offset_body_m = meta != nullptr && meta->ir[s] ? meta->ir[s]->offset_body_m
                                                        : math::ir_default_offset_body_m(static_cast<math::IrSensor>(s));
-      t.hold_us = kIrHoldPeriods / rate_of(meta, s) * 1e6;
+      t.hold_us = kIrHoldPeriods / rate_of(meta, s) * math::kMicrosecondsPerSecond;
       ir.push_back(t);
     }
   }

@@ -597,7 +597,7 @@ double OnboardFlight::ir_reading_m(int k, std::uint64_t time_us) {
   const double range_m = hit ? hit->distance_m + noise : std::numeric_limits<double>::quiet_NaN();
   if (config_.ir_update_hz > 0.0) {
     // The next update of the sensor's own clock (all six start at power-on).
-    const double period_us = 1e6 / config_.ir_update_hz;
+    const double period_us = math::kMicrosecondsPerSecond / config_.ir_update_hz;
     const auto n = static_cast<std::uint64_t>(std::floor(static_cast<double>(time_us) / period_us)) + 1;
     ir_next_us_[ku] = static_cast<std::uint64_t>(std::ceil(static_cast<double>(n) * period_us));
     ir_held_m_[ku] = range_m;
@@ -628,7 +628,7 @@ void OnboardFlight::start_navigation(const std::array<std::uint16_t, 6>& zero) {
   navigator_ = std::make_unique<onboard::Navigator>();
   onboard::navigator_init(*navigator_, x0, P0);
   loop_.attach_navigator(&nav_params_, navigator_.get());
-  nav_period_us_ = static_cast<std::uint64_t>(std::llround(static_cast<double>(nav.step_slots) * static_cast<double>(nav_params_.nav.slot_dt_s) * 1e6));
+  nav_period_us_ = math::to_microseconds(static_cast<double>(nav.step_slots) * static_cast<double>(nav_params_.nav.slot_dt_s));
   set_nav_reference(nav_period_us_);  // the first handover
 }
 

@@ -13,6 +13,7 @@
 #include "quadnav/io/error.hpp"
 #include "quadnav/io/output.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/math/time.hpp"
 #include "quadnav/ulog/px4_topics.hpp"
 
 namespace quadnav::ulog {
@@ -127,7 +128,7 @@ class Gate {
     for (std::size_t k = 1; k < times_.size(); ++k) dt[k - 1] = times_[k] - times_[k - 1];
     const auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
     std::nth_element(dt.begin(), mid, dt.end());
-    return std::clamp(1e6 / static_cast<double>(*mid), io::limits::kMinRate_hz, io::limits::kMaxRate_hz);
+    return std::clamp(math::kMicrosecondsPerSecond / static_cast<double>(*mid), io::limits::kMinRate_hz, io::limits::kMaxRate_hz);
   }
 
  private:
