@@ -26,7 +26,7 @@ init_window_s: 0.1         # [s] >= 0; samples averaged to initialise, the vehic
 score_after_s: 0.0         # [s] >= 0; skip the first seconds in RMSE/NEES
 init_gyro_bias_from_window: false  # AHRS: initial gyro bias = mean gyro of the init window
 init_max_rate_rad_s: .inf  # [rad/s] >= 0 or .inf; error if the init window is not this still
-gyro_hold: previous        # previous | current: gyro sample driving the AHRS step into row k
+gyro_hold: previous        # previous | current: IMU sample driving the step into row k (AHRS: gyro; full: gyro and acc)
 
 ahrs:                      # App. F-1 tuning (variances of samples at q_sample_period_s)
   gyro_noise_var: [0.005, 0.002, 0.003]   # [(rad/s)^2] 0 ... 1e6, F-1 Q(1:3)

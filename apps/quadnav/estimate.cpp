@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -35,7 +36,7 @@ void print_skipped(const std::string& file, const std::vector<io::SkippedRow>& s
 void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
   struct Options {
     std::string sensors, reference, filter{"full"}, ir, config, meta, out;
-    std::string profile;
+    std::string profile, window;
     bool override_metadata{false};
     bool strict{false};
   };
@@ -54,6 +55,9 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
                   "protections: robust (default: gates, IR plausibility, supervisor, fusion timeout) or thesis "
                   "(none, the thesis reproduction; = configs/thesis.yaml); the base --config is read over")
       ->check(CLI::IsMember({"robust", "thesis"}));
+  sub->add_option("--window", opt->window,
+                  "replay only the log's rows in FROM:TO [s] (either side may be empty), or `reference`: where the "
+                  "reference has a position or an attitude");
   sub->add_flag("--strict", opt->strict, "exit with code 3 when the run's verdict is invalid");
   sub->add_option("--out", opt->out, "Output directory")->required();
   sub->callback([opt, &global, &run] {
@@ -62,14 +66,17 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
       replay::EstimateConfig cfg = replay::base_estimate_config(
           opt->filter == "ahrs" ? replay::FilterKind::kAhrs : replay::FilterKind::kFull, opt->profile, opt->config);
       const replay::IrRequest ir = replay::ir_request(opt->ir, "--ir");
-      const records::SensorLog log = records::read_sensor_log(opt->sensors);
+      records::SensorLog log = records::read_sensor_log(opt->sensors);
       const std::optional<records::LogMetadata> meta =
           opt->meta.empty() ? records::find_metadata(opt->sensors) : records::read_metadata(opt->meta);
       const replay::SetupReport setup =
           replay::resolve_setup(cfg, meta ? &*meta : nullptr, &log, ir, opt->override_metadata);
       std::optional<records::ReferenceLog> ref;
       if (!opt->reference.empty()) ref = records::read_reference_log(opt->reference);
+      std::optional<std::pair<double, double>> window;
+      if (!opt->window.empty()) window = replay::apply_window(log, opt->window, ref ? &*ref : nullptr);
       replay::EstimateRun result = replay::run_estimate(log, cfg, ref ? &*ref : nullptr);
+      result.summary.window_s = window;
       result.summary.setup = setup.json(cfg);
       // summary.json names its inputs by absolute path, so `quadnav report` finds them from anywhere.
       result.summary.sensors_file = std::filesystem::absolute(opt->sensors).lexically_normal().string();
@@ -80,6 +87,7 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
         const auto& s = result.summary;
         constexpr double kDeg = 180.0 / std::numbers::pi;
         fmt::print("{} filter over {}: {} rows ({} input rows skipped)\n", s.filter, opt->sensors, s.rows, s.skipped_rows);
+        if (window) fmt::print("window {:.6g} to {:.6g} s of the log (--window {})\n", window->first, window->second, opt->window);
         if (!setup.metadata_file.empty()) fmt::print("setup from the log's metadata {}\n", setup.metadata_file);
         for (const auto& o : setup.overrides) fmt::print("override: {}\n", o);
         for (const auto& n : setup.notes) fmt::print("note: {}\n", n);

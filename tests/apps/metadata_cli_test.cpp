@@ -168,5 +168,33 @@ TEST_F(MetadataCli, ReportAndExportReadTheRoomOfTheLog) {
   EXPECT_NE(tum.find("# room 6 x 5 x 3 m"), std::string::npos) << tum.substr(0, 400);
 }
 
+TEST_F(MetadataCli, EstimateWindowReplaysOnlyItsRowsAndRefusesAnEmptyOne) {
+  // --window FROM:TO keeps the rows in that span of the log's clock (summary.json's window_s);
+  // `reference` takes the reference's span (here the whole flight). Bad windows are exit 2 with
+  // the option's name, and nothing is written.
+  const CliResult all = run_quadnav(estimate("", "win_all"));
+  ASSERT_EQ(all.exit_code, 0) << all.output;
+  const CliResult part = run_quadnav(estimate("--window 3:9", "win_part"));
+  ASSERT_EQ(part.exit_code, 0) << part.output;
+  EXPECT_NE(part.output.find("window 3 to 9 s of the log (--window 3:9)"), std::string::npos) << part.output;
+  const std::string summary = read_file(*dir_ / "win_part" / "summary.json");
+  EXPECT_NE(summary.find("\"window_s\": [3, 9]"), std::string::npos) << summary.substr(0, 400);
+  const auto rows = [](const std::string& out) {
+    const auto at = out.find(" rows (");
+    const auto from = out.rfind(": ", at);
+    return std::stoul(out.substr(from + 2, at - from - 2));
+  };
+  EXPECT_LT(rows(part.output), rows(all.output) / 2) << part.output;
+  const CliResult ref = run_quadnav(estimate("--window reference", "win_ref"));
+  ASSERT_EQ(ref.exit_code, 0) << ref.output;
+  EXPECT_EQ(rows(ref.output), rows(all.output)) << ref.output;
+  for (const std::string bad : {"9:3", "100:", "3-9", "a:5"}) {
+    const CliResult r = run_quadnav(estimate("--window " + bad, "win_bad"));
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("--window"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(*dir_ / "win_bad")) << bad;
+  }
+}
+
 }  // namespace
 }  // namespace quadnav::testing

@@ -171,7 +171,8 @@ TEST(BroadReal, ErrorStateAhrsIsAheadOfVqfWithAnHonestSigmaOnTheFourTrials) {
   const EstimateConfig cfg = real_imu_config();
   ASSERT_EQ(cfg.ahrs_tuning.formulation, estimation::AhrsFormulation::kMekf);
   EXPECT_EQ(cfg.ahrs_tuning.accel_lowpass_tau_s, 3.0);  // the keys of the error-state options are read
-  EXPECT_EQ(cfg.ahrs_tuning.gyro_scale_sigma, 0.02);
+  EXPECT_EQ(cfg.ahrs_tuning.gyro_scale_sigma, 0.01);
+  EXPECT_EQ(cfg.imu_delay_s, 0.0024);
   const std::vector<AttitudeScore> scores = table(cfg, "configs/real-imu.yaml");
   double mean_deg = 0.0;
   for (std::size_t i = 0; i < scores.size(); ++i) {
@@ -189,11 +190,10 @@ TEST(BroadReal, ErrorStateAhrsIsAheadOfVqfWithAnHonestSigmaOnTheFourTrials) {
 }
 
 // The error-state full filter on the two semi-real trials (real IMU, ranges from the optical truth),
-// configs/real-imu-full.yaml over each trial's room.yaml: issue 15 item 4 for the position (>= 95 % of
-// the moving rows inside one row's 99 % bound, mean NEES >= 1) and the parts of item 5 that hold
-// (position <= 3 cm on both; on trial 10 the attitude below the AHRS's and VQF's). Trial 16's attitude
-// (1.2 deg against the AHRS's 0.66) and its verdict (no range in its last 5.5 s) do not: printed,
-// not asserted (docs/estimation.md, "Error-state full filter").
+// configs/real-imu-full.yaml over each trial's room.yaml, over the span in which the reference has a
+// pose (`--window reference`: trial 16's first 5.8 s and last 5.5 s have no range): issue 15 item 4 for
+// the position (>= 95 % of the moving rows inside one row's 99 % bound, mean NEES >= 1) and item 5
+// (position <= 3 cm, the attitude below the AHRS's on configs/real-imu.yaml and VQF's, verdict ok).
 TEST(BroadReal, ErrorStateFullFilterPositionIsWithinThreeCentimetresWithAnHonestSigma) {
   if (!real_data_present()) GTEST_SKIP() << "BROAD data folders not found under " << QUADNAV_DATA_DIR;
   for (const RealTrial& t : kRealTrials) {
@@ -202,8 +202,9 @@ TEST(BroadReal, ErrorStateFullFilterPositionIsWithinThreeCentimetresWithAnHonest
     EstimateConfig cfg = load_estimate_config(std::string(QUADNAV_SOURCE_DIR) + "/configs/real-imu-full.yaml",
                                               load_estimate_config(stem + ".room.yaml"));
     cfg.filter = FilterKind::kFull;
-    const SensorLog log = read_sensor_log(stem + ".sensors.csv");
+    SensorLog log = read_sensor_log(stem + ".sensors.csv");
     const ReferenceLog ref = read_reference_log(stem + ".reference.csv");
+    apply_window(log, "reference", &ref);  // --window reference: the span with ranges
     const EstimateSummary s = run_estimate(log, cfg, &ref).summary;
     const double ahrs_deg = score_real_trial(t, real_imu_config()).total_rmse_rad / kDeg;
     const double total_deg = s.attitude_total_rmse_rad / kDeg;
@@ -216,10 +217,8 @@ TEST(BroadReal, ErrorStateFullFilterPositionIsWithinThreeCentimetresWithAnHonest
     EXPECT_LE(s.position_rmse_m, 0.03) << t.name;
     EXPECT_GE(s.position_consistency.inside_99, 0.95) << t.name;
     EXPECT_GE(s.position_consistency.mean_nees, 1.0) << t.name;
-    if (std::string(t.name).substr(0, 2) == "10") {
-      EXPECT_LT(total_deg, std::min(ahrs_deg, t.vqf_total_deg)) << t.name;
-      EXPECT_EQ(s.verdict.verdict, estimation::Verdict::kOk) << t.name;
-    }
+    EXPECT_LT(total_deg, std::min(ahrs_deg, t.vqf_total_deg)) << t.name;
+    EXPECT_EQ(s.verdict.verdict, estimation::Verdict::kOk) << t.name;
   }
 }
 

@@ -10,8 +10,8 @@
 
 namespace quadnav::estimation {
 
-FullStepper::FullStepper(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir)
-    : filter_(filter), config_(faults), ir_(ir), supervisor_(faults.supervisor, filter.setup().room),
+FullStepper::FullStepper(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir, GyroHold hold)
+    : filter_(filter), config_(faults), hold_(hold), ir_(ir), supervisor_(faults.supervisor, filter.setup().room),
       validity_(faults.validity, filter.setup().room), mag_timeout_(faults.mag_fusion_timeout_s) {}
 
 void FullStepper::remember_imu(const records::SensorSample& sample) {
@@ -91,8 +91,10 @@ FullStepResult FullStepper::step(const records::SensorSample& r) {
     return out;
   }
 
-  // Propagate to this sample's time with the last IMU sample held (6-10); the guard handles
-  // clipped axes, gaps and non-finite samples (FullTuning::imu_guard).
+  // Propagate to this sample's time with the last IMU sample held (6-10), or with this sample's own
+  // where it is the rate and force over the step ending here (GyroHold); the guard handles clipped
+  // axes, gaps and non-finite samples (FullTuning::imu_guard).
+  if (hold_ == GyroHold::kCurrent) remember_imu(r);
   if (last_gyro_ && last_acc_) filter_.predict_guarded(r.time_us, last_imu_us_, *last_gyro_, *last_acc_);
   if (r.mag) {
     out.updates[kFullMag] = filter_.update_mag(*r.mag);

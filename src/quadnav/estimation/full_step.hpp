@@ -7,7 +7,8 @@
 //                  an IMU gap beyond dead_reckoning_gap_s: dead reckoning ends (no prediction
 //                  across it, every group invalid) until the filter is re-initialised from the
 //                  measurements of the supervisor's reinit window after the gap
-//                  predict_guarded to the sample's time with the last IMU sample held (6-10)
+//                  predict_guarded to the sample's time with the last IMU sample held (6-10), or
+//                  with this sample's own (GyroHold::kCurrent)
 //                  update the magnetometer (its fusion timeout: a heading the gate rejected
 //                  for longer than mag_fusion_timeout_s is reset to this reading's), then each
 //                  IR range in the mask that passes the plausibility range
@@ -44,10 +45,17 @@ struct FullStepResult {
   Validity validity{};
 };
 
+/// Which IMU sample drives the prediction from row k-1 to row k: the previous row's (held, (6-10) as
+/// the thesis's loop) or row k's own (a sensor whose sample at t_k is the rate and the specific force
+/// over the interval ending at t_k, e.g. BROAD). The AHRS holds the gyro sample, the full filter the
+/// gyro and accelerometer sample (they are one IMU sample). Config key `gyro_hold`.
+enum class GyroHold { kPrevious, kCurrent };
+
 class FullStepper {
  public:
   /// `filter` must outlive the stepper; it is initialised by the caller before the first step().
-  FullStepper(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir);
+  FullStepper(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir,
+              GyroHold hold = GyroHold::kPrevious);
 
   /// Before the filter is initialised: only remember the sample's IMU values (held over the
   /// first prediction) and its time.
@@ -74,6 +82,7 @@ class FullStepper {
 
   FullFilter& filter_;
   FaultHandlingConfig config_;
+  GyroHold hold_;
   IrMask ir_;
   DivergenceSupervisor supervisor_;
   std::optional<Eigen::Vector3d> last_gyro_, last_acc_;

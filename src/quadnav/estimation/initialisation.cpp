@@ -48,6 +48,10 @@ HeadingReset heading_from_mag(const Eigen::Vector3d& mag_body, const Eigen::Vect
           yaw_sigma_from_mag(reference_ned, mag_var, tilt_sigma_rad, min_sigma_rad)};
 }
 
+namespace {
+constexpr double kMinAxisCosine = 0.8;  // cos(36.9 deg)
+}  // namespace
+
 Eigen::Vector3d position_from_ranges(const math::Room& room, const Eigen::Vector3d& euler_rad,
                                      const std::array<std::optional<double>, math::kIrSensorCount>& ranges_m,
                                      const std::array<Eigen::Vector3d, math::kIrSensorCount>& offsets_body_m,
@@ -59,9 +63,15 @@ Eigen::Vector3d position_from_ranges(const math::Room& room, const Eigen::Vector
     const auto& range = ranges_m[static_cast<std::size_t>(s)];
     if (!range || !std::isfinite(*range)) continue;
     const auto sensor = static_cast<math::IrSensor>(s);
-    const math::Wall wall = ir_own_wall(sensor);
-    const int k = math::wall_axis(wall);
     const Eigen::Vector3d dir = R * math::ir_axis_body(sensor);
+    // The wall the ray meets: the one across the axis it runs closest to, on its side (at the
+    // thesis's small angles the sensor's own wall (5-9); a heading of 90 deg turns X1 onto a y
+    // wall). A ray more than ~37 deg off every axis (|dir_k| < 0.8) could meet either of two walls
+    // near a corner, whatever the position: not used.
+    int k = 0;
+    dir.cwiseAbs().maxCoeff(&k);
+    if (std::abs(dir(k)) < kMinAxisCosine) continue;
+    const auto wall = static_cast<math::Wall>(2 * k + (dir(k) > 0.0 ? 0 : 1));  // far / near (math/room.hpp)
     const Eigen::Vector3d mount = R * offsets_body_m[static_cast<std::size_t>(s)];
     // c = p_k + mount_k + t dir_k  ->  p_k = c - t dir_k - mount_k
     sum(k) += math::wall_coordinate(room, wall) - *range * dir(k) - mount(k);

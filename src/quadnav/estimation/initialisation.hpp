@@ -47,8 +47,10 @@ struct HeadingReset {
 HeadingReset heading_from_mag(const Eigen::Vector3d& mag_body, const Eigen::Vector3d& euler_rad, double tilt_sigma_rad,
                               const Eigen::Vector3d& reference_ned, double mag_var, double min_sigma_rad);
 
-/// Position of the CoG from the six ranges (missing ones empty) at known attitude. A coordinate
-/// with no range is the room's centre; `counts` returns the number of ranges used per axis.
+/// Position of the CoG from the six ranges (missing ones empty) at known attitude: each range
+/// measures the axis its ray runs closest to (within 36.9 deg; a ray further off every axis is not
+/// used), whatever the heading. A coordinate with no range is the room's centre; `counts` returns
+/// the number of ranges used per axis.
 Eigen::Vector3d position_from_ranges(const math::Room& room, const Eigen::Vector3d& euler_rad,
                                      const std::array<std::optional<double>, math::kIrSensorCount>& ranges_m,
                                      const std::array<Eigen::Vector3d, math::kIrSensorCount>& offsets_body_m,

@@ -150,8 +150,8 @@ const records::EstimateSchema& full_filter_schema() {
   return schema;
 }
 
-FullRunner::FullRunner(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir)
-    : filter_(filter), stepper_(filter, faults, ir) {}
+FullRunner::FullRunner(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir, GyroHold hold)
+    : filter_(filter), stepper_(filter, faults, ir, hold) {}
 
 const records::EstimateSchema& FullRunner::schema() const { return full_filter_schema(); }
 

@@ -46,11 +46,6 @@ struct KindReport {
   std::uint64_t rejected_by_check{0};  // AHRS: not used by the motion / disturbance checks
 };
 
-/// Which gyro sample drives the AHRS prediction from row k-1 to row k: the previous row's (held,
-/// (6-10) as the thesis's loop) or row k's own (a sensor whose sample at t_k is the rate over the
-/// interval ending at t_k, e.g. BROAD).
-enum class GyroHold { kPrevious, kCurrent };
-
 class FilterRunner {
  public:
   virtual ~FilterRunner() = default;
@@ -123,7 +118,7 @@ class AhrsRunner final : public FilterRunner {
 class FullRunner final : public FilterRunner {
  public:
   /// `filter` must be initialised before the first step() and outlive the runner.
-  FullRunner(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir);
+  FullRunner(FullFilter& filter, const FaultHandlingConfig& faults, IrMask ir, GyroHold hold = GyroHold::kPrevious);
   const records::EstimateSchema& schema() const override;
   const std::vector<StateGroup>& groups() const override;
   void hold(const records::SensorSample& sample) override { stepper_.hold(sample); }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -181,7 +182,7 @@ std::unique_ptr<StartedRun> start_run(const records::SensorLog& log, const Estim
     s->nav.emplace(full_setup, with_imu_period(config.full_tuning, log, init.next_row));
     s->nav->initialise_from_samples(init.time_us, init.acc, init.mag, init.still.mean_ranges(config.ir), init.n_acc);
     s->mag_reference_ned = s->nav->mag_reference_ned();
-    s->runner = std::make_unique<estimation::FullRunner>(*s->nav, config.faults, config.ir);
+    s->runner = std::make_unique<estimation::FullRunner>(*s->nav, config.faults, config.ir, config.gyro_hold);
   } else {
     estimation::AhrsSetup ahrs_setup = config.ahrs_setup;
     if (config.estimate_mag_reference) {
@@ -205,14 +206,82 @@ std::unique_ptr<StartedRun> start_run(const records::SensorLog& log, const Estim
   return s;
 }
 
+records::SensorLog with_imu_delay(const records::SensorLog& log, double delay_s,
+                                  const estimation::ImuGuardConfig* guard) {
+  records::SensorLog out = log;
+  if (delay_s == 0.0) return out;
+  const double delay_us = static_cast<double>(std::llround(delay_s * 1e6));
+  // One sensor at a time: its rows' times and values, each row's value read at t + delay.
+  const auto shift = [&](std::optional<Eigen::Vector3d> records::SensorSample::*field, double limit) {
+    std::vector<std::size_t> rows;
+    for (std::size_t k = 0; k < log.rows.size(); ++k) {
+      if (log.rows[k].*field) rows.push_back(k);
+    }
+    if (rows.size() < 2) return;
+    std::vector<std::uint64_t> dts;
+    for (std::size_t i = 1; i < rows.size(); ++i) dts.push_back(log.rows[rows[i]].time_us - log.rows[rows[i - 1]].time_us);
+    std::nth_element(dts.begin(), dts.begin() + static_cast<std::ptrdiff_t>(dts.size() / 2), dts.end());
+    const double period_us = static_cast<double>(dts[dts.size() / 2]);
+    // An axis at the guard's clip level reads the limit whatever the motion was: it stays as it is,
+    // so that the guard sees it clipped (FullTuning::imu_guard).
+    const auto clipped = [&](double v) {
+      return guard != nullptr && guard->enabled && std::abs(v) >= guard->limit_fraction * limit;
+    };
+    std::size_t j = 0;  // the last of the sensor's rows at or before the target time
+    for (const std::size_t k : rows) {
+      const double target = static_cast<double>(log.rows[k].time_us) + delay_us;
+      while (j + 1 < rows.size() && static_cast<double>(log.rows[rows[j + 1]].time_us) <= target) ++j;
+      std::optional<Eigen::Vector3d>& cell = out.rows[k].*field;
+      const double ta = static_cast<double>(log.rows[rows[j]].time_us);
+      const Eigen::Vector3d& va = *(log.rows[rows[j]].*field);
+      if (target < ta || (j + 1 == rows.size() && target > ta)) {
+        cell.reset();  // before the first or after the last sample: nothing to read
+        continue;
+      }
+      if (target == ta) {
+        cell = va;
+        continue;
+      }
+      const double tb = static_cast<double>(log.rows[rows[j + 1]].time_us);
+      const Eigen::Vector3d& vb = *(log.rows[rows[j + 1]].*field);
+      if (tb - ta > 2.0 * period_us) {
+        // Across a gap nothing is invented: the nearer sample if within half a period, else none.
+        const bool near_a = target - ta <= tb - target;
+        if ((near_a ? target - ta : tb - target) <= 0.5 * period_us) {
+          cell = near_a ? va : vb;
+        } else {
+          cell.reset();
+        }
+        continue;
+      }
+      const double w = (target - ta) / (tb - ta);
+      Eigen::Vector3d v;
+      for (int i = 0; i < 3; ++i) {
+        v(i) = clipped(va(i)) ? va(i) : clipped(vb(i)) ? vb(i) : (1.0 - w) * va(i) + w * vb(i);  // NaN stays NaN
+      }
+      cell = v;
+    }
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  shift(&records::SensorSample::gyro_rad_s, guard ? guard->gyro_limit_rad_s : inf);
+  shift(&records::SensorSample::acc_m_s2, guard ? guard->acc_limit_m_s2 : inf);
+  return out;
+}
+
 EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference,
                          const StepObserver& observe) {
   EstimateRun run;
   const bool full = config.filter == FilterKind::kFull;
+  // The IMU read imu_delay_s after each row's time (with_imu_delay); the log itself is untouched.
+  std::optional<records::SensorLog> delayed;
+  if (config.imu_delay_s != 0.0) {
+    delayed = with_imu_delay(log, config.imu_delay_s, full ? &config.full_tuning.imu_guard : nullptr);
+  }
+  const records::SensorLog& in = delayed ? *delayed : log;
   EstimateSummary& s = run.summary;
 
   // The filter, initialised from the init window, behind its runner.
-  const std::unique_ptr<StartedRun> started = start_run(log, config);
+  const std::unique_ptr<StartedRun> started = start_run(in, config);
   estimation::FilterRunner& runner = *started->runner;
   s.mag_reference_ned = started->mag_reference_ned;
   if (started->mag_reference_norm) s.mag_reference_norm = *started->mag_reference_norm;
@@ -235,8 +304,8 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   estimation::VerdictBuilder verdict(config.verdict, run.schema.validity, kind_names, kind_dof);
   std::vector<bool> valid(run.schema.validity.size());
   std::vector<double> nis(kind_names.size());
-  for (std::size_t k = started->next_row; k < log.rows.size(); ++k) {
-    const records::SensorSample& r = log.rows[k];
+  for (std::size_t k = started->next_row; k < in.rows.size(); ++k) {
+    const records::SensorSample& r = in.rows[k];
     if (!runner.step(r, row)) continue;
     if (observe) observe(&r, runner);
     run.rows.push_back(row.cells());
@@ -383,6 +452,51 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   return run;
 }
 
+std::pair<double, double> apply_window(records::SensorLog& log, const std::string& spec,
+                                       const records::ReferenceLog* reference) {
+  const auto fail = [&](const std::string& why) { throw io::InputError("", 0, "--window", why); };
+  double from = -std::numeric_limits<double>::infinity();
+  double to = std::numeric_limits<double>::infinity();
+  if (spec == "reference") {
+    if (!reference) fail("`reference` needs --reference");
+    const auto seen = [](const records::ReferenceRow& r) { return r.position_ned_m || r.q_ned_body; };
+    const auto first = std::find_if(reference->rows.begin(), reference->rows.end(), seen);
+    const auto last = std::find_if(reference->rows.rbegin(), reference->rows.rend(), seen);
+    if (first == reference->rows.end()) fail("the reference " + reference->file + " has no row with a position or an attitude");
+    from = math::to_seconds(first->time_us);
+    to = math::to_seconds(last->time_us);
+  } else {
+    const std::size_t colon = spec.find(':');
+    if (colon == std::string::npos) fail("'" + spec + "' is not FROM:TO (seconds) or `reference`");
+    const auto number = [&](const std::string& text, double& v) {
+      if (text.empty()) return;
+      std::size_t used = 0;
+      try {
+        v = std::stod(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != text.size() || !std::isfinite(v)) fail("'" + text + "' in '" + spec + "' is not a number of seconds");
+    };
+    number(spec.substr(0, colon), from);
+    number(spec.substr(colon + 1), to);
+    if (!(from <= to)) fail("'" + spec + "': FROM is after TO");
+  }
+  const double first_s = log.rows.empty() ? 0.0 : math::to_seconds(log.rows.front().time_us);
+  const double last_s = log.rows.empty() ? 0.0 : math::to_seconds(log.rows.back().time_us);
+  std::erase_if(log.rows, [&](const records::SensorSample& r) {
+    const double t = math::to_seconds(r.time_us);
+    return t < from || t > to;
+  });
+  if (log.rows.empty()) {
+    char why[200];
+    std::snprintf(why, sizeof why, "'%s' leaves no row of %s (its rows span %.6g to %.6g s)", spec.c_str(),
+                  log.file.c_str(), first_s, last_s);
+    fail(why);
+  }
+  return {math::to_seconds(log.rows.front().time_us), math::to_seconds(log.rows.back().time_us)};
+}
+
 io::JsonObject EstimateSummary::json() const {
   io::JsonObject j;
   j.add("filter", filter);
@@ -390,6 +504,7 @@ io::JsonObject EstimateSummary::json() const {
   if (!sensors_file.empty()) j.add("sensors", sensors_file);
   if (!reference_file.empty()) j.add("reference", reference_file);
   if (setup) j.add("setup", *setup);
+  if (window_s) j.add("window_s", std::vector<double>{window_s->first, window_s->second});
   j.add("rows", static_cast<unsigned long long>(rows));
   j.add("scored_rows", static_cast<unsigned long long>(scored_rows));
   j.add("skipped_input_rows", static_cast<unsigned long long>(skipped_rows));

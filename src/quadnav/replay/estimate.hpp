@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "quadnav/estimation/ahrs_filter.hpp"
@@ -56,7 +57,11 @@ struct EstimateConfig {
   // The init window must be still: an InputError if any gyro sample in it exceeds this rate
   // [rad/s] (inf: no check, the thesis's assumption).
   double init_max_rate_rad_s{std::numeric_limits<double>::infinity()};
-  GyroHold gyro_hold{GyroHold::kPrevious};
+  GyroHold gyro_hold{GyroHold::kPrevious};  // both filters: which IMU sample drives the step into row k
+  // How long before its time stamp an IMU sample describes the motion [s] (its filters' group delay,
+  // or its clock against the log's other sensors): run_estimate reads the gyro and accelerometer
+  // at t + imu_delay_s for the row at t (with_imu_delay). 0: as logged.
+  double imu_delay_s{0.0};
   // Full filter: IR plausibility range and the divergence supervisor (supervisor.hpp).
   estimation::FaultHandlingConfig faults{estimation::profile_faults(estimation::Profile::kRobust)};
   // When a run is ok, degraded or invalid (estimation/validity.hpp).
@@ -141,6 +146,7 @@ struct EstimateSummary {
   std::optional<io::JsonObject> setup;  // where the setup came from (SetupReport::json), when resolved
   std::string profile;                  // the protections' profile
   estimation::VerdictBuilder::Result verdict;
+  std::optional<std::pair<double, double>> window_s;  // --window: the log's rows replayed [s]
   io::JsonObject json() const;
 };
 
@@ -158,10 +164,28 @@ struct EstimateRun {
 /// FullRunner::stepper). The Monte Carlo and smoother tests keep P there, from the one pipeline.
 using StepObserver = std::function<void(const records::SensorSample* sample, const estimation::FilterRunner& runner)>;
 
+/// The log with each row's gyro and accelerometer read delay_s after the row's time, linearly between
+/// the sensor's two samples around it (config key imu_delay_s). Nothing is invented: across a gap of
+/// more than two periods a row takes the nearer sample if it is within half a period, else none;
+/// before the first and after the last sample a row has none. With a guard (the full filter's
+/// FullTuning::imu_guard), an axis of a neighbour at its clip level is passed on as it is, so the
+/// guard sees it clipped; a non-finite value stays non-finite.
+records::SensorLog with_imu_delay(const records::SensorLog& log, double delay_s,
+                                  const estimation::ImuGuardConfig* guard = nullptr);
+
 /// Throws io::InputError when the log cannot initialise the filter (no accelerometer or
 /// magnetometer samples in the init window, ...).
 EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& config, const records::ReferenceLog* reference = nullptr,
                          const StepObserver& observe = nullptr);
+
+/// `quadnav estimate --window SPEC`: keeps only the log's rows in the window and returns it [s].
+/// SPEC is FROM:TO in seconds of the log's clock (either side may be empty: the log's first or last
+/// row), or `reference`: from the reference's first to its last row with a position or an attitude
+/// (e.g. where a motion-capture system saw the body; a semi-real log's ranges exist only there).
+/// Throws io::InputError (key --window) for a malformed SPEC, `reference` without a reference, or a
+/// window that leaves no row.
+std::pair<double, double> apply_window(records::SensorLog& log, const std::string& spec,
+                                       const records::ReferenceLog* reference);
 
 /// estimate.csv and summary.json in out_dir, atomically.
 void write_estimate(const EstimateRun& run, const std::string& out_dir);

@@ -101,6 +101,7 @@ EstimateConfig load_estimate_config(const std::string& path, EstimateConfig c) {
   std::string hold = c.gyro_hold == GyroHold::kPrevious ? "previous" : "current";
   root.read_choice("gyro_hold", hold, {"previous", "current"});
   c.gyro_hold = hold == "previous" ? GyroHold::kPrevious : GyroHold::kCurrent;
+  root.read_double("imu_delay_s", c.imu_delay_s, Range::between(-1.0, 1.0));
   if (const auto a = root.optional_child("ahrs")) {
     auto& t = c.ahrs_tuning;
     read_vec3(*a, "gyro_noise_var", t.gyro_noise_var, Range::variance());
