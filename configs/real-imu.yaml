@@ -2,8 +2,8 @@
 # MEMS IMU with an optical reference (the BROAD trials, 285.7 Hz). The error-state (quaternion)
 # AHRS; keys not given keep the thesis defaults of configs/estimate.yaml. Measured on the four real
 # BROAD trials (docs/estimation.md, "Real data (BROAD)"; tools/broad_ahrs_table.py): total attitude
-# RMSE 1.67 / 2.00 / 1.87 / 0.66 deg on trials 07 / 33 / 10 / 16, 96.5-100 % of the moving rows
-# inside the 99 % bound of the attitude error, mean attitude NEES 1.2-3.9.
+# RMSE 1.14 / 1.97 / 1.89 / 0.51 deg on trials 07 / 33 / 10 / 16, 99.6-100 % of the moving rows
+# inside the 99 % bound of the attitude error, mean attitude NEES 1.1-3.0.
 # Still-window statistics of the four trials (first 1 s): gyro sigma 0.0013-0.0019 rad/s per
 # sample, acc sigma 0.04-0.08 m/s^2, mag sigma 0.6-0.8 uT of a 44.5 uT field (15 uT horizontal).
 #
@@ -27,6 +27,10 @@ init_gyro_bias_from_window: true  # [-] the mean gyro of that second is the init
 init_max_rate_rad_s: 0.05    # [rad/s] refuse a start that is not still (all four: < 0.01)
 gyro_hold: current           # BROAD's gyro sample at t_k is the rate over the step ending at t_k;
                              # holding the previous one lags half a sample
+imu_delay_s: 0.0024         # [s] the IMU's samples lag the optical clock by 4.1 ms (1.17-1.18 rows:
+                             # the gyro against the optical body rate on all four trials,
+                             # tools/broad_imu_lag.py); the step into row k already spans the half
+                             # row before t_k, so the IMU is read 4.1 - 1.75 = 2.4 ms later
 
 ahrs:
   formulation: mekf          # unit quaternion + 3-vector attitude error (earth frame): no Euler
@@ -34,9 +38,11 @@ ahrs:
   q_sample_period_s: 0.0035  # [s] the log's own sample period: the variances below are per sample
   gyro_noise_var: [4.0e-3, 4.0e-3, 4.0e-3]  # [(rad/s)^2] C x (0.0032 rad/s)^2: twice the
                              # still-window noise (0.0017 rad/s), for the rate errors of motion
-  gyro_scale_sigma: 0.02     # [-] rate error 0.02 |omega| per sample: a constant scale/misalignment
-                             # error s acts as s sqrt(C) per sample, so s = 0.1 % (a calibrated MEMS
-                             # gyro: 0.1-0.3 %); it dominates Q above 3 rad/s (trial 07: 25 rad/s)
+  gyro_scale_sigma: 0.01     # [-] rate error 0.01 |omega| per sample: a constant scale/misalignment
+                             # error s acts as s sqrt(C) per sample, so s = 0.05 % (a calibrated MEMS
+                             # gyro: 0.05-0.3 %); it dominates Q above 6 rad/s (trial 07: 25 rad/s).
+                             # 0.02 before the IMU's lag was corrected (imu_delay_s), which the term
+                             # partly stood for: a late rate is an error that grows with the motion
   gyro_bias_walk_var: [2.5e-8, 2.5e-8, 2.5e-8]  # [(rad/s)^2] per sample: bias sigma 1e-4 rad/s
                              # after 120 s, the change of the still-window gyro mean between the
                              # first and the last still phase of the trials (0.00-0.17 mrad/s)

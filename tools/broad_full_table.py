@@ -4,17 +4,19 @@ per-trial table and leave-one-out (issue 15 items 2, 4, 5).
 
     tools/broad_full_table.py [--build DIR] [--data DIR] [CONFIG]   the table of CONFIG (default configs/real-imu-full.yaml)
     tools/broad_full_table.py [--build DIR] [--data DIR] --loo      leave-one-out over a grid around it
+    tools/broad_full_table.py [--build DIR] [--data DIR] --steps    the profile's real-data settings one by one
 
-Each run is `quadnav estimate TRIAL.sensors.csv --reference TRIAL.reference.csv --filter full` with the
+Each run is `quadnav estimate TRIAL.sensors.csv --reference TRIAL.reference.csv --filter full --window
+reference` (the span in which the optical system saw the body, the only one with ranges) with the
 trial's room.yaml followed by the config, as docs/estimation.md ("Error-state full filter") gives it;
 the figures are those of the run's summary.json (position RMSE, BROAD total attitude, the 3-dof
 position and attitude consistency: mean NEES and the share of rows inside one row's 99 % bound, the
 verdict), so this script computes no score of its own.
 
 --loo: the grid scales the IMU's white noise (gyro_noise_var and acc_noise_var, C = 50, 100, 200 where
-the profile has 100) and sets full.gyro_scale_sigma (0, 0.02, 0.04). For each trial, the point that
+the profile has 100) and sets full.gyro_scale_sigma (0, 0.01, 0.02, 0.04). For each trial, the point that
 meets the position targets on the other trial (<= 3 cm, >= 95 % inside, mean NEES >= 1) with the
-lowest attitude RMSE there is scored on the held-out trial. 18 runs, about 2 min on 2 cores.
+lowest attitude RMSE there is scored on the held-out trial. 24 runs, about 1 min on 2 cores.
 """
 
 import argparse
@@ -31,8 +33,25 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TRIALS = {"10": "10_undisturbed_slow_translation_A", "16": "16_undisturbed_fast_translation_B"}
 VQF = {"10": 1.80, "16": 0.74}  # published method, default parameters (issue 15)
 C_GRID = (50, 100, 200)
-SCALE_GRID = (0.0, 0.02, 0.04)
+SCALE_GRID = (0.0, 0.01, 0.02, 0.04)
 VEC = re.compile(r"^(\s*(gyro_noise_var|acc_noise_var): \[)([^\]]*)(\].*)$")
+
+
+# --steps: the profile with one more of its real-data settings each (docs/estimation.md, "Error-state
+# full filter": what it took), as key edits of the profile's text.
+STEPS = (("the thesis's hold, IMU as logged, scale 0.02", {"gyro_hold": "previous", "imu_delay_s": "0", "gyro_scale_sigma": "0.02"}),
+         ("+ gyro_hold: current", {"imu_delay_s": "0", "gyro_scale_sigma": "0.02"}),
+         ("+ imu_delay_s: 0.0024", {"gyro_scale_sigma": "0.02"}),
+         ("+ gyro_scale_sigma: 0.01 (the profile)", {}))
+
+
+def with_keys(text, keys):
+    """The profile with each key's value replaced (the key must be in it)."""
+    for key, value in keys.items():
+        text, n = re.subn(rf"^(\s*{key}:\s*)[^#\s]+", rf"\g<1>{value}", text, flags=re.M)
+        if n != 1:
+            sys.exit(f"broad_full_table: {key} is not in the profile once")
+    return text
 
 
 def variant(text, c, scale):
@@ -49,7 +68,7 @@ def variant(text, c, scale):
     return "\n".join(out) + "\n"
 
 
-def run(build, data, trial, config_text, work, sensors=None):
+def run(build, data, trial, config_text, work, sensors=None, window="reference"):
     """summary.json of the full filter on one trial with the given config text (on SENSORS instead
     of the trial's sensors.csv when given: tools/broad_timing_probe.py's variants)."""
     stem = os.path.join(data, TRIALS[trial])
@@ -60,7 +79,8 @@ def run(build, data, trial, config_text, work, sensors=None):
         f.write(room + config_text)
     out = os.path.join(work, "out")
     proc = subprocess.run([os.path.join(build, "apps", "quadnav", "quadnav"), "-q", "estimate", sensors or stem + ".sensors.csv",
-                           "--reference", stem + ".reference.csv", "--filter", "full", "--config", cfg, "--out", out],
+                           "--reference", stem + ".reference.csv", "--filter", "full", "--config", cfg, "--out", out]
+                          + (["--window", window] if window else []),
                           capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         sys.exit(f"broad_full_table: quadnav estimate on trial {trial} failed ({proc.returncode}): {proc.stderr.strip()}")
@@ -95,12 +115,22 @@ def main():
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--data", default=os.path.join(os.path.dirname(ROOT), "shared", "data", "broad-ranges"))
     ap.add_argument("--loo", action="store_true")
+    ap.add_argument("--steps", action="store_true", help="the profile's real-data settings one by one, with and without --window")
     a = ap.parse_args()
     for t in TRIALS.values():
         if not os.path.isfile(os.path.join(a.data, t + ".sensors.csv")):
             sys.exit(f"broad_full_table: {os.path.join(a.data, t + '.sensors.csv')}: not found (--data)")
     with open(a.config, encoding="utf-8") as f:
         text = f.read()
+    if a.steps:
+        with tempfile.TemporaryDirectory() as work:
+            print("| settings | trial | window | position | attitude (BROAD total) | verdict |\n| --- | --- | --- | --- | --- | --- |")
+            for name, keys in STEPS:
+                for trial in TRIALS:
+                    for window in ("reference", None):
+                        f = figures(run(a.build, a.data, trial, with_keys(text, keys), work, window=window))
+                        print(f"| {name} | {trial} | {window or 'whole log'} | {f['pos_cm']:.1f} cm | {f['att_deg']:.2f} deg | {f['verdict']} |")
+        return
     if not a.loo:
         with tempfile.TemporaryDirectory() as work:
             print(f"{a.config}\n\n{HEADER}")
@@ -123,7 +153,7 @@ def main():
             f"{t} {results[(p, t)]['pos_cm']:.1f} / {results[(p, t)]['att_deg']:.2f} / {results[(p, t)]['pos_in']:.1f} / "
             f"{results[(p, t)]['att_in']:.1f}" for t in TRIALS))
     print(f"\nleave-one-out: chosen on the other trial, scored on the held-out one\n\n| held out | C | gyro scale | "
-          + HEADER.split("| trial | ", 1)[1].replace("\n| --- |", "\n| --- | --- | --- | --- |", 1))
+          + HEADER.split("| trial | ", 1)[1].replace("\n| --- |", "\n| --- | --- | --- |", 1))
     for held in TRIALS:
         other = next(t for t in TRIALS if t != held)
         ok = [p for p in points if position_targets(results[(p, other)])]

@@ -157,7 +157,7 @@ def main():
         with tempfile.TemporaryDirectory(prefix="quadnav-timing-") as work:
             sensors = os.path.join(work, "sensors.csv")
             write_variant(cells[t], arm_terms[t], sensors, **kw)
-            return t, label, figures(run(a.build, a.data, t, config_text, work, sensors=sensors))
+            return t, label, figures(run(a.build, a.data, t, config_text, work, sensors=sensors, window=None))  # the whole log, as when it was written
 
     print("2. the full filter (summary.json): position RMSE, BROAD total attitude, verdict")
     with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
