@@ -179,6 +179,22 @@ TEST(PositionControl, TiltIsLimitedAndTheIntegratorHoldsWhileItIs) {
   EXPECT_NEAR(st.integral[0], -0.01f, 1e-7);
 }
 
+TEST(PositionControl, AnIntegratorAtItsClampStaysThereWhileTheTiltIsCut) {
+  // Held at its clamp and pushed further by this step's error, the integral must not move: undoing
+  // the step by subtracting e dt after the clamp had swallowed it wound it back off the clamp.
+  PositionControlParams p;
+  PositionControlState st;
+  const NavState s = at_rest(0.0);
+  const float i_limit = p.horizontal.integral_limit / p.horizontal.ki;
+  st.integral[0] = -i_limit;
+  PositionReference r = hold(s);
+  r.p[0] += 3.0f;  // e = -3 m, beyond the tilt limit, towards the clamp
+  PositionCommand c;
+  position_control_step(p, st, s.x, s.R, r, 0.1f, 0, 0, c);
+  EXPECT_TRUE(c.tilt_limited);
+  EXPECT_EQ(st.integral[0], -i_limit);
+}
+
 TEST(PositionControl, SmallAtanAgainstLibm) {
   for (double x = -0.6; x <= 0.6; x += 0.01) {
     EXPECT_NEAR(small_atan(static_cast<float>(x)), std::atan(x), x * x < 0.1225 ? 2e-5 : 3e-3) << x;

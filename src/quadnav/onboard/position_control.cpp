@@ -58,6 +58,8 @@ void position_control_step(const PositionControlParams& prm, PositionControlStat
   float a[3];
   float e[3];
   bool tilt_limited = false;
+  // The horizontal integrals before this step: kept if the tilt is cut below (anti-windup).
+  const float integral_before[2] = {st.integral[0], st.integral[1]};
   for (uint8_t k = 0; k < 3; ++k) {
     const PositionLoopGains& gk = k < 2 ? prm.horizontal : prm.vertical;
     e[k] = x.p[k] + x.v[k] * prm.lead_s - ref.p[k];
@@ -86,8 +88,9 @@ void position_control_step(const PositionControlParams& prm, PositionControlStat
     phi_d = clampf(phi_d, -lim, lim);
   }
   if (tilt_limited) {
-    // No integration while the tilt is cut (anti-windup): undo this step's horizontal part.
-    for (uint8_t k = 0; k < 2; ++k) st.integral[k] -= e[k] * dt_s;
+    // No integration while the tilt is cut (anti-windup): the horizontal integrals stay where they
+    // were. (Subtracting this step's e dt instead moved an integral held at its clamp back off it.)
+    for (uint8_t k = 0; k < 2; ++k) st.integral[k] = integral_before[k];
   }
 
   // The navigation filter's tilt (3-5): phi = atan(R32 / R33), theta = -asin(R31)
