@@ -88,6 +88,11 @@ void add_estimate(CLI::App& app, const GlobalOptions& global, Command& run) {
         constexpr double kDeg = 180.0 / std::numbers::pi;
         fmt::print("{} filter over {}: {} rows ({} input rows skipped)\n", s.filter, opt->sensors, s.rows, s.skipped_rows);
         if (window) fmt::print("window {:.6g} to {:.6g} s of the log (--window {})\n", window->first, window->second, opt->window);
+        if (s.imu_delay_s != 0.0) {
+          fmt::print("IMU read {:.6g} s after each row's time (imu_delay_s); {} gyro or accelerometer cells had no "
+                     "sample to read\n",
+                     s.imu_delay_s, s.imu_cells_unread);
+        }
         if (!setup.metadata_file.empty()) fmt::print("setup from the log's metadata {}\n", setup.metadata_file);
         for (const auto& o : setup.overrides) fmt::print("override: {}\n", o);
         for (const auto& n : setup.notes) fmt::print("note: {}\n", n);

@@ -207,7 +207,11 @@ TEST(ImuDelay, EachRowReadsItsImuDelayLaterBetweenTheTwoSamplesAroundIt) {
     EXPECT_NEAR((*d.rows[k].gyro_rad_s - Eigen::Vector3d(t, 2.0 * t, -t)).norm(), 0.0, 1e-12) << k;
     EXPECT_NEAR((*d.rows[k].acc_m_s2 - Eigen::Vector3d(0.5 * t, 0.0, -9.81 + t)).norm(), 0.0, 1e-12) << k;
   }
-  // The last rows would read past the last sample: they have none (the log's own rows are intact).
+  // The last rows would read past the last sample: they have none (the log's own rows are intact),
+  // and are counted: two rows, gyro and accelerometer.
+  std::uint64_t unread = 0;
+  with_imu_delay(log, 0.0125, &guard, &unread);
+  EXPECT_EQ(unread, 4u);
   EXPECT_FALSE(d.rows[18].gyro_rad_s);
   EXPECT_FALSE(d.rows[19].acc_m_s2);
   EXPECT_TRUE(log.rows[19].gyro_rad_s);

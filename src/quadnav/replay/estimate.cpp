@@ -207,8 +207,9 @@ std::unique_ptr<StartedRun> start_run(const records::SensorLog& log, const Estim
 }
 
 records::SensorLog with_imu_delay(const records::SensorLog& log, double delay_s,
-                                  const estimation::ImuGuardConfig* guard) {
+                                  const estimation::ImuGuardConfig* guard, std::uint64_t* unread) {
   records::SensorLog out = log;
+  if (unread) *unread = 0;
   if (delay_s == 0.0) return out;
   const double delay_us = static_cast<double>(std::llround(delay_s * 1e6));
   // One sensor at a time: its rows' times and values, each row's value read at t + delay.
@@ -236,6 +237,7 @@ records::SensorLog with_imu_delay(const records::SensorLog& log, double delay_s,
       const Eigen::Vector3d& va = *(log.rows[rows[j]].*field);
       if (target < ta || (j + 1 == rows.size() && target > ta)) {
         cell.reset();  // before the first or after the last sample: nothing to read
+        if (unread) ++*unread;
         continue;
       }
       if (target == ta) {
@@ -251,6 +253,7 @@ records::SensorLog with_imu_delay(const records::SensorLog& log, double delay_s,
           cell = near_a ? va : vb;
         } else {
           cell.reset();
+          if (unread) ++*unread;
         }
         continue;
       }
@@ -274,11 +277,12 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   const bool full = config.filter == FilterKind::kFull;
   // The IMU read imu_delay_s after each row's time (with_imu_delay); the log itself is untouched.
   std::optional<records::SensorLog> delayed;
+  EstimateSummary& s = run.summary;
   if (config.imu_delay_s != 0.0) {
-    delayed = with_imu_delay(log, config.imu_delay_s, full ? &config.full_tuning.imu_guard : nullptr);
+    s.imu_delay_s = config.imu_delay_s;
+    delayed = with_imu_delay(log, config.imu_delay_s, full ? &config.full_tuning.imu_guard : nullptr, &s.imu_cells_unread);
   }
   const records::SensorLog& in = delayed ? *delayed : log;
-  EstimateSummary& s = run.summary;
 
   // The filter, initialised from the init window, behind its runner.
   const std::unique_ptr<StartedRun> started = start_run(in, config);
@@ -505,6 +509,10 @@ io::JsonObject EstimateSummary::json() const {
   if (!reference_file.empty()) j.add("reference", reference_file);
   if (setup) j.add("setup", *setup);
   if (window_s) j.add("window_s", std::vector<double>{window_s->first, window_s->second});
+  if (imu_delay_s != 0.0) {
+    j.add("imu_delay_s", imu_delay_s);
+    j.add("imu_cells_unread", static_cast<unsigned long long>(imu_cells_unread));
+  }
   j.add("rows", static_cast<unsigned long long>(rows));
   j.add("scored_rows", static_cast<unsigned long long>(scored_rows));
   j.add("skipped_input_rows", static_cast<unsigned long long>(skipped_rows));

@@ -147,6 +147,8 @@ struct EstimateSummary {
   std::string profile;                  // the protections' profile
   estimation::VerdictBuilder::Result verdict;
   std::optional<std::pair<double, double>> window_s;  // --window: the log's rows replayed [s]
+  double imu_delay_s{0.0};               // EstimateConfig::imu_delay_s
+  std::uint64_t imu_cells_unread{0};     // gyro or acc cells the delay left empty (with_imu_delay)
   io::JsonObject json() const;
 };
 
@@ -170,8 +172,9 @@ using StepObserver = std::function<void(const records::SensorSample* sample, con
 /// before the first and after the last sample a row has none. With a guard (the full filter's
 /// FullTuning::imu_guard), an axis of a neighbour at its clip level is passed on as it is, so the
 /// guard sees it clipped; a non-finite value stays non-finite.
+/// `unread`, when given, counts the gyro and accelerometer cells of the log left empty so.
 records::SensorLog with_imu_delay(const records::SensorLog& log, double delay_s,
-                                  const estimation::ImuGuardConfig* guard = nullptr);
+                                  const estimation::ImuGuardConfig* guard = nullptr, std::uint64_t* unread = nullptr);
 
 /// Throws io::InputError when the log cannot initialise the filter (no accelerometer or
 /// magnetometer samples in the init window, ...).
