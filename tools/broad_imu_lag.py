@@ -22,6 +22,8 @@ import os
 
 import numpy as np
 
+from broad_timing_probe import read_columns, rotation
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TRIALS = {"07": "broad/07_undisturbed_fast_rotation_B", "33": "broad/33_disturbed_attached_magnet_2cm",
           "10": "broad-ranges/10_undisturbed_slow_translation_A", "16": "broad-ranges/16_undisturbed_fast_translation_B"}
@@ -29,18 +31,10 @@ DT = 0.0035
 SHIFTS = np.arange(0.0, 3.001, 0.125)
 
 
-def read(path):
-    with open(path, encoding="utf-8") as f:
-        header = f.readline().strip().split(",")
-        rows = [[float(x) if x else np.nan for x in line.strip().split(",")] for line in f]
-    return header, np.array(rows)
-
-
-def rotation(q):
-    w, x, y, z = q.T
-    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-                     np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-                     np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+def vectors(columns, stem):
+    """The three columns STEM_x.., STEM_y.., STEM_z.. (e.g. gyro_ -> gyro_x_rad_s ...) as rows."""
+    names = [next(n for n in columns if n.startswith(f"{stem}{axis}_")) for axis in "xyz"]
+    return np.stack([columns[n] for n in names], 1)
 
 
 def read_at(a, d):
@@ -58,34 +52,36 @@ def minimum(values):
     return -c[1] / (2 * c[0])
 
 
-def gyro_lag(s, r, hr):
-    q = r[:, hr.index("qw"):hr.index("qw") + 4]
+def gyro_lag(s, r):
+    q = np.stack([r[c] for c in ("qw", "qx", "qy", "qz")], 1)
     conj = q * np.array([1, -1, -1, -1])
     w0, v0, w1, v1 = conj[:-1, 0], conj[:-1, 1:], q[1:, 0], q[1:, 1:]
     vec = w0[:, None] * v1 + w1[:, None] * v0 + np.cross(v0, v1)  # Im(q_k^-1 q_k+1)
     scal = w0 * w1 - np.sum(v0 * v1, 1)
     rate = np.vstack([2 * vec * np.sign(scal)[:, None] / DT, np.full((1, 3), np.nan)])
-    moving = r[:, hr.index("moving")] == 1
+    moving = r["moving"] == 1
+    gyro = vectors(s, "gyro_")
     rms = []
     for d in SHIFTS:
-        e = read_at(s[:, 1:4], d + 0.5) - rate
+        e = read_at(gyro, d + 0.5) - rate
         ok = moving & np.all(np.isfinite(e), 1)
         rms.append(np.sqrt(np.mean(e[ok] ** 2)))
     return np.array(rms)
 
 
-def acc_lag(s, r, hr):
-    p = r[:, hr.index("x_m"):hr.index("x_m") + 3]
-    rot = rotation(r[:, hr.index("qw"):hr.index("qw") + 4])
+def acc_lag(s, r):
+    p = np.stack([r[c] for c in ("x_m", "y_m", "z_m")], 1)
+    rot = rotation(np.stack([r[c] for c in ("qw", "qx", "qy", "qz")], 1))
+    acc = vectors(s, "acc_")
     half = 8
     t = np.arange(-half, half + 1) * DT
     c = np.linalg.pinv(np.vander(t, 4, increasing=True))[1]
     v = np.stack([np.convolve(p[:, k], c[::-1], mode="same") for k in range(3)], 1)
-    moving = r[:, hr.index("moving")] == 1
+    moving = r["moving"] == 1
     n = 60
     rms = []
     for d in SHIFTS:
-        a = np.einsum("nij,nj->ni", rot, read_at(s[:, 4:7], d)) + np.array([0.0, 0.0, 9.81])
+        a = np.einsum("nij,nj->ni", rot, read_at(acc, d)) + np.array([0.0, 0.0, 9.81])
         res = []
         for i in range(half, len(p) - n - half, n):
             if moving[i] and np.all(np.isfinite(v[[i, i + n]])) and np.all(np.isfinite(a[i:i + n])):
@@ -105,13 +101,13 @@ def main():
         path = os.path.join(a.data, stem)
         if not os.path.isfile(path + ".sensors.csv"):
             raise SystemExit(f"broad_imu_lag: {path}.sensors.csv: not found (--data)")
-        _, s = read(path + ".sensors.csv")
-        hr, r = read(path + ".reference.csv")
-        g = gyro_lag(s, r, hr)
+        s = read_columns(path + ".sensors.csv")
+        r = read_columns(path + ".reference.csv")
+        g = gyro_lag(s, r)
         dg = minimum(g)
         cells = [f"{dg:.2f} rows ({1e3 * dg * DT:.1f} ms)", f"{g[0]:.3f} / {np.interp(dg, SHIFTS, g):.3f} rad/s"]
-        if "x_m" in hr:
-            acc = acc_lag(s, r, hr)
+        if "x_m" in r:
+            acc = acc_lag(s, r)
             da = minimum(acc)
             cells += [f"{da:.2f} rows ({1e3 * da * DT:.1f} ms)", f"{acc[0]:.3f} / {np.interp(da, SHIFTS, acc):.3f} m/s"]
         else:
