@@ -235,10 +235,6 @@ class Filter {
          const RunOptions& options) {
     const records::SensorLog log = sensor_log(sensors_path, sensors_name, sensors_columns, sensors);
     const ResolvedRun run = resolve(options, log, sensors_path);
-    if (run.config.imu_delay_s != 0.0) {
-      throw io::InputError("", 0, "imu_delay_s",
-                           "a stepped Filter reads no sample ahead; quadnav.estimate() applies the IMU's delay");
-    }
     started_ = replay::start_run(log, run.config);
     row_.emplace(started_->runner->schema());
   }

@@ -2,6 +2,7 @@
 // logs and are scored against the truth.
 
 #include "quadnav/replay/estimate.hpp"
+#include "quadnav/replay/start.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,6 +12,7 @@
 
 #include "quadnav/estimation/so3.hpp"
 #include "quadnav/math/rotation.hpp"
+#include "quadnav/io/error.hpp"
 #include "quadnav/math/statistics.hpp"
 #include "quadnav/math/time.hpp"
 #include "quadnav/sim/flight.hpp"
@@ -250,6 +252,13 @@ TEST(ImuDelay, NothingIsInventedAcrossGapsAndAClippedAxisReachesTheGuardAsItIs) 
   EXPECT_FALSE(mid.rows[11].gyro_rad_s);
   EXPECT_FALSE(mid.rows[10].gyro_rad_s);  // 116 ms: 6 ms after row 11's sample, more than half a period
   EXPECT_NEAR((*mid.rows[9].gyro_rad_s)(0), 0.106, 1e-12);  // between rows 10 and 11: read as usual
+}
+
+TEST(ImuDelay, AFilterSteppedSampleBySampleRefusesIt) {
+  // start_run (the Python Filter's start) cannot read ahead; run_estimate passes the delayed log.
+  EstimateConfig cfg;
+  cfg.imu_delay_s = 0.002;
+  EXPECT_THROW(start_run(linear_imu_log(20), cfg), io::InputError);
 }
 
 }  // namespace

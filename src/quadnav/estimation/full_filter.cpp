@@ -487,8 +487,8 @@ void FullFilter::predict_guarded(std::uint64_t time_us, std::uint64_t imu_time_u
       bool gyro_clip = false, acc_clip = false;
       for (int k = 0; k < 3; ++k) {
         const auto i = static_cast<std::size_t>(k);
-        guard_clipped_[i] = std::abs(gyro_rad_s(k)) >= g.limit_fraction * g.gyro_limit_rad_s;
-        guard_clipped_[3 + i] = std::abs(acc_m_s2(k)) >= g.limit_fraction * g.acc_limit_m_s2;
+        guard_clipped_[i] = g.gyro_clipped(gyro_rad_s(k));
+        guard_clipped_[3 + i] = g.acc_clipped(acc_m_s2(k));
         gyro_clip = gyro_clip || guard_clipped_[i];
         acc_clip = acc_clip || guard_clipped_[3 + i];
       }

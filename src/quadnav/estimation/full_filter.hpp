@@ -4,6 +4,7 @@
 // arrives. Setup (world) and tuning are const inputs apart from the estimate.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <variant>
@@ -68,6 +69,9 @@ struct ImuGuardConfig {
   // saturated axis reads its full scale, not more): rejected like a non-finite one (counted as
   // beyond_limit_imu), never integrated.
   double reject_fraction{2.0};
+  /// An axis at its full scale: it reads the limit whatever the motion was (clipped).
+  bool gyro_clipped(double rad_s) const { return std::abs(rad_s) >= limit_fraction * gyro_limit_rad_s; }
+  bool acc_clipped(double m_s2) const { return std::abs(m_s2) >= limit_fraction * acc_limit_m_s2; }
 };
 
 /// What predict_guarded saw (each IMU sample counted once, however many predictions hold it).

@@ -132,7 +132,7 @@ FullStepResult FullStepper::step(const records::SensorSample& r) {
     skipped_seen_ = supervisor_.skipped().size();
     events_.push_back({t_s, "reset_skipped", supervisor_.skipped().back().reason + ": " + supervisor_.skipped().back().why});
   }
-  remember_imu(r);
+  if (hold_ == GyroHold::kPrevious) remember_imu(r);  // (current: remembered before the prediction)
   out.validity = update_validity(r.time_us);
   return out;
 }

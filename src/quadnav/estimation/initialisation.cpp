@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "quadnav/estimation/measurements/ir_range.hpp"
+#include "quadnav/math/room.hpp"
 #include "quadnav/math/rotation.hpp"
 
 namespace quadnav::estimation {
@@ -71,7 +71,7 @@ Eigen::Vector3d position_from_ranges(const math::Room& room, const Eigen::Vector
     int k = 0;
     dir.cwiseAbs().maxCoeff(&k);
     if (std::abs(dir(k)) < kMinAxisCosine) continue;
-    const auto wall = static_cast<math::Wall>(2 * k + (dir(k) > 0.0 ? 0 : 1));  // far / near (math/room.hpp)
+    const math::Wall wall = math::wall_across(k, dir(k) > 0.0);
     const Eigen::Vector3d mount = R * offsets_body_m[static_cast<std::size_t>(s)];
     // c = p_k + mount_k + t dir_k  ->  p_k = c - t dir_k - mount_k
     sum(k) += math::wall_coordinate(room, wall) - *range * dir(k) - mount(k);

@@ -52,6 +52,10 @@ constexpr std::string_view wall_name(Wall wall) {
 /// Index (0 = x, 1 = y, 2 = z) of the earth axis normal to the wall.
 constexpr int wall_axis(Wall wall) { return static_cast<int>(wall) / 2; }
 
+/// The wall across `axis` that a ray along +axis (positive) or -axis meets: x/y far or near, the
+/// floor (z = 0, +z down) or the ceiling.
+constexpr Wall wall_across(int axis, bool positive) { return static_cast<Wall>(2 * axis + (positive ? 0 : 1)); }
+
 /// The coordinate of the wall's plane along its axis.
 constexpr double wall_coordinate(const Room& room, Wall wall) {
   switch (wall) {
@@ -96,20 +100,12 @@ struct RayHit {
 /// the physical answer matters. Ties (a ray into an edge or corner) go to x, then y, then z.
 template <typename T>
 RayHit<T> first_hit(const Room& room, const Vec3<T>& origin_ned, const Vec3<T>& dir_ned) {
-  // The wall at the high and the low end of each axis; z high is the floor (z = 0).
-  constexpr Wall kHigh[3] = {Wall::kXFar, Wall::kYFar, Wall::kFloor};
-  constexpr Wall kLow[3] = {Wall::kXNear, Wall::kYNear, Wall::kCeiling};
   bool found = false;
   RayHit<T> best{Wall::kXFar, T(std::numeric_limits<double>::infinity())};
   for (int axis = 0; axis < 3; ++axis) {
-    Wall wall;
-    if (dir_ned(axis) > T(0)) {
-      wall = kHigh[axis];
-    } else if (dir_ned(axis) < T(0)) {
-      wall = kLow[axis];
-    } else {
-      continue;
-    }
+    const bool positive = dir_ned(axis) > T(0);
+    if (!positive && !(dir_ned(axis) < T(0))) continue;  // parallel to the axis's walls (or NaN)
+    const Wall wall = wall_across(axis, positive);
     const T t = ray_distance_to_wall(room, wall, origin_ned, dir_ned);
     if (!found || t < best.distance_m) best = RayHit<T>{wall, t};
     found = true;

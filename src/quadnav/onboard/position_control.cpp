@@ -86,8 +86,6 @@ void position_control_step(const PositionControlParams& prm, PositionControlStat
     tilt_limited = true;
     theta_d = clampf(theta_d, -lim, lim);
     phi_d = clampf(phi_d, -lim, lim);
-  }
-  if (tilt_limited) {
     // No integration while the tilt is cut (anti-windup): the horizontal integrals stay where they
     // were. (Subtracting this step's e dt instead moved an integral held at its clamp back off it.)
     for (uint8_t k = 0; k < 2; ++k) st.integral[k] = integral_before[k];

@@ -145,26 +145,39 @@ const std::optional<Eigen::Vector3d>& reference_value(const records::ReferenceRo
   return ref.position_ned_m;
 }
 
-// The IMU guard's nominal period, if not set: the median gyro interval of the init window.
-estimation::FullTuning with_imu_period(estimation::FullTuning t, const records::SensorLog& log, std::size_t init_rows) {
-  if (t.imu_guard.nominal_period_s > 0.0) return t;
+using Vec3Field = std::optional<Eigen::Vector3d> records::SensorSample::*;
+
+// The median interval [us] between the rows of the log's first `rows` rows that have `field`; none
+// with fewer than two such rows.
+std::optional<std::uint64_t> median_interval_us(const records::SensorLog& log, Vec3Field field, std::size_t rows) {
   std::vector<std::uint64_t> dts;
   std::optional<std::uint64_t> prev;
-  for (std::size_t k = 0; k < init_rows && k < log.rows.size(); ++k) {
-    if (!log.rows[k].gyro_rad_s) continue;
+  for (std::size_t k = 0; k < rows && k < log.rows.size(); ++k) {
+    if (!(log.rows[k].*field)) continue;
     if (prev && log.rows[k].time_us > *prev) dts.push_back(log.rows[k].time_us - *prev);
     prev = log.rows[k].time_us;
   }
-  if (!dts.empty()) {
-    std::nth_element(dts.begin(), dts.begin() + static_cast<std::ptrdiff_t>(dts.size() / 2), dts.end());
-    t.imu_guard.nominal_period_s = math::to_seconds(dts[dts.size() / 2]);
+  if (dts.empty()) return std::nullopt;
+  std::nth_element(dts.begin(), dts.begin() + static_cast<std::ptrdiff_t>(dts.size() / 2), dts.end());
+  return dts[dts.size() / 2];
+}
+
+// The IMU guard's nominal period, if not set: the median gyro interval of the init window.
+estimation::FullTuning with_imu_period(estimation::FullTuning t, const records::SensorLog& log, std::size_t init_rows) {
+  if (t.imu_guard.nominal_period_s > 0.0) return t;
+  if (const auto dt = median_interval_us(log, &records::SensorSample::gyro_rad_s, init_rows)) {
+    t.imu_guard.nominal_period_s = math::to_seconds(*dt);
   }
   return t;
 }
 
 }  // namespace
 
-std::unique_ptr<StartedRun> start_run(const records::SensorLog& log, const EstimateConfig& config) {
+std::unique_ptr<StartedRun> start_run(const records::SensorLog& log, const EstimateConfig& config, bool imu_delayed) {
+  if (config.imu_delay_s != 0.0 && !imu_delayed) {
+    throw io::InputError("", 0, "imu_delay_s",
+                         "a filter stepped sample by sample reads no sample ahead; the batch estimate applies the IMU's delay");
+  }
   const InitSamples init = collect_init(log, config.init_window_s);
   if (init.max_rate > config.init_max_rate_rad_s) {
     throw io::InputError(log.file, 0, "gyro",
@@ -213,21 +226,17 @@ records::SensorLog with_imu_delay(const records::SensorLog& log, double delay_s,
   if (delay_s == 0.0) return out;
   const double delay_us = static_cast<double>(std::llround(delay_s * 1e6));
   // One sensor at a time: its rows' times and values, each row's value read at t + delay.
-  const auto shift = [&](std::optional<Eigen::Vector3d> records::SensorSample::*field, double limit) {
+  // `clipped`: whether an axis value is at the guard's clip level (ImuGuardConfig::gyro_clipped,
+  // acc_clipped): such an axis reads the limit whatever the motion was, and stays as it is, so that
+  // the guard sees it clipped.
+  const auto shift = [&](Vec3Field field, const auto& clipped) {
     std::vector<std::size_t> rows;
     for (std::size_t k = 0; k < log.rows.size(); ++k) {
       if (log.rows[k].*field) rows.push_back(k);
     }
-    if (rows.size() < 2) return;
-    std::vector<std::uint64_t> dts;
-    for (std::size_t i = 1; i < rows.size(); ++i) dts.push_back(log.rows[rows[i]].time_us - log.rows[rows[i - 1]].time_us);
-    std::nth_element(dts.begin(), dts.begin() + static_cast<std::ptrdiff_t>(dts.size() / 2), dts.end());
-    const double period_us = static_cast<double>(dts[dts.size() / 2]);
-    // An axis at the guard's clip level reads the limit whatever the motion was: it stays as it is,
-    // so that the guard sees it clipped (FullTuning::imu_guard).
-    const auto clipped = [&](double v) {
-      return guard != nullptr && guard->enabled && std::abs(v) >= guard->limit_fraction * limit;
-    };
+    const std::optional<std::uint64_t> period = median_interval_us(log, field, log.rows.size());
+    if (!period) return;  // fewer than two samples
+    const auto period_us = static_cast<double>(*period);
     std::size_t j = 0;  // the last of the sensor's rows at or before the target time
     for (const std::size_t k : rows) {
       const double target = static_cast<double>(log.rows[k].time_us) + delay_us;
@@ -265,9 +274,9 @@ records::SensorLog with_imu_delay(const records::SensorLog& log, double delay_s,
       cell = v;
     }
   };
-  const double inf = std::numeric_limits<double>::infinity();
-  shift(&records::SensorSample::gyro_rad_s, guard ? guard->gyro_limit_rad_s : inf);
-  shift(&records::SensorSample::acc_m_s2, guard ? guard->acc_limit_m_s2 : inf);
+  const bool guarded = guard != nullptr && guard->enabled;
+  shift(&records::SensorSample::gyro_rad_s, [&](double v) { return guarded && guard->gyro_clipped(v); });
+  shift(&records::SensorSample::acc_m_s2, [&](double v) { return guarded && guard->acc_clipped(v); });
   return out;
 }
 
@@ -285,7 +294,7 @@ EstimateRun run_estimate(const records::SensorLog& log, const EstimateConfig& co
   const records::SensorLog& in = delayed ? *delayed : log;
 
   // The filter, initialised from the init window, behind its runner.
-  const std::unique_ptr<StartedRun> started = start_run(in, config);
+  const std::unique_ptr<StartedRun> started = start_run(in, config, delayed.has_value());
   estimation::FilterRunner& runner = *started->runner;
   s.mag_reference_ned = started->mag_reference_ned;
   if (started->mag_reference_norm) s.mag_reference_norm = *started->mag_reference_norm;

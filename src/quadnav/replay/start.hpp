@@ -38,7 +38,11 @@ struct StartedRun {
 };
 
 /// Throws io::InputError as run_estimate does when the log cannot start the filter (no
-/// accelerometer or magnetometer sample in the init window, a window that is not still, ...).
-std::unique_ptr<StartedRun> start_run(const records::SensorLog& log, const EstimateConfig& config);
+/// accelerometer or magnetometer sample in the init window, a window that is not still, ...), and
+/// (key imu_delay_s) when config.imu_delay_s is set but the log is not the delayed one
+/// (with_imu_delay, which run_estimate applies and says so with `imu_delayed`): a filter stepped
+/// sample by sample reads no sample ahead.
+std::unique_ptr<StartedRun> start_run(const records::SensorLog& log, const EstimateConfig& config,
+                                      bool imu_delayed = false);
 
 }  // namespace quadnav::replay
